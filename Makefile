@@ -1,0 +1,28 @@
+# Two entry points (README, Quick start): `make demo` and `make test`.
+# Both create or reuse the local virtual environment in .venv.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+
+.PHONY: demo test lint clean-venv
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/styleteleop record clip:walk --duration 20 --out runs/demo/walk.k4a.json
+	$(BIN)/styleteleop inspect runs/demo/walk.k4a.json
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/ruff check src tests
+	$(BIN)/ruff format --check src tests
+
+clean-venv:
+	rm -rf $(VENV)

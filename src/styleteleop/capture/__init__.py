@@ -1,0 +1,1 @@
+"""Capture stage: operator frames from recordings, clips and (later) live cameras."""

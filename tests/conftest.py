@@ -1,0 +1,35 @@
+"""Shared fixtures. Tests that need ../shared (real recordings) skip with a message when absent."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+PROJECT_ROOT = Path(__file__).resolve().parents[1]
+SHARED_DIR = PROJECT_ROOT.parent / "shared"
+DEV_DATA_DIR = SHARED_DIR / "eval" / "dev"
+
+
+@pytest.fixture(scope="session")
+def dev_data_dir() -> Path:
+    """../shared/eval/dev: real recorded motion (BVH walks, a Kinect squat)."""
+    if not DEV_DATA_DIR.is_dir():
+        pytest.skip(f"shared development data not found at {DEV_DATA_DIR} (../shared/eval/dev)")
+    return DEV_DATA_DIR
+
+
+@pytest.fixture(scope="session")
+def dev_bvh_files(dev_data_dir: Path) -> list[Path]:
+    files = sorted((dev_data_dir / "bvh").glob("*.bvh"))
+    if not files:
+        pytest.skip(f"no BVH files in {dev_data_dir / 'bvh'}")
+    return files
+
+
+@pytest.fixture(scope="session")
+def dev_kinect_files(dev_data_dir: Path) -> list[Path]:
+    files = sorted((dev_data_dir / "kinect").glob("*.json"))
+    if not files:
+        pytest.skip(f"no Kinect JSON files in {dev_data_dir / 'kinect'}")
+    return files

@@ -1,0 +1,200 @@
+"""The `styleteleop` command.
+
+Bad input (a file, a source spec, an option) prints one line naming the file, the place and
+the problem, and exits with status 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from styleteleop import __version__
+from styleteleop.capture.source import NOISE_LEVELS, SourceOptions, load_recording
+from styleteleop.errors import InputError
+
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def _add_source_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("source options (each applies to the sources named)")
+    group.add_argument(
+        "--body-id", type=int, help="Kinect JSON: body to follow (default: most frames)"
+    )
+    group.add_argument(
+        "--camera-height",
+        type=_positive_float,
+        metavar="M",
+        help="Kinect JSON: camera height above the floor [m], instead of estimating it from the feet",
+    )
+    group.add_argument(
+        "--camera-pitch",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="Kinect JSON, with --camera-height: camera pitch [deg] (default 0, level)",
+    )
+    group.add_argument(
+        "--camera-roll",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="Kinect JSON, with --camera-height: camera roll [deg] (default 0)",
+    )
+    group.add_argument(
+        "--scale",
+        type=_positive_float,
+        metavar="M_PER_UNIT",
+        help="BVH: metres per file unit (default: detected from the skeleton's height)",
+    )
+    group.add_argument(
+        "--up-axis", choices=("y", "z"), help="BVH: the file's up axis (default: detected)"
+    )
+    group.add_argument(
+        "--operator-height",
+        type=_positive_float,
+        default=1.75,
+        metavar="M",
+        help="clip: the virtual operator's height [m] (presets 1.55, 1.75, 1.95; default 1.75)",
+    )
+    group.add_argument(
+        "--rate",
+        type=_positive_float,
+        default=16.0,
+        metavar="HZ",
+        help="clip: the virtual camera's frame rate [Hz] (default 16, as in the paper; 30 also common)",
+    )
+    group.add_argument(
+        "--noise",
+        choices=NOISE_LEVELS,
+        default="default",
+        help="clip: sensor noise model (default: ~10 mm jitter, drops, low-confidence joints)",
+    )
+    group.add_argument(
+        "--seed", type=int, default=0, help="clip: the sensor noise seed (default 0)"
+    )
+
+
+def _source_options(args: argparse.Namespace, duration_s: float | None) -> SourceOptions:
+    return SourceOptions(
+        body_id=args.body_id,
+        camera_height_m=args.camera_height,
+        camera_pitch_deg=args.camera_pitch,
+        camera_roll_deg=args.camera_roll,
+        scale_m_per_unit=args.scale,
+        up_axis=args.up_axis,
+        operator_height_m=args.operator_height,
+        capture_rate_hz=args.rate,
+        duration_s=duration_s,
+        noise=args.noise,
+        seed=args.seed,
+    )
+
+
+def _cmd_inspect(args: argparse.Namespace) -> int:
+    from styleteleop.capture.summary import format_summary, summarize_recording
+
+    recording = load_recording(args.source, _source_options(args, args.duration))
+    summary = summarize_recording(recording)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(format_summary(summary))
+    return 0
+
+
+def _cmd_record(args: argparse.Namespace) -> int:
+    from styleteleop.capture.azure_kinect_json import write_azure_kinect_json
+
+    recording = load_recording(args.source, _source_options(args, args.duration))
+    out = Path(args.out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        write_azure_kinect_json(recording, out)
+    except OSError as error:
+        raise InputError(str(out), "", f"cannot write: {error.strerror or error}") from None
+    print(
+        f"wrote {len(recording.frames)} frames ({recording.duration_s:.2f} s, "
+        f"{recording.rate_hz:.1f} Hz) of {recording.source} to {out}"
+    )
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="styleteleop",
+        description="Real-time style-based teleoperation of a physically simulated humanoid.",
+    )
+    parser.add_argument("--version", action="version", version=f"styleteleop {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    inspect = commands.add_parser(
+        "inspect",
+        help="describe a recording or clip: frames, rate, duration, bodies, operator height, gaps",
+        description="Describe a source: an Azure Kinect JSON file, a BVH file or clip:NAME.",
+    )
+    inspect.add_argument(
+        "source",
+        metavar="FILE_OR_SOURCE",
+        help="a .json or .bvh file, or clip:NAME (e.g. clip:walk)",
+    )
+    inspect.add_argument("--json", action="store_true", help="print the summary as JSON")
+    inspect.add_argument(
+        "--duration",
+        type=_positive_float,
+        metavar="S",
+        help="clip: seconds to loop (default one pass); file: first seconds only",
+    )
+    _add_source_options(inspect)
+    inspect.set_defaults(handler=_cmd_inspect)
+
+    record = commands.add_parser(
+        "record",
+        help="save any source as Azure Kinect Body Tracking JSON (replayable by every command)",
+        description="Save a source's operator frames as Azure Kinect offline_processor JSON.",
+    )
+    record.add_argument(
+        "source", metavar="SOURCE", help="a .json or .bvh file, or clip:NAME (e.g. clip:walk)"
+    )
+    record.add_argument(
+        "--duration",
+        type=_positive_float,
+        required=True,
+        metavar="S",
+        help="seconds to record (a clip loops; a file is cut)",
+    )
+    record.add_argument("--out", required=True, metavar="FILE", help="the JSON file to write")
+    _add_source_options(record)
+    record.set_defaults(handler=_cmd_record)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.handler(args)
+    except InputError as error:
+        print(f"styleteleop: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("styleteleop: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,1 +1,1 @@
-"""metrics stage."""
+"""Metrics shared by runs, benches and reports (DESIGN.md, "Metrics"), as pure functions."""

@@ -63,7 +63,9 @@ class CameraPose:
                 raise ValueError(f"CameraPose.{name} must be finite, got {value!r}")
             object.__setattr__(self, name, float(value))
         if self.height_m <= 0.0:
-            raise ValueError(f"CameraPose.height_m must be > 0 (above the floor), got {self.height_m}")
+            raise ValueError(
+                f"CameraPose.height_m must be > 0 (above the floor), got {self.height_m}"
+            )
         if not -90.0 < self.pitch_deg < 90.0:
             # At +-90 deg the optical axis is vertical and world +X (its floor projection) is
             # undefined.
@@ -102,9 +104,7 @@ def world_from_camera_rotation(camera: CameraPose) -> Rotation:
     return _world_from_camera_tilted(math.radians(camera.pitch_deg), math.radians(camera.roll_deg))
 
 
-def camera_positions_to_world(
-    positions_in_camera_m: np.ndarray, camera: CameraPose
-) -> np.ndarray:
+def camera_positions_to_world(positions_in_camera_m: np.ndarray, camera: CameraPose) -> np.ndarray:
     """(..., 3) depth-camera positions [m] -> world positions [m]; NaN rows stay NaN."""
     positions = np.asarray(positions_in_camera_m, dtype=np.float64)
     world_from_camera = world_from_camera_rotation(camera).as_matrix()

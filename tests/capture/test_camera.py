@@ -50,7 +50,9 @@ def standing_skeleton_in_world(feet_at_m, heading_rad, lean_deg=0.0) -> np.ndarr
 
 def test_level_camera_maps_axes_as_documented():
     camera = CameraPose(height_m=1.2)
-    right_down_forward_in_camera = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0], [0.3, -0.2, 2.5]])
+    right_down_forward_in_camera = np.array(
+        [[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0], [0.3, -0.2, 2.5]]
+    )
     expected = np.array([[0, -1.0, 1.2], [0, 0, 0.2], [1.0, 0, 1.2], [2.5, -0.3, 1.4]])
     np.testing.assert_allclose(
         camera_positions_to_world(right_down_forward_in_camera, camera), expected, atol=1e-12
@@ -71,7 +73,9 @@ def test_position_and_orientation_round_trips_keep_untracked_rows():
     rng = np.random.default_rng(3)
     positions_in_world_m = rng.normal(size=(5, 3))
     positions_in_world_m[2] = np.nan
-    back = camera_positions_to_world(world_positions_to_camera(positions_in_world_m, camera), camera)
+    back = camera_positions_to_world(
+        world_positions_to_camera(positions_in_world_m, camera), camera
+    )
     np.testing.assert_allclose(back, positions_in_world_m, atol=1e-12)
     assert np.isnan(back[2]).all()
 
@@ -92,13 +96,21 @@ def test_orientation_is_a_change_of_basis_with_wxyz_reordered():
     joint_in_camera_wxyz = np.array([[half, 0.0, half, 0.0]])
     world = camera_orientations_wxyz_to_world_xyzw(joint_in_camera_wxyz, camera)[0]
     expected = world_from_camera_rotation(camera) * Rotation.from_euler("y", 90, degrees=True)
-    np.testing.assert_allclose(Rotation.from_quat(world).as_matrix(), expected.as_matrix(), atol=1e-12)
+    np.testing.assert_allclose(
+        Rotation.from_quat(world).as_matrix(), expected.as_matrix(), atol=1e-12
+    )
 
 
 @pytest.mark.parametrize(
     "fields",
-    [{"height_m": 0.0}, {"height_m": -1.0}, {"pitch_deg": 90.0}, {"roll_deg": 181.0},
-     {"height_m": float("nan")}, {"pitch_deg": "5"}],
+    [
+        {"height_m": 0.0},
+        {"height_m": -1.0},
+        {"pitch_deg": 90.0},
+        {"roll_deg": 181.0},
+        {"height_m": float("nan")},
+        {"pitch_deg": "5"},
+    ],
 )
 def test_camera_pose_rejects_bad_values(fields):
     with pytest.raises(ValueError, match="CameraPose"):
@@ -155,7 +167,10 @@ def test_floor_fit_refuses_feet_that_never_stand_still():
 def _real_squat_in_camera(path):
     document = json.loads(path.read_text())
     rows = [
-        [[np.nan] * 3 if joint is None else joint for joint in frame["bodies"][0]["joint_positions"]]
+        [
+            [np.nan] * 3 if joint is None else joint
+            for joint in frame["bodies"][0]["joint_positions"]
+        ]
         for frame in document["frames"]
     ]
     times_s = np.array([frame["timestamp_usec"] for frame in document["frames"]]) / 1e6

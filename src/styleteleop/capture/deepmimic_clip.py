@@ -121,8 +121,7 @@ def load_deepmimic_clip(name: str) -> DeepMimicClip:
     for index, frame in enumerate(frames):
         if not (isinstance(frame, list) and len(frame) == frame_width):
             raise InputError(str(path), f"frame {index}", f"expected {frame_width} numbers")
-        values = np.asarray(frame, dtype=object)
-        if not all(isinstance(v, int | float) and math.isfinite(v) for v in values):
+        if not all(isinstance(v, int | float) and math.isfinite(v) for v in frame):
             raise InputError(str(path), f"frame {index}", "values must be finite numbers")
         if index < len(frames) - 1 and not frame[0] > 0:
             raise InputError(str(path), f"frame {index}", f"duration must be > 0, got {frame[0]}")

@@ -262,14 +262,6 @@ class VirtualHumanBody:
     def total_mass_kg(self) -> float:
         return float(sum(shape.mass_kg for shape in self.shapes))
 
-    @property
-    def link_names(self) -> tuple[str, ...]:
-        """The links, parents before children (URDF order), the root first."""
-        return (
-            "root",
-            *(joint.child for joint in humanoid_skeleton().joints if joint.name != "root"),
-        )
-
     def _joint_offsets(self, skeleton: HumanoidSkeleton) -> dict[str, np.ndarray]:
         # Limbs: Table 2 lengths along the humanoid's bone directions. Trunk: the humanoid's.
         # Keyed by the kind of the joint at the far end of the bone (URDF names: right_knee...).

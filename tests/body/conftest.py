@@ -1,4 +1,4 @@
-"""A T-posed operator frame of a given stature, for the body tests (not the project's virtual
+"""Body-test fixtures: a T-posed operator frame of a given stature (not the project's virtual
 body, which lives in capture/virtual_body.py on another branch).
 
 Joint heights and segment lengths as fractions of stature H: Drillis and Contini (1966), as
@@ -10,6 +10,7 @@ facing direction is world +X, left +Y, up +Z.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from styleteleop.capture.frame import JointConfidence, OperatorFrame
 from styleteleop.capture.joints import JOINT_COUNT, Joint
@@ -77,3 +78,14 @@ def tpose_frame(stature_m: float = 1.75, timestamp_s: float = 0.0) -> OperatorFr
         put(joint["EAR"], 0.0, sign * 0.045 * h, 0.935 * h)
     confidence = np.full(JOINT_COUNT, JointConfidence.HIGH)
     return OperatorFrame(timestamp_s, positions, confidence)
+
+
+@pytest.fixture
+def tpose() -> OperatorFrame:
+    """A 1.75 m operator in a T-pose."""
+    return tpose_frame(1.75)
+
+
+@pytest.fixture
+def capsule_radii_m() -> dict[str, float]:
+    return dict(TEST_RADII_M)

@@ -186,7 +186,9 @@ class Character:
                     link_index=index,
                     parent_link_index=info[16],
                     kind=kind,
-                    axis_in_child=tuple(float(a) for a in info[13]) if kind == REVOLUTE else (0.0,) * 3,
+                    axis_in_child=tuple(float(a) for a in info[13])
+                    if kind == REVOLUTE
+                    else (0.0,) * 3,
                     lower_rad=float(info[8]),
                     upper_rad=float(info[9]),
                     torque_limit_nm=TORQUE_LIMITS_NM.get(name, 0.0),
@@ -202,7 +204,10 @@ class Character:
             link = spec.link_index
             while link >= 0:
                 chain_joint = joints[link]
-                ancestors[spec.link_index, chain_joint.dof_start : chain_joint.dof_start + chain_joint.dof_count] = True
+                ancestors[
+                    spec.link_index,
+                    chain_joint.dof_start : chain_joint.dof_start + chain_joint.dof_count,
+                ] = True
                 link = chain_joint.parent_link_index
         foot = names.index(FOOT_LINKS["right"])
         shape = p.getCollisionShapeData(body, foot, physicsClientId=cid)[0]
@@ -279,9 +284,13 @@ class Character:
             )
         held: dict[str, np.ndarray] = {}
         for position, spec in enumerate(self._actuated):
-            torque = np.asarray(torques_by_joint.get(spec.name, np.zeros(spec.dof_count)), dtype=float)
+            torque = np.asarray(
+                torques_by_joint.get(spec.name, np.zeros(spec.dof_count)), dtype=float
+            )
             if torque.shape != (spec.dof_count,):
-                raise ValueError(f"torque for {spec.name} has shape {torque.shape}, expected ({spec.dof_count},)")
+                raise ValueError(
+                    f"torque for {spec.name} has shape {torque.shape}, expected ({spec.dof_count},)"
+                )
             norm = float(np.linalg.norm(torque))
             if norm > spec.torque_limit_nm:
                 torque = torque * (spec.torque_limit_nm / norm)
@@ -305,16 +314,26 @@ class Character:
         """The character's state now (one call per control tick)."""
         p, cid, body, model = self._p, self._cid, self.body_id, self.model
         links = p.getLinkStates(
-            body, self._link_indices, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=cid
+            body,
+            self._link_indices,
+            computeLinkVelocity=1,
+            computeForwardKinematics=1,
+            physicsClientId=cid,
         )
         com = np.array([s[0] for s in links])
         frame_pos = np.array([s[4] for s in links])
         orientation = np.array([s[5] for s in links])
         com_velocity = np.array([s[6] for s in links])
         angular_velocity = np.array([s[7] for s in links])
-        joint_states = p.getJointStatesMultiDof(body, [j.link_index for j in self._actuated], physicsClientId=cid)
-        positions = {j.name: _read_only(s[0]) for j, s in zip(self._actuated, joint_states, strict=True)}
-        velocities = {j.name: _read_only(s[1]) for j, s in zip(self._actuated, joint_states, strict=True)}
+        joint_states = p.getJointStatesMultiDof(
+            body, [j.link_index for j in self._actuated], physicsClientId=cid
+        )
+        positions = {
+            j.name: _read_only(s[0]) for j, s in zip(self._actuated, joint_states, strict=True)
+        }
+        velocities = {
+            j.name: _read_only(s[1]) for j, s in zip(self._actuated, joint_states, strict=True)
+        }
 
         axes = np.zeros((model.dof_count, 3))
         origins = np.zeros((model.dof_count, 3))
@@ -323,7 +342,9 @@ class Character:
             dofs = slice(spec.dof_start, spec.dof_start + spec.dof_count)
             rotation = rotations[spec.link_index]
             # Spherical DoFs turn about the child frame's axes; a revolute one about R_c * axis.
-            axes[dofs] = rotation.T if spec.kind == SPHERICAL else rotation @ np.asarray(spec.axis_in_child)
+            axes[dofs] = (
+                rotation.T if spec.kind == SPHERICAL else rotation @ np.asarray(spec.axis_in_child)
+            )
             origins[dofs] = frame_pos[spec.link_index]
 
         masses = model.link_masses_kg

@@ -38,7 +38,9 @@ class WorldConfig:
             if not getattr(self, name) > 0:
                 raise ValueError(f"WorldConfig.{name} must be > 0, got {getattr(self, name)}")
         if self.gravity_m_per_s2 < 0:
-            raise ValueError(f"WorldConfig.gravity_m_per_s2 must be >= 0, got {self.gravity_m_per_s2}")
+            raise ValueError(
+                f"WorldConfig.gravity_m_per_s2 must be >= 0, got {self.gravity_m_per_s2}"
+            )
         if self.friction < 0:
             raise ValueError(f"WorldConfig.friction must be >= 0, got {self.friction}")
 
@@ -196,5 +198,7 @@ class World:
                 body_id, physicsClientId=self.client_id
             )
         else:
-            position = self.bullet.getLinkState(body_id, link_index, physicsClientId=self.client_id)[0]
+            position = self.bullet.getLinkState(
+                body_id, link_index, physicsClientId=self.client_id
+            )[0]
         return np.asarray(position, dtype=float)

@@ -1,0 +1,1 @@
+"""Benchmarks behind ``styleteleop bench ...``: reliability and performance, not timed tests."""

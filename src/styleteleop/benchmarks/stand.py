@@ -1,0 +1,196 @@
+"""``styleteleop bench stand``: standing 30 s, ball impulses survived, RMS of each torque term.
+
+The standing target is the character's own standing pose (every joint at identity / 0 rad),
+the root orientation it was loaded with, and the COM held over the middle of the two feet at
+its initial height; double stance throughout.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from styleteleop.control.controller import TERM_NAMES, BalanceController, ControllerConfig
+from styleteleop.control.targets import ControlTargets, Stance
+from styleteleop.sim.character import FOOT_LINKS, Character, CharacterState
+from styleteleop.sim.clock import RateClock
+from styleteleop.sim.fall import detect_fall
+from styleteleop.sim.world import World, WorldConfig
+
+DIRECTIONS_IN_WORLD = {
+    # "from the front" = the ball comes from in front of the character (it faces +X).
+    "front": np.array([-1.0, 0.0, 0.0]),
+    "back": np.array([1.0, 0.0, 0.0]),
+    "left": np.array([0.0, -1.0, 0.0]),
+    "right": np.array([0.0, 1.0, 0.0]),
+}
+BALL_MASS_KG = 2.0
+BALL_TARGET_LINK = "chest"
+
+
+@dataclass(frozen=True)
+class StandResult:
+    """One standing run."""
+
+    fell: bool
+    fall_time_s: float | None
+    duration_s: float
+    term_rms_nm: dict[str, float]
+    bound_events: int
+
+
+def standing_targets(character: Character, state: CharacterState) -> ControlTargets:
+    """The character's own standing pose, its COM over the middle of its feet."""
+    model = character.model
+    pose = {
+        spec.name: np.array([0.0, 0.0, 0.0, 1.0]) if spec.dof_count == 3 else np.zeros(1)
+        for spec in model.actuated_joints
+    }
+    feet = [
+        state.link_com_positions_in_world_m[model.link_index(link)] for link in FOOT_LINKS.values()
+    ]
+    com = np.array([*(0.5 * (feet[0][:2] + feet[1][:2])), state.com_position_in_world_m[2]])
+    return ControlTargets(
+        joint_positions=pose,
+        root_orientation_in_world_xyzw=np.array(state.root_orientation_in_world_xyzw),
+        com_position_in_world_m=com,
+        com_velocity_in_world_m_per_s=np.zeros(3),
+        stance=Stance.DOUBLE,
+    )
+
+
+def run_standing(
+    controller_config: ControllerConfig,
+    duration_s: float,
+    disturb: Callable[[World, Character], None] | None = None,
+    disturb_at_s: float = 1.0,
+    world_config: WorldConfig | None = None,
+    clock: RateClock | None = None,
+) -> StandResult:
+    """Stand under the controller; optionally disturb once at ``disturb_at_s``; stop at a fall."""
+    clock = clock or RateClock()
+    with World(world_config) as world:
+        character = Character(world)
+        controller = BalanceController(character.model, controller_config)
+        targets = standing_targets(character, character.read_state())
+        squares = {name: 0.0 for name in TERM_NAMES}
+        ticks, events = 0, 0
+        steps = int(round(duration_s * clock.physics_hz))
+        disturb_step = int(round(disturb_at_s * clock.physics_hz))
+        for step in range(steps):
+            if disturb is not None and step == disturb_step:
+                disturb(world, character)
+            if clock.is_control_step(step):
+                state = character.read_state()
+                if detect_fall(state):
+                    return StandResult(True, state.time_s, duration_s, _rms(squares, ticks), events)
+                output = controller.compute(state, targets)
+                character.command_torques(output.torques_by_joint)
+                for name in TERM_NAMES:
+                    squares[name] += float(output.terms[name] @ output.terms[name])
+                ticks += 1
+                events += len(output.events)
+            character.send_held_torques()
+            world.step()
+        fell = detect_fall(character.read_state())
+        return StandResult(
+            fell, world.time_s if fell else None, duration_s, _rms(squares, ticks), events
+        )
+
+
+def _rms(squares: dict[str, float], ticks: int) -> dict[str, float]:
+    """RMS over ticks of each term's torque-vector norm [N m]."""
+    return {name: float(np.sqrt(total / max(ticks, 1))) for name, total in squares.items()}
+
+
+def ball_thrower(direction: str, impulse_n_s: float) -> Callable[[World, Character], None]:
+    """A disturbance: the soccer ball of BALL_MASS_KG at the chest with the given impulse."""
+
+    def throw(world: World, character: Character) -> None:
+        state = character.read_state()
+        target = state.link_com_positions_in_world_m[character.model.link_index(BALL_TARGET_LINK)]
+        world.throw_ball(
+            target, DIRECTIONS_IN_WORLD[direction], impulse_n_s / BALL_MASS_KG, BALL_MASS_KG
+        )
+
+    return throw
+
+
+def max_survived_impulse_n_s(
+    controller_config: ControllerConfig,
+    direction: str,
+    low_n_s: float = 0.0,
+    high_n_s: float = 60.0,
+    iterations: int = 6,
+    observe_s: float = 3.0,
+) -> float:
+    """Bisection on the ball impulse [N s]: the largest survived (standing ``observe_s`` after)."""
+    if (
+        run_standing(controller_config, 1.0 + observe_s, ball_thrower(direction, high_n_s)).fell
+        is False
+    ):
+        return high_n_s
+    for _ in range(iterations):
+        middle = 0.5 * (low_n_s + high_n_s)
+        if run_standing(controller_config, 1.0 + observe_s, ball_thrower(direction, middle)).fell:
+            high_n_s = middle
+        else:
+            low_n_s = middle
+    return low_n_s
+
+
+def run_stand_bench(
+    stand_duration_s: float = 30.0,
+    controller_config: ControllerConfig | None = None,
+    progress: Callable[[str], None] = print,
+) -> dict:
+    """The bench: JSON-ready dict with ``full``, ``pid_only`` and ``no_crvc`` sections."""
+    full = controller_config or ControllerConfig()
+    configs = {
+        "full": full,
+        "pid_only": dataclasses.replace(
+            full, use_gravity=False, use_crvc=False, use_compensation=False, use_bounds=False
+        ),
+        "no_crvc": dataclasses.replace(full, use_crvc=False),
+    }
+    result: dict = {}
+    for name, config in configs.items():
+        progress(f"stand {stand_duration_s:.0f} s: {name}")
+        stand = run_standing(config, stand_duration_s)
+        result[name] = {
+            "stands_30s": not stand.fell,
+            "fall_time_s": stand.fall_time_s,
+            "torque_rms_nm": stand.term_rms_nm,
+            "bound_events": stand.bound_events,
+        }
+    for name in ("full", "no_crvc"):
+        result[name]["max_impulse_ns"] = {}
+        for direction in DIRECTIONS_IN_WORLD:
+            progress(f"impulse bisection: {name} {direction}")
+            result[name]["max_impulse_ns"][direction] = max_survived_impulse_n_s(
+                configs[name], direction
+            )
+    return result
+
+
+def format_stand_table(result: dict) -> str:
+    """The bench as a plain-text table."""
+    lines = [
+        f"{'controller':<10} {'stands 30 s':<12} "
+        + " ".join(f"{d + ' [N s]':>12}" for d in DIRECTIONS_IN_WORLD)
+    ]
+    for name, section in result.items():
+        impulses = section.get("max_impulse_ns", {})
+        cells = " ".join(
+            f"{impulses[d]:>12.1f}" if d in impulses else f"{'-':>12}" for d in DIRECTIONS_IN_WORLD
+        )
+        lines.append(f"{name:<10} {'yes' if section['stands_30s'] else 'no':<12} {cells}")
+    lines.append("")
+    lines.append(f"{'torque RMS [N m]':<18} " + " ".join(f"{t:>12}" for t in TERM_NAMES))
+    for name, section in result.items():
+        rms = section["torque_rms_nm"]
+        lines.append(f"{name:<18} " + " ".join(f"{rms[t]:>12.2f}" for t in TERM_NAMES))
+    return "\n".join(lines)

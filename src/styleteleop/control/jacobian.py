@@ -1,0 +1,38 @@
+"""Analytic Jacobians of points on the character w.r.t. its joint DoFs (DESIGN.md).
+
+PyBullet's calculateJacobian refuses spherical joints, so the Jacobian is built from the
+link states: every DoF d is a rotation about a world axis ``a_d`` through a point ``o_d``
+(spherical: the child frame's three axes, the columns of R_c; revolute: R_c * axis), and a
+point x moved by DoF d has the linear Jacobian column ``a_d x (x - o_d)``. Spherical joint
+velocities and torques in PyBullet are in the child frame, which is what these columns use.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def point_jacobian_in_world(
+    point_in_world_m: np.ndarray,
+    dof_axes_in_world: np.ndarray,
+    dof_origins_in_world_m: np.ndarray,
+    dof_mask: np.ndarray,
+) -> np.ndarray:
+    """Linear Jacobian (3, dofs) [m/rad] of a point w.r.t. the DoFs selected by ``dof_mask``."""
+    columns = np.cross(dof_axes_in_world, point_in_world_m - dof_origins_in_world_m)
+    return (columns * dof_mask[:, None]).T
+
+
+def jacobian_transpose_torques(
+    point_in_world_m: np.ndarray,
+    force_in_world_n: np.ndarray,
+    dof_axes_in_world: np.ndarray,
+    dof_origins_in_world_m: np.ndarray,
+    dof_mask: np.ndarray,
+) -> np.ndarray:
+    """J^T F (dofs,) [N m]: the joint torques equivalent to force F at the point (eq 14).
+
+    Per DoF, a_d . ((x - o_d) x F), the moment of F about the DoF's axis; zero off the mask.
+    """
+    lever = point_in_world_m - dof_origins_in_world_m
+    return np.einsum("dj,dj->d", dof_axes_in_world, np.cross(lever, force_in_world_n)) * dof_mask

@@ -1,0 +1,68 @@
+"""Eq 13, 20, 23, 28 against hand-computed numbers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from styleteleop.control.bounds import foot_flip_torque_nm, lipm_walking_distance_bound_m
+from styleteleop.control.compensation import (
+    ipm_ankle_torque_in_world,
+    ipm_ankle_torque_nm,
+    lipm_sync_force_n,
+)
+from styleteleop.control.crvc import stance_leg_weights
+from styleteleop.control.pid import JointPid
+from styleteleop.control.targets import Stance
+
+
+def test_eq20_ipm_ankle_torque():
+    # 45 kg * 9.8 m/s^2 * 0.05 m = 22.05 N m
+    assert ipm_ankle_torque_nm(45.0, 9.8, 0.05) == pytest.approx(22.05)
+    # COM 5 cm ahead (+X) of the ankle: the ankle must pitch the foot toes-down, about +Y.
+    np.testing.assert_allclose(
+        ipm_ankle_torque_in_world(45.0, 9.8, np.array([0.05, 0.0, 0.9])), [0.0, 22.05, 0.0]
+    )
+
+
+def test_eq23_lipm_sync_force():
+    # m g ((dH/hH)(hC/hH) - dC/hC) = 45*9.8*((0.1/1.0)*(0.8/1.0) - 0.06/0.8) = 441*(0.08 - 0.075) = 2.205 N
+    force = lipm_sync_force_n(45.0, 9.8, np.array([0.1, 0.0]), 1.0, np.array([0.06, 0.0]), 0.8)
+    np.testing.assert_allclose(force, [2.205, 0.0], atol=1e-12)
+    # Dynamically similar operator and character: no force.
+    np.testing.assert_allclose(
+        lipm_sync_force_n(45.0, 9.8, np.array([0.1, 0.2]), 1.0, np.array([0.1, 0.2]), 1.0), 0.0
+    )
+
+
+def test_eq28_walking_distance_bound_and_eq27_flip_torque():
+    # d_f / (hC/hH - 1) = 0.09 / (1.2 - 1) = 0.45 m; a smaller character uses |.|: 0.09/0.2
+    assert lipm_walking_distance_bound_m(0.09, 1.2, 1.0) == pytest.approx(0.45)
+    assert lipm_walking_distance_bound_m(0.09, 0.8, 1.0) == pytest.approx(0.45)
+    assert math.isinf(lipm_walking_distance_bound_m(0.09, 1.0, 1.0))
+    # m g min(L, W) = 45 * 9.8 * 0.09 = 39.69 N m
+    assert foot_flip_torque_nm(45.0, 9.8, 0.177, 0.09) == pytest.approx(39.69)
+
+
+def test_eq13_discrete_pid_by_hand():
+    pid = JointPid(np.array([10.0]), np.array([2.0]), np.array([5.0]), np.array([100.0]))
+    # tick 1: e=0.1, sum=0.1, diff=0 -> 1 + 0.2 + 0
+    assert pid.step(np.array([0.1]))[0] == pytest.approx(1.2)
+    # tick 2: e=0.3, sum=0.4, diff=0.2 -> 3 + 0.8 + 1
+    assert pid.step(np.array([0.3]))[0] == pytest.approx(4.8)
+
+
+def test_eq13_integral_anti_windup():
+    pid = JointPid(np.array([0.0]), np.array([10.0]), np.array([0.0]), np.array([5.0]))
+    for _ in range(100):
+        torque = pid.step(np.array([1.0]))
+    assert torque[0] == pytest.approx(5.0)  # |Ki * sum| clamped at the 5 N m limit
+    # The sum sits at the clamp 0.5 (= 5 N m / Ki); one error of -1 takes it to -0.5.
+    assert pid.step(np.array([-1.0]))[0] == pytest.approx(10.0 * (0.5 - 1.0))
+
+
+def test_single_stance_weights():
+    ankles = {"right": np.zeros(3), "left": np.ones(3)}
+    assert stance_leg_weights(Stance.LEFT, np.zeros(3), ankles) == {"right": 0.0, "left": 1.0}

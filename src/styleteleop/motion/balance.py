@@ -1,0 +1,77 @@
+"""Section 5.4: the balance strategy (SIMBICON-style modulation of the root and hips)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+
+@dataclass(frozen=True)
+class BalanceStrategyConfig:
+    """Section 5.4 parameters.
+
+    Attributes:
+        stance_hip_weight_w0: eq 11's w_0 in [0, 1]: 1 tracks the reference stance hip,
+            0 keeps the current one. The paper gives no value; 0.5 (halfway on the sphere)
+            is this project's default until a measurement says otherwise.
+        swing_position_gain_cd: eq 12's c_d [rad/m]; 0 as in the paper's experiments (§7.2).
+        swing_velocity_gain_cv: eq 12's c_v [rad s/m]; 0 as in the paper's experiments.
+    """
+
+    stance_hip_weight_w0: float = 0.5
+    swing_position_gain_cd: float = 0.0
+    swing_velocity_gain_cv: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (0.0 <= self.stance_hip_weight_w0 <= 1.0):
+            raise ValueError(
+                f"stance_hip_weight_w0 must be in [0, 1], got {self.stance_hip_weight_w0}"
+            )
+        for name in ("swing_position_gain_cd", "swing_velocity_gain_cv"):
+            if not np.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
+
+
+def root_orientation_from_heading_xyzw(heading_rad: float) -> np.ndarray:
+    """Section 5.4: the desired root orientation, level (roll = pitch = 0) with yaw H."""
+    return Rotation.from_euler("z", heading_rad).as_quat()
+
+
+def stance_hip_blend_xyzw(
+    reference_hip_xyzw: np.ndarray, current_hip_xyzw: np.ndarray, stance_hip_weight_w0: float
+) -> np.ndarray:
+    """Eq 11: q_d = q_r^w0 * q_c^(1 - w0), the weighted blend on the unit sphere (slerp).
+
+    Computed as slerp from the current to the reference hip rotation at w0 (both relative
+    to the pelvis), along the shorter arc: w0 = 1 gives the reference, 0 the current.
+    """
+    if not (0.0 <= stance_hip_weight_w0 <= 1.0):
+        raise ValueError(f"stance_hip_weight_w0 must be in [0, 1], got {stance_hip_weight_w0}")
+    rotations = Rotation.from_quat(np.stack([current_hip_xyzw, reference_hip_xyzw]))
+    return Slerp([0.0, 1.0], rotations)(stance_hip_weight_w0).as_quat()
+
+
+def swing_hip_angle_rad(
+    reference_angle_rad: float | np.ndarray,
+    desired_distance_m: float | np.ndarray,
+    feedback_distance_m: float | np.ndarray,
+    desired_velocity_m_per_s: float | np.ndarray,
+    feedback_velocity_m_per_s: float | np.ndarray,
+    swing_position_gain_cd: float,
+    swing_velocity_gain_cv: float,
+) -> np.ndarray:
+    """Eq 12: theta_d = theta_r + c_d (d_d - d_f) + c_v (v_d - v_f), per swing hip DOF.
+
+    d are the horizontal COM distances (desired from the reference, feedback from the
+    simulation) and v the horizontal COM velocities along that DOF's direction, as in
+    SIMBICON [2]. Arrays broadcast, so the sagittal and coronal DOFs go in one call.
+    """
+    return (
+        np.asarray(reference_angle_rad, dtype=np.float64)
+        + swing_position_gain_cd
+        * (np.asarray(desired_distance_m) - np.asarray(feedback_distance_m))
+        + swing_velocity_gain_cv
+        * (np.asarray(desired_velocity_m_per_s) - np.asarray(feedback_velocity_m_per_s))
+    )

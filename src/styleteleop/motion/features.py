@@ -1,0 +1,182 @@
+"""Section 5.2: the style features F = {T_l, T_r, N_l, N_r, P_cl, P_cr, H} of one operator frame.
+
+All from joint positions in the Z-up world frame (the 32 Azure Kinect joints). Orientations
+are not used: frame.py keeps them in each source's own joint-frame convention, and some
+sources have none, so the paper's "vertical axis of the ankle quaternion" and "orientation of
+the root link" are rebuilt from positions (hip line for the heading, ANKLE->FOOT for the twist).
+
+Sign conventions:
+- N (leg-plane normal): unit(thigh x shank), thigh = KNEE - HIP, shank = ANKLE - KNEE. For a
+  knee bent forward it points to the body's left, on both legs.
+- T (ankle twist): the angle of the foot direction ANKLE->FOOT, projected on the plane normal
+  to the shank, from the knee's forward direction (shank x N), measured about the lower-leg
+  axis pointing up (ankle to knee): positive turns the toes to the body's left (toe-out on
+  the left foot, toe-in on the right).
+- H (heading): yaw [rad] of the pelvis's forward axis, forward = (HIP_LEFT - HIP_RIGHT) x up,
+  measured from world +X toward +Y.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from styleteleop.capture.joints import Joint
+from styleteleop.motion.geometry import Side
+from styleteleop.motion.pose import DEGENERATE_LENGTH, WORLD_UP, read_only_vector
+
+# A leg straighter than this (sine of the thigh-shank angle, about 3 degrees) has no
+# well-defined plane: its normal falls back to the previous one or the pelvis's left axis.
+MIN_LEG_PLANE_SINE = 0.05
+
+_LEG_JOINTS = {
+    Side.LEFT: (Joint.HIP_LEFT, Joint.KNEE_LEFT, Joint.ANKLE_LEFT, Joint.FOOT_LEFT),
+    Side.RIGHT: (Joint.HIP_RIGHT, Joint.KNEE_RIGHT, Joint.ANKLE_RIGHT, Joint.FOOT_RIGHT),
+}
+
+
+def _unit(vector: np.ndarray) -> np.ndarray:
+    return vector / np.linalg.norm(vector)
+
+
+def pelvis_left_axis_in_world(positions_in_world_m: np.ndarray) -> np.ndarray:
+    """Unit horizontal axis from the right hip to the left hip (the pelvis's +Y)."""
+    hip_line = positions_in_world_m[Joint.HIP_LEFT] - positions_in_world_m[Joint.HIP_RIGHT]
+    hip_line = np.array([hip_line[0], hip_line[1], 0.0])
+    if np.linalg.norm(hip_line) < DEGENERATE_LENGTH:
+        raise ValueError("hip joints coincide in the ground plane: no pelvis axis")
+    return _unit(hip_line)
+
+
+def heading_rad(positions_in_world_m: np.ndarray) -> float:
+    """H: yaw of the pelvis [rad], from the hip line and the up axis (section 5.2)."""
+    forward = np.cross(pelvis_left_axis_in_world(positions_in_world_m), WORLD_UP)
+    return float(np.arctan2(forward[1], forward[0]))
+
+
+def leg_plane_normal_in_world(
+    hip_in_world_m: np.ndarray,
+    knee_in_world_m: np.ndarray,
+    ankle_in_world_m: np.ndarray,
+    fallback_normal_in_world: np.ndarray,
+) -> np.ndarray:
+    """N: unit normal of the plane of thigh and shank, unit(thigh x shank) (section 5.2).
+
+    A near-straight leg (sine of the thigh-shank angle below `MIN_LEG_PLANE_SINE`) has no
+    plane of its own; it returns `fallback_normal_in_world` (normalised), which the caller
+    chooses: the previous frame's normal, else the pelvis's left axis.
+    """
+    thigh = knee_in_world_m - hip_in_world_m
+    shank = ankle_in_world_m - knee_in_world_m
+    normal = np.cross(thigh, shank)
+    if np.linalg.norm(normal) < MIN_LEG_PLANE_SINE * np.linalg.norm(thigh) * np.linalg.norm(shank):
+        return _unit(np.asarray(fallback_normal_in_world, dtype=np.float64))
+    return _unit(normal)
+
+
+def ankle_twist_rad(
+    knee_in_world_m: np.ndarray,
+    ankle_in_world_m: np.ndarray,
+    foot_in_world_m: np.ndarray,
+    leg_plane_normal: np.ndarray,
+) -> float:
+    """T: twist of the ankle about the lower-leg axis [rad] (section 5.2); signs in the module doc.
+
+    Raises:
+        ValueError: the foot points along the shank (no twist is defined).
+    """
+    down_shank = _unit(ankle_in_world_m - knee_in_world_m)
+    up_shank = -down_shank
+    knee_forward = np.cross(down_shank, leg_plane_normal)
+    knee_forward = _unit(knee_forward - np.dot(knee_forward, up_shank) * up_shank)
+    toes = foot_in_world_m - ankle_in_world_m
+    toes = toes - np.dot(toes, up_shank) * up_shank
+    if np.linalg.norm(toes) < DEGENERATE_LENGTH:
+        raise ValueError("foot direction is parallel to the shank: ankle twist undefined")
+    return float(
+        np.arctan2(np.dot(np.cross(knee_forward, toes), up_shank), np.dot(knee_forward, toes))
+    )
+
+
+def com_to_ankle_in_world_m(com_in_world_m: np.ndarray, ankle_in_world_m: np.ndarray) -> np.ndarray:
+    """P_c: the vector from the COM to an ankle [m, world] (section 5.2)."""
+    return np.asarray(ankle_in_world_m, dtype=np.float64) - np.asarray(com_in_world_m)
+
+
+@dataclass(frozen=True)
+class StyleFeatures:
+    """F of one frame (section 5.2). Vectors in the world frame.
+
+    Attributes:
+        ankle_twist_left_rad, ankle_twist_right_rad: T_l, T_r.
+        leg_plane_normal_left, leg_plane_normal_right: N_l, N_r, unit (3,).
+        com_to_left_ankle_m, com_to_right_ankle_m: P_cl, P_cr [m] (3,).
+        heading_rad: H.
+    """
+
+    ankle_twist_left_rad: float
+    ankle_twist_right_rad: float
+    leg_plane_normal_left: np.ndarray
+    leg_plane_normal_right: np.ndarray
+    com_to_left_ankle_m: np.ndarray
+    com_to_right_ankle_m: np.ndarray
+    heading_rad: float
+
+    def __post_init__(self) -> None:
+        for name in (
+            "leg_plane_normal_left",
+            "leg_plane_normal_right",
+            "com_to_left_ankle_m",
+            "com_to_right_ankle_m",
+        ):
+            object.__setattr__(self, name, read_only_vector(getattr(self, name)))
+
+    def ankle_twist_rad(self, side: Side) -> float:
+        return self.ankle_twist_left_rad if side is Side.LEFT else self.ankle_twist_right_rad
+
+    def leg_plane_normal(self, side: Side) -> np.ndarray:
+        return self.leg_plane_normal_left if side is Side.LEFT else self.leg_plane_normal_right
+
+
+def extract_style_features(
+    positions_in_world_m: np.ndarray,
+    com_in_world_m: np.ndarray,
+    previous: StyleFeatures | None = None,
+) -> StyleFeatures:
+    """F from one frame's (32, 3) joint positions [m, world] and the operator COM [m, world].
+
+    `previous` (the last frame's features) supplies the normal of a near-straight leg, so a
+    leg passing through straight keeps its plane instead of flipping to the pelvis axis.
+
+    Raises:
+        ValueError: a joint the features need (hips, knees, ankles, feet) is untracked (NaN),
+            or the COM is not finite; the processing stage fills untracked joints first.
+    """
+    positions = np.asarray(positions_in_world_m, dtype=np.float64)
+    needed = [joint for joints in _LEG_JOINTS.values() for joint in joints]
+    missing = [joint.name for joint in needed if not np.isfinite(positions[joint]).all()]
+    if missing:
+        raise ValueError(f"style features need tracked joints, missing: {', '.join(missing)}")
+    if not np.isfinite(com_in_world_m).all():
+        raise ValueError("style features need a finite COM")
+    pelvis_left = pelvis_left_axis_in_world(positions)
+    normals = {}
+    twists = {}
+    for side, (hip, knee, ankle, foot) in _LEG_JOINTS.items():
+        fallback = pelvis_left if previous is None else previous.leg_plane_normal(side)
+        normals[side] = leg_plane_normal_in_world(
+            positions[hip], positions[knee], positions[ankle], fallback
+        )
+        twists[side] = ankle_twist_rad(
+            positions[knee], positions[ankle], positions[foot], normals[side]
+        )
+    return StyleFeatures(
+        ankle_twist_left_rad=twists[Side.LEFT],
+        ankle_twist_right_rad=twists[Side.RIGHT],
+        leg_plane_normal_left=normals[Side.LEFT],
+        leg_plane_normal_right=normals[Side.RIGHT],
+        com_to_left_ankle_m=com_to_ankle_in_world_m(com_in_world_m, positions[Joint.ANKLE_LEFT]),
+        com_to_right_ankle_m=com_to_ankle_in_world_m(com_in_world_m, positions[Joint.ANKLE_RIGHT]),
+        heading_rad=heading_rad(positions),
+    )

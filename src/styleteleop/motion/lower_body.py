@@ -1,0 +1,163 @@
+"""Section 5.3 assembled: the optimised lower-body pose for one control tick.
+
+Pelvis from eq 9 (height) and eq 10 (horizontal, in DS) on the character's current ankles;
+each leg by the 2-D IK in the operator's leg plane N; each foot twisted by T and level with
+the ground when its state puts it in contact. The pelvis orientation is an input: section
+5.4 sets it (`balance.root_orientation_from_heading_xyzw`), and the hip angles are relative
+to it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from styleteleop.capture.joints import Joint
+from styleteleop.motion.features import StyleFeatures
+from styleteleop.motion.geometry import LowerBodyGeometry, Side
+from styleteleop.motion.pose import (
+    ankle_rotation_xyzw,
+    character_pelvis_height_m,
+    character_pelvis_horizontal_position_m,
+    foot_orientation_in_world_xyzw,
+    hip_position_in_world_m,
+    pelvis_fraction_between_ankles,
+    read_only_vector,
+    single_stance_pelvis_horizontal_position_m,
+    solve_leg_ik,
+)
+from styleteleop.motion.stance import StanceState
+
+_ANKLE = {Side.LEFT: Joint.ANKLE_LEFT, Side.RIGHT: Joint.ANKLE_RIGHT}
+
+
+@dataclass(frozen=True)
+class LegTarget:
+    """The optimised joint targets of one leg.
+
+    Attributes:
+        hip_rotation_in_pelvis_xyzw: (4,) thigh relative to the pelvis frame.
+        knee_flexion_rad: knee angle, positive bends the knee forward (`motion.pose`).
+        ankle_rotation_xyzw: (4,) foot relative to the shank frame.
+        ankle_target_in_world_m: (3,) where the IK was asked to put the ankle [m].
+        reached: the IK reached the target (False: clamped straight or folded).
+    """
+
+    hip_rotation_in_pelvis_xyzw: np.ndarray
+    knee_flexion_rad: float
+    ankle_rotation_xyzw: np.ndarray
+    ankle_target_in_world_m: np.ndarray
+    reached: bool
+
+    def __post_init__(self) -> None:
+        for name in (
+            "hip_rotation_in_pelvis_xyzw",
+            "ankle_rotation_xyzw",
+            "ankle_target_in_world_m",
+        ):
+            object.__setattr__(self, name, read_only_vector(getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class LowerBodyPose:
+    """The optimised lower body: pelvis pose [m, world] and both legs."""
+
+    pelvis_position_in_world_m: np.ndarray
+    pelvis_orientation_in_world_xyzw: np.ndarray
+    left: LegTarget
+    right: LegTarget
+
+    def __post_init__(self) -> None:
+        for name in ("pelvis_position_in_world_m", "pelvis_orientation_in_world_xyzw"):
+            object.__setattr__(self, name, read_only_vector(getattr(self, name)))
+
+    def leg(self, side: Side) -> LegTarget:
+        return self.left if side is Side.LEFT else self.right
+
+
+def optimise_lower_body_pose(
+    stance: StanceState,
+    operator_positions_in_world_m: np.ndarray,
+    operator_features: StyleFeatures,
+    operator_floor_height_m: float,
+    operator_height_m: float,
+    character: LowerBodyGeometry,
+    character_ankles_in_world_m: dict[Side, np.ndarray],
+    character_ground_height_m: float,
+    pelvis_orientation_in_world_xyzw: np.ndarray,
+) -> LowerBodyPose:
+    """Section 5.3: a lower-body pose the character can reach that keeps the operator's style.
+
+    Feet in contact (by `stance`) keep the character's current ankle positions; a swing
+    ankle goes where the operator's is relative to the pelvis, scaled by H_C / H_H and kept
+    at least `ankle_height_m` above the ground. In single stance the pelvis follows the stance
+    leg's IPM (`single_stance_pelvis_horizontal_position_m`), in DS eq 10.
+
+    Args:
+        stance: the character's state from the stance FSM.
+        operator_positions_in_world_m: (32, 3) operator joints [m, operator world, Z up].
+        operator_features: F of the same frame.
+        operator_floor_height_m: the operator's floor z [m].
+        operator_height_m: H_H [m].
+        character: the character's leg geometry and H_C.
+        character_ankles_in_world_m: the character's current ankle positions [m, world].
+        character_ground_height_m: the character's ground z [m].
+        pelvis_orientation_in_world_xyzw: the desired root orientation (section 5.4).
+    """
+    operator = np.asarray(operator_positions_in_world_m, dtype=np.float64)
+    scale = character.height_m / operator_height_m
+    operator_pelvis = operator[Joint.PELVIS]
+    pelvis_z = character_ground_height_m + character_pelvis_height_m(
+        operator_pelvis[2] - operator_floor_height_m, character.height_m, operator_height_m
+    )
+    if stance is StanceState.DOUBLE_STANCE:
+        fraction = pelvis_fraction_between_ankles(
+            operator_pelvis, operator[Joint.ANKLE_LEFT], operator[Joint.ANKLE_RIGHT]
+        )
+        pelvis_xy = character_pelvis_horizontal_position_m(
+            character_ankles_in_world_m[Side.LEFT],
+            character_ankles_in_world_m[Side.RIGHT],
+            fraction,
+        )
+    else:
+        stance_side = stance.swing_side.other
+        pelvis_xy = single_stance_pelvis_horizontal_position_m(
+            character_ankles_in_world_m[stance_side],
+            operator_pelvis,
+            operator[_ANKLE[stance_side]],
+            scale,
+        )
+    pelvis_position = np.array([pelvis_xy[0], pelvis_xy[1], pelvis_z])
+
+    legs = {}
+    for side in Side:
+        leg = character.leg(side)
+        in_contact = stance.in_contact(side)
+        if in_contact:
+            ankle_target = np.asarray(character_ankles_in_world_m[side], dtype=np.float64)
+        else:
+            ankle_target = pelvis_position + scale * (operator[_ANKLE[side]] - operator_pelvis)
+            ankle_target[2] = max(ankle_target[2], character_ground_height_m + leg.ankle_height_m)
+        solution = solve_leg_ik(
+            hip_position_in_world_m(pelvis_position, pelvis_orientation_in_world_xyzw, leg),
+            ankle_target,
+            pelvis_orientation_in_world_xyzw,
+            operator_features.leg_plane_normal(side),
+            leg.thigh_length_m,
+            leg.shank_length_m,
+        )
+        shank = solution.chain.shank_orientation_in_world_xyzw
+        foot = foot_orientation_in_world_xyzw(
+            shank, operator_features.ankle_twist_rad(side), level_with_ground=in_contact
+        )
+        legs[side] = LegTarget(
+            hip_rotation_in_pelvis_xyzw=solution.hip_rotation_in_pelvis_xyzw,
+            knee_flexion_rad=solution.knee_flexion_rad,
+            ankle_rotation_xyzw=ankle_rotation_xyzw(shank, foot),
+            ankle_target_in_world_m=ankle_target,
+            reached=solution.reached,
+        )
+    return LowerBodyPose(
+        pelvis_position, pelvis_orientation_in_world_xyzw, legs[Side.LEFT], legs[Side.RIGHT]
+    )

@@ -1,0 +1,286 @@
+"""Section 5.3: style-based pose optimisation of the lower body.
+
+The human lower body is two inverted pendulums (IPM) from the ankles to the pelvis; the
+character's pelvis is placed on its own ankles by the same proportions (eq 9, 10), then each
+leg is solved by a 2-D IK in the plane of the operator's leg normal N, and the feet are set
+level (in contact) and twisted by the operator's ankle twist T.
+
+Joint conventions (see `motion.geometry` for the pelvis frame and rest pose):
+- hip rotation: thigh frame relative to the pelvis frame, quaternion [x, y, z, w]; in the rest
+  pose (identity) the thigh points along -Z and the knee axis is +Y.
+- knee: revolute about the thigh frame's +Y axis, which is the leg-plane normal N (pointing to
+  the body's left for a knee bent forward). Positive knee flexion rotates the shank about +N,
+  which swings the ankle backward: flexion is in [0, pi], 0 is the straight leg.
+- shank (lower-leg) frame: thigh frame rotated by the knee flexion about +Y; +Z runs from the
+  ankle up to the knee, +X is the knee's forward direction.
+- foot frame: +X toward the toes, +Z up from the sole; equal to the shank frame in the rest
+  pose, so the ankle rotation is the foot frame relative to the shank frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from styleteleop.motion.geometry import LegGeometry
+
+WORLD_UP = np.array([0.0, 0.0, 1.0])
+# Below this length a direction is not defined (1 µm, or a sine of 1e-6 for unit vectors).
+DEGENERATE_LENGTH = 1e-6
+
+
+def read_only_vector(vector: np.ndarray) -> np.ndarray:
+    """A float64 copy that cannot be written to (values handed between stages are immutable)."""
+    vector = np.array(vector, dtype=np.float64, copy=True)
+    vector.flags.writeable = False
+    return vector
+
+
+def _unit(vector: np.ndarray) -> np.ndarray:
+    return vector / np.linalg.norm(vector)
+
+
+def _horizontal(vector: np.ndarray) -> np.ndarray:
+    return np.array([vector[0], vector[1], 0.0])
+
+
+def _frame_from_x_and_z(x_axis: np.ndarray, z_axis: np.ndarray) -> Rotation:
+    """Right-handed frame with the given +Z and +X re-orthogonalised against it."""
+    z_axis = _unit(z_axis)
+    x_axis = _unit(x_axis - np.dot(x_axis, z_axis) * z_axis)
+    return Rotation.from_matrix(np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis]))
+
+
+def character_pelvis_height_m(
+    operator_pelvis_height_m: float, character_height_m: float, operator_height_m: float
+) -> float:
+    """Eq 9: the character's pelvis height above its ground, h_C = (H_C / H_H) * h_H.
+
+    Args:
+        operator_pelvis_height_m: h_H, the operator's pelvis above the operator's floor [m].
+        character_height_m: H_C, the character's standing height [m].
+        operator_height_m: H_H, the operator's standing height [m].
+    """
+    if not (character_height_m > 0 and operator_height_m > 0):
+        raise ValueError("body heights must be positive")
+    return float(character_height_m / operator_height_m * operator_pelvis_height_m)
+
+
+def pelvis_fraction_between_ankles(
+    operator_pelvis_in_world_m: np.ndarray,
+    operator_left_ankle_in_world_m: np.ndarray,
+    operator_right_ankle_in_world_m: np.ndarray,
+) -> float:
+    """Eq 10's ratio: where the operator's pelvis sits between the ankles, 0 = left, 1 = right.
+
+    d_l and d_r are the horizontal lengths of the two IPMs (pelvis to left / right ankle, in
+    the ground plane) and the ratio is d_l / (d_l + d_r). The paper prints d_l / d_r, which
+    puts the pelvis on the right ankle in a symmetric stance (d_l = d_r) and beyond it when
+    d_l > d_r; d_l / (d_l + d_r) is the printed formula read with d_r the left-to-right
+    ankle distance, and it keeps the pelvis between the ankles at the human's proportion.
+    Lengths rather than per-axis components make it independent of the heading and finite
+    when the ankles share an x or y coordinate. Both ankles under the pelvis give 0.5.
+    """
+    distance_left_m = np.linalg.norm(
+        _horizontal(operator_pelvis_in_world_m - operator_left_ankle_in_world_m)
+    )
+    distance_right_m = np.linalg.norm(
+        _horizontal(operator_pelvis_in_world_m - operator_right_ankle_in_world_m)
+    )
+    total_m = distance_left_m + distance_right_m
+    if total_m < DEGENERATE_LENGTH:
+        return 0.5
+    return float(distance_left_m / total_m)
+
+
+def character_pelvis_horizontal_position_m(
+    character_left_ankle_in_world_m: np.ndarray,
+    character_right_ankle_in_world_m: np.ndarray,
+    pelvis_fraction: float,
+) -> np.ndarray:
+    """Eq 10: the character's pelvis (x, y) [m, world] on its ankles at the operator's fraction.
+
+    p_p = p_al + (p_ar - p_al) * d_l / (d_l + d_r), the same fraction on x and y; see
+    `pelvis_fraction_between_ankles` for the fraction and why it deviates from the print.
+    """
+    left_xy = np.asarray(character_left_ankle_in_world_m, dtype=np.float64)[:2]
+    right_xy = np.asarray(character_right_ankle_in_world_m, dtype=np.float64)[:2]
+    return left_xy + (right_xy - left_xy) * pelvis_fraction
+
+
+def single_stance_pelvis_horizontal_position_m(
+    character_stance_ankle_in_world_m: np.ndarray,
+    operator_pelvis_in_world_m: np.ndarray,
+    operator_stance_ankle_in_world_m: np.ndarray,
+    character_per_operator_scale: float,
+) -> np.ndarray:
+    """The character's pelvis (x, y) [m, world] in single stance: the stance IPM, scaled.
+
+    The paper gives eq 10 for two fixed ankles. In single stance the swing ankle is not fixed
+    and passes under the pelvis (d_swing -> 0), which would drag eq 10's pelvis over the swing
+    foot; instead the stance leg's IPM is retargeted alone: the operator's pelvis-from-stance-
+    ankle offset, scaled by H_C / H_H (eq 9's ratio), from the character's stance ankle.
+    """
+    offset_m = _horizontal(operator_pelvis_in_world_m - operator_stance_ankle_in_world_m)[:2]
+    stance_xy = np.asarray(character_stance_ankle_in_world_m, dtype=np.float64)[:2]
+    return stance_xy + character_per_operator_scale * offset_m
+
+
+class LegChain(NamedTuple):
+    """Forward kinematics of one leg, all in the world frame."""
+
+    knee_position_in_world_m: np.ndarray
+    ankle_position_in_world_m: np.ndarray
+    thigh_orientation_in_world_xyzw: np.ndarray
+    shank_orientation_in_world_xyzw: np.ndarray
+
+
+def leg_forward_kinematics(
+    hip_position_in_world_m: np.ndarray,
+    pelvis_orientation_in_world_xyzw: np.ndarray,
+    hip_rotation_in_pelvis_xyzw: np.ndarray,
+    knee_flexion_rad: float,
+    thigh_length_m: float,
+    shank_length_m: float,
+) -> LegChain:
+    """Knee and ankle positions and the thigh and shank orientations (module conventions)."""
+    thigh = Rotation.from_quat(pelvis_orientation_in_world_xyzw) * Rotation.from_quat(
+        hip_rotation_in_pelvis_xyzw
+    )
+    shank = thigh * Rotation.from_rotvec([0.0, knee_flexion_rad, 0.0])
+    down = np.array([0.0, 0.0, -1.0])
+    knee = np.asarray(hip_position_in_world_m, dtype=np.float64) + thigh_length_m * thigh.apply(
+        down
+    )
+    ankle = knee + shank_length_m * shank.apply(down)
+    return LegChain(knee, ankle, thigh.as_quat(), shank.as_quat())
+
+
+@dataclass(frozen=True)
+class LegIkSolution:
+    """A 2-D leg IK solution.
+
+    Attributes:
+        hip_rotation_in_pelvis_xyzw: (4,) thigh frame relative to the pelvis frame.
+        knee_flexion_rad: knee angle about the leg normal, 0 straight, positive bends forward.
+        reached: False when the target was out of reach and the leg was clamped straight
+            (too far) or fully folded (too close).
+        plane_normal_in_world: (3,) the unit normal actually used: N made perpendicular to
+            the hip-to-ankle line.
+        chain: the forward kinematics of the solution.
+    """
+
+    hip_rotation_in_pelvis_xyzw: np.ndarray
+    knee_flexion_rad: float
+    reached: bool
+    plane_normal_in_world: np.ndarray
+    chain: LegChain
+
+    def __post_init__(self) -> None:
+        for name in ("hip_rotation_in_pelvis_xyzw", "plane_normal_in_world"):
+            object.__setattr__(self, name, read_only_vector(getattr(self, name)))
+
+
+def solve_leg_ik(
+    hip_position_in_world_m: np.ndarray,
+    target_ankle_in_world_m: np.ndarray,
+    pelvis_orientation_in_world_xyzw: np.ndarray,
+    plane_normal_in_world: np.ndarray,
+    thigh_length_m: float,
+    shank_length_m: float,
+) -> LegIkSolution:
+    """Section 5.3: the leg IK reduced to 2-D in the plane whose normal is N (after [8]).
+
+    The leg plane contains the hip-to-ankle line and is normal to N (N made perpendicular to
+    that line); within it the knee goes to the side N selects: thigh x shank points along +N,
+    so with N toward the body's left the knee bends forward. That makes the solution unique.
+    An unreachable target is clamped along the hip-to-target line to the straight (or fully
+    folded) leg and `reached` is False.
+
+    Raises:
+        ValueError: N is parallel to the hip-to-ankle line (no plane is defined).
+    """
+    pelvis = Rotation.from_quat(pelvis_orientation_in_world_xyzw)
+    hip = np.asarray(hip_position_in_world_m, dtype=np.float64)
+    to_target = np.asarray(target_ankle_in_world_m, dtype=np.float64) - hip
+    distance_m = float(np.linalg.norm(to_target))
+    # A target on the hip centre has no direction: reach straight down the pelvis.
+    direction = (
+        to_target / distance_m if distance_m > DEGENERATE_LENGTH else pelvis.apply(-WORLD_UP)
+    )
+    normal = np.asarray(plane_normal_in_world, dtype=np.float64)
+    normal = normal - np.dot(normal, direction) * direction
+    if np.linalg.norm(normal) < DEGENERATE_LENGTH:
+        raise ValueError("leg plane normal is parallel to the hip-to-ankle line")
+    normal = _unit(normal)
+
+    longest_m = thigh_length_m + shank_length_m
+    shortest_m = abs(thigh_length_m - shank_length_m)
+    reach_m = float(np.clip(distance_m, shortest_m, longest_m))
+    reached = bool(np.isclose(reach_m, distance_m, rtol=0.0, atol=1e-12))
+
+    # Law of cosines: interior knee angle, and the thigh's angle off the hip-to-ankle line.
+    cos_interior = (thigh_length_m**2 + shank_length_m**2 - reach_m**2) / (
+        2.0 * thigh_length_m * shank_length_m
+    )
+    knee_flexion_rad = float(np.pi - np.arccos(np.clip(cos_interior, -1.0, 1.0)))
+    if reach_m > DEGENERATE_LENGTH:
+        cos_thigh = (thigh_length_m**2 + reach_m**2 - shank_length_m**2) / (
+            2.0 * thigh_length_m * reach_m
+        )
+        thigh_angle_rad = float(np.arccos(np.clip(cos_thigh, -1.0, 1.0)))
+    else:  # equal segments folded onto the hip: the thigh is perpendicular to the line
+        thigh_angle_rad = np.pi / 2.0
+    knee_forward = np.cross(direction, normal)
+    thigh_direction = np.cos(thigh_angle_rad) * direction + np.sin(thigh_angle_rad) * knee_forward
+    thigh = Rotation.from_matrix(
+        np.column_stack([np.cross(normal, -thigh_direction), normal, -thigh_direction])
+    )
+    hip_rotation = (pelvis.inv() * thigh).as_quat()
+    chain = leg_forward_kinematics(
+        hip, pelvis.as_quat(), hip_rotation, knee_flexion_rad, thigh_length_m, shank_length_m
+    )
+    return LegIkSolution(hip_rotation, knee_flexion_rad, reached, normal, chain)
+
+
+def foot_orientation_in_world_xyzw(
+    shank_orientation_in_world_xyzw: np.ndarray, ankle_twist_rad: float, level_with_ground: bool
+) -> np.ndarray:
+    """Section 5.3: the foot orientation from the ankle twist T, level when in contact.
+
+    The foot is the shank frame twisted by T about the lower-leg axis (+Z of the shank frame,
+    ankle to knee; positive T turns the toes to the body's left, the sign of
+    `features.ankle_twist_rad`). In contact the foot is then laid flat: its +Z is the world
+    up and its +X the twisted toe direction projected on the ground.
+    """
+    twisted = Rotation.from_quat(shank_orientation_in_world_xyzw) * Rotation.from_rotvec(
+        [0.0, 0.0, ankle_twist_rad]
+    )
+    if not level_with_ground:
+        return twisted.as_quat()
+    toes = _horizontal(twisted.apply([1.0, 0.0, 0.0]))
+    if np.linalg.norm(toes) < DEGENERATE_LENGTH:
+        # Toes straight up or down: the foot's left axis still gives the heading.
+        toes = np.cross(twisted.apply([0.0, 1.0, 0.0]), WORLD_UP)
+    return _frame_from_x_and_z(toes, WORLD_UP).as_quat()
+
+
+def ankle_rotation_xyzw(
+    shank_orientation_in_world_xyzw: np.ndarray, foot_orientation_in_world_xyzw: np.ndarray
+) -> np.ndarray:
+    """Section 5.3: the ankle joint rotation, the quaternion difference shank^-1 * foot."""
+    shank = Rotation.from_quat(shank_orientation_in_world_xyzw)
+    return (shank.inv() * Rotation.from_quat(foot_orientation_in_world_xyzw)).as_quat()
+
+
+def hip_position_in_world_m(
+    pelvis_position_in_world_m: np.ndarray,
+    pelvis_orientation_in_world_xyzw: np.ndarray,
+    leg: LegGeometry,
+) -> np.ndarray:
+    """The hip joint centre [m, world] from the pelvis pose and the leg's hip offset."""
+    offset = Rotation.from_quat(pelvis_orientation_in_world_xyzw).apply(leg.hip_offset_in_pelvis_m)
+    return np.asarray(pelvis_position_in_world_m, dtype=np.float64) + offset

@@ -1,0 +1,69 @@
+"""Section 5.4: level root with heading H, eq 11 stance-hip slerp, eq 12 swing-hip feedback."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from styleteleop.motion.balance import (
+    BalanceStrategyConfig,
+    root_orientation_from_heading_xyzw,
+    stance_hip_blend_xyzw,
+    swing_hip_angle_rad,
+)
+
+
+def test_root_is_level_with_the_heading_as_yaw():
+    root = Rotation.from_quat(root_orientation_from_heading_xyzw(2.5))
+    np.testing.assert_allclose(root.apply([0, 0, 1]), [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(root.apply([1, 0, 0]), [np.cos(2.5), np.sin(2.5), 0], atol=1e-12)
+
+
+def test_eq11_endpoints_and_hand_computed_midpoint():
+    current = Rotation.from_rotvec([0.2, 0, 0]).as_quat()
+    reference = Rotation.from_rotvec([0.8, 0, 0]).as_quat()
+    for w0, angle in ((0.0, 0.2), (1.0, 0.8), (0.5, 0.5), (0.25, 0.35)):
+        blended = Rotation.from_quat(stance_hip_blend_xyzw(reference, current, w0))
+        np.testing.assert_allclose(blended.as_rotvec(), [angle, 0, 0], atol=1e-12)
+
+
+def test_eq11_is_the_weighted_product_on_the_sphere_and_takes_the_short_arc():
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        current = Rotation.random(random_state=rng.integers(1 << 31))
+        reference = Rotation.random(random_state=rng.integers(1 << 31))
+        w0 = rng.uniform()
+        # q_r^w0 q_c^(1-w0) read as q_c (q_c^-1 q_r)^w0: the geodesic from q_c to q_r.
+        relative = (current.inv() * reference).as_rotvec()
+        expected = current * Rotation.from_rotvec(w0 * relative)
+        blended = stance_hip_blend_xyzw(reference.as_quat(), current.as_quat(), w0)
+        assert np.linalg.norm(blended) == pytest.approx(1.0)
+        assert Rotation.from_quat(blended).approx_equal(expected, atol=1e-9)
+        # The same rotation given as -q must not send the blend the long way round.
+        flipped = stance_hip_blend_xyzw(-reference.as_quat(), current.as_quat(), w0)
+        assert Rotation.from_quat(flipped).approx_equal(expected, atol=1e-9)
+
+
+def test_eq12_hand_computed_and_zero_gains_keep_the_reference():
+    # 0.1 + 0.5 * (0.3 - 0.1) + 0.2 * (1.0 - 0.5) = 0.3
+    assert swing_hip_angle_rad(0.1, 0.3, 0.1, 1.0, 0.5, 0.5, 0.2) == pytest.approx(0.3)
+    config = BalanceStrategyConfig()
+    angles = swing_hip_angle_rad(
+        np.array([0.1, -0.2]), [0.3, 0.0], [0.1, 0.2], [1.0, 0.1], [0.5, 0.0],
+        config.swing_position_gain_cd, config.swing_velocity_gain_cv,
+    )  # fmt: skip
+    np.testing.assert_allclose(angles, [0.1, -0.2])
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"stance_hip_weight_w0": 1.5},
+        {"stance_hip_weight_w0": -0.1},
+        {"swing_position_gain_cd": np.nan},
+    ],
+)
+def test_config_rejects_bad_values(kwargs):
+    with pytest.raises(ValueError):
+        BalanceStrategyConfig(**kwargs)

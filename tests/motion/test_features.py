@@ -1,0 +1,100 @@
+"""Section 5.2: style features against a synthetic operator built with known N, T, P and H."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from styleteleop.capture.joints import JOINT_COUNT, Joint
+from styleteleop.motion.features import (
+    ankle_twist_rad,
+    extract_style_features,
+    heading_rad,
+    leg_plane_normal_in_world,
+)
+
+UP = np.array([0.0, 0.0, 1.0])
+
+
+def synthetic_operator(
+    heading: float, twist_left: float, twist_right: float, knee_bend_rad: float = 0.5
+) -> np.ndarray:
+    """(32, 3) positions of a body facing `heading`, knees bent forward by `knee_bend_rad`,
+    toes turned by the given twists about each shank (only the leg joints and pelvis set)."""
+    forward = np.array([np.cos(heading), np.sin(heading), 0.0])
+    left = np.cross(UP, forward)
+    positions = np.full((JOINT_COUNT, 3), np.nan)
+    pelvis = np.array([0.4, -0.2, 0.9])
+    positions[Joint.PELVIS] = pelvis
+    legs = (
+        (Joint.HIP_LEFT, Joint.KNEE_LEFT, Joint.ANKLE_LEFT, Joint.FOOT_LEFT, 1.0, twist_left),
+        (Joint.HIP_RIGHT, Joint.KNEE_RIGHT, Joint.ANKLE_RIGHT, Joint.FOOT_RIGHT, -1.0, twist_right),
+    )
+    for hip, knee, ankle, foot, side, twist in legs:
+        half = knee_bend_rad / 2
+        positions[hip] = pelvis + 0.1 * side * left
+        positions[knee] = positions[hip] + 0.42 * (-np.cos(half) * UP + np.sin(half) * forward)
+        shank = -np.cos(half) * UP - np.sin(half) * forward
+        positions[ankle] = positions[knee] + 0.40 * shank
+        knee_forward = np.cross(shank, left)  # shank x N, N = left for a forward knee
+        # The toes also point partly along the shank: the twist must ignore that part.
+        toes = np.cos(twist) * knee_forward + np.sin(twist) * left - 0.3 * shank
+        positions[foot] = positions[ankle] + 0.15 * toes
+    return positions
+
+
+def test_features_recover_the_built_twists_normals_heading_and_com_vectors():
+    heading, twist_left, twist_right = 0.7, 0.3, -0.2
+    positions = synthetic_operator(heading, twist_left, twist_right)
+    com = np.array([0.45, -0.18, 0.85])
+    features = extract_style_features(positions, com)
+    left = np.array([-np.sin(heading), np.cos(heading), 0.0])
+    assert features.heading_rad == pytest.approx(heading, abs=1e-12)
+    np.testing.assert_allclose(features.leg_plane_normal_left, left, atol=1e-12)
+    np.testing.assert_allclose(features.leg_plane_normal_right, left, atol=1e-12)
+    assert features.ankle_twist_left_rad == pytest.approx(twist_left, abs=1e-12)
+    assert features.ankle_twist_right_rad == pytest.approx(twist_right, abs=1e-12)
+    np.testing.assert_allclose(features.com_to_left_ankle_m, positions[Joint.ANKLE_LEFT] - com)
+    np.testing.assert_allclose(features.com_to_right_ankle_m, positions[Joint.ANKLE_RIGHT] - com)
+    assert not features.leg_plane_normal_left.flags.writeable
+
+
+def test_heading_wraps_to_minus_pi_pi():
+    assert heading_rad(synthetic_operator(3.0, 0, 0)) == pytest.approx(3.0)
+    assert heading_rad(synthetic_operator(-2.5, 0, 0)) == pytest.approx(-2.5)
+
+
+def test_normal_points_left_for_a_forward_knee_and_right_for_a_hyperextended_one():
+    hip, ankle = np.array([0, 0, 1.0]), np.array([0, 0, 0.2])
+    forward_knee = leg_plane_normal_in_world(hip, [0.1, 0, 0.6], ankle, [0, 0, 1])
+    backward_knee = leg_plane_normal_in_world(hip, [-0.1, 0, 0.6], ankle, [0, 0, 1])
+    np.testing.assert_allclose(forward_knee, [0, 1, 0], atol=1e-12)
+    np.testing.assert_allclose(backward_knee, [0, -1, 0], atol=1e-12)
+
+
+def test_straight_leg_falls_back_to_previous_normal_then_pelvis_axis():
+    positions = synthetic_operator(0.0, 0.0, 0.0, knee_bend_rad=0.0)
+    pelvis_left = np.array([0.0, 1.0, 0.0])
+    first = extract_style_features(positions, np.zeros(3))
+    np.testing.assert_allclose(first.leg_plane_normal_left, pelvis_left, atol=1e-12)
+    tilted = np.array([0.0, 0.8, 0.6])
+    previous = replace(first, leg_plane_normal_left=tilted)
+    second = extract_style_features(positions, np.zeros(3), previous=previous)
+    np.testing.assert_allclose(second.leg_plane_normal_left, tilted, atol=1e-12)
+    # A bent leg ignores the previous normal: it has a plane of its own.
+    bent = extract_style_features(synthetic_operator(0.0, 0, 0), np.zeros(3), previous=previous)
+    np.testing.assert_allclose(bent.leg_plane_normal_left, pelvis_left, atol=1e-12)
+
+
+def test_twist_of_a_foot_along_the_shank_is_refused():
+    with pytest.raises(ValueError, match="parallel"):
+        ankle_twist_rad(np.array([0, 0, 0.5]), np.zeros(3), np.array([0, 0, -0.1]), [0, 1, 0])
+
+
+def test_untracked_leg_joint_is_named():
+    positions = synthetic_operator(0.0, 0.0, 0.0)
+    positions[Joint.KNEE_RIGHT] = np.nan
+    with pytest.raises(ValueError, match="KNEE_RIGHT"):
+        extract_style_features(positions, np.zeros(3))

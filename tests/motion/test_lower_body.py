@@ -1,0 +1,110 @@
+"""Section 5.3 assembled: the optimised pose reaches the character's feet and keeps F."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from styleteleop.capture.joints import JOINT_COUNT, Joint
+from styleteleop.motion.balance import root_orientation_from_heading_xyzw
+from styleteleop.motion.features import extract_style_features
+from styleteleop.motion.geometry import LegGeometry, LowerBodyGeometry, Side
+from styleteleop.motion.lower_body import optimise_lower_body_pose
+from styleteleop.motion.pose import hip_position_in_world_m, leg_forward_kinematics
+from styleteleop.motion.stance import StanceState
+
+# Test geometry (not the real character's): 1.6 m tall, 0.38 m thigh, 0.37 m shank.
+CHARACTER = LowerBodyGeometry(
+    left=LegGeometry((0.0, 0.085, -0.05), 0.38, 0.37, 0.07),
+    right=LegGeometry((0.0, -0.085, -0.05), 0.38, 0.37, 0.07),
+    height_m=1.6,
+)
+OPERATOR_HEIGHT_M = 1.8
+
+
+def operator_positions(left_ankle_raise_m: float = 0.0, twist_rad: float = 0.2) -> np.ndarray:
+    """An operator facing +X, knees bent forward, feet 0.3 m apart, toes out by `twist_rad`."""
+    positions = np.full((JOINT_COUNT, 3), np.nan)
+    positions[Joint.PELVIS] = [0.0, 0.02, 0.92]
+    for hip, knee, ankle, foot, side in (
+        (Joint.HIP_LEFT, Joint.KNEE_LEFT, Joint.ANKLE_LEFT, Joint.FOOT_LEFT, 1.0),
+        (Joint.HIP_RIGHT, Joint.KNEE_RIGHT, Joint.ANKLE_RIGHT, Joint.FOOT_RIGHT, -1.0),
+    ):
+        raise_m = left_ankle_raise_m if side > 0 else 0.0
+        positions[hip] = [0.0, 0.02 + 0.1 * side, 0.9]
+        positions[ankle] = [0.0, 0.02 + 0.15 * side, 0.08 + raise_m]
+        positions[knee] = (positions[hip] + positions[ankle]) / 2 + [0.06, 0.0, 0.0]
+        positions[foot] = positions[ankle] + 0.15 * np.array(
+            [np.cos(twist_rad), side * np.sin(twist_rad), -0.3]
+        )
+    return positions
+
+
+def optimise(stance, operator, character_ankles):
+    features = extract_style_features(operator, operator[Joint.PELVIS] - [0, 0, 0.05])
+    root = root_orientation_from_heading_xyzw(features.heading_rad)
+    pose = optimise_lower_body_pose(
+        stance, operator, features, 0.0, OPERATOR_HEIGHT_M, CHARACTER, character_ankles, 0.0, root
+    )
+    return pose, features
+
+
+def leg_chain(pose, side):
+    leg = CHARACTER.leg(side)
+    target = pose.leg(side)
+    hip = hip_position_in_world_m(
+        pose.pelvis_position_in_world_m, pose.pelvis_orientation_in_world_xyzw, leg
+    )
+    return leg_forward_kinematics(
+        hip, pose.pelvis_orientation_in_world_xyzw, target.hip_rotation_in_pelvis_xyzw,
+        target.knee_flexion_rad, leg.thigh_length_m, leg.shank_length_m,
+    )  # fmt: skip
+
+
+def test_double_stance_keeps_the_character_feet_and_lays_them_flat():
+    ankles = {Side.LEFT: np.array([1.0, 0.6, 0.07]), Side.RIGHT: np.array([1.1, 0.4, 0.07])}
+    pose, features = optimise(StanceState.DOUBLE_STANCE, operator_positions(), ankles)
+    # Eq 9: 1.6 / 1.8 * 0.92; eq 10: the operator's pelvis is midway, so is the character's.
+    np.testing.assert_allclose(pose.pelvis_position_in_world_m, [1.05, 0.5, 1.6 / 1.8 * 0.92])
+    for side in Side:
+        chain = leg_chain(pose, side)
+        assert pose.leg(side).reached
+        np.testing.assert_allclose(chain.ankle_position_in_world_m, ankles[side], atol=1e-9)
+        foot = Rotation.from_quat(chain.shank_orientation_in_world_xyzw) * Rotation.from_quat(
+            pose.leg(side).ankle_rotation_xyzw
+        )
+        np.testing.assert_allclose(foot.apply([0, 0, 1]), [0, 0, 1], atol=1e-12)
+        # Knees bend forward: the character's knee is ahead of its hip-ankle line.
+        hip = hip_position_in_world_m(
+            pose.pelvis_position_in_world_m,
+            pose.pelvis_orientation_in_world_xyzw,
+            CHARACTER.leg(side),
+        )
+        knee_offset = chain.knee_position_in_world_m - (hip + ankles[side]) / 2
+        assert knee_offset[0] > 0.01
+    # The operator's toes turn out: the character's left toes point left of its heading.
+    left_foot = Rotation.from_quat(leg_chain(pose, Side.LEFT).shank_orientation_in_world_xyzw)
+    left_toes = (left_foot * Rotation.from_quat(pose.left.ankle_rotation_xyzw)).apply([1, 0, 0])
+    assert np.arctan2(left_toes[1], left_toes[0]) > features.heading_rad
+
+
+def test_single_stance_swing_ankle_follows_the_operator_scaled():
+    ankles = {Side.LEFT: np.array([0.0, 0.15, 0.2]), Side.RIGHT: np.array([0.0, -0.13, 0.07])}
+    operator = operator_positions(left_ankle_raise_m=0.12)
+    pose, features = optimise(StanceState.RIGHT_STANCE, operator, ankles)
+    scale = 1.6 / 1.8
+    # The stance IPM: the operator's pelvis sits 0.15 m left of its right ankle.
+    np.testing.assert_allclose(pose.pelvis_position_in_world_m[:2], [0.0, -0.13 + scale * 0.15])
+    expected_swing = pose.pelvis_position_in_world_m + scale * (
+        operator[Joint.ANKLE_LEFT] - operator[Joint.PELVIS]
+    )
+    np.testing.assert_allclose(pose.left.ankle_target_in_world_m, expected_swing)
+    np.testing.assert_allclose(pose.right.ankle_target_in_world_m, ankles[Side.RIGHT])
+    # The swing foot is not levelled: its ankle is the pure twist T about the shank.
+    np.testing.assert_allclose(
+        Rotation.from_quat(pose.left.ankle_rotation_xyzw).as_rotvec(),
+        [0, 0, features.ankle_twist_left_rad],
+        atol=1e-12,
+    )
+    assert features.ankle_twist_left_rad == pytest.approx(0.2, abs=0.05)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from styleteleop.motion.stance import (
@@ -120,3 +121,30 @@ def test_config_rejects_bad_values(kwargs):
 def test_machine_rejects_bad_period():
     with pytest.raises(ValueError, match="control_period_s"):
         StanceStateMachine(CONFIG, 0.0)
+
+
+def test_hysteresis_stops_chatter_when_the_difference_hovers_at_the_threshold():
+    rng = np.random.default_rng(0)
+    # The left foot rises to 6 cm, then hovers at 5 cm +- 4 mm (inside the 1 cm band); the
+    # character's left foot stays in the air throughout.
+    left_heights_m = np.concatenate(
+        [np.linspace(0, 0.06, 10), 0.05 + rng.uniform(-4e-3, 4e-3, 200)]
+    )
+
+    def flickers(config: StanceConfig) -> tuple[int, int, StanceState]:
+        machine = StanceStateMachine(config, DT_S)
+        operator_states, holds = [], []
+        for height_m in left_heights_m:
+            state = machine.update(height_m, 0.0, height_m < 0.01, True)
+            operator_states.append(machine.operator_state)
+            holds.append(machine.holding_reference)
+        changes = sum(
+            a is not b for a, b in zip(operator_states, operator_states[1:], strict=False)
+        )
+        hold_starts = sum(b and not a for a, b in zip(holds, holds[1:], strict=False))
+        return changes, hold_starts, state
+
+    # The paper's plain threshold flickers RS <-> DS and starts a reference hold each time.
+    changes, hold_starts, state = flickers(StanceConfig(height_threshold_m=0.05, hysteresis_m=0.0))
+    assert changes > 10 and hold_starts > 5 and state is RS
+    assert flickers(CONFIG) == (1, 0, RS)

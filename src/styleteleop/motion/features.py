@@ -84,12 +84,14 @@ def ankle_twist_rad(
     """T: twist of the ankle about the lower-leg axis [rad] (section 5.2); signs in the module doc.
 
     Raises:
-        ValueError: the foot points along the shank (no twist is defined).
+        ValueError: the foot, or the normal, points along the shank (no twist is defined).
     """
     down_shank = _unit(ankle_in_world_m - knee_in_world_m)
     up_shank = -down_shank
-    knee_forward = np.cross(down_shank, leg_plane_normal)
-    knee_forward = _unit(knee_forward - np.dot(knee_forward, up_shank) * up_shank)
+    knee_forward = np.cross(down_shank, leg_plane_normal)  # normal to the shank by construction
+    if np.linalg.norm(knee_forward) < DEGENERATE_LENGTH:
+        raise ValueError("leg plane normal is parallel to the shank: ankle twist undefined")
+    knee_forward = _unit(knee_forward)
     toes = foot_in_world_m - ankle_in_world_m
     toes = toes - np.dot(toes, up_shank) * up_shank
     if np.linalg.norm(toes) < DEGENERATE_LENGTH:

@@ -79,8 +79,9 @@ def pelvis_fraction_between_ankles(
     d_l and d_r are the horizontal lengths of the two IPMs (pelvis to left / right ankle, in
     the ground plane) and the ratio is d_l / (d_l + d_r). The paper prints d_l / d_r, which
     puts the pelvis on the right ankle in a symmetric stance (d_l = d_r) and beyond it when
-    d_l > d_r; d_l / (d_l + d_r) is the printed formula read with d_r the left-to-right
-    ankle distance, and it keeps the pelvis between the ankles at the human's proportion.
+    d_l > d_r. d_l / (d_l + d_r) keeps the pelvis between the ankles at the human's
+    proportion; it is the printed formula with d_rH read as the left-to-right ankle distance
+    when the pelvis lies on the ankle line. The pelvis's offset off that line is not kept.
     Lengths rather than per-axis components make it independent of the heading and finite
     when the ankles share an x or y coordinate. Both ankles under the pelvis give 0.5.
     """

@@ -59,17 +59,21 @@ class StanceConfig:
     """Section 5.1 parameters.
 
     Attributes:
-        height_threshold_m: the foot-height difference [m] above which the operator is in
-            single stance. 0.05 m: above the Kinect's foot-joint jitter (~1-2 cm) and the
-            heel/toe height differences of a flat-footed double stance, below the 10-20 cm a
-            swing foot rises in walking. Not yet measured on the shared walks (see README).
+        height_threshold_m: the ankle-height difference [m] above which the operator is in
+            single stance. 0.03 m, measured on the three shared Bandai walks
+            (tests/motion/measure_foot_heights.py): with the 0.01 m hysteresis it gives one
+            state change per lift-off and landing (28, 30, 31 changes for 13, 13, 15 swings)
+            and 32-38 % DS; 0.02 m gives 23 % DS (nearer human gait) on clean mocap but
+            leaves only ~1 cm above Kinect ankle jitter; 0.05 m gives 45-52 % DS, i.e. late
+            lift-offs and early landings.
         hysteresis_m: the operator returns to DS only when the difference falls below
-            height_threshold_m - hysteresis_m [m]; 0 is the paper's plain threshold.
+            height_threshold_m - hysteresis_m [m]; 0 is the paper's plain threshold (at
+            0.02 m it chatters on the proud walk: 40 changes for 13 swings, 30 with 0.01 m).
         max_reference_hold_s: the longest a late contact keeps the reference pose [s] before
             the FSM goes to DS anyway; 0.5 s is longer than a walking swing phase (~0.4 s).
     """
 
-    height_threshold_m: float = 0.05
+    height_threshold_m: float = 0.03
     hysteresis_m: float = 0.01
     max_reference_hold_s: float = 0.5
 

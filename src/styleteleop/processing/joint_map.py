@@ -13,7 +13,8 @@ world basis: +x forward, +y left, +z up when standing in the neutral pose):
 - twist about that bone, in order of preference: from the source's joint orientation when the
   frame has one; from a *second direction* of the link (root: the hip line, chest: the
   shoulder line, head: the ear or eye line, thigh and upper arm: the normal of the knee's or
-  elbow's bending plane, which is the revolute joint's axis); else (a straight limb, a foot,
+  elbow's bending plane, which is the revolute joint's axis, on the side nearer the previous
+  twist so that a hyperextended knee does not read as a half-turned thigh); else (a straight limb, a foot,
   untracked face points) the previous twist is kept: the link's previous rotation relative
   to its parent, swung onto the new bone direction.
 - knee and elbow: the signed angle, about the URDF axis carried by the parent link, from the
@@ -537,6 +538,15 @@ class JointMap:
             second = None
             if spec.bend_child is not None and good[spec.bend_child]:
                 second = _bend_normal(frame, spec, self.config.min_bend_sine)
+                # A limb bent against its joint (a hyperextended knee) flips the plane normal,
+                # which would read as a half-turn of the thigh: keep the side nearer the
+                # previous twist (hips and shoulders turn far less than 90 deg per frame).
+                kept = parent_rotation * self._rotations[spec.joint]
+                if (
+                    second is not None
+                    and np.dot(second, kept.apply(calibration.second_in_link)) < 0
+                ):
+                    second = -second
             else:
                 pair = next((p for p in spec.second_pairs if good[list(p)].all()), None)
                 if pair is not None:

@@ -226,8 +226,7 @@ class ProcessingStage:
             if not buffer or frame.timestamp_s <= buffer[0].timestamp_s + window_s:
                 buffer.append(frame)
                 return ()
-            self.calibrate_now()
-            return (*self._replay_buffer(), self._process(frame))
+            return (*self.calibrate_now(), self._process(frame))
         return (self._process(frame),)
 
     def calibrate_now(self) -> tuple[MappedFrame, ...]:

@@ -33,3 +33,11 @@ def dev_kinect_files(dev_data_dir: Path) -> list[Path]:
     if not files:
         pytest.skip(f"no Kinect JSON files in {dev_data_dir / 'kinect'}")
     return files
+
+
+@pytest.fixture(scope="session")
+def character_model():
+    """The simulated character's model (joint axes, limits, masses), loaded once."""
+    from styleteleop.sim.character import load_character_model
+
+    return load_character_model()

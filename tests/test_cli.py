@@ -117,3 +117,18 @@ def test_installed_entry_point_prints_no_traceback(tmp_path: Path) -> None:
     assert "Traceback" not in completed.stderr
     assert "truncated.json" in completed.stderr
     assert completed.stdout == ""
+
+
+def test_inspect_processed_json_has_the_body_by_link(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    plot = tmp_path / "fig5.png"
+    argv = ["inspect", "clip:walk", "--duration", "3", "--processed", "--json", "--plot", str(plot)]
+    assert main(argv) == 0
+    summary = json.loads(capsys.readouterr().out)
+    body = summary["body"]
+    for link in ("root", "chest", "neck", "right_hip", "left_knee", "right_ankle", "left_elbow"):
+        assert body["link_lengths_m"][link] > 0
+        assert body["link_masses_kg"][link] > 0
+    assert sum(body["link_masses_kg"].values()) == pytest.approx(body["total_mass_kg"], rel=1e-6)
+    assert plot.is_file() and plot.stat().st_size > 10_000

@@ -7,6 +7,7 @@ the problem, and exits with status 2, without a traceback.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from collections.abc import Sequence
@@ -110,11 +111,38 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
 
     recording = load_recording(args.source, _source_options(args, args.duration))
     summary = summarize_recording(recording)
-    if args.json:
-        print(json.dumps(summary, indent=2))
-    else:
-        print(format_summary(summary))
+    text = format_summary(summary)
+    if args.processed:
+        processed = _processed_inspection(recording, args)
+        summary["processed"] = processed
+        from styleteleop.report.processing_plot import format_processed_summary
+
+        text += "\n\n" + format_processed_summary(processed)
+        # The body is keyed at the top level too, as the issue's JSON schema names it.
+        summary["body"] = processed["body"]
+    print(json.dumps(summary, indent=2) if args.json else text)
     return 0
+
+
+def _processed_inspection(recording, args: argparse.Namespace) -> dict:
+    """Section 4 on the recording: measured body, and the Figure 5 plot written to disk."""
+    from styleteleop.processing.stage import ProcessingConfig, process_recording
+    from styleteleop.report.processing_plot import processed_summary, write_processing_plot
+    from styleteleop.sim.character import load_character_model
+
+    config = ProcessingConfig()
+    if args.body_mass_kg is not None:
+        config = dataclasses.replace(config, body_mass_kg=args.body_mass_kg)
+    run = process_recording(recording, load_character_model(), config)
+    plot = Path(args.plot) if args.plot else _default_plot_path(recording.source)
+    plot.parent.mkdir(parents=True, exist_ok=True)
+    write_processing_plot(run, plot, joint=args.plot_joint, com_axis=args.com_axis)
+    return processed_summary(run, plot)
+
+
+def _default_plot_path(source: str) -> Path:
+    stem = source.split(":", 1)[1] if source.startswith("clip:") else Path(source).stem
+    return Path("runs") / "inspect" / f"{stem}-processed.png"
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
@@ -158,6 +186,35 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_float,
         metavar="S",
         help="clip: seconds to loop (default one pass); file: first seconds only",
+    )
+    processed = inspect.add_argument_group("processing (paper section 4)")
+    processed.add_argument(
+        "--processed",
+        action="store_true",
+        help="also run section 4: print the measured body, plot raw/interpolated/filtered signals",
+    )
+    processed.add_argument(
+        "--plot",
+        metavar="FILE",
+        help="with --processed: where to write the PNG (default runs/inspect/NAME-processed.png)",
+    )
+    processed.add_argument(
+        "--plot-joint",
+        default="right_elbow",
+        metavar="JOINT",
+        help="with --processed: the revolute joint to plot (default right_elbow)",
+    )
+    processed.add_argument(
+        "--com-axis",
+        choices=("x", "y", "z"),
+        default="x",
+        help="with --processed: the COM axis to plot (default x)",
+    )
+    processed.add_argument(
+        "--body-mass-kg",
+        type=_positive_float,
+        metavar="KG",
+        help="with --processed: the operator's mass for eq 2 (clips weigh the virtual body)",
     )
     _add_source_options(inspect)
     inspect.set_defaults(handler=_cmd_inspect)

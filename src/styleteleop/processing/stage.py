@@ -50,8 +50,7 @@ from styleteleop.processing.joint_map import (
     calibrate_joint_map,
 )
 from styleteleop.processing.one_euro import OneEuroConfig, OneEuroFilter, RotationOneEuroFilter
-from styleteleop.sim.character import Character, CharacterModel
-from styleteleop.sim.world import World
+from styleteleop.sim.character import CharacterModel
 
 CONTROL_RATE_HZ = 133.0
 # The paper's operator (Table 2, human column): the mass used when a source does not know it.
@@ -130,12 +129,6 @@ class ProcessedReference:
     com_position_in_world_m: np.ndarray
     joint_positions_in_world_m: np.ndarray
     frame_age_s: float
-
-
-def load_character_model() -> CharacterModel:
-    """The character's static model (joint axes, limits), read from a throwaway DIRECT world."""
-    with World() as world:
-        return Character(world).model
 
 
 def virtual_operator_neutral_frame(body: VirtualHumanBody) -> OperatorFrame:

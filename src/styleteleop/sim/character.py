@@ -374,3 +374,9 @@ class Character:
             feet_in_contact={side: link in touching for side, link in FOOT_LINKS.items()},
             links_touching_ground=frozenset(touching),
         )
+
+
+def load_character_model() -> CharacterModel:
+    """The character's static model (joint axes, limits, masses), from a throwaway DIRECT world."""
+    with World() as world:
+        return Character(world).model

@@ -1,0 +1,310 @@
+"""Section 5 as one stage: processed operator reference + character state -> control targets.
+
+Per control tick: the stance FSM (5.1) on the operator's feet and the character's contacts,
+the style features F (5.2), the style-based lower-body pose (5.3), the balance strategy (5.4),
+and the COM / root targets the controller's CR-VC tracks (section 6.2), all in the
+character's world.
+
+The operator lives in their own world (a camera's, a mocap studio's). At the first tick the
+stage aligns it to the character: the operator's start pelvis is put on the character's start
+root and the operator's start heading on the character's (a yaw). Displacements are then
+scaled by H_C / H_H (the heights of character and operator, as eq 9 does for the pelvis).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from styleteleop.capture.joints import Joint
+from styleteleop.control.targets import ControlTargets, HumanLipm, Stance
+from styleteleop.motion.balance import (
+    BalanceStrategyConfig,
+    root_orientation_from_heading_xyzw,
+    stance_hip_blend_xyzw,
+)
+from styleteleop.motion.features import StyleFeatures, extract_style_features, heading_rad
+from styleteleop.motion.geometry import LegGeometry, LowerBodyGeometry, Side
+from styleteleop.motion.lower_body import optimise_lower_body_pose
+from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
+from styleteleop.processing.joint_map import (
+    character_root_orientation,
+    to_pybullet_joint_frame,
+)
+from styleteleop.processing.stage import ProcessedReference
+from styleteleop.sim.character import CharacterModel, CharacterState
+
+CHARACTER_HEIGHT_M = 1.62  # DeepMimic's humanoid (DESIGN.md), H_C of eq 9
+LEG_JOINT_NAMES = {
+    Side.LEFT: ("left_hip", "left_knee", "left_ankle"),
+    Side.RIGHT: ("right_hip", "right_knee", "right_ankle"),
+}
+_OPERATOR_ANKLE = {Side.LEFT: Joint.ANKLE_LEFT, Side.RIGHT: Joint.ANKLE_RIGHT}
+_TO_CONTROL_STANCE = {
+    StanceState.LEFT_STANCE: Stance.LEFT,
+    StanceState.RIGHT_STANCE: Stance.RIGHT,
+    StanceState.DOUBLE_STANCE: Stance.DOUBLE,
+}
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """Section 5's settings.
+
+    Attributes:
+        stance: the FSM's threshold, hysteresis and maximum reference hold (5.1).
+        balance: w_0 of eq 11 and c_d, c_v of eq 12 (5.4).
+        optimise_lower_body: use 5.3's style-based pose for the legs; False feeds the joint
+            map's leg rotations straight through (for comparison).
+        character_height_m: H_C of eq 9.
+    """
+
+    stance: StanceConfig = field(default_factory=StanceConfig)
+    balance: BalanceStrategyConfig = field(default_factory=BalanceStrategyConfig)
+    optimise_lower_body: bool = True
+    character_height_m: float = CHARACTER_HEIGHT_M
+
+    def __post_init__(self) -> None:
+        if not self.character_height_m > 0:
+            raise ValueError(f"character_height_m must be positive, got {self.character_height_m}")
+
+
+@dataclass(frozen=True)
+class MotionOutput:
+    """One tick of section 5: the controller's targets and what led to them (for logging)."""
+
+    targets: ControlTargets
+    stance: StanceState
+    operator_stance: StanceState
+    holding_reference: bool
+    features: StyleFeatures
+    operator_com_in_character_world_m: np.ndarray  # scaled to the character
+    reference_root_position_in_world_m: np.ndarray  # the operator's pelvis, scaled likewise
+
+
+def character_lower_body_geometry(
+    rest_state: CharacterState, model: CharacterModel, height_m: float = CHARACTER_HEIGHT_M
+) -> LowerBodyGeometry:
+    """The character's legs measured on its rest pose (standing, heading +x, feet flat)."""
+    positions = rest_state.link_frame_positions_in_world_m
+    root = rest_state.root_position_in_world_m
+    legs = {}
+    for side, (hip, knee, ankle) in LEG_JOINT_NAMES.items():
+        hip_m, knee_m, ankle_m = (positions[model.link_index(name)] for name in (hip, knee, ankle))
+        legs[side] = LegGeometry(
+            hip_offset_in_pelvis_m=tuple(hip_m - root),
+            thigh_length_m=float(np.linalg.norm(knee_m - hip_m)),
+            shank_length_m=float(np.linalg.norm(ankle_m - knee_m)),
+            ankle_height_m=float(ankle_m[2]),
+        )
+    return LowerBodyGeometry(left=legs[Side.LEFT], right=legs[Side.RIGHT], height_m=height_m)
+
+
+def _yaw(angle_rad: float) -> Rotation:
+    return Rotation.from_rotvec([0.0, 0.0, angle_rad])
+
+
+def operator_foot_heights_m(positions_in_world_m: np.ndarray) -> tuple[float, float]:
+    """(left, right) ankle heights [m]: the FSM compares them (section 5.1)."""
+    return (
+        float(positions_in_world_m[Joint.ANKLE_LEFT, 2]),
+        float(positions_in_world_m[Joint.ANKLE_RIGHT, 2]),
+    )
+
+
+class MotionStage:
+    """Stateful (the FSM, the alignment, the previous targets); `update` once per tick."""
+
+    def __init__(
+        self,
+        model: CharacterModel,
+        rest_state: CharacterState,
+        operator_height_m: float,
+        control_period_s: float,
+        config: MotionConfig | None = None,
+    ) -> None:
+        self.model = model
+        self.config = config or MotionConfig()
+        if not operator_height_m > 0:
+            raise ValueError(f"operator_height_m must be positive, got {operator_height_m}")
+        self.operator_height_m = float(operator_height_m)
+        self.scale = self.config.character_height_m / self.operator_height_m
+        self.geometry = character_lower_body_geometry(
+            rest_state, model, self.config.character_height_m
+        )
+        self.fsm = StanceStateMachine(self.config.stance, control_period_s)
+        self._period_s = control_period_s
+        self._character_start_xy = np.array(rest_state.root_position_in_world_m[:2])
+        self._character_start_com_z = float(rest_state.com_position_in_world_m[2])
+        self._character_start_root_z = float(rest_state.root_position_in_world_m[2])
+        self._alignment: tuple[np.ndarray, Rotation, float, float] | None = None
+        self._features: StyleFeatures | None = None
+        self._previous_com: np.ndarray | None = None
+        self._held_legs: dict[str, np.ndarray] | None = None
+
+    def to_character_world(self, points_in_operator_world_m: np.ndarray) -> np.ndarray:
+        """Operator points (..., 3) moved into the character's world, at operator scale."""
+        origin, yaw, _, _ = self._alignment
+        points = np.asarray(points_in_operator_world_m, dtype=float)
+        shifted = points - np.array([origin[0], origin[1], 0.0])
+        moved = yaw.apply(shifted.reshape(-1, 3)).reshape(points.shape)
+        moved[..., :2] += self._character_start_xy
+        return moved
+
+    def _align(self, reference: ProcessedReference) -> None:
+        positions = reference.joint_positions_in_world_m
+        operator_heading = heading_rad(positions)
+        self._alignment = (
+            positions[Joint.PELVIS][:2].copy(),
+            _yaw(-operator_heading),
+            float(reference.com_position_in_world_m[2]),
+            float(positions[Joint.PELVIS][2]),
+        )
+
+    def _scaled(
+        self,
+        operator_point_in_character_world_m: np.ndarray,
+        operator_start_z_m: float,
+        character_start_z_m: float,
+    ) -> np.ndarray:
+        """An operator point's displacement from the start, scaled by H_C / H_H, added to
+        the character's start (horizontally from its root, vertically from ``character_start_z_m``)."""
+        xy = self._character_start_xy + self.scale * (
+            operator_point_in_character_world_m[:2] - self._character_start_xy
+        )
+        z = character_start_z_m + self.scale * (
+            operator_point_in_character_world_m[2] - operator_start_z_m
+        )
+        return np.array([xy[0], xy[1], z])
+
+    def update(self, reference: ProcessedReference, state: CharacterState) -> MotionOutput:
+        if self._alignment is None:
+            self._align(reference)
+        positions = self.to_character_world(reference.joint_positions_in_world_m)
+        com = self.to_character_world(reference.com_position_in_world_m)
+        left_height, right_height = operator_foot_heights_m(positions)
+        stance = self.fsm.update(
+            left_height,
+            right_height,
+            state.feet_in_contact["left"],
+            state.feet_in_contact["right"],
+        )
+        self._features = extract_style_features(positions, com, self._features)
+        root_in_world_basis = Rotation.from_quat(
+            root_orientation_from_heading_xyzw(self._features.heading_rad)
+        )
+        joints = self._joint_targets(reference, state, stance, positions, root_in_world_basis)
+
+        _, _, operator_start_com_z, operator_start_pelvis_z = self._alignment
+        desired_com = self._scaled(com, operator_start_com_z, self._character_start_com_z)
+        reference_root = self._scaled(
+            positions[Joint.PELVIS], operator_start_pelvis_z, self._character_start_root_z
+        )
+        velocity = (
+            np.zeros(3)
+            if self._previous_com is None
+            else (desired_com - self._previous_com) / self._period_s
+        )
+        self._previous_com = desired_com
+        targets = ControlTargets(
+            joint_positions=joints,
+            root_orientation_in_world_xyzw=character_root_orientation(
+                root_in_world_basis
+            ).as_quat(),
+            com_position_in_world_m=desired_com,
+            com_velocity_in_world_m_per_s=velocity,
+            stance=_TO_CONTROL_STANCE[stance],
+            human=self._human_lipm(stance, positions, com),
+        )
+        return MotionOutput(
+            targets=targets,
+            stance=stance,
+            operator_stance=self.fsm.operator_state,
+            holding_reference=self.fsm.holding_reference,
+            features=self._features,
+            operator_com_in_character_world_m=desired_com,
+            reference_root_position_in_world_m=reference_root,
+        )
+
+    def _joint_targets(
+        self,
+        reference: ProcessedReference,
+        state: CharacterState,
+        stance: StanceState,
+        positions: np.ndarray,
+        root_in_world_basis: Rotation,
+    ) -> dict[str, np.ndarray]:
+        pose = reference.pose
+        joints: dict[str, np.ndarray] = {
+            name: np.asarray(q) for name, q in pose.joint_rotations_xyzw.items()
+        }
+        joints.update({name: np.asarray(a) for name, a in pose.joint_angles_rad.items()})
+        if self.config.optimise_lower_body:
+            joints.update(self._optimised_legs(state, stance, positions, root_in_world_basis))
+        leg_names = [name for names in LEG_JOINT_NAMES.values() for name in names]
+        if self.fsm.holding_reference and self._held_legs is not None:
+            # Late contact (5.1): keep the legs' reference until the swing foot lands.
+            joints.update(self._held_legs)
+        else:
+            self._held_legs = {name: joints[name] for name in leg_names}
+        swing = stance.swing_side
+        for side in Side:
+            hip = LEG_JOINT_NAMES[side][0]
+            if swing is not None and side is not swing:
+                joints[hip] = stance_hip_blend_xyzw(
+                    joints[hip],
+                    state.joint_positions[hip],
+                    self.config.balance.stance_hip_weight_w0,
+                )
+        return joints
+
+    def _optimised_legs(
+        self,
+        state: CharacterState,
+        stance: StanceState,
+        positions: np.ndarray,
+        root_in_world_basis: Rotation,
+    ) -> dict[str, np.ndarray]:
+        ankles = {
+            side: state.link_frame_positions_in_world_m[self.model.link_index(names[2])]
+            for side, names in LEG_JOINT_NAMES.items()
+        }
+        lower = optimise_lower_body_pose(
+            stance,
+            positions,
+            self._features,
+            operator_floor_height_m=0.0,
+            operator_height_m=self.operator_height_m,
+            character=self.geometry,
+            character_ankles_in_world_m=ankles,
+            character_ground_height_m=0.0,
+            pelvis_orientation_in_world_xyzw=root_in_world_basis.as_quat(),
+        )
+        joints = {}
+        for side, (hip, knee, ankle) in LEG_JOINT_NAMES.items():
+            leg = lower.leg(side)
+            joints[hip] = to_pybullet_joint_frame(
+                Rotation.from_quat(leg.hip_rotation_in_pelvis_xyzw)
+            ).as_quat()
+            # motion.pose bends the knee by +flexion about the pelvis-left axis; the URDF knee
+            # axis is +z of the Y-up joint frame, which points right: the angle is -flexion.
+            joints[knee] = np.asarray(-leg.knee_flexion_rad)
+            joints[ankle] = to_pybullet_joint_frame(
+                Rotation.from_quat(leg.ankle_rotation_xyzw)
+            ).as_quat()
+        return joints
+
+    def _human_lipm(
+        self, stance: StanceState, positions: np.ndarray, com: np.ndarray
+    ) -> HumanLipm | None:
+        """The operator's LIPM of eq 21-23 in single stance (CoP at the stance ankle)."""
+        swing = stance.swing_side
+        if swing is None:
+            return None
+        ankle = positions[_OPERATOR_ANKLE[swing.other]]
+        height = float(com[2] - ankle[2])
+        if not height > 0:
+            return None
+        return HumanLipm(com_minus_cop_horizontal_m=(com - ankle)[:2], com_height_m=height)

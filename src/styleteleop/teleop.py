@@ -1,0 +1,317 @@
+"""The teleoperation loop: capture -> processing -> motion -> control -> sim, at three rates.
+
+Rates (DESIGN.md): operator frames arrive at the capture rate (16-30 Hz); the processing,
+motion and slow control terms run at the 133 Hz control rate; physics and the PID run at
+600 Hz. A control tick falls on physics step n when floor(n * 133 / 600) increments
+(`sim.clock.RateClock`), so ticks are 4 or 5 steps apart and exactly 133 fall in a second.
+A frame with timestamp t is available to the first control tick at or after t.
+
+Nothing in the loop reads the wall clock except the optional real-time pacing (and the
+timing it reports): a paced run and a headless run give the same results.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from styleteleop.capture.frame import Recording
+from styleteleop.capture.source import SourceOptions, load_recording
+from styleteleop.control.controller import BalanceController, ControllerConfig
+from styleteleop.control.loop import ControlLoop
+from styleteleop.control.targets import ControlTargets
+from styleteleop.motion.stage import MotionConfig, MotionOutput, MotionStage
+from styleteleop.processing.stage import ProcessingConfig, stage_for_recording
+from styleteleop.run_folder import RunFolder
+from styleteleop.sim.character import Character, CharacterState
+from styleteleop.sim.clock import RateClock
+from styleteleop.sim.fall import detect_fall
+from styleteleop.sim.world import World, WorldConfig
+
+DEFAULT_SOURCE = "clip:walk"
+DEFAULT_DURATION_S = 20.0
+RAW_PHYSICS_PROBE_S = 3.0  # simulated seconds of the standing character, for the RTF ratio
+
+
+@dataclass(frozen=True)
+class TeleopConfig:
+    """The root configuration of one run; written to the run folder as config.json."""
+
+    source: str = DEFAULT_SOURCE
+    source_options: SourceOptions = field(default_factory=SourceOptions)
+    duration_s: float | None = DEFAULT_DURATION_S
+    world: WorldConfig = field(default_factory=WorldConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    processing: ProcessingConfig = field(default_factory=ProcessingConfig)
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    control_rate_hz: float = 133.0
+    realtime: bool = False
+    stop_at_fall: bool = True
+
+    def __post_init__(self) -> None:
+        if self.duration_s is not None and not self.duration_s > 0:
+            raise ValueError(f"duration_s must be positive, got {self.duration_s}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return _jsonable(dataclasses.asdict(self))
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(key): _jsonable(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(item) for item in value]
+    if hasattr(value, "value") and not isinstance(value, (int, float, str, bool)):
+        return value.value  # enums
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+def contact_state(state: CharacterState) -> str:
+    """The character's actual support: DS, LS, RS, or FL (no foot on the ground)."""
+    left, right = state.feet_in_contact["left"], state.feet_in_contact["right"]
+    return {(True, True): "DS", (True, False): "LS", (False, True): "RS"}.get((left, right), "FL")
+
+
+def measure_raw_physics_realtime_factor(
+    world_config: WorldConfig, simulated_s: float = RAW_PHYSICS_PROBE_S
+) -> float:
+    """Simulated seconds per wall second of bare physics: the standing character, no control."""
+    with World(dataclasses.replace(world_config, gui=False)) as world:
+        Character(world)
+        steps = int(round(simulated_s / world_config.timestep_s))
+        start = time.perf_counter()
+        for _ in range(steps):
+            world.step()
+        return simulated_s / (time.perf_counter() - start)
+
+
+class TeleopRun:
+    """One run: builds the stages, steps them, records into a run folder."""
+
+    def __init__(self, config: TeleopConfig, out_dir: Path, recording: Recording | None = None):
+        self.config = config
+        options = config.source_options
+        if recording is None:
+            if config.source.startswith("clip:"):
+                options = dataclasses.replace(options, duration_s=config.duration_s)
+            recording = load_recording(config.source, options)
+        self.recording = recording
+        self.out_dir = Path(out_dir)
+
+    def run(self, progress: Callable[[float, float], None] | None = None) -> dict[str, Any]:
+        """Run to the end (or the first fall), write the folder, return the metrics."""
+        from styleteleop.capture.summary import estimate_stature_m
+        from styleteleop.metrics.run_metrics import compute_run_metrics
+
+        config = self.config
+        physics_rtf = measure_raw_physics_realtime_factor(config.world)
+        frames = self.recording.frames
+        start_s = frames[0].timestamp_s
+        end_s = frames[-1].timestamp_s - start_s
+        duration_s = end_s if config.duration_s is None else min(config.duration_s, end_s)
+        folder = RunFolder(
+            self.out_dir, {"teleop": config.to_dict(), "source": self.recording.source}
+        )
+        ticks: list[dict[str, Any]] = []
+        events: list[dict[str, Any]] = []
+        fall_time_s: float | None = None
+        interrupted = False
+        wall_start = time.perf_counter()
+        with World(config.world) as world:
+            character = Character(world)
+            model = character.model
+            rest = character.read_state()
+            clock = RateClock(
+                physics_hz=round(1.0 / config.world.timestep_s), control_hz=config.control_rate_hz
+            )
+            controller = BalanceController(model, config.controller)
+            loop = ControlLoop(world, character, controller, clock)
+            processing = stage_for_recording(self.recording, model, config.processing)
+            operator_height_m = float(
+                self.recording.metadata.get("operator_height_m")
+                or estimate_stature_m(self.recording)
+            )
+            motion = MotionStage(
+                model, rest, operator_height_m, 1.0 / config.control_rate_hz, config.motion
+            )
+            standing = _standing_targets(rest, model)
+            next_frame = 0
+            last: dict[str, Any] = {}
+
+            def targets_for(state: CharacterState) -> ControlTargets:
+                nonlocal next_frame
+                now_s = start_s + state.time_s
+                while next_frame < len(frames) and frames[next_frame].timestamp_s <= now_s + 1e-9:
+                    processing.push(frames[next_frame])
+                    next_frame += 1
+                reference = processing.sample(now_s)
+                last["reference"] = reference
+                if reference is None:  # still calibrating: stand still
+                    last["motion"] = None
+                    return standing
+                output = motion.update(reference, state)
+                last["motion"] = output
+                return output.targets
+
+            steps = int(round(duration_s * clock.physics_hz))
+            try:
+                for _ in range(steps):
+                    state = loop.step(targets_for)
+                    if state is None:
+                        continue
+                    record = _tick_record(state, last.get("motion"), loop)
+                    ticks.append(record)
+                    folder.trajectory.append(record)
+                    for event in _bound_events(loop):
+                        events.append(event)
+                        folder.events.append(event)
+                    if detect_fall(state):
+                        fall_time_s = state.time_s
+                        event = {
+                            "time_s": fall_time_s,
+                            "kind": "fall",
+                            "links": sorted(state.links_touching_ground),
+                        }
+                        events.append(event)
+                        folder.events.append(event)
+                        if config.stop_at_fall:
+                            break
+                    if config.realtime:
+                        _pace(wall_start, state.time_s)
+                    if progress is not None and len(ticks) % 133 == 0:
+                        progress(state.time_s, duration_s)
+            except KeyboardInterrupt:
+                interrupted = True
+            simulated_s = world.time_s
+        wall_s = time.perf_counter() - wall_start
+        reference_links, link_names = _reference_link_positions(ticks)
+        metrics = compute_run_metrics(
+            ticks,
+            fall_time_s=fall_time_s,
+            simulated_s=simulated_s,
+            loop_wall_s=wall_s,
+            physics_realtime_factor=physics_rtf,
+            control_period_s=1.0 / config.control_rate_hz,
+            reference_link_positions_m=reference_links,
+            link_names=link_names,
+        )
+        metrics["interrupted"] = interrupted
+        metrics["source"] = self.recording.source
+        metrics["operator_height_m"] = operator_height_m
+        _write_operator_frames(self.recording, self.out_dir, start_s + simulated_s)
+        folder.close(metrics)
+        return metrics
+
+
+def _reference_link_positions(
+    ticks: list[dict[str, Any]],
+) -> tuple[np.ndarray | None, tuple[str, ...] | None]:
+    """The retargeted reference pose's link origins at every driven tick (NaN elsewhere)."""
+    from styleteleop.sim.kinematics import posed_link_positions_m
+
+    driven = [k for k, tick in enumerate(ticks) if "target_root_position_m" in tick]
+    if not driven:
+        return None, None
+    posed, names = posed_link_positions_m(
+        [ticks[k]["target_root_position_m"] for k in driven],
+        [ticks[k]["target_root_orientation_xyzw"] for k in driven],
+        [ticks[k]["target_joint_positions"] for k in driven],
+    )
+    positions = np.full((len(ticks), *posed.shape[1:]), np.nan)
+    positions[driven] = posed
+    return positions, names
+
+
+def _standing_targets(rest: CharacterState, model) -> ControlTargets:
+    from styleteleop.control.targets import Stance
+
+    return ControlTargets(
+        joint_positions=dict(rest.joint_positions),
+        root_orientation_in_world_xyzw=np.array(rest.root_orientation_in_world_xyzw),
+        com_position_in_world_m=np.array(rest.com_position_in_world_m),
+        com_velocity_in_world_m_per_s=np.zeros(3),
+        stance=Stance.DOUBLE,
+    )
+
+
+def _tick_record(
+    state: CharacterState, motion: MotionOutput | None, loop: ControlLoop
+) -> dict[str, Any]:
+    record: dict[str, Any] = {
+        "time_s": state.time_s,
+        "root_position_m": state.root_position_in_world_m,
+        "root_orientation_xyzw": state.root_orientation_in_world_xyzw,
+        "com_position_m": state.com_position_in_world_m,
+        "com_velocity_m_per_s": state.com_velocity_in_world_m_per_s,
+        "link_positions_m": state.link_frame_positions_in_world_m,
+        "contact": contact_state(state),
+        "joint_positions": {name: np.atleast_1d(q) for name, q in state.joint_positions.items()},
+    }
+    if motion is not None:
+        targets = motion.targets
+        record.update(
+            {
+                "operator_stance": motion.operator_stance.value,
+                "stance": motion.stance.value,
+                "holding_reference": motion.holding_reference,
+                "target_com_position_m": targets.com_position_in_world_m,
+                "target_root_position_m": motion.reference_root_position_in_world_m,
+                "target_com_velocity_m_per_s": targets.com_velocity_in_world_m_per_s,
+                "target_root_orientation_xyzw": targets.root_orientation_in_world_xyzw,
+                "target_joint_positions": {
+                    name: np.atleast_1d(q) for name, q in targets.joint_positions.items()
+                },
+                "features": {
+                    "heading_rad": motion.features.heading_rad,
+                    "leg_plane_normal_left": motion.features.leg_plane_normal_left,
+                    "leg_plane_normal_right": motion.features.leg_plane_normal_right,
+                    "ankle_twist_left_rad": motion.features.ankle_twist_left_rad,
+                    "ankle_twist_right_rad": motion.features.ankle_twist_right_rad,
+                },
+            }
+        )
+    if loop.last_output is not None:
+        record["torque_terms_norm_nm"] = {
+            name: float(np.linalg.norm(term)) for name, term in loop.last_output.terms.items()
+        }
+    return record
+
+
+def _bound_events(loop: ControlLoop) -> list[dict[str, Any]]:
+    slow = loop.last_slow
+    if slow is None:
+        return []
+    return [
+        {
+            "time_s": e.time_s,
+            "kind": e.kind,
+            "where": e.where,
+            "requested": e.requested,
+            "limit": e.limit,
+        }
+        for e in slow.events
+    ]
+
+
+def _pace(wall_start_s: float, simulated_s: float) -> None:
+    ahead_s = simulated_s - (time.perf_counter() - wall_start_s)
+    if ahead_s > 0:
+        time.sleep(ahead_s)
+
+
+def _write_operator_frames(recording: Recording, out_dir: Path, until_s: float) -> None:
+    from styleteleop.capture.azure_kinect_json import write_azure_kinect_json
+
+    consumed = tuple(f for f in recording.frames if f.timestamp_s <= until_s + 1e-9)
+    if consumed:
+        write_azure_kinect_json(
+            dataclasses.replace(recording, frames=consumed), out_dir / "operator.k4a.json"
+        )

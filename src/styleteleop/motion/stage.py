@@ -27,7 +27,7 @@ from styleteleop.motion.balance import (
 )
 from styleteleop.motion.features import StyleFeatures, extract_style_features, heading_rad
 from styleteleop.motion.geometry import LegGeometry, LowerBodyGeometry, Side
-from styleteleop.motion.lower_body import optimise_lower_body_pose
+from styleteleop.motion.lower_body import LowerBodyPose, optimise_lower_body_pose
 from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
 from styleteleop.processing.joint_map import (
     character_root_orientation,
@@ -100,6 +100,23 @@ def character_lower_body_geometry(
             ankle_height_m=float(ankle_m[2]),
         )
     return LowerBodyGeometry(left=legs[Side.LEFT], right=legs[Side.RIGHT], height_m=height_m)
+
+
+def lower_body_joint_positions(lower: LowerBodyPose) -> dict[str, np.ndarray]:
+    """Section 5.3's legs as the character's joint positions (PyBullet's joint frames)."""
+    joints = {}
+    for side, (hip, knee, ankle) in LEG_JOINT_NAMES.items():
+        leg = lower.leg(side)
+        joints[hip] = to_pybullet_joint_frame(
+            Rotation.from_quat(leg.hip_rotation_in_pelvis_xyzw)
+        ).as_quat()
+        # motion.pose bends the knee by +flexion about the pelvis-left axis; the URDF knee
+        # axis is +z of the Y-up joint frame, which points right: the angle is -flexion.
+        joints[knee] = np.atleast_1d(-leg.knee_flexion_rad)
+        joints[ankle] = to_pybullet_joint_frame(
+            Rotation.from_quat(leg.ankle_rotation_xyzw)
+        ).as_quat()
+    return joints
 
 
 def _yaw(angle_rad: float) -> Rotation:
@@ -282,19 +299,7 @@ class MotionStage:
             character_ground_height_m=0.0,
             pelvis_orientation_in_world_xyzw=root_in_world_basis.as_quat(),
         )
-        joints = {}
-        for side, (hip, knee, ankle) in LEG_JOINT_NAMES.items():
-            leg = lower.leg(side)
-            joints[hip] = to_pybullet_joint_frame(
-                Rotation.from_quat(leg.hip_rotation_in_pelvis_xyzw)
-            ).as_quat()
-            # motion.pose bends the knee by +flexion about the pelvis-left axis; the URDF knee
-            # axis is +z of the Y-up joint frame, which points right: the angle is -flexion.
-            joints[knee] = np.asarray(-leg.knee_flexion_rad)
-            joints[ankle] = to_pybullet_joint_frame(
-                Rotation.from_quat(leg.ankle_rotation_xyzw)
-            ).as_quat()
-        return joints
+        return lower_body_joint_positions(lower)
 
     def _human_lipm(
         self, stance: StanceState, positions: np.ndarray, com: np.ndarray

@@ -1,0 +1,81 @@
+"""The motion stage on the real character: section 5.3's legs land where they were asked."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from styleteleop.motion.geometry import Side
+from styleteleop.motion.lower_body import LegTarget, LowerBodyPose
+from styleteleop.motion.pose import hip_position_in_world_m, solve_leg_ik
+from styleteleop.motion.stage import (
+    LEG_JOINT_NAMES,
+    character_lower_body_geometry,
+    lower_body_joint_positions,
+)
+from styleteleop.processing.joint_map import character_root_orientation
+from styleteleop.sim.character import Character
+from styleteleop.sim.kinematics import posed_link_positions_m
+from styleteleop.sim.world import World
+
+
+@pytest.fixture(scope="module")
+def rest_state():
+    with World() as world:
+        character = Character(world)
+        return character.model, character.read_state()
+
+
+def test_leg_geometry_is_measured_on_the_character(rest_state) -> None:
+    model, state = rest_state
+    geometry = character_lower_body_geometry(state, model)
+    for side in Side:
+        leg = geometry.leg(side)
+        assert 0.35 < leg.thigh_length_m < 0.50
+        assert 0.35 < leg.shank_length_m < 0.50
+        assert 0.03 < leg.ankle_height_m < 0.15
+    # Left is +y in the pelvis frame, right is -y.
+    assert geometry.left.hip_offset_in_pelvis_m[1] > 0 > geometry.right.hip_offset_in_pelvis_m[1]
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 35.0])
+def test_leg_ik_targets_reach_the_character_ankles(rest_state, heading_deg: float) -> None:
+    """IK in the motion conventions, converted to PyBullet joints, FK on the real URDF."""
+    model, state = rest_state
+    geometry = character_lower_body_geometry(state, model)
+    pelvis_position = np.array([0.2, -0.1, 0.85])
+    pelvis = Rotation.from_rotvec([0.0, 0.0, np.radians(heading_deg)])
+    forward, left = pelvis.apply([1.0, 0.0, 0.0]), pelvis.apply([0.0, 1.0, 0.0])
+    targets = {}
+    legs = {}
+    for side, ahead_m in ((Side.LEFT, 0.15), (Side.RIGHT, -0.10)):
+        hip = hip_position_in_world_m(pelvis_position, pelvis.as_quat(), geometry.leg(side))
+        target = hip + ahead_m * forward + np.array([0.0, 0.0, -0.72])
+        solution = solve_leg_ik(
+            hip,
+            target,
+            pelvis.as_quat(),
+            left,
+            geometry.leg(side).thigh_length_m,
+            geometry.leg(side).shank_length_m,
+        )
+        assert solution.reached
+        targets[side] = target
+        legs[side] = LegTarget(
+            hip_rotation_in_pelvis_xyzw=solution.hip_rotation_in_pelvis_xyzw,
+            knee_flexion_rad=solution.knee_flexion_rad,
+            ankle_rotation_xyzw=np.array([0.0, 0.0, 0.0, 1.0]),
+            ankle_target_in_world_m=target,
+            reached=True,
+        )
+    lower = LowerBodyPose(pelvis_position, pelvis.as_quat(), legs[Side.LEFT], legs[Side.RIGHT])
+    joints = lower_body_joint_positions(lower)
+    assert joints["left_knee"][0] < 0, "the URDF knee bends forward with a negative angle"
+    root_com = pelvis_position  # the geometry's pelvis point is the root link's COM
+    posed, names = posed_link_positions_m(
+        [root_com], [character_root_orientation(pelvis).as_quat()], [joints]
+    )
+    for side in Side:
+        ankle = posed[0, names.index(LEG_JOINT_NAMES[side][2])]
+        np.testing.assert_allclose(ankle, targets[side], atol=1e-6)

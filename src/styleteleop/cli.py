@@ -10,6 +10,7 @@ import argparse
 import dataclasses
 import json
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -98,7 +99,7 @@ def _source_options(args: argparse.Namespace, duration_s: float | None) -> Sourc
         camera_roll_deg=args.camera_roll,
         scale_m_per_unit=args.scale,
         up_axis=args.up_axis,
-        operator_height_m=args.operator_height,
+        operator_height_m=args.operator_height or SourceOptions().operator_height_m,
         capture_rate_hz=args.rate,
         duration_s=duration_s,
         noise=args.noise,
@@ -160,6 +161,44 @@ def _cmd_record(args: argparse.Namespace) -> int:
         f"{recording.rate_hz:.1f} Hz) of {recording.source} to {out}"
     )
     return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from styleteleop.teleop import TeleopConfig, TeleopRun, format_run_summary
+
+    config = TeleopConfig(
+        source=args.source,
+        source_options=_source_options(args, None),
+        duration_s=args.duration,
+        world=dataclasses.replace(TeleopConfig().world, gui=args.gui),
+        controller=dataclasses.replace(
+            TeleopConfig().controller, use_compensation=not args.no_compensation
+        ),
+        realtime=args.realtime or args.gui,
+        operator_height_m=args.operator_height,
+    )
+    out = Path(args.out) if args.out else _default_run_dir(args.source)
+    run = TeleopRun(config, out)
+    metrics = run.run(progress=_progress_printer() if sys.stderr.isatty() else None)
+    print(format_run_summary(metrics))
+    print(f"run folder: {out}")
+    return 0
+
+
+def _default_run_dir(source: str) -> Path:
+    stem = source.split(":", 1)[1] if source.startswith("clip:") else Path(source).stem
+    return Path("runs") / f"{time.strftime('%Y%m%d-%H%M%S')}-{stem}"
+
+
+def _progress_printer():
+    def show(simulated_s: float, total_s: float) -> None:
+        done = min(1.0, simulated_s / total_s) if total_s > 0 else 1.0
+        bar = "#" * int(30 * done)
+        print(f"\r[{bar:<30}] {simulated_s:5.1f}/{total_s:.1f} s", end="", file=sys.stderr)
+        if done >= 1.0:
+            print(file=sys.stderr)
+
+    return show
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -237,6 +276,43 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument("--out", required=True, metavar="FILE", help="the JSON file to write")
     _add_source_options(record)
     record.set_defaults(handler=_cmd_record)
+
+    run = commands.add_parser(
+        "run",
+        help="teleoperate the simulated character from a source (default: clip:walk, 20 s)",
+        description="Drive the simulated humanoid from a source and write a run folder "
+        "(config.json, metrics.json, trajectory.jsonl, events.jsonl, operator.k4a.json).",
+    )
+    run.add_argument(
+        "source",
+        nargs="?",
+        default="clip:walk",
+        metavar="SOURCE",
+        help="a .json or .bvh file, or clip:NAME (default clip:walk)",
+    )
+    run.add_argument(
+        "--duration",
+        type=_positive_float,
+        default=20.0,
+        metavar="S",
+        help="seconds to run (default 20; a clip loops, a file ends where it ends)",
+    )
+    run.add_argument("--out", metavar="DIR", help="the run folder (default runs/DATE-TIME-NAME)")
+    run.add_argument(
+        "--gui", action="store_true", help="open PyBullet's window (paced to real time)"
+    )
+    run.add_argument(
+        "--realtime",
+        action="store_true",
+        help="pace the loop to real time (results are the same as headless)",
+    )
+    run.add_argument(
+        "--no-compensation",
+        action="store_true",
+        help="switch off the model-based torque compensation of section 6.3",
+    )
+    _add_source_options(run)
+    run.set_defaults(handler=_cmd_run)
     return parser
 
 

@@ -53,6 +53,7 @@ class TeleopConfig:
     control_rate_hz: float = 133.0
     realtime: bool = False
     stop_at_fall: bool = True
+    operator_height_m: float | None = None  # None: the source's (clips) or the estimate
 
     def __post_init__(self) -> None:
         if self.duration_s is not None and not self.duration_s > 0:
@@ -315,3 +316,32 @@ def _write_operator_frames(recording: Recording, out_dir: Path, until_s: float) 
         write_azure_kinect_json(
             dataclasses.replace(recording, frames=consumed), out_dir / "operator.k4a.json"
         )
+
+
+SUMMARY_ROWS = (
+    ("fell", "fell", "{}"),
+    ("fall_time_s", "fall time", "{:.2f} s"),
+    ("sync_delay_max_s", "sync delay max", "{:.3f} s"),
+    ("sync_delay_mean_s", "sync delay mean", "{:.3f} s"),
+    ("unmatched_transitions", "unmatched transitions", "{}"),
+    ("com_lag_s", "COM lag", "{:.3f} s"),
+    ("mpjpe_local_mm", "MPJPE local", "{:.1f} mm"),
+    ("mpjpe_global_mm", "MPJPE global", "{:.1f} mm"),
+    ("realtime_factor", "real-time factor", "{:.2f}"),
+    ("physics_realtime_factor", "raw physics factor", "{:.2f}"),
+    ("duration_s", "simulated", "{:.2f} s"),
+)
+
+
+def format_run_summary(metrics: dict[str, Any]) -> str:
+    """The short summary `styleteleop run` prints."""
+    lines = []
+    for key, label, pattern in SUMMARY_ROWS:
+        value = metrics.get(key)
+        shown = (
+            "-"
+            if value is None or (isinstance(value, float) and not np.isfinite(value))
+            else pattern.format(value)
+        )
+        lines.append(f"{label:<22} {shown}")
+    return "\n".join(lines)

@@ -137,7 +137,7 @@ class _Lines:
 
     def next(self, inside: str) -> tuple[int, list[str]]:
         if self.position >= len(self.items):
-            raise InputError(self.source, f"line {self.last_line}", f"file ends {inside}")
+            raise InputError(self.source, f"line {self.last_line}", f"the hierarchy ends {inside}")
         item = self.items[self.position]
         self.position += 1
         return item

@@ -109,7 +109,7 @@ class TeleopRun:
 
     def run(self, progress: Callable[[float, float], None] | None = None) -> dict[str, Any]:
         """Run to the end (or the first fall), write the folder, return the metrics."""
-        from styleteleop.capture.summary import estimate_stature_m
+        from styleteleop.capture.summary import operator_stature
         from styleteleop.metrics.run_metrics import compute_run_metrics
 
         config = self.config
@@ -136,10 +136,7 @@ class TeleopRun:
             controller = BalanceController(model, config.controller)
             loop = ControlLoop(world, character, controller, clock)
             processing = stage_for_recording(self.recording, model, config.processing)
-            operator_height_m = float(
-                self.recording.metadata.get("operator_height_m")
-                or estimate_stature_m(self.recording)
-            )
+            operator_height_m = config.operator_height_m or operator_stature(self.recording)[0]
             motion = MotionStage(
                 model, rest, operator_height_m, 1.0 / config.control_rate_hz, config.motion
             )

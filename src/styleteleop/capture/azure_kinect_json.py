@@ -264,6 +264,17 @@ def _read_extension(
     return camera, np.array(confidence, dtype=np.uint8).reshape(frame_count, JOINT_COUNT)
 
 
+def _extension_operator_height_m(document: dict[str, Any], source: str) -> float | None:
+    """The stature the ``styleteleop`` key carries (None: absent, or not known to the writer)."""
+    extension = document.get(EXTENSION_KEY)
+    value = extension.get("operator_height_m") if isinstance(extension, dict) else None
+    if value is None:
+        return None
+    if not isinstance(value, (int, float)) or not value > 0:
+        raise InputError(source, f"{EXTENSION_KEY}.operator_height_m", "expected a positive number")
+    return float(value)
+
+
 def read_azure_kinect_json(
     path: str | os.PathLike[str],
     *,
@@ -363,6 +374,7 @@ def read_azure_kinect_json(
         "frames_without_body_count": without_body,
         "frames_without_required_joints_count": without_required,
         "k4abt_sdk_version": document.get("k4abt_sdk_version"),
+        "operator_height_m": _extension_operator_height_m(document, source),
     }
     return Recording(
         source=source,
@@ -444,6 +456,8 @@ def write_azure_kinect_json(
             "camera": camera.to_dict(),
             "body_id": body_id,
             "confidence": [frame.confidence.tolist() for frame in recording.frames],
+            # The stature the source knew (a clip's virtual operator), so a replay scales alike.
+            "operator_height_m": recording.metadata.get("operator_height_m"),
         },
     }
     _write_atomically(path, json.dumps(document, allow_nan=False))

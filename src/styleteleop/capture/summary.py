@@ -29,12 +29,29 @@ def estimate_stature_m(recording: Recording) -> float:
     return float(standing_head_m / HEAD_JOINT_HEIGHT_PER_STATURE)
 
 
+def operator_stature(recording: Recording) -> tuple[float, str]:
+    """(stature [m], how it was found): what the source knows, else the standing head.
+
+    A clip's virtual operator has its stature in its metadata (and a file recorded from
+    one keeps it in its ``styleteleop`` key); the BVH reader estimates it
+    from the leg bones (mocap skeletons put their head joint anywhere from the skull base to
+    its centre); a depth camera's HEAD joint is at ear level, so the head height is used.
+    """
+    metadata = recording.metadata
+    if metadata.get("operator_height_m"):
+        return float(metadata["operator_height_m"]), "given by the source"
+    if metadata.get("stature_from_leg_length_m"):
+        return float(metadata["stature_from_leg_length_m"]), "from the leg bones"
+    return estimate_stature_m(recording), "from the standing head"
+
+
 def summarize_recording(recording: Recording) -> dict[str, Any]:
     """A JSON-serialisable summary: frames, rate, duration, bodies, stature, missing joints."""
     positions_m = recording.positions_m()
     untracked = ~np.isfinite(positions_m).all(axis=2)  # (frames, joints)
     missing_fraction = untracked.mean(axis=0)
     frame_count = len(recording.frames)
+    stature_m, stature_method = operator_stature(recording)
     return {
         "source": recording.source,
         "format": recording.format,
@@ -43,7 +60,8 @@ def summarize_recording(recording: Recording) -> dict[str, Any]:
         "duration_s": round(recording.duration_s, 4),
         "bodies": list(recording.body_ids),
         "body_id": recording.body_id,
-        "operator_height_m": round(estimate_stature_m(recording), 3),
+        "operator_height_m": round(stature_m, 3),
+        "operator_height_method": stature_method,
         "has_orientations": any(f.orientations_in_world_xyzw is not None for f in recording.frames),
         "joints_never_tracked": [Joint(j).name for j in np.flatnonzero(missing_fraction == 1.0)],
         "joints_sometimes_missing": {
@@ -68,7 +86,10 @@ def format_summary(summary: dict[str, Any]) -> str:
         ("duration", f"{summary['duration_s']:.2f} s"),
         ("bodies", ", ".join(map(str, summary["bodies"])) or "1"),
         ("followed body", summary["body_id"] if summary["body_id"] is not None else "-"),
-        ("operator height", f"{summary['operator_height_m']:.3f} m (from the standing head)"),
+        (
+            "operator height",
+            f"{summary['operator_height_m']:.3f} m ({summary['operator_height_method']})",
+        ),
         ("orientations", "yes" if summary["has_orientations"] else "no (positions only)"),
         ("never tracked", ", ".join(summary["joints_never_tracked"]) or "-"),
         (

@@ -46,21 +46,30 @@ def test_eq28_walking_distance_bound_and_eq27_flip_torque():
     assert foot_flip_torque_nm(45.0, 9.8, 0.177, 0.09) == pytest.approx(39.69)
 
 
-def test_eq13_discrete_pid_by_hand():
-    pid = JointPid(np.array([10.0]), np.array([2.0]), np.array([5.0]), np.array([100.0]))
-    # tick 1: e=0.1, sum=0.1, diff=0 -> 1 + 0.2 + 0
-    assert pid.step(np.array([0.1]))[0] == pytest.approx(1.2)
-    # tick 2: e=0.3, sum=0.4, diff=0.2 -> 3 + 0.8 + 1
-    assert pid.step(np.array([0.3]))[0] == pytest.approx(4.8)
+def test_eq13_pid_by_hand_with_continuous_gains():
+    # dt = 0.01 s: Ki dt = 0.02 per summed error, Kd / dt = 500 per error difference.
+    pid = JointPid(np.array([10.0]), np.array([2.0]), np.array([5.0]), np.array([100.0]), 0.01)
+    # step 1: e=0.1, sum=0.1, no previous error -> 1 + 0.002 + 0
+    assert pid.step(np.array([0.1]))[0] == pytest.approx(1.002)
+    # step 2: e=0.3, sum=0.4, diff=0.2 -> 3 + 0.008 + 100
+    assert pid.step(np.array([0.3]))[0] == pytest.approx(103.008)
+
+
+def test_eq13_same_continuous_gains_give_the_same_damping_at_any_rate():
+    # A constant error rate of 2 rad/s is a damping torque Kd * 2 whatever the step.
+    for timestep_s in (1 / 600, 1 / 133):
+        pid = JointPid(np.zeros(1), np.zeros(1), np.array([5.0]), np.array([100.0]), timestep_s)
+        pid.step(np.array([0.0]))
+        assert pid.step(np.array([2.0 * timestep_s]))[0] == pytest.approx(10.0)
 
 
 def test_eq13_integral_anti_windup():
-    pid = JointPid(np.array([0.0]), np.array([10.0]), np.array([0.0]), np.array([5.0]))
+    pid = JointPid(np.array([0.0]), np.array([10.0]), np.array([0.0]), np.array([5.0]), 0.1)
     for _ in range(100):
         torque = pid.step(np.array([1.0]))
-    assert torque[0] == pytest.approx(5.0)  # |Ki * sum| clamped at the 5 N m limit
-    # The sum sits at the clamp 0.5 (= 5 N m / Ki); one error of -1 takes it to -0.5.
-    assert pid.step(np.array([-1.0]))[0] == pytest.approx(10.0 * (0.5 - 1.0))
+    assert torque[0] == pytest.approx(5.0)  # |Ki dt sum| clamped at the 5 N m limit
+    # The sum sits at the clamp 5 (= 5 N m / (Ki dt)); one error of -1 takes it to 4.
+    assert pid.step(np.array([-1.0]))[0] == pytest.approx(10.0 * 0.1 * 4.0)
 
 
 def test_single_stance_weights():

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from styleteleop.control.controller import TERM_NAMES, BalanceController, ControllerConfig
+from styleteleop.control.loop import ControlLoop
 from styleteleop.control.targets import ControlTargets, Stance
 from styleteleop.sim.character import FOOT_LINKS, Character, CharacterState
 from styleteleop.sim.clock import RateClock
@@ -70,39 +71,40 @@ def run_standing(
     world_config: WorldConfig | None = None,
     clock: RateClock | None = None,
 ) -> StandResult:
-    """Stand under the controller; optionally disturb once at ``disturb_at_s``; stop at a fall."""
-    clock = clock or RateClock()
+    """Stand under the controller; optionally disturb once at ``disturb_at_s``; stop at a fall.
+
+    The fall check runs on the state read at every control tick.
+    """
     with World(world_config) as world:
         character = Character(world)
-        controller = BalanceController(character.model, controller_config)
+        loop = ControlLoop(world, character, BalanceController(character.model, controller_config), clock)
         targets = standing_targets(character, character.read_state())
         squares = {name: 0.0 for name in TERM_NAMES}
-        ticks, events = 0, 0
-        steps = int(round(duration_s * clock.physics_hz))
-        disturb_step = int(round(disturb_at_s * clock.physics_hz))
+        pid_steps, events = 0, 0
+        steps = int(round(duration_s * loop.clock.physics_hz))
+        disturb_step = int(round(disturb_at_s * loop.clock.physics_hz))
         for step in range(steps):
             if disturb is not None and step == disturb_step:
                 disturb(world, character)
-            if clock.is_control_step(step):
-                state = character.read_state()
+            previous_output = loop.last_output
+            state = loop.step(targets)
+            if state is not None:
+                events += len(loop.last_slow.events)
                 if detect_fall(state):
-                    return StandResult(True, state.time_s, duration_s, _rms(squares, ticks), events)
-                output = controller.compute(state, targets)
-                character.command_torques(output.torques_by_joint)
+                    return StandResult(True, state.time_s, duration_s, _rms(squares, pid_steps), events)
+            if loop.last_output is not previous_output:
                 for name in TERM_NAMES:
-                    squares[name] += float(output.terms[name] @ output.terms[name])
-                ticks += 1
-                events += len(output.events)
-            character.send_held_torques()
-            world.step()
+                    squares[name] += float(loop.last_output.terms[name] @ loop.last_output.terms[name])
+                pid_steps += 1
+                events += len(loop.last_output.events)
         fell = detect_fall(character.read_state())
         return StandResult(
-            fell, world.time_s if fell else None, duration_s, _rms(squares, ticks), events
+            fell, world.time_s if fell else None, duration_s, _rms(squares, pid_steps), events
         )
 
 
 def _rms(squares: dict[str, float], ticks: int) -> dict[str, float]:
-    """RMS over ticks of each term's torque-vector norm [N m]."""
+    """RMS over PID steps of each term's torque-vector norm [N m]."""
     return {name: float(np.sqrt(total / max(ticks, 1))) for name, total in squares.items()}
 
 

@@ -3,11 +3,19 @@
 tau_d = tau_PID + tau_g + tau_r + tau_fr (eq 18), plus the model-based compensation of §6.3,
 every term computed by its own function and returned by name, and the stance ankles kept
 within the foot-flip bound of §6.4. The controller sees the character only through the
-CharacterState and CharacterModel it is given: it never calls PyBullet.
+CharacterState / joint positions and the CharacterModel it is given: it never calls PyBullet.
+
+Two rates (§6.1: eq 13 runs "for each joint DOF at each timestep of simulation"):
+``update`` runs once per control tick (133 Hz) and computes the slow terms (gravity,
+CR-VC, compensation), which are then held; ``torques`` runs at the PID's rate
+(``pid_rate_hz``, the physics rate by default) on the latest desired pose and the joint
+positions read at that step, and adds the held terms.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -24,12 +32,16 @@ from styleteleop.control.crvc import (
     root_virtual_torque_nm,
     stance_leg_weights,
 )
-from styleteleop.control.gravity import gravity_compensation_torques
+from styleteleop.control.damping import capped_derivative_gains, dof_subtree_inertias_kg_m2
+from styleteleop.control.gravity import (
+    gravity_compensation_torques,
+    stance_leg_weight_support_torques,
+)
 from styleteleop.control.pid import JointPid, PidGains, joint_errors
 from styleteleop.control.targets import ControlTargets, Stance
 from styleteleop.sim.character import FOOT_LINKS, LEG_JOINTS, CharacterModel, CharacterState
 
-# Table 3 of the paper, per joint kind (both sides share a kind's gains).
+# Table 3 of the paper, per joint kind (both sides share a kind's gains): Kp, Ki, Kd.
 TABLE3_PID_GAINS: dict[str, PidGains] = {
     "chest": PidGains(2500.0, 40.0, 36.0),
     "neck": PidGains(30.0, 5.0, 3.0),
@@ -39,7 +51,12 @@ TABLE3_PID_GAINS: dict[str, PidGains] = {
     "shoulder": PidGains(60.0, 15.0, 7.0),
     "elbow": PidGains(60.0, 15.0, 1.0),
 }
-TERM_NAMES = ("pid", "gravity", "crvc_force", "crvc_torque", "compensation")
+# The defaults: Table 3 except where scripts/tune_stand.py measured that it cannot hold this
+# character (README, "Deviations from the paper").
+DEFAULT_PID_GAINS: dict[str, PidGains] = {**TABLE3_PID_GAINS, "chest": PidGains(2500.0, 40.0, 10.0)}
+SLOW_TERM_NAMES = ("gravity", "crvc_force", "crvc_torque", "compensation")
+TERM_NAMES = ("pid", *SLOW_TERM_NAMES)
+IPM_OFFSET_SOURCES = ("measured", "desired")
 
 
 def joint_kind(joint_name: str) -> str:
@@ -49,14 +66,27 @@ def joint_kind(joint_name: str) -> str:
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Every gain of §6 (Table 3 defaults) and a switch per term."""
+    """Every gain of §6 and a switch per term.
 
-    pid_gains: Mapping[str, PidGains] = field(default_factory=lambda: dict(TABLE3_PID_GAINS))
+    ``max_damping_per_step`` caps each DoF's Kd dt / I (control/damping.py); inf keeps
+    Table 3's Kd everywhere.
+    ``ControllerConfig.paper_table3()`` is Table 3 as printed; the defaults differ only
+    where a measurement showed Table 3 does not hold this character (README, "Deviations").
+    ``gravity_through_stance_legs`` carries the body's weight from the stance foot (eq 14
+    after GENBICON) instead of eq 14's root chains alone; ``ipm_offset_from`` says whether
+    eq 20's d_C is the measured or the desired COM's horizontal offset from the support.
+    """
+
+    pid_gains: Mapping[str, PidGains] = field(default_factory=lambda: dict(DEFAULT_PID_GAINS))
+    pid_rate_hz: float = 600.0
+    max_damping_per_step: float = 0.5
     com_kp_n_per_m: float = 50.0
     com_kd_n_s_per_m: float = 30.0
     root_kp_nm_per_rad: float = 5000.0
-    root_kd_nm_s_per_rad: float = 1000.0
+    root_kd_nm_s_per_rad: float = 20.0
     gravity_m_per_s2: float = 9.8
+    gravity_through_stance_legs: bool = True
+    ipm_offset_from: str = "measured"
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -67,6 +97,13 @@ class ControllerConfig:
         missing = set(TABLE3_PID_GAINS) - set(self.pid_gains)
         if missing:
             raise ValueError(f"ControllerConfig.pid_gains lacks {sorted(missing)}")
+        if not self.pid_rate_hz > 0:
+            raise ValueError(f"ControllerConfig.pid_rate_hz must be > 0, got {self.pid_rate_hz}")
+        if not self.max_damping_per_step > 0:
+            raise ValueError(
+                "ControllerConfig.max_damping_per_step must be > 0 (inf: no cap), "
+                f"got {self.max_damping_per_step}"
+            )
         for name in (
             "com_kp_n_per_m",
             "com_kd_n_s_per_m",
@@ -76,6 +113,24 @@ class ControllerConfig:
         ):
             if getattr(self, name) < 0:
                 raise ValueError(f"ControllerConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if self.ipm_offset_from not in IPM_OFFSET_SOURCES:
+            raise ValueError(
+                f"ControllerConfig.ipm_offset_from must be one of {IPM_OFFSET_SOURCES}, "
+                f"got {self.ipm_offset_from!r}"
+            )
+
+    @classmethod
+    def paper_table3(cls, **overrides: object) -> ControllerConfig:
+        """Table 3's PID and CR-VC gains (PID read as continuous gains at 600 Hz)."""
+        table3 = dict(
+            pid_gains=dict(TABLE3_PID_GAINS),
+            max_damping_per_step=math.inf,
+            com_kp_n_per_m=50.0,
+            com_kd_n_s_per_m=30.0,
+            root_kp_nm_per_rad=5000.0,
+            root_kd_nm_s_per_rad=1000.0,
+        )
+        return dataclasses.replace(cls(), **{**table3, **overrides})
 
 
 @dataclass(frozen=True)
@@ -90,8 +145,16 @@ class BoundEvent:
 
 
 @dataclass(frozen=True)
+class SlowTerms:
+    """One control tick's held terms over the DoF vector [N m] and the bounds it hit."""
+
+    terms: Mapping[str, np.ndarray]
+    events: tuple[BoundEvent, ...]
+
+
+@dataclass(frozen=True)
 class ControlOutput:
-    """One tick's torques: the total per joint (child frame) and each term over the DoF vector."""
+    """One PID step's torques: the total per joint (child frame) and each term over the DoFs."""
 
     torques_by_joint: Mapping[str, np.ndarray]
     terms: Mapping[str, np.ndarray]
@@ -100,27 +163,32 @@ class ControlOutput:
 
 
 class BalanceController:
-    """Stateful (the PID sums); call ``compute`` once per control tick."""
+    """Stateful (the PID sums, the held terms); ``update`` per control tick, ``torques`` per
+    PID step."""
 
     def __init__(self, model: CharacterModel, config: ControllerConfig | None = None) -> None:
         self.model = model
         self.config = config or ControllerConfig()
-        joints = model.actuated_joints
-        per_dof = {
-            "kp": np.zeros(model.dof_count),
-            "ki": np.zeros(model.dof_count),
-            "kd": np.zeros(model.dof_count),
-        }
+        gains = {"kp": np.zeros(model.dof_count), "ki": np.zeros(model.dof_count)}
+        gains["kd"] = np.zeros(model.dof_count)
         limits = np.zeros(model.dof_count)
-        for spec in joints:
-            gains = self.config.pid_gains[joint_kind(spec.name)]
+        for spec in model.actuated_joints:
+            joint_gains = self.config.pid_gains[joint_kind(spec.name)]
             dofs = model.dof_slice(spec.name)
-            per_dof["kp"][dofs] = gains.kp_nm_per_rad
-            per_dof["ki"][dofs] = gains.ki_nm_per_rad
-            per_dof["kd"][dofs] = gains.kd_nm_per_rad
+            gains["kp"][dofs] = joint_gains.kp_nm_per_rad
+            gains["ki"][dofs] = joint_gains.ki_nm_per_rad_s
+            gains["kd"][dofs] = joint_gains.kd_nm_s_per_rad
             limits[dofs] = spec.torque_limit_nm
-        self._pid = JointPid(per_dof["kp"], per_dof["ki"], per_dof["kd"], limits)
+        self._kd_nm_s_per_rad = gains["kd"]
+        self._pid = JointPid(
+            gains["kp"], gains["ki"], gains["kd"], limits, 1.0 / self.config.pid_rate_hz
+        )
         self._leg_masks = {side: model.dof_mask(names) for side, names in LEG_JOINTS.items()}
+        # The stance ankles get eq 20 (compensation); hips and knees carry the weight.
+        self._weight_masks = {
+            side: model.dof_mask(names[:2]) for side, names in LEG_JOINTS.items()
+        }
+        self._ankle_slices = {side: model.dof_slice(f"{side}_ankle") for side in LEG_JOINTS}
         self._gravity = np.array([0.0, 0.0, -self.config.gravity_m_per_s2])
         self._flip_limit_nm = foot_flip_torque_nm(
             model.total_mass_kg,
@@ -129,31 +197,50 @@ class BalanceController:
             model.foot_width_m,
         )
         self._tilt_limit_m = footplate_distance_m(model.foot_length_m, model.foot_width_m)
+        self._held: dict[str, np.ndarray] = {
+            name: np.zeros(model.dof_count) for name in SLOW_TERM_NAMES
+        }
+        self._held_sum = np.zeros(model.dof_count)
+        self._desired: Mapping[str, np.ndarray] | None = None
+        self._stance_sides: tuple[str, ...] = ()
 
     def reset(self) -> None:
         self._pid.reset()
 
-    def compute(self, state: CharacterState, targets: ControlTargets) -> ControlOutput:
-        """The joint torques of eq 18 plus §6.3's compensation, within §6.4's bounds."""
+    @property
+    def pid_timestep_s(self) -> float:
+        return self._pid.timestep_s
+
+    def update(self, state: CharacterState, targets: ControlTargets) -> SlowTerms:
+        """One control tick: the slow terms of eq 14-17 and §6.3, held until the next tick."""
         model, config = self.model, self.config
-        zeros = np.zeros(model.dof_count)
-        terms = {name: zeros.copy() for name in TERM_NAMES}
+        terms = {name: np.zeros(model.dof_count) for name in SLOW_TERM_NAMES}
         events: list[BoundEvent] = []
         ankles = {
             side: state.link_frame_positions_in_world_m[model.link_index(link)]
             for side, link in FOOT_LINKS.items()
         }
         weights = stance_leg_weights(targets.stance, state.com_position_in_world_m, ankles)
-        stance_sides = [side for side, weight in weights.items() if weight > 0]
-
-        if config.use_pid:
-            errors = joint_errors(
-                targets.joint_positions,
-                state.joint_positions,
-                model.actuated_joints,
-                model.dof_count,
+        self._stance_sides = tuple(side for side, weight in weights.items() if weight > 0)
+        self._desired = targets.joint_positions
+        if math.isfinite(config.max_damping_per_step):
+            self._pid.set_derivative_gains(
+                capped_derivative_gains(
+                    self._kd_nm_s_per_rad,
+                    dof_subtree_inertias_kg_m2(
+                        state.link_com_positions_in_world_m,
+                        state.link_orientations_in_world_xyzw,
+                        model.link_inertias_in_link_kg_m2,
+                        model.link_masses_kg,
+                        state.dof_axes_in_world,
+                        state.dof_origins_in_world_m,
+                        model.link_ancestor_dofs,
+                    ),
+                    self._pid.timestep_s,
+                    config.max_damping_per_step,
+                )
             )
-            terms["pid"] = self._pid.step(errors)
+
         if config.use_gravity:
             terms["gravity"] = gravity_compensation_torques(
                 state.link_com_positions_in_world_m,
@@ -163,6 +250,16 @@ class BalanceController:
                 state.dof_origins_in_world_m,
                 model.link_ancestor_dofs,
             )
+            if config.gravity_through_stance_legs:
+                for side, weight in weights.items():
+                    terms["gravity"] += weight * stance_leg_weight_support_torques(
+                        state.com_position_in_world_m,
+                        model.total_mass_kg,
+                        self._gravity,
+                        state.dof_axes_in_world,
+                        state.dof_origins_in_world_m,
+                        self._weight_masks[side],
+                    )
         if config.use_crvc:
             force = com_virtual_force_n(
                 config.com_kp_n_per_m,
@@ -179,7 +276,7 @@ class BalanceController:
                 ),
                 -state.root_angular_velocity_in_world_rad_per_s,
             )
-            for side in stance_sides:
+            for side in self._stance_sides:
                 hip = f"{side}_hip"
                 thigh = state.link_orientations_in_world_xyzw[model.link_index(hip)]
                 terms["crvc_torque"][model.dof_slice(hip)] += weights[
@@ -188,23 +285,38 @@ class BalanceController:
         if config.use_compensation:
             terms["compensation"] = self._compensation(state, targets, weights, ankles, events)
 
-        total = sum(terms.values())
+        for name, value in terms.items():
+            self._held[name] = value
+        self._held_sum = sum(terms.values())
+        return SlowTerms(terms, tuple(events))
+
+    def torques(self, joint_positions: Mapping[str, np.ndarray], time_s: float) -> ControlOutput:
+        """One PID step (eq 13) on the latest desired pose, plus the held terms, within §6.4."""
+        if self._desired is None:
+            raise RuntimeError("BalanceController.torques before the first update")
+        model, config = self.model, self.config
+        pid = np.zeros(model.dof_count)
+        if config.use_pid:
+            pid = self._pid.step(
+                joint_errors(
+                    self._desired, joint_positions, model.actuated_joints, model.dof_count
+                )
+            )
+        total = pid + self._held_sum
+        events: list[BoundEvent] = []
         if config.use_bounds:
-            for side in stance_sides:
-                ankle = f"{side}_ankle"
-                dofs = model.dof_slice(ankle)
+            for side in self._stance_sides:
+                dofs = self._ankle_slices[side]
+                requested = float(np.linalg.norm(total[dofs]))
                 total[dofs], clamped = clamp_norm(total[dofs], self._flip_limit_nm)
                 if clamped:
-                    requested = float(np.linalg.norm(sum(t[dofs] for t in terms.values())))
                     events.append(
-                        BoundEvent(
-                            state.time_s, "ankle_flip", ankle, requested, self._flip_limit_nm
-                        )
+                        BoundEvent(time_s, "ankle_flip", f"{side}_ankle", requested, self._flip_limit_nm)
                     )
         torques = {
-            spec.name: total[model.dof_slice(spec.name)].copy() for spec in model.actuated_joints
+            spec.name: total[model.dof_slice(spec.name)] for spec in model.actuated_joints
         }
-        return ControlOutput(torques, terms, total, tuple(events))
+        return ControlOutput(torques, {"pid": pid, **self._held}, total, tuple(events))
 
     def _through_stance_legs(
         self, force: np.ndarray, state: CharacterState, weights: dict[str, float]
@@ -233,7 +345,12 @@ class BalanceController:
         model, config = self.model, self.config
         torque = np.zeros(model.dof_count)
         support = sum(weight * ankles[side] for side, weight in weights.items())
-        offset = targets.com_position_in_world_m - support
+        com = (
+            state.com_position_in_world_m
+            if config.ipm_offset_from == "measured"
+            else targets.com_position_in_world_m
+        )
+        offset = com - support
         if config.use_bounds:
             horizontal, clamped = clamp_norm(offset[:2], self._tilt_limit_m)
             if clamped:
@@ -255,9 +372,7 @@ class BalanceController:
             to_foot = Rotation.from_quat(
                 state.link_orientations_in_world_xyzw[model.link_index(foot)]
             ).inv()
-            torque[model.dof_slice(f"{side}_ankle")] += weight * to_foot.apply(
-                ankle_torque_in_world
-            )
+            torque[self._ankle_slices[side]] += weight * to_foot.apply(ankle_torque_in_world)
         if targets.human is not None and targets.stance is not Stance.DOUBLE:
             side = "right" if targets.stance is Stance.RIGHT else "left"
             com_minus_cop = state.com_position_in_world_m - ankles[side]

@@ -1,4 +1,9 @@
-"""Discrete PID joint control, paper eq 13, per DoF, with integral anti-windup."""
+"""PID joint control, paper eq 13, per DoF, with integral anti-windup.
+
+Gain units (a deviation, see ``PidGains``): Table 3's gains are read as continuous-time gains,
+tau = Kp e + Ki int(e) dt + Kd de/dt, discretised at the PID's own rate with step ``dt``, so
+eq 13's per-step error sum and error difference are weighted by ``Ki dt`` and ``Kd / dt``.
+"""
 
 from __future__ import annotations
 
@@ -11,60 +16,82 @@ from scipy.spatial.transform import Rotation
 
 @dataclass(frozen=True)
 class PidGains:
-    """Gains of eq 13 for one joint, applied to every DoF of it.
+    """Continuous-time gains of eq 13 for one joint, applied to every DoF of it.
 
-    Eq 13 is per control tick: the D term multiplies the error *difference* between two
-    ticks (not a rate) and the I term the *sum* of errors (not an integral over time), so
-    ``kd_nm_per_rad`` and ``ki_nm_per_rad`` are per tick, like ``kp_nm_per_rad``.
+    ``kp_nm_per_rad`` multiplies the error, ``ki_nm_per_rad_s`` its time integral and
+    ``kd_nm_s_per_rad`` its rate. Read per step (eq 13 taken literally at 133 Hz), Table 3's
+    Kd = 2 on a foot of 0.003 kg m^2 is an effective damping of 266 N m s/rad: far past the
+    explicit-damping limit (the character falls in 0.4-0.7 s); read as continuous gains at
+    600 Hz it is Kd dt / I ~ 1, and the character stands (scripts/tune_stand.py).
     """
 
     kp_nm_per_rad: float
-    ki_nm_per_rad: float
-    kd_nm_per_rad: float
+    ki_nm_per_rad_s: float
+    kd_nm_s_per_rad: float
 
     def __post_init__(self) -> None:
-        for name in ("kp_nm_per_rad", "ki_nm_per_rad", "kd_nm_per_rad"):
+        for name in ("kp_nm_per_rad", "ki_nm_per_rad_s", "kd_nm_s_per_rad"):
             if getattr(self, name) < 0:
                 raise ValueError(f"PidGains.{name} must be >= 0, got {getattr(self, name)}")
 
 
-def spherical_joint_error_in_child(desired_xyzw: np.ndarray, actual_xyzw: np.ndarray) -> np.ndarray:
-    """Rotation vector [rad] of q_f^-1 * q_d: the rotation from actual to desired, in the child frame.
+def spherical_joint_errors_in_child(desired_xyzw: np.ndarray, actual_xyzw: np.ndarray) -> np.ndarray:
+    """Rotation vectors [rad] of q_f^-1 * q_d, (n, 3): actual to desired, in each child frame.
 
     Equal to R_f^T rotvec(q_d * q_f^-1); the child frame is where PyBullet applies spherical
-    joint torques.
+    joint torques. Vectorised over joints: one scipy call for all of them.
     """
     return (Rotation.from_quat(actual_xyzw).inv() * Rotation.from_quat(desired_xyzw)).as_rotvec()
 
 
 class JointPid:
-    """Eq 13 over the DoF vector: tau = Kp e + Ki sum(e) + Kd (e - e_prev), e = q_d - q_f.
+    """Eq 13 over the DoF vector at step ``timestep_s``, e = q_d - q_f:
 
-    Anti-windup: the error sum of each DoF is clamped so that |Ki * sum| never exceeds that
-    DoF's torque limit.
+    tau = Kp e + Ki dt sum(e) + (Kd / dt)(e - e_prev).
+
+    Anti-windup: the error sum of each DoF is clamped so that |Ki dt sum| never exceeds that
+    DoF's torque limit. The first step has no previous error: its difference term is zero.
     """
 
     def __init__(
-        self, kp: np.ndarray, ki: np.ndarray, kd: np.ndarray, limits_nm: np.ndarray
+        self,
+        kp: np.ndarray,
+        ki: np.ndarray,
+        kd: np.ndarray,
+        limits_nm: np.ndarray,
+        timestep_s: float,
     ) -> None:
-        self.kp, self.ki, self.kd = (np.asarray(g, dtype=float) for g in (kp, ki, kd))
+        if not timestep_s > 0:
+            raise ValueError(f"JointPid timestep_s must be > 0, got {timestep_s}")
+        self.timestep_s = float(timestep_s)
+        self.kp = np.asarray(kp, dtype=float)
+        self.ki_per_step = np.asarray(ki, dtype=float) * self.timestep_s
+        self.kd_per_step = np.asarray(kd, dtype=float) / self.timestep_s
         self._sum_limit = np.where(
-            self.ki > 0, np.asarray(limits_nm) / np.maximum(self.ki, 1e-12), 0.0
+            self.ki_per_step > 0,
+            np.asarray(limits_nm, dtype=float) / np.maximum(self.ki_per_step, 1e-12),
+            0.0,
         )
         self._error_sum = np.zeros_like(self.kp)
         self._previous_error: np.ndarray | None = None
+
+    def set_derivative_gains(self, kd: np.ndarray) -> None:
+        """New continuous derivative gains [N m s/rad] from the next step on."""
+        self.kd_per_step = np.asarray(kd, dtype=float) / self.timestep_s
 
     def reset(self) -> None:
         self._error_sum[:] = 0.0
         self._previous_error = None
 
     def step(self, error: np.ndarray) -> np.ndarray:
-        """One control tick: the PID torque (dofs,) [N m] for this tick's error [rad]."""
+        """One PID step: the torque (dofs,) [N m] for this step's error [rad]."""
         error = np.asarray(error, dtype=float)
         self._error_sum = np.clip(self._error_sum + error, -self._sum_limit, self._sum_limit)
-        difference = error - (error if self._previous_error is None else self._previous_error)
+        previous = error if self._previous_error is None else self._previous_error
         self._previous_error = error.copy()
-        return self.kp * error + self.ki * self._error_sum + self.kd * difference
+        return (
+            self.kp * error + self.ki_per_step * self._error_sum + self.kd_per_step * (error - previous)
+        )
 
 
 def joint_errors(
@@ -75,12 +102,17 @@ def joint_errors(
 ) -> np.ndarray:
     """Eq 13's error q_d - q_f over the DoF vector; joints without a target have zero error."""
     error = np.zeros(dof_count)
+    spherical = [spec for spec in joints if spec.dof_count == 3 and spec.name in desired]
+    if spherical:
+        rotvecs = spherical_joint_errors_in_child(
+            np.array([desired[spec.name] for spec in spherical], dtype=float),
+            np.array([actual[spec.name] for spec in spherical], dtype=float),
+        )
+        for spec, rotvec in zip(spherical, rotvecs, strict=True):
+            error[spec.dof_start : spec.dof_start + 3] = rotvec
     for spec in joints:
-        if spec.name not in desired:
-            continue
-        dofs = slice(spec.dof_start, spec.dof_start + spec.dof_count)
-        if spec.dof_count == 3:
-            error[dofs] = spherical_joint_error_in_child(desired[spec.name], actual[spec.name])
-        else:
-            error[dofs] = np.asarray(desired[spec.name], dtype=float) - actual[spec.name]
+        if spec.dof_count == 1 and spec.name in desired:
+            error[spec.dof_start] = float(np.asarray(desired[spec.name]).ravel()[0]) - float(
+                np.asarray(actual[spec.name]).ravel()[0]
+            )
     return error

@@ -73,6 +73,7 @@ class CharacterModel:
     joints: tuple[JointSpec, ...]
     link_names: tuple[str, ...]
     link_masses_kg: np.ndarray
+    link_inertias_in_link_kg_m2: np.ndarray  # (links, 3, 3) about the link COM, link frame axes
     link_ancestor_dofs: np.ndarray
     dof_count: int
     total_mass_kg: float
@@ -168,12 +169,13 @@ class Character:
             self._place_on_ground()
         self._held_torques: list[list[float]] = [[0.0] * j.dof_count for j in self._actuated]
         self._link_indices = list(range(len(self.model.link_names)))
+        self._actuated_link_indices = [j.link_index for j in self._actuated]
 
     # --- model -----------------------------------------------------------------------------
 
     def _build_model(self) -> CharacterModel:
         p, cid, body = self._p, self._cid, self.body_id
-        joints, names, masses, dof = [], [], [], 0
+        joints, names, masses, inertias, dof = [], [], [], [], 0
         kinds = {p.JOINT_SPHERICAL: SPHERICAL, p.JOINT_REVOLUTE: REVOLUTE, p.JOINT_FIXED: FIXED}
         for index in range(p.getNumJoints(body, physicsClientId=cid)):
             info = p.getJointInfo(body, index, physicsClientId=cid)
@@ -198,7 +200,11 @@ class Character:
             )
             dof += count
             names.append(info[12].decode())
-            masses.append(p.getDynamicsInfo(body, index, physicsClientId=cid)[0])
+            dynamics = p.getDynamicsInfo(body, index, physicsClientId=cid)
+            masses.append(dynamics[0])
+            # Principal inertia in the inertial frame, turned into the link frame's axes.
+            inertial_in_link = Rotation.from_quat(dynamics[4]).as_matrix()
+            inertias.append(inertial_in_link @ np.diag(dynamics[2]) @ inertial_in_link.T)
         ancestors = np.zeros((len(joints), dof), dtype=bool)
         for spec in joints:
             link = spec.link_index
@@ -218,6 +224,7 @@ class Character:
             joints=tuple(joints),
             link_names=tuple(names),
             link_masses_kg=_read_only(masses),
+            link_inertias_in_link_kg_m2=_read_only(inertias),
             link_ancestor_dofs=ancestors,
             dof_count=dof,
             total_mass_kg=float(sum(masses) + base_mass),
@@ -302,13 +309,27 @@ class Character:
         """Re-send the held torques: PyBullet clears them after every physics step."""
         self._p.setJointMotorControlMultiDofArray(
             self.body_id,
-            [j.link_index for j in self._actuated],
+            self._actuated_link_indices,
             self._p.TORQUE_CONTROL,
             forces=self._held_torques,
             physicsClientId=self._cid,
         )
 
     # --- state -----------------------------------------------------------------------------
+
+    def read_joint_positions(self) -> dict[str, np.ndarray]:
+        """The joint positions alone, as in CharacterState: the PID's feedback every physics step.
+
+        One PyBullet call, so the 600 Hz PID does not pay for the full state (link poses,
+        contacts) that the 133 Hz control tick reads.
+        """
+        joint_states = self._p.getJointStatesMultiDof(
+            self.body_id, self._actuated_link_indices, physicsClientId=self._cid
+        )
+        return {
+            spec.name: np.asarray(s[0], dtype=float)
+            for spec, s in zip(self._actuated, joint_states, strict=True)
+        }
 
     def read_state(self) -> CharacterState:
         """The character's state now (one call per control tick)."""
@@ -326,7 +347,7 @@ class Character:
         com_velocity = np.array([s[6] for s in links])
         angular_velocity = np.array([s[7] for s in links])
         joint_states = p.getJointStatesMultiDof(
-            body, [j.link_index for j in self._actuated], physicsClientId=cid
+            body, self._actuated_link_indices, physicsClientId=cid
         )
         positions = {
             j.name: _read_only(s[0]) for j, s in zip(self._actuated, joint_states, strict=True)

@@ -1,0 +1,48 @@
+"""Derivative gains the explicit 600 Hz PID can carry (a deviation from Table 3, README).
+
+An explicit damping term Kd on a DoF of effective inertia I, evaluated every dt, updates the
+velocity as v <- (1 - Kd dt / I) v: it overshoots for Kd dt / I > 1 and diverges past 2.
+Table 3's Kd read as continuous gains gives 1.7 on the hip twist, 2.3 on the ankle roll and
+3.3 on the shoulder twist (the limbs' long axes, I ~ 0.001-0.02 kg m^2): those DoFs blow up
+with the root fixed (scripts/tune_stand.py). Each DoF's Kd is therefore capped at
+``max_damping_per_step * I_d / dt``, I_d the inertia of the DoF's child subtree about the
+DoF axis at the current pose; every other DoF keeps Table 3's value.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+
+def dof_subtree_inertias_kg_m2(
+    link_com_positions_in_world_m: np.ndarray,
+    link_orientations_in_world_xyzw: np.ndarray,
+    link_inertias_in_link_kg_m2: np.ndarray,
+    link_masses_kg: np.ndarray,
+    dof_axes_in_world: np.ndarray,
+    dof_origins_in_world_m: np.ndarray,
+    link_ancestor_dofs: np.ndarray,
+) -> np.ndarray:
+    """I_d = sum over links i beyond DoF d of a_d^T I_i a_d + m_i |a_d x (x_i - o_d)|^2, (dofs,).
+
+    The rigid-body inertia [kg m^2] that DoF d turns when the rest of the body holds still
+    (parallel-axis theorem on each link of its child subtree), vectorised over DoFs and links.
+    """
+    rotations = Rotation.from_quat(link_orientations_in_world_xyzw).as_matrix()
+    inertias_in_world = rotations @ link_inertias_in_link_kg_m2 @ rotations.transpose(0, 2, 1)
+    about_axis = np.einsum("di,lij,dj->dl", dof_axes_in_world, inertias_in_world, dof_axes_in_world)
+    levers = link_com_positions_in_world_m[None, :, :] - dof_origins_in_world_m[:, None, :]
+    offsets = np.cross(dof_axes_in_world[:, None, :], levers)
+    point_masses = link_masses_kg[None, :] * np.einsum("dlj,dlj->dl", offsets, offsets)
+    return ((about_axis + point_masses) * link_ancestor_dofs.T).sum(axis=1)
+
+
+def capped_derivative_gains(
+    kd_nm_s_per_rad: np.ndarray,
+    dof_inertias_kg_m2: np.ndarray,
+    timestep_s: float,
+    max_damping_per_step: float,
+) -> np.ndarray:
+    """min(Kd, c I / dt) per DoF [N m s/rad]: explicit damping kept at Kd dt / I <= c."""
+    return np.minimum(kd_nm_s_per_rad, max_damping_per_step * dof_inertias_kg_m2 / timestep_s)

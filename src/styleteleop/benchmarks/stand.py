@@ -77,7 +77,9 @@ def run_standing(
     """
     with World(world_config) as world:
         character = Character(world)
-        loop = ControlLoop(world, character, BalanceController(character.model, controller_config), clock)
+        loop = ControlLoop(
+            world, character, BalanceController(character.model, controller_config), clock
+        )
         targets = standing_targets(character, character.read_state())
         squares = {name: 0.0 for name in TERM_NAMES}
         pid_steps, events = 0, 0
@@ -91,10 +93,14 @@ def run_standing(
             if state is not None:
                 events += len(loop.last_slow.events)
                 if detect_fall(state):
-                    return StandResult(True, state.time_s, duration_s, _rms(squares, pid_steps), events)
+                    return StandResult(
+                        True, state.time_s, duration_s, _rms(squares, pid_steps), events
+                    )
             if loop.last_output is not previous_output:
                 for name in TERM_NAMES:
-                    squares[name] += float(loop.last_output.terms[name] @ loop.last_output.terms[name])
+                    squares[name] += float(
+                        loop.last_output.terms[name] @ loop.last_output.terms[name]
+                    )
                 pid_steps += 1
                 events += len(loop.last_output.events)
         fell = detect_fall(character.read_state())

@@ -185,9 +185,7 @@ class BalanceController:
         )
         self._leg_masks = {side: model.dof_mask(names) for side, names in LEG_JOINTS.items()}
         # The stance ankles get eq 20 (compensation); hips and knees carry the weight.
-        self._weight_masks = {
-            side: model.dof_mask(names[:2]) for side, names in LEG_JOINTS.items()
-        }
+        self._weight_masks = {side: model.dof_mask(names[:2]) for side, names in LEG_JOINTS.items()}
         self._ankle_slices = {side: model.dof_slice(f"{side}_ankle") for side in LEG_JOINTS}
         self._gravity = np.array([0.0, 0.0, -self.config.gravity_m_per_s2])
         self._flip_limit_nm = foot_flip_torque_nm(
@@ -298,9 +296,7 @@ class BalanceController:
         pid = np.zeros(model.dof_count)
         if config.use_pid:
             pid = self._pid.step(
-                joint_errors(
-                    self._desired, joint_positions, model.actuated_joints, model.dof_count
-                )
+                joint_errors(self._desired, joint_positions, model.actuated_joints, model.dof_count)
             )
         total = pid + self._held_sum
         events: list[BoundEvent] = []
@@ -311,11 +307,11 @@ class BalanceController:
                 total[dofs], clamped = clamp_norm(total[dofs], self._flip_limit_nm)
                 if clamped:
                     events.append(
-                        BoundEvent(time_s, "ankle_flip", f"{side}_ankle", requested, self._flip_limit_nm)
+                        BoundEvent(
+                            time_s, "ankle_flip", f"{side}_ankle", requested, self._flip_limit_nm
+                        )
                     )
-        torques = {
-            spec.name: total[model.dof_slice(spec.name)] for spec in model.actuated_joints
-        }
+        torques = {spec.name: total[model.dof_slice(spec.name)] for spec in model.actuated_joints}
         return ControlOutput(torques, {"pid": pid, **self._held}, total, tuple(events))
 
     def _through_stance_legs(

@@ -48,5 +48,9 @@ def stance_leg_weight_support_torques(
     """
     weight_up_n = -total_mass_kg * np.asarray(gravity_in_world_m_per_s2, dtype=float)
     return -jacobian_transpose_torques(
-        com_position_in_world_m, weight_up_n, dof_axes_in_world, dof_origins_in_world_m, leg_dof_mask
+        com_position_in_world_m,
+        weight_up_n,
+        dof_axes_in_world,
+        dof_origins_in_world_m,
+        leg_dof_mask,
     )

@@ -35,7 +35,9 @@ class PidGains:
                 raise ValueError(f"PidGains.{name} must be >= 0, got {getattr(self, name)}")
 
 
-def spherical_joint_errors_in_child(desired_xyzw: np.ndarray, actual_xyzw: np.ndarray) -> np.ndarray:
+def spherical_joint_errors_in_child(
+    desired_xyzw: np.ndarray, actual_xyzw: np.ndarray
+) -> np.ndarray:
     """Rotation vectors [rad] of q_f^-1 * q_d, (n, 3): actual to desired, in each child frame.
 
     Equal to R_f^T rotvec(q_d * q_f^-1); the child frame is where PyBullet applies spherical
@@ -90,7 +92,9 @@ class JointPid:
         previous = error if self._previous_error is None else self._previous_error
         self._previous_error = error.copy()
         return (
-            self.kp * error + self.ki_per_step * self._error_sum + self.kd_per_step * (error - previous)
+            self.kp * error
+            + self.ki_per_step * self._error_sum
+            + self.kd_per_step * (error - previous)
         )
 
 

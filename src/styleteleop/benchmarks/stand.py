@@ -127,46 +127,71 @@ def ball_thrower(direction: str, impulse_n_s: float) -> Callable[[World, Charact
     return throw
 
 
+def bisect_largest_survived(
+    survives: Callable[[float], bool], low: float, high: float, iterations: int
+) -> float:
+    """The largest value in [low, high] for which ``survives`` holds, by bisection.
+
+    Assumes survival is monotone (survives below a threshold, fails above): returns ``high``
+    if it survives, else ``low`` after narrowing [low, high] ``iterations`` times.
+    """
+    if survives(high):
+        return high
+    for _ in range(iterations):
+        middle = 0.5 * (low + high)
+        if survives(middle):
+            low = middle
+        else:
+            high = middle
+    return low
+
+
 def max_survived_impulse_n_s(
     controller_config: ControllerConfig,
     direction: str,
     low_n_s: float = 0.0,
-    high_n_s: float = 60.0,
-    iterations: int = 6,
+    high_n_s: float = 40.0,
+    iterations: int = 8,
     observe_s: float = 3.0,
 ) -> float:
-    """Bisection on the ball impulse [N s]: the largest survived (standing ``observe_s`` after)."""
-    if (
-        run_standing(controller_config, 1.0 + observe_s, ball_thrower(direction, high_n_s)).fell
-        is False
-    ):
-        return high_n_s
-    for _ in range(iterations):
-        middle = 0.5 * (low_n_s + high_n_s)
-        if run_standing(controller_config, 1.0 + observe_s, ball_thrower(direction, middle)).fell:
-            high_n_s = middle
-        else:
-            low_n_s = middle
-    return low_n_s
+    """The largest ball impulse [N s] survived (standing ``observe_s`` after the hit at 1 s)."""
+
+    def survives(impulse_n_s: float) -> bool:
+        run = run_standing(controller_config, 1.0 + observe_s, ball_thrower(direction, impulse_n_s))
+        return not run.fell
+
+    return bisect_largest_survived(survives, low_n_s, high_n_s, iterations)
+
+
+def bench_configs(full: ControllerConfig) -> dict[str, ControllerConfig]:
+    """The bench's controllers: the full one, PID only, no CR-VC, and Table 3 as printed."""
+    return {
+        "full": full,
+        "pid_only": dataclasses.replace(
+            full, use_gravity=False, use_crvc=False, use_compensation=False, use_bounds=False
+        ),
+        "no_crvc": dataclasses.replace(full, use_crvc=False),
+        "paper_table3": ControllerConfig.paper_table3(),
+    }
 
 
 def run_stand_bench(
     stand_duration_s: float = 30.0,
     controller_config: ControllerConfig | None = None,
     progress: Callable[[str], None] = print,
+    impulse_iterations: int = 8,
 ) -> dict:
-    """The bench: JSON-ready dict with ``full``, ``pid_only`` and ``no_crvc`` sections."""
-    full = controller_config or ControllerConfig()
-    configs = {
-        "full": full,
-        "pid_only": dataclasses.replace(
-            full, use_gravity=False, use_crvc=False, use_compensation=False, use_bounds=False
-        ),
-        "no_crvc": dataclasses.replace(full, use_crvc=False),
-    }
+    """The bench: a JSON-ready dict, one section per controller of ``bench_configs``.
+
+    Every section has ``stands_30s`` (standing the whole ``stand_duration_s``), its
+    ``fall_time_s``, the RMS of each torque term and the count of bound events; ``full`` and
+    ``no_crvc`` also have ``max_impulse_ns`` per direction (ball from the front, back, left,
+    right), found by bisection.
+    """
+    configs = bench_configs(controller_config or ControllerConfig())
     result: dict = {}
     for name, config in configs.items():
-        progress(f"stand {stand_duration_s:.0f} s: {name}")
+        progress(f"stand {stand_duration_s:g} s: {name}")
         stand = run_standing(config, stand_duration_s)
         result[name] = {
             "stands_30s": not stand.fell,
@@ -179,26 +204,38 @@ def run_stand_bench(
         for direction in DIRECTIONS_IN_WORLD:
             progress(f"impulse bisection: {name} {direction}")
             result[name]["max_impulse_ns"][direction] = max_survived_impulse_n_s(
-                configs[name], direction
+                configs[name], direction, iterations=impulse_iterations
             )
+    result["crvc_raises_impulse_everywhere"] = all(
+        result["full"]["max_impulse_ns"][d] > result["no_crvc"]["max_impulse_ns"][d]
+        for d in DIRECTIONS_IN_WORLD
+    )
     return result
 
 
 def format_stand_table(result: dict) -> str:
     """The bench as a plain-text table."""
+    sections = {name: section for name, section in result.items() if isinstance(section, dict)}
     lines = [
-        f"{'controller':<10} {'stands 30 s':<12} "
+        f"{'controller':<13} {'stands':<7} {'falls at':>9} "
         + " ".join(f"{d + ' [N s]':>12}" for d in DIRECTIONS_IN_WORLD)
     ]
-    for name, section in result.items():
+    for name, section in sections.items():
         impulses = section.get("max_impulse_ns", {})
         cells = " ".join(
-            f"{impulses[d]:>12.1f}" if d in impulses else f"{'-':>12}" for d in DIRECTIONS_IN_WORLD
+            f"{impulses[d]:>12.2f}" if d in impulses else f"{'-':>12}" for d in DIRECTIONS_IN_WORLD
         )
-        lines.append(f"{name:<10} {'yes' if section['stands_30s'] else 'no':<12} {cells}")
+        fall = section["fall_time_s"]
+        fall_cell = f"{fall:>7.2f} s" if fall is not None else f"{'-':>9}"
+        lines.append(
+            f"{name:<13} {'yes' if section['stands_30s'] else 'no':<7} {fall_cell} {cells}"
+        )
+    if "crvc_raises_impulse_everywhere" in result:
+        verdict = "yes" if result["crvc_raises_impulse_everywhere"] else "no"
+        lines.append(f"CR-VC raises the survivable impulse in every direction: {verdict}")
     lines.append("")
     lines.append(f"{'torque RMS [N m]':<18} " + " ".join(f"{t:>12}" for t in TERM_NAMES))
-    for name, section in result.items():
+    for name, section in sections.items():
         rms = section["torque_rms_nm"]
         lines.append(f"{name:<18} " + " ".join(f"{rms[t]:>12.2f}" for t in TERM_NAMES))
     return "\n".join(lines)

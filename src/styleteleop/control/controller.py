@@ -52,7 +52,8 @@ TABLE3_PID_GAINS: dict[str, PidGains] = {
     "elbow": PidGains(60.0, 15.0, 1.0),
 }
 # The defaults: Table 3 except where scripts/tune_stand.py measured that it cannot hold this
-# character (README, "Deviations from the paper").
+# character (README, "Deviations from the paper"): with the root free, chest Kd 36 (and 30, 20,
+# 15) falls within 3.3-5.4 s under PID + gravity compensation, Kd 10 stands (part B).
 DEFAULT_PID_GAINS: dict[str, PidGains] = {**TABLE3_PID_GAINS, "chest": PidGains(2500.0, 40.0, 10.0)}
 SLOW_TERM_NAMES = ("gravity", "crvc_force", "crvc_torque", "compensation")
 TERM_NAMES = ("pid", *SLOW_TERM_NAMES)
@@ -80,8 +81,9 @@ class ControllerConfig:
     pid_gains: Mapping[str, PidGains] = field(default_factory=lambda: dict(DEFAULT_PID_GAINS))
     pid_rate_hz: float = 600.0
     max_damping_per_step: float = 0.5
-    com_kp_n_per_m: float = 50.0
-    com_kd_n_s_per_m: float = 30.0
+    # CR-VC: §7.2's procedure (scripts/tune_stand.py, part C); Table 3 is 50, 30, 5000, 1000.
+    com_kp_n_per_m: float = 1000.0
+    com_kd_n_s_per_m: float = 200.0
     root_kp_nm_per_rad: float = 5000.0
     root_kd_nm_s_per_rad: float = 20.0
     gravity_m_per_s2: float = 9.8

@@ -1,0 +1,85 @@
+"""The controller's configuration, its two rates, and the stance legs carrying the weight."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from styleteleop.benchmarks.stand import standing_targets
+from styleteleop.control.compensation import ipm_ankle_torque_in_world
+from styleteleop.control.controller import BalanceController, ControllerConfig
+from styleteleop.control.gravity import stance_leg_weight_support_torques
+from styleteleop.control.loop import ControlLoop
+from styleteleop.sim.character import Character
+from styleteleop.sim.world import World
+
+
+def test_weight_support_about_a_joint_is_eq20_about_that_joint():
+    """COM 0.1 m ahead (+X) of a joint with axis +Y: both give m g 0.1 = 44.1 N m about +Y."""
+    axes, origins = np.array([[0.0, 1.0, 0.0]]), np.zeros((1, 3))
+    com = np.array([0.1, 0.0, 0.9])
+    support = stance_leg_weight_support_torques(
+        com, 45.0, np.array([0.0, 0.0, -9.8]), axes, origins, np.array([True])
+    )
+    assert support[0] == pytest.approx(44.1)
+    assert ipm_ankle_torque_in_world(45.0, 9.8, com) @ axes[0] == pytest.approx(support[0])
+    off_mask = stance_leg_weight_support_torques(
+        com, 45.0, np.array([0.0, 0.0, -9.8]), axes, origins, np.array([False])
+    )
+    assert off_mask[0] == 0.0
+
+
+def test_config_rejects_bad_values():
+    with pytest.raises(ValueError, match="ipm_offset_from"):
+        ControllerConfig(ipm_offset_from="guessed")
+    with pytest.raises(ValueError, match="max_damping_per_step"):
+        ControllerConfig(max_damping_per_step=0.0)
+    with pytest.raises(ValueError, match="pid_rate_hz"):
+        ControllerConfig(pid_rate_hz=-1.0)
+
+
+def test_paper_table3_is_table3():
+    config = ControllerConfig.paper_table3()
+    assert config.pid_gains["chest"].kd_nm_s_per_rad == 36.0
+    assert (config.com_kp_n_per_m, config.com_kd_n_s_per_m) == (50.0, 30.0)
+    assert (config.root_kp_nm_per_rad, config.root_kd_nm_s_per_rad) == (5000.0, 1000.0)
+    assert config.max_damping_per_step == float("inf")
+
+
+def test_loop_runs_the_pid_every_physics_step_and_the_slow_terms_per_tick():
+    with World() as world:
+        character = Character(world)
+        controller = BalanceController(character.model)
+        loop = ControlLoop(world, character, controller)
+        targets = standing_targets(character, character.read_state())
+        ticks, new_outputs = 0, 0
+        for _ in range(600):
+            previous = loop.last_output
+            ticks += loop.step(targets) is not None
+            new_outputs += loop.last_output is not previous
+        assert ticks == 133
+        assert new_outputs == 600  # a new PID output every physics step
+
+
+def test_loop_refuses_a_pid_rate_off_both_rates():
+    with World() as world:
+        character = Character(world)
+        controller = BalanceController(character.model, ControllerConfig(pid_rate_hz=300.0))
+        with pytest.raises(ValueError, match="pid_rate_hz 300"):
+            ControlLoop(world, character, controller)
+
+
+def test_pid_at_the_control_rate_only_steps_on_ticks():
+    with World() as world:
+        character = Character(world)
+        config = dataclasses.replace(ControllerConfig(), pid_rate_hz=133.0)
+        loop = ControlLoop(world, character, BalanceController(character.model, config))
+        targets = standing_targets(character, character.read_state())
+        new_outputs = 0
+        for _ in range(600):
+            previous = loop.last_output
+            loop.step(targets)
+            new_outputs += loop.last_output is not previous
+        assert new_outputs == 133

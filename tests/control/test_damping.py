@@ -1,0 +1,78 @@
+"""The Kd cap's inertias (control/damping.py) against PyBullet's own kinematics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from styleteleop.control.damping import capped_derivative_gains, dof_subtree_inertias_kg_m2
+from styleteleop.sim.character import SPHERICAL, Character
+from styleteleop.sim.world import World, WorldConfig
+
+
+def kinetic_energy_j(character: Character, world: World) -> float:
+    """sum 1/2 m v^2 + 1/2 w^T I w over the links, from PyBullet's link velocities."""
+    p, cid, model = world.bullet, world.client_id, character.model
+    links = p.getLinkStates(
+        character.body_id,
+        list(range(len(model.link_names))),
+        computeLinkVelocity=1,
+        computeForwardKinematics=1,
+        physicsClientId=cid,
+    )
+    energy = 0.0
+    for index, link in enumerate(links):
+        rotation = Rotation.from_quat(link[5]).as_matrix()
+        inertia = rotation @ model.link_inertias_in_link_kg_m2[index] @ rotation.T
+        velocity, spin = np.asarray(link[6]), np.asarray(link[7])
+        energy += 0.5 * model.link_masses_kg[index] * velocity @ velocity
+        energy += 0.5 * spin @ inertia @ spin
+    return energy
+
+
+@pytest.mark.parametrize(
+    "joint, component",
+    [("chest", 0), ("right_hip", 1), ("left_knee", 0), ("right_shoulder", 2), ("neck", 1)],
+)
+def test_subtree_inertia_is_twice_the_kinetic_energy_of_a_unit_joint_speed(joint, component):
+    """Spin one DoF at 1 rad/s with the root fixed and the rest at rest: 2 KE = I_d."""
+    with World(WorldConfig(gravity_m_per_s2=0.0)) as world:
+        character = Character(world, (0.0, 0.0, 1.5), fixed_base=True)
+        model = character.model
+        rng = np.random.default_rng(4)
+        pose = {
+            spec.name: Rotation.from_rotvec(rng.normal(0.0, 0.4, 3)).as_quat()
+            if spec.kind == SPHERICAL
+            else np.array([-0.6])
+            for spec in model.actuated_joints
+        }
+        character.set_pose(pose)
+        state = character.read_state()
+        inertias = dof_subtree_inertias_kg_m2(
+            state.link_com_positions_in_world_m,
+            state.link_orientations_in_world_xyzw,
+            model.link_inertias_in_link_kg_m2,
+            model.link_masses_kg,
+            state.dof_axes_in_world,
+            state.dof_origins_in_world_m,
+            model.link_ancestor_dofs,
+        )
+        spec = model.joint(joint)
+        speed = np.zeros(spec.dof_count)
+        speed[component] = 1.0
+        world.bullet.resetJointStateMultiDof(
+            character.body_id,
+            spec.link_index,
+            list(pose[joint]),
+            targetVelocity=speed.tolist(),
+            physicsClientId=world.client_id,
+        )
+        energy = kinetic_energy_j(character, world)
+    assert inertias[spec.dof_start + component] == pytest.approx(2.0 * energy, rel=1e-6)
+
+
+def test_kd_cap_keeps_table3_where_it_is_stable_and_caps_it_elsewhere():
+    # dt = 1/600 s, cap 0.5: a DoF of 0.0036 kg m^2 carries at most 0.5 * 0.0036 * 600 = 1.08.
+    capped = capped_derivative_gains(np.array([7.0, 7.0]), np.array([0.0036, 0.34]), 1 / 600, 0.5)
+    np.testing.assert_allclose(capped, [1.08, 7.0])

@@ -52,11 +52,11 @@ def write_json_atomic(path: Path, payload: Any) -> None:
 
 
 class JsonLines:
-    """An append-only JSON-lines file, flushed every ``flush_every`` records."""
+    """A JSON-lines file written from the start, flushed every ``flush_every`` records."""
 
     def __init__(self, path: Path, flush_every: int = 1) -> None:
         self.path = Path(path)
-        self._stream: IO[str] = self.path.open("a", encoding="utf-8")
+        self._stream: IO[str] = self.path.open("w", encoding="utf-8")
         self._flush_every = flush_every
         self._pending = 0
 

@@ -10,6 +10,8 @@ commands.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from styleteleop.control.controller import BalanceController, ControlOutput, SlowTerms
 from styleteleop.control.targets import ControlTargets
 from styleteleop.sim.character import Character, CharacterState
@@ -44,12 +46,19 @@ class ControlLoop:
         self.last_slow: SlowTerms | None = None
         self.last_output: ControlOutput | None = None
 
-    def step(self, targets: ControlTargets) -> CharacterState | None:
-        """One physics step; returns the state read when a control tick fell on it."""
+    def step(
+        self, targets: ControlTargets | Callable[[CharacterState], ControlTargets]
+    ) -> CharacterState | None:
+        """One physics step; returns the state read when a control tick fell on it.
+
+        ``targets`` is either fixed targets or a function of the tick's state (the motion
+        stage), called once per control tick with the state just read.
+        """
         state = None
         if self.clock.is_control_step(self.step_index):
             state = self.character.read_state()
-            self.last_slow = self.controller.update(state, targets)
+            tick_targets = targets(state) if callable(targets) else targets
+            self.last_slow = self.controller.update(state, tick_targets)
         if self._pid_every_step or state is not None:
             self.last_output = self.controller.torques(
                 self.character.read_joint_positions(), self.world.time_s

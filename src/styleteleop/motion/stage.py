@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+from scipy.spatial.transform import Rotation, Slerp
 
 from styleteleop.capture.joints import Joint
 from styleteleop.control.targets import ControlTargets, HumanLipm, Stance
@@ -59,14 +59,20 @@ class MotionConfig:
         optimise_lower_body: use 5.3's style-based pose for the legs; False feeds the joint
             map's leg rotations straight through (for comparison).
         character_height_m: H_C of eq 9.
+        engage_s: at the start the character blends from its standing pose to the
+            operator's over this long [s], in double stance (the paper is silent: a
+            reference applied at once is a step the controller cannot follow).
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
     balance: BalanceStrategyConfig = field(default_factory=BalanceStrategyConfig)
     optimise_lower_body: bool = True
     character_height_m: float = CHARACTER_HEIGHT_M
+    engage_s: float = 1.0
 
     def __post_init__(self) -> None:
+        if not self.engage_s >= 0:
+            raise ValueError(f"engage_s must be >= 0, got {self.engage_s}")
         if not self.character_height_m > 0:
             raise ValueError(f"character_height_m must be positive, got {self.character_height_m}")
 
@@ -131,6 +137,28 @@ def operator_foot_heights_m(positions_in_world_m: np.ndarray) -> tuple[float, fl
     )
 
 
+def smoothstep(x: float) -> float:
+    """0 below 0, 1 above 1, C1-smooth in between."""
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def blend_joint_positions(
+    start: dict[str, np.ndarray], end: dict[str, np.ndarray], weight: float
+) -> dict[str, np.ndarray]:
+    """Per joint: slerp for quaternions (xyzw), linear for angles; weight 0 = start."""
+    blended = {}
+    for name, target in end.items():
+        target = np.asarray(target, dtype=float)
+        origin = np.asarray(start.get(name, target), dtype=float)
+        if target.shape == (4,):
+            pair = Rotation.from_quat([origin, target])
+            blended[name] = Slerp([0.0, 1.0], pair)(weight).as_quat()
+        else:
+            blended[name] = origin + weight * (target - origin)
+    return blended
+
+
 class MotionStage:
     """Stateful (the FSM, the alignment, the previous targets); `update` once per tick."""
 
@@ -153,7 +181,11 @@ class MotionStage:
         )
         self.fsm = StanceStateMachine(self.config.stance, control_period_s)
         self._period_s = control_period_s
-        self._character_start_xy = np.array(rest_state.root_position_in_world_m[:2])
+        # The operator's start COM is put on the character's (horizontally).
+        self._character_start_xy = np.array(rest_state.com_position_in_world_m[:2])
+        self._rest_joints = dict(rest_state.joint_positions)
+        self._rest_com = np.array(rest_state.com_position_in_world_m)
+        self._first_time_s: float | None = None
         self._character_start_com_z = float(rest_state.com_position_in_world_m[2])
         self._character_start_root_z = float(rest_state.root_position_in_world_m[2])
         self._alignment: tuple[np.ndarray, Rotation, float, float] | None = None
@@ -174,7 +206,7 @@ class MotionStage:
         positions = reference.joint_positions_in_world_m
         operator_heading = heading_rad(positions)
         self._alignment = (
-            positions[Joint.PELVIS][:2].copy(),
+            np.array(reference.com_position_in_world_m[:2]),
             _yaw(-operator_heading),
             float(reference.com_position_in_world_m[2]),
             float(positions[Joint.PELVIS][2]),
@@ -219,6 +251,18 @@ class MotionStage:
         reference_root = self._scaled(
             positions[Joint.PELVIS], operator_start_pelvis_z, self._character_start_root_z
         )
+        if self._first_time_s is None:
+            self._first_time_s = reference.time_s
+        engage = (
+            1.0
+            if self.config.engage_s == 0
+            else smoothstep((reference.time_s - self._first_time_s) / self.config.engage_s)
+        )
+        control_stance, human = _TO_CONTROL_STANCE[stance], self._human_lipm(stance, positions, com)
+        if engage < 1.0:
+            joints = blend_joint_positions(self._rest_joints, joints, engage)
+            desired_com = self._rest_com + engage * (desired_com - self._rest_com)
+            control_stance, human = Stance.DOUBLE, None
         velocity = (
             np.zeros(3)
             if self._previous_com is None
@@ -232,8 +276,8 @@ class MotionStage:
             ).as_quat(),
             com_position_in_world_m=desired_com,
             com_velocity_in_world_m_per_s=velocity,
-            stance=_TO_CONTROL_STANCE[stance],
-            human=self._human_lipm(stance, positions, com),
+            stance=control_stance,
+            human=human,
         )
         return MotionOutput(
             targets=targets,

@@ -201,6 +201,23 @@ def _progress_printer():
     return show
 
 
+def _cmd_bench_stand(args: argparse.Namespace) -> int:
+    from styleteleop.benchmarks.stand import format_stand_table, run_stand_bench
+    from styleteleop.run_folder import write_json_atomic
+
+    result = run_stand_bench(
+        stand_duration_s=args.duration,
+        progress=lambda message: print(message, file=sys.stderr),
+    )
+    print(format_stand_table(result))
+    if args.json:
+        out = Path(args.json)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        write_json_atomic(out, result)
+        print(f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="styleteleop",
@@ -313,6 +330,35 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_source_options(run)
     run.set_defaults(handler=_cmd_run)
+
+    bench = commands.add_parser(
+        "bench",
+        help="benchmarks (speed, robustness, standing): measured, never timed tests",
+        description="Benchmarks. Each prints a table; --json FILE also writes it as JSON.",
+    )
+    benches = bench.add_subparsers(dest="bench", metavar="BENCH", required=True)
+    stand = benches.add_parser(
+        "stand",
+        help="standing 30 s under the full controller and plain PID; survivable ball impulses",
+        description="Standing under each controller variant (full, plain PID, no CR-VC, the "
+        "paper's Table 3 gains) and the largest ball impulse survived from the front, back, "
+        "left and right, with and without CR-VC, by bisection.",
+    )
+    stand.add_argument(
+        "--duration",
+        type=_positive_float,
+        default=30.0,
+        metavar="S",
+        help="seconds of standing per controller (default 30)",
+    )
+    stand.add_argument(
+        "--json",
+        nargs="?",
+        const="runs/bench/stand.json",
+        metavar="FILE",
+        help="also write the result as JSON (default runs/bench/stand.json)",
+    )
+    stand.set_defaults(handler=_cmd_bench_stand)
     return parser
 
 

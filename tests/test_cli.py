@@ -132,3 +132,27 @@ def test_inspect_processed_json_has_the_body_by_link(
         assert body["link_masses_kg"][link] > 0
     assert sum(body["link_masses_kg"].values()) == pytest.approx(body["total_mass_kg"], rel=1e-6)
     assert plot.is_file() and plot.stat().st_size > 10_000
+
+
+def test_json_output_is_only_json_even_with_pybullet_loaded(tmp_path: Path) -> None:
+    """PyBullet's C code prints at import and on URDF load: none of it may reach stdout."""
+    completed = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "styleteleop",
+            "inspect",
+            "clip:walk",
+            "--duration",
+            "2",
+            "--processed",
+            "--json",
+            "--plot",
+            str(tmp_path / "fig5.png"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert completed.returncode == 0, completed.stderr
+    assert json.loads(completed.stdout)["frames"] > 0

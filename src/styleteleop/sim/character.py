@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from styleteleop.sim.native_output import native_output_silenced
 from styleteleop.sim.world import World
 
 HUMANOID_URDF = "humanoid/humanoid.urdf"
@@ -153,15 +154,16 @@ class Character:
         p, cid = world.bullet, world.client_id
         self._p, self._cid = p, cid
         start = root_position_in_world_m or (0.0, 0.0, 1.0)
-        self.body_id: int = p.loadURDF(
-            HUMANOID_URDF,
-            list(start),
-            list(URDF_TO_WORLD_XYZW),
-            globalScaling=HUMANOID_SCALE,
-            useFixedBase=fixed_base,
-            flags=p.URDF_MAINTAIN_LINK_ORDER,
-            physicsClientId=cid,
-        )
+        with native_output_silenced():  # the URDF's spherical joints have no axis: warnings
+            self.body_id: int = p.loadURDF(
+                HUMANOID_URDF,
+                list(start),
+                list(URDF_TO_WORLD_XYZW),
+                globalScaling=HUMANOID_SCALE,
+                useFixedBase=fixed_base,
+                flags=p.URDF_MAINTAIN_LINK_ORDER,
+                physicsClientId=cid,
+            )
         self.model = self._build_model()
         self._actuated = self.model.actuated_joints
         self._disable_default_motors()

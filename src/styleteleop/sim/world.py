@@ -13,8 +13,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pybullet
 import pybullet_data
+
+from styleteleop.sim.native_output import native_output_silenced
+
+with native_output_silenced():
+    import pybullet  # prints its build time from C
 
 SOCCER_BALL_URDF = "soccerball.urdf"
 # pybullet_data's soccer ball is a 0.5 m sphere; 0.22 scales it to a real ball (0.11 m).

@@ -184,7 +184,10 @@ def part_c() -> dict:
         (5000.0,),
         (20.0,),
     )
-    candidates = [(50.0, 30.0, 5000.0, 1000.0), *grid]
+    # Root Kd beyond 20 is held for a whole 133 Hz tick on the light pelvis: the last rows show
+    # where it starts to chatter.
+    root_kd_sweep = [(1000.0, 200.0, 5000.0, kd) for kd in (10.0, 50.0, 100.0)]
+    candidates = [(50.0, 30.0, 5000.0, 1000.0), *grid, *root_kd_sweep]
     for com_kp, com_kd, root_kp, root_kd in candidates:
         config = dataclasses.replace(
             table3,

@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: demo test lint clean-venv
+.PHONY: demo test lint bench-stand tune-stand clean-venv
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +19,13 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+bench-stand: $(STAMP)
+	$(BIN)/styleteleop bench stand --json runs/bench/stand.json
+
+# Re-derives the controller deviations of the README (section 6), about 2 minutes.
+tune-stand: $(STAMP)
+	$(BIN)/python scripts/tune_stand.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests

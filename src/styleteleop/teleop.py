@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from styleteleop.body.measurement import BodyMeasurement
 from styleteleop.capture.frame import Recording
 from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.control.controller import BalanceController, ControllerConfig
@@ -137,15 +138,13 @@ class TeleopRun:
             loop = ControlLoop(world, character, controller, clock)
             processing = stage_for_recording(self.recording, model, config.processing)
             operator_height_m = config.operator_height_m or operator_stature(self.recording)[0]
-            motion = MotionStage(
-                model, rest, operator_height_m, 1.0 / config.control_rate_hz, config.motion
-            )
+            motion: MotionStage | None = None
             standing = _standing_targets(rest, model)
             next_frame = 0
             last: dict[str, Any] = {}
 
             def targets_for(state: CharacterState) -> ControlTargets:
-                nonlocal next_frame
+                nonlocal next_frame, motion
                 now_s = start_s + state.time_s
                 while next_frame < len(frames) and frames[next_frame].timestamp_s <= now_s + 1e-9:
                     processing.push(frames[next_frame])
@@ -155,6 +154,15 @@ class TeleopRun:
                 if reference is None:  # still calibrating: stand still
                     last["motion"] = None
                     return standing
+                if motion is None:  # the body is measured from the first frame on (4.2)
+                    motion = MotionStage(
+                        model,
+                        rest,
+                        operator_height_m,
+                        operator_leg_length_m(processing.body),
+                        1.0 / config.control_rate_hz,
+                        config.motion,
+                    )
                 output = motion.update(reference, state)
                 last["motion"] = output
                 return output.targets
@@ -226,6 +234,12 @@ def _reference_link_positions(
     positions = np.full((len(ticks), *posed.shape[1:]), np.nan)
     positions[driven] = posed
     return positions, names
+
+
+def operator_leg_length_m(body: BodyMeasurement) -> float:
+    """H_H of eq 9: thigh + shank [m] (eq 1's lengths), the mean of the two legs."""
+    lengths = body.link_lengths_m
+    return 0.5 * sum(lengths[f"{side}_hip"] + lengths[f"{side}_knee"] for side in ("left", "right"))
 
 
 def _standing_targets(rest: CharacterState, model) -> ControlTargets:

@@ -14,13 +14,16 @@ from styleteleop.motion.lower_body import optimise_lower_body_pose
 from styleteleop.motion.pose import hip_position_in_world_m, leg_forward_kinematics
 from styleteleop.motion.stance import StanceState
 
-# Test geometry (not the real character's): 1.6 m tall, 0.38 m thigh, 0.37 m shank.
+# Test geometry (not the real character's): 0.38 m thigh, 0.37 m shank, hips 5 cm below the
+# pelvis point, ankles 7 cm above the sole.
 CHARACTER = LowerBodyGeometry(
     left=LegGeometry((0.0, 0.085, -0.05), 0.38, 0.37, 0.07),
     right=LegGeometry((0.0, -0.085, -0.05), 0.38, 0.37, 0.07),
-    height_m=1.6,
 )
-OPERATOR_HEIGHT_M = 1.8
+# The operator of `operator_positions`: thigh and shank both run 0.41 m down, 0.06 m forward
+# and 0.025 m out to the knee; knees bent, so the hip line is lower than the legs are long.
+OPERATOR_LEG_LENGTH_M = 2.0 * float(np.sqrt(0.41**2 + 0.06**2 + 0.025**2))
+LEG_SCALE = 0.75 / OPERATOR_LEG_LENGTH_M  # H_C / H_H of eq 9: the leg lengths
 
 
 def operator_positions(left_ankle_raise_m: float = 0.0, twist_rad: float = 0.2) -> np.ndarray:
@@ -45,7 +48,7 @@ def optimise(stance, operator, character_ankles):
     features = extract_style_features(operator, operator[Joint.PELVIS] - [0, 0, 0.05])
     root = root_orientation_from_heading_xyzw(features.heading_rad)
     pose = optimise_lower_body_pose(
-        stance, operator, features, 0.0, OPERATOR_HEIGHT_M, CHARACTER, character_ankles, 0.0, root
+        stance, operator, features, OPERATOR_LEG_LENGTH_M, CHARACTER, character_ankles, 0.0, root
     )
     return pose, features
 
@@ -65,8 +68,11 @@ def leg_chain(pose, side):
 def test_double_stance_keeps_the_character_feet_and_lays_them_flat():
     ankles = {Side.LEFT: np.array([1.0, 0.6, 0.07]), Side.RIGHT: np.array([1.1, 0.4, 0.07])}
     pose, features = optimise(StanceState.DOUBLE_STANCE, operator_positions(), ankles)
-    # Eq 9: 1.6 / 1.8 * 0.92; eq 10: the operator's pelvis is midway, so is the character's.
-    np.testing.assert_allclose(pose.pelvis_position_in_world_m, [1.05, 0.5, 1.6 / 1.8 * 0.92])
+    # Eq 9 on the IPMs: the operator's hip line is 0.9 - 0.08 m over their ankles; scaled, over
+    # the character's ankles (0.07 m), plus the 0.05 m from the hip line up to the pelvis point.
+    # Eq 10: the operator's pelvis is midway, so is the character's.
+    expected_z = 0.07 + LEG_SCALE * (0.9 - 0.08) + 0.05
+    np.testing.assert_allclose(pose.pelvis_position_in_world_m, [1.05, 0.5, expected_z])
     for side in Side:
         chain = leg_chain(pose, side)
         assert pose.leg(side).reached
@@ -93,8 +99,10 @@ def test_single_stance_swing_ankle_follows_the_operator_scaled():
     ankles = {Side.LEFT: np.array([0.0, 0.15, 0.2]), Side.RIGHT: np.array([0.0, -0.13, 0.07])}
     operator = operator_positions(left_ankle_raise_m=0.12)
     pose, features = optimise(StanceState.RIGHT_STANCE, operator, ankles)
-    scale = 1.6 / 1.8
-    # The stance IPM: the operator's pelvis sits 0.15 m left of its right ankle.
+    scale = LEG_SCALE
+    # The stance IPM: the operator's pelvis sits 0.15 m left of its right ankle; its hip line
+    # 0.9 - 0.08 m over it, on the character's right ankle (the stance one) at 0.07 m.
+    assert pose.pelvis_position_in_world_m[2] == pytest.approx(0.07 + scale * 0.82 + 0.05)
     np.testing.assert_allclose(pose.pelvis_position_in_world_m[:2], [0.0, -0.13 + scale * 0.15])
     expected_swing = pose.pelvis_position_in_world_m + scale * (
         operator[Joint.ANKLE_LEFT] - operator[Joint.PELVIS]

@@ -21,9 +21,9 @@ IDENTITY_XYZW = np.array([0.0, 0.0, 0.0, 1.0])
 LEFT = np.array([0.0, 1.0, 0.0])
 
 
-def test_eq9_pelvis_height_scales_by_stature_ratio():
-    # h_C = H_C / H_H * h_H = 1.62 / 1.80 * 0.90
-    assert character_pelvis_height_m(0.90, 1.62, 1.80) == pytest.approx(0.81, abs=1e-12)
+def test_eq9_pelvis_height_scales_by_leg_length_ratio():
+    # h_C = H_C / H_H * h_H = 0.83 / 0.80 * 0.78
+    assert character_pelvis_height_m(0.78, 0.83, 0.80) == pytest.approx(0.80925, abs=1e-12)
     with pytest.raises(ValueError):
         character_pelvis_height_m(0.9, 1.62, 0.0)
 

@@ -6,15 +6,22 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from styleteleop.body.links import link_lengths_m
+from styleteleop.capture.joints import Joint
+from styleteleop.capture.virtual_body import VirtualHumanBody
+from styleteleop.motion.balance import root_orientation_from_heading_xyzw
+from styleteleop.motion.features import extract_style_features
 from styleteleop.motion.geometry import Side
-from styleteleop.motion.lower_body import LegTarget, LowerBodyPose
+from styleteleop.motion.lower_body import LegTarget, LowerBodyPose, optimise_lower_body_pose
 from styleteleop.motion.pose import hip_position_in_world_m, solve_leg_ik
 from styleteleop.motion.stage import (
     LEG_JOINT_NAMES,
     character_lower_body_geometry,
     lower_body_joint_positions,
 )
+from styleteleop.motion.stance import StanceState
 from styleteleop.processing.joint_map import character_root_orientation
+from styleteleop.processing.stage import virtual_operator_neutral_frame
 from styleteleop.sim.character import Character
 from styleteleop.sim.kinematics import posed_link_positions_m
 from styleteleop.sim.world import World
@@ -79,3 +86,38 @@ def test_leg_ik_targets_reach_the_character_ankles(rest_state, heading_deg: floa
     for side in Side:
         ankle = posed[0, names.index(LEG_JOINT_NAMES[side][2])]
         np.testing.assert_allclose(ankle, targets[side], atol=1e-6)
+
+
+@pytest.mark.parametrize("stature_m", [1.55, 1.75, 1.95])
+def test_a_standing_operator_maps_to_the_standing_character(rest_state, stature_m: float) -> None:
+    """Eq 9 on leg lengths: a straight-legged operator of any stature gives the character's own
+    standing pelvis height and straight legs (on statures, 1.75 m gave 8.5 cm lower and 60 deg
+    knees, and the character sank until it fell)."""
+    model, state = rest_state
+    geometry = character_lower_body_geometry(state, model)
+    frame = virtual_operator_neutral_frame(VirtualHumanBody(stature_m))
+    lengths = link_lengths_m(frame)
+    operator_leg_m = 0.5 * sum(
+        lengths[f"{s}_hip"] + lengths[f"{s}_knee"] for s in ("left", "right")
+    )
+    positions = frame.positions_in_world_m
+    features = extract_style_features(positions, positions[Joint.PELVIS])
+    ankles = {
+        side: state.link_frame_positions_in_world_m[model.link_index(names[2])]
+        for side, names in LEG_JOINT_NAMES.items()
+    }
+    lower = optimise_lower_body_pose(
+        StanceState.DOUBLE_STANCE,
+        positions,
+        features,
+        operator_leg_m,
+        geometry,
+        ankles,
+        0.0,
+        root_orientation_from_heading_xyzw(features.heading_rad),
+    )
+    assert lower.pelvis_position_in_world_m[2] == pytest.approx(
+        state.root_position_in_world_m[2], abs=1e-3
+    )
+    for side in Side:
+        assert lower.leg(side).knee_flexion_rad < np.radians(3.0)

@@ -61,19 +61,24 @@ class LegGeometry:
 
 @dataclass(frozen=True)
 class LowerBodyGeometry:
-    """Both legs and the stature that eq 9 scales by.
+    """Both legs.
 
     Attributes:
         left, right: the legs.
-        height_m: the body's standing height H_C (character) or H_H (operator) of eq 9 [m].
     """
 
     left: LegGeometry
     right: LegGeometry
-    height_m: float
-
-    def __post_init__(self) -> None:
-        _positive("height_m", self.height_m)
 
     def leg(self, side: Side) -> LegGeometry:
         return self.left if side is Side.LEFT else self.right
+
+    @property
+    def leg_length_m(self) -> float:
+        """H of eq 9 as this project reads it: thigh + shank, the mean of the two legs [m]."""
+        return 0.5 * sum(leg.thigh_length_m + leg.shank_length_m for leg in (self.left, self.right))
+
+    @property
+    def hip_line_below_pelvis_m(self) -> float:
+        """How far the hip joint centres sit below the pelvis point, the mean of both [m]."""
+        return -0.5 * (self.left.hip_offset_in_pelvis_m[2] + self.right.hip_offset_in_pelvis_m[2])

@@ -1,6 +1,7 @@
 """Section 5.3 assembled: the optimised lower-body pose for one control tick.
 
-Pelvis from eq 9 (height) and eq 10 (horizontal, in DS) on the character's current ankles;
+Pelvis from eq 9 (height over the support ankles) and eq 10 (horizontal, in DS) on the
+character's current ankles;
 each leg by the 2-D IK in the operator's leg plane N; each foot twisted by T and level with
 the ground when its state puts it in contact. The pelvis orientation is an input: section
 5.4 sets it (`balance.root_orientation_from_heading_xyzw`), and the hip angles are relative
@@ -80,8 +81,7 @@ def optimise_lower_body_pose(
     stance: StanceState,
     operator_positions_in_world_m: np.ndarray,
     operator_features: StyleFeatures,
-    operator_floor_height_m: float,
-    operator_height_m: float,
+    operator_leg_length_m: float,
     character: LowerBodyGeometry,
     character_ankles_in_world_m: dict[Side, np.ndarray],
     character_ground_height_m: float,
@@ -90,26 +90,37 @@ def optimise_lower_body_pose(
     """Section 5.3: a lower-body pose the character can reach that keeps the operator's style.
 
     Feet in contact (by `stance`) keep the character's current ankle positions; a swing
-    ankle goes where the operator's is relative to the pelvis, scaled by H_C / H_H and kept
-    at least `ankle_height_m` above the ground. In single stance the pelvis follows the stance
-    leg's IPM (`single_stance_pelvis_horizontal_position_m`), in DS eq 10.
+    ankle goes where the operator's is relative to the pelvis, scaled by H_C / H_H (the leg
+    lengths) and kept at least `ankle_height_m` above the ground. In single stance the pelvis
+    follows the stance leg's IPM (`single_stance_pelvis_horizontal_position_m`), in DS eq 10.
+    Its height is eq 9 on the IPMs: the operator's hip line over their support ankles (the
+    stance ankle, or the mean of both in DS), scaled, over the character's support ankles.
 
     Args:
         stance: the character's state from the stance FSM.
         operator_positions_in_world_m: (32, 3) operator joints [m, operator world, Z up].
         operator_features: F of the same frame.
-        operator_floor_height_m: the operator's floor z [m].
-        operator_height_m: H_H [m].
-        character: the character's leg geometry and H_C.
+        operator_leg_length_m: H_H, the operator's thigh + shank [m] (section 4.2, eq 1).
+        character: the character's leg geometry (H_C is its `leg_length_m`).
         character_ankles_in_world_m: the character's current ankle positions [m, world].
         character_ground_height_m: the character's ground z [m].
         pelvis_orientation_in_world_xyzw: the desired root orientation (section 5.4).
     """
     operator = np.asarray(operator_positions_in_world_m, dtype=np.float64)
-    scale = character.height_m / operator_height_m
+    scale = character.leg_length_m / operator_leg_length_m
     operator_pelvis = operator[Joint.PELVIS]
-    pelvis_z = character_ground_height_m + character_pelvis_height_m(
-        operator_pelvis[2] - operator_floor_height_m, character.height_m, operator_height_m
+    support = [stance.swing_side.other] if stance.swing_side is not None else list(Side)
+    operator_support_z = np.mean([operator[_ANKLE[side], 2] for side in support])
+    character_support_z = np.mean([character_ankles_in_world_m[side][2] for side in support])
+    operator_hip_line_z = 0.5 * (operator[Joint.HIP_LEFT, 2] + operator[Joint.HIP_RIGHT, 2])
+    pelvis_z = (
+        character_support_z
+        + character_pelvis_height_m(
+            operator_hip_line_z - operator_support_z,
+            character.leg_length_m,
+            operator_leg_length_m,
+        )
+        + character.hip_line_below_pelvis_m
     )
     if stance is StanceState.DOUBLE_STANCE:
         fraction = pelvis_fraction_between_ankles(

@@ -55,18 +55,26 @@ def _frame_from_x_and_z(x_axis: np.ndarray, z_axis: np.ndarray) -> Rotation:
 
 
 def character_pelvis_height_m(
-    operator_pelvis_height_m: float, character_height_m: float, operator_height_m: float
+    operator_pelvis_height_m: float, character_leg_length_m: float, operator_leg_length_m: float
 ) -> float:
-    """Eq 9: the character's pelvis height above its ground, h_C = (H_C / H_H) * h_H.
+    """Eq 9: the character's pelvis height over its support, h_C = (H_C / H_H) * h_H.
+
+    The paper calls h_C, h_H "the height of character's and human's lower-body" and H_C, H_H
+    "the given height of character and human model". This project reads H as the lower
+    body's size, the leg length (hip to knee to ankle), and h as the hip line's height over
+    the support ankles: the two IPMs of section 5.3 run from the ankles to the pelvis. Read as
+    statures (1.62 / 1.75), eq 9 put a standing 1.75 m operator's character 8.5 cm below its
+    own standing hip height: the operator's legs are 49 % of their stature, the character's
+    54 %, and the legs had to bend 60 degrees to reach the target (README, "Deviations").
 
     Args:
-        operator_pelvis_height_m: h_H, the operator's pelvis above the operator's floor [m].
-        character_height_m: H_C, the character's standing height [m].
-        operator_height_m: H_H, the operator's standing height [m].
+        operator_pelvis_height_m: h_H, the operator's hip line above their support ankles [m].
+        character_leg_length_m: H_C, the character's thigh + shank [m].
+        operator_leg_length_m: H_H, the operator's thigh + shank [m].
     """
-    if not (character_height_m > 0 and operator_height_m > 0):
-        raise ValueError("body heights must be positive")
-    return float(character_height_m / operator_height_m * operator_pelvis_height_m)
+    if not (character_leg_length_m > 0 and operator_leg_length_m > 0):
+        raise ValueError("leg lengths must be positive")
+    return float(character_leg_length_m / operator_leg_length_m * operator_pelvis_height_m)
 
 
 def pelvis_fraction_between_ankles(

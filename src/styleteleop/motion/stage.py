@@ -91,7 +91,7 @@ class MotionOutput:
 
 
 def character_lower_body_geometry(
-    rest_state: CharacterState, model: CharacterModel, height_m: float = CHARACTER_HEIGHT_M
+    rest_state: CharacterState, model: CharacterModel
 ) -> LowerBodyGeometry:
     """The character's legs measured on its rest pose (standing, heading +x, feet flat)."""
     positions = rest_state.link_frame_positions_in_world_m
@@ -105,7 +105,7 @@ def character_lower_body_geometry(
             shank_length_m=float(np.linalg.norm(ankle_m - knee_m)),
             ankle_height_m=float(ankle_m[2]),
         )
-    return LowerBodyGeometry(left=legs[Side.LEFT], right=legs[Side.RIGHT], height_m=height_m)
+    return LowerBodyGeometry(left=legs[Side.LEFT], right=legs[Side.RIGHT])
 
 
 def lower_body_joint_positions(lower: LowerBodyPose) -> dict[str, np.ndarray]:
@@ -167,6 +167,7 @@ class MotionStage:
         model: CharacterModel,
         rest_state: CharacterState,
         operator_height_m: float,
+        operator_leg_length_m: float,
         control_period_s: float,
         config: MotionConfig | None = None,
     ) -> None:
@@ -174,11 +175,12 @@ class MotionStage:
         self.config = config or MotionConfig()
         if not operator_height_m > 0:
             raise ValueError(f"operator_height_m must be positive, got {operator_height_m}")
+        if not operator_leg_length_m > 0:
+            raise ValueError(f"operator_leg_length_m must be positive, got {operator_leg_length_m}")
         self.operator_height_m = float(operator_height_m)
+        self.operator_leg_length_m = float(operator_leg_length_m)
         self.scale = self.config.character_height_m / self.operator_height_m
-        self.geometry = character_lower_body_geometry(
-            rest_state, model, self.config.character_height_m
-        )
+        self.geometry = character_lower_body_geometry(rest_state, model)
         self.fsm = StanceStateMachine(self.config.stance, control_period_s)
         self._period_s = control_period_s
         # The operator's start COM is put on the character's (horizontally).
@@ -336,8 +338,7 @@ class MotionStage:
             stance,
             positions,
             self._features,
-            operator_floor_height_m=0.0,
-            operator_height_m=self.operator_height_m,
+            operator_leg_length_m=self.operator_leg_length_m,
             character=self.geometry,
             character_ankles_in_world_m=ankles,
             character_ground_height_m=0.0,

@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from styleteleop.motion.balance import (
     BalanceStrategyConfig,
+    com_on_support_in_world_m,
     root_orientation_from_heading_xyzw,
     stance_hip_blend_xyzw,
     swing_hip_angle_rad,
@@ -67,3 +68,33 @@ def test_eq12_hand_computed_and_zero_gains_keep_the_reference():
 def test_config_rejects_bad_values(kwargs):
     with pytest.raises(ValueError):
         BalanceStrategyConfig(**kwargs)
+
+
+def test_com_on_support_hand_computed():
+    # Single stance: the right ankle at (1.0, -0.1, 0.05); the operator's COM is 0.9 m above
+    # and 0.05 m behind their ankle (P_c = ankle - COM = (0.05, 0, -0.9)); h_C / h_H = 0.9.
+    com = com_on_support_in_world_m(
+        [np.array([1.0, -0.1, 0.05])], [np.array([0.05, 0.0, -0.9])], 0.9
+    )
+    np.testing.assert_allclose(com, [1.0 - 0.045, -0.1, 0.05 + 0.81], atol=1e-12)
+    # DS: the mean of the two ankle-based points.
+    com = com_on_support_in_world_m(
+        [np.array([0.0, 0.1, 0.05]), np.array([0.2, -0.1, 0.05])],
+        [np.array([0.0, 0.1, -0.8]), np.array([0.2, -0.1, -0.8])],
+        0.5,
+    )
+    np.testing.assert_allclose(com, [0.05, 0.0, 0.45], atol=1e-12)
+    with pytest.raises(ValueError):
+        com_on_support_in_world_m([np.zeros(3)], [np.zeros(3)], 0.0)
+
+
+def test_com_on_support_stays_over_feet_that_have_not_stepped():
+    """The operator walks 1 m ahead, the character has not stepped: the target stays over
+    the character's feet (an offset from the start pose would lead it by 1 m)."""
+    operator_ankles = [np.array([1.0, 0.1, 0.06]), np.array([1.0, -0.1, 0.06])]
+    operator_com = np.array([1.02, 0.0, 0.96])
+    character_ankles = [np.array([0.0, 0.09, 0.05]), np.array([0.0, -0.09, 0.05])]
+    com = com_on_support_in_world_m(
+        character_ankles, [ankle - operator_com for ankle in operator_ankles], 0.93
+    )
+    assert abs(com[0] - 0.93 * 0.02) < 1e-12

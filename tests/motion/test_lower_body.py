@@ -116,3 +116,17 @@ def test_single_stance_swing_ankle_follows_the_operator_scaled():
         atol=1e-12,
     )
     assert features.ankle_twist_left_rad == pytest.approx(0.2, abs=0.05)
+
+
+def test_a_hovering_foot_in_contact_is_brought_down_to_the_ground():
+    """DS with the character's left ankle 4 cm up: the IK targets it at the flat-foot height
+    (its x, y kept), and eq 9 stands on the ground, not on the hovering ankle."""
+    ankles = {Side.LEFT: np.array([1.0, 0.6, 0.11]), Side.RIGHT: np.array([1.1, 0.4, 0.07])}
+    pose, _ = optimise(StanceState.DOUBLE_STANCE, operator_positions(), ankles)
+    np.testing.assert_allclose(pose.left.ankle_target_in_world_m, [1.0, 0.6, 0.07])
+    assert pose.pelvis_position_in_world_m[2] == pytest.approx(
+        0.07 + LEG_SCALE * (0.9 - 0.08) + 0.05
+    )
+    np.testing.assert_allclose(
+        leg_chain(pose, Side.LEFT).ankle_position_in_world_m, [1.0, 0.6, 0.07], atol=1e-9
+    )

@@ -75,3 +75,28 @@ def swing_hip_angle_rad(
         + swing_velocity_gain_cv
         * (np.asarray(desired_velocity_m_per_s) - np.asarray(feedback_velocity_m_per_s))
     )
+
+
+def com_on_support_in_world_m(
+    character_support_ankles_in_world_m: list[np.ndarray],
+    operator_com_to_support_ankles_m: list[np.ndarray],
+    com_height_ratio: float,
+) -> np.ndarray:
+    """Section 6.3's IPM / LIPM map: the desired COM p_CC [m, world] on the character's feet.
+
+    Each support ankle carries the operator's segment P_c (COM to that ankle, section 5.2)
+    scaled by h_C / h_H: p_CC = p_aC - (h_C / h_H) P_c, the mean over the support ankles (the
+    stance ankle, or both in DS). The mass segment of Figure 9 is this P_c; eq 23 scales the
+    horizontal offset the same way. Built on the character's own ankles, the target stays over
+    its feet when it has not (yet) stepped where the operator did; an offset from the start
+    pose would run ahead of a character that has not matched the operator's steps.
+    """
+    if not com_height_ratio > 0:
+        raise ValueError(f"com_height_ratio must be positive, got {com_height_ratio}")
+    points = [
+        np.asarray(ankle, dtype=np.float64) - com_height_ratio * np.asarray(segment)
+        for ankle, segment in zip(
+            character_support_ankles_in_world_m, operator_com_to_support_ankles_m, strict=True
+        )
+    ]
+    return np.mean(points, axis=0)

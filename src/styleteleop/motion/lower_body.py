@@ -89,7 +89,8 @@ def optimise_lower_body_pose(
 ) -> LowerBodyPose:
     """Section 5.3: a lower-body pose the character can reach that keeps the operator's style.
 
-    Feet in contact (by `stance`) keep the character's current ankle positions; a swing
+    Feet in contact (by `stance`) keep the character's current ankle x, y at the height of a
+    flat foot on the ground; a swing
     ankle goes where the operator's is relative to the pelvis, scaled by H_C / H_H (the leg
     lengths) and kept at least `ankle_height_m` above the ground. In single stance the pelvis
     follows the stance leg's IPM (`single_stance_pelvis_horizontal_position_m`), in DS eq 10.
@@ -111,7 +112,20 @@ def optimise_lower_body_pose(
     operator_pelvis = operator[Joint.PELVIS]
     support = [stance.swing_side.other] if stance.swing_side is not None else list(Side)
     operator_support_z = np.mean([operator[_ANKLE[side], 2] for side in support])
-    character_support_z = np.mean([character_ankles_in_world_m[side][2] for side in support])
+    # A foot in contact belongs on the ground: its ankle keeps its x, y (the paper's "fixed by
+    # the current pose") at the height of a flat foot, so a foot the FSM puts down but that
+    # hovers is brought down rather than held in the air.
+    grounded = {
+        side: np.array(
+            [
+                character_ankles_in_world_m[side][0],
+                character_ankles_in_world_m[side][1],
+                character_ground_height_m + character.leg(side).ankle_height_m,
+            ]
+        )
+        for side in Side
+    }
+    character_support_z = np.mean([grounded[side][2] for side in support])
     operator_hip_line_z = 0.5 * (operator[Joint.HIP_LEFT, 2] + operator[Joint.HIP_RIGHT, 2])
     pelvis_z = (
         character_support_z
@@ -146,7 +160,7 @@ def optimise_lower_body_pose(
         leg = character.leg(side)
         in_contact = stance.in_contact(side)
         if in_contact:
-            ankle_target = np.asarray(character_ankles_in_world_m[side], dtype=np.float64)
+            ankle_target = grounded[side]
         else:
             ankle_target = pelvis_position + scale * (operator[_ANKLE[side]] - operator_pelvis)
             ankle_target[2] = max(ankle_target[2], character_ground_height_m + leg.ankle_height_m)

@@ -22,6 +22,7 @@ from styleteleop.capture.joints import Joint
 from styleteleop.control.targets import ControlTargets, HumanLipm, Stance
 from styleteleop.motion.balance import (
     BalanceStrategyConfig,
+    com_on_support_in_world_m,
     root_orientation_from_heading_xyzw,
     stance_hip_blend_xyzw,
 )
@@ -188,11 +189,16 @@ class MotionStage:
         self._rest_joints = dict(rest_state.joint_positions)
         self._rest_com = np.array(rest_state.com_position_in_world_m)
         self._first_time_s: float | None = None
-        self._character_start_com_z = float(rest_state.com_position_in_world_m[2])
         self._character_start_root_z = float(rest_state.root_position_in_world_m[2])
         self._alignment: tuple[np.ndarray, Rotation, float, float] | None = None
+        rest_ankles_z = [
+            rest_state.link_frame_positions_in_world_m[model.link_index(names[2])][2]
+            for names in LEG_JOINT_NAMES.values()
+        ]
+        self._character_com_height_m = float(self._rest_com[2] - np.mean(rest_ankles_z))
+        self._com_height_ratio: float | None = None
+        self._previous_operator_com: np.ndarray | None = None
         self._features: StyleFeatures | None = None
-        self._previous_com: np.ndarray | None = None
         self._held_legs: dict[str, np.ndarray] | None = None
 
     def to_character_world(self, points_in_operator_world_m: np.ndarray) -> np.ndarray:
@@ -213,6 +219,12 @@ class MotionStage:
             float(reference.com_position_in_world_m[2]),
             float(positions[Joint.PELVIS][2]),
         )
+        # h_C / h_H of the IPM (section 6.3): the COM heights over the ankles at the start.
+        operator_ankles_z = np.min(positions[[Joint.ANKLE_LEFT, Joint.ANKLE_RIGHT], 2])
+        operator_com_height_m = float(reference.com_position_in_world_m[2] - operator_ankles_z)
+        if not operator_com_height_m > 0:
+            raise ValueError(f"operator COM {operator_com_height_m} m over the ankles at the start")
+        self._com_height_ratio = self._character_com_height_m / operator_com_height_m
 
     def _scaled(
         self,
@@ -248,8 +260,16 @@ class MotionStage:
         )
         joints = self._joint_targets(reference, state, stance, positions, root_in_world_basis)
 
-        _, _, operator_start_com_z, operator_start_pelvis_z = self._alignment
-        desired_com = self._scaled(com, operator_start_com_z, self._character_start_com_z)
+        _, _, _, operator_start_pelvis_z = self._alignment
+        desired_com = self._com_on_support(stance, state)
+        # The operator's COM velocity mapped like its position (the ankles are still).
+        operator_velocity = (
+            np.zeros(3)
+            if self._previous_operator_com is None
+            else (com - self._previous_operator_com) / self._period_s
+        )
+        self._previous_operator_com = com
+        velocity = self._com_height_ratio * operator_velocity
         reference_root = self._scaled(
             positions[Joint.PELVIS], operator_start_pelvis_z, self._character_start_root_z
         )
@@ -264,13 +284,7 @@ class MotionStage:
         if engage < 1.0:
             joints = blend_joint_positions(self._rest_joints, joints, engage)
             desired_com = self._rest_com + engage * (desired_com - self._rest_com)
-            control_stance, human = Stance.DOUBLE, None
-        velocity = (
-            np.zeros(3)
-            if self._previous_com is None
-            else (desired_com - self._previous_com) / self._period_s
-        )
-        self._previous_com = desired_com
+            velocity = engage * velocity
         targets = ControlTargets(
             joint_positions=joints,
             root_orientation_in_world_xyzw=character_root_orientation(
@@ -289,6 +303,24 @@ class MotionStage:
             features=self._features,
             operator_com_in_character_world_m=desired_com,
             reference_root_position_in_world_m=reference_root,
+        )
+
+    def _com_on_support(self, stance: StanceState, state: CharacterState) -> np.ndarray:
+        """The desired COM on the character's support ankles (`com_on_support_in_world_m`)."""
+        support = [stance.swing_side.other] if stance.swing_side is not None else list(Side)
+        features = self._features
+        segments = {
+            Side.LEFT: features.com_to_left_ankle_m,
+            Side.RIGHT: features.com_to_right_ankle_m,
+        }
+        ankles = []
+        for side in support:  # on the ground, as section 5.3 puts a foot in contact
+            ankle = state.link_frame_positions_in_world_m[
+                self.model.link_index(LEG_JOINT_NAMES[side][2])
+            ]
+            ankles.append(np.array([ankle[0], ankle[1], self.geometry.leg(side).ankle_height_m]))
+        return com_on_support_in_world_m(
+            ankles, [segments[side] for side in support], self._com_height_ratio
         )
 
     def _joint_targets(

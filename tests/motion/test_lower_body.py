@@ -130,3 +130,19 @@ def test_a_hovering_foot_in_contact_is_brought_down_to_the_ground():
     np.testing.assert_allclose(
         leg_chain(pose, Side.LEFT).ankle_position_in_world_m, [1.0, 0.6, 0.07], atol=1e-9
     )
+
+
+def test_a_squat_deeper_than_the_limit_is_held_at_the_lowest_pelvis():
+    operator = operator_positions()
+    operator[[Joint.PELVIS, Joint.HIP_LEFT, Joint.HIP_RIGHT], 2] -= 0.45  # a deep squat
+    ankles = {Side.LEFT: np.array([0.0, 0.1, 0.07]), Side.RIGHT: np.array([0.0, -0.1, 0.07])}
+    features = extract_style_features(operator, operator[Joint.PELVIS])
+    root = root_orientation_from_heading_xyzw(features.heading_rad)
+    args = (StanceState.DOUBLE_STANCE, operator, features, OPERATOR_LEG_LENGTH_M, CHARACTER)
+    free = optimise_lower_body_pose(*args, ankles, 0.0, root)
+    held = optimise_lower_body_pose(*args, ankles, 0.0, root, min_pelvis_height_m=0.6)
+    assert free.pelvis_position_in_world_m[2] == pytest.approx(
+        0.07 + LEG_SCALE * (0.45 - 0.08) + 0.05
+    )
+    assert held.pelvis_position_in_world_m[2] == pytest.approx(0.6)
+    assert held.left.knee_flexion_rad < free.left.knee_flexion_rad

@@ -86,6 +86,7 @@ def optimise_lower_body_pose(
     character_ankles_in_world_m: dict[Side, np.ndarray],
     character_ground_height_m: float,
     pelvis_orientation_in_world_xyzw: np.ndarray,
+    min_pelvis_height_m: float = 0.0,
 ) -> LowerBodyPose:
     """Section 5.3: a lower-body pose the character can reach that keeps the operator's style.
 
@@ -106,6 +107,7 @@ def optimise_lower_body_pose(
         character_ankles_in_world_m: the character's current ankle positions [m, world].
         character_ground_height_m: the character's ground z [m].
         pelvis_orientation_in_world_xyzw: the desired root orientation (section 5.4).
+        min_pelvis_height_m: the pelvis is not put lower than this over the ground [m].
     """
     operator = np.asarray(operator_positions_in_world_m, dtype=np.float64)
     scale = character.leg_length_m / operator_leg_length_m
@@ -136,6 +138,7 @@ def optimise_lower_body_pose(
         )
         + character.hip_line_below_pelvis_m
     )
+    pelvis_z = max(pelvis_z, character_ground_height_m + min_pelvis_height_m)
     if stance is StanceState.DOUBLE_STANCE:
         fraction = pelvis_fraction_between_ankles(
             operator_pelvis, operator[Joint.ANKLE_LEFT], operator[Joint.ANKLE_RIGHT]

@@ -61,8 +61,12 @@ class MotionConfig:
             map's leg rotations straight through (for comparison).
         character_height_m: H_C of eq 9.
         engage_s: at the start the character blends from its standing pose to the
-            operator's over this long [s], in double stance (the paper is silent: a
-            reference applied at once is a step the controller cannot follow).
+            operator's over this long [s] (the paper is silent: a reference applied at once
+            is a step the controller cannot follow).
+        min_pelvis_height_m: the lowest pelvis (root) the legs are asked for [m], and the
+            COM target is kept as far above its standing height as the pelvis is; a deeper
+            squat is held at this depth (the paper is silent; the fall rule is 0.4 m, and
+            0.7 m leaves the knees at about 75 degrees, within what the PID holds).
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
@@ -70,8 +74,13 @@ class MotionConfig:
     optimise_lower_body: bool = True
     character_height_m: float = CHARACTER_HEIGHT_M
     engage_s: float = 1.0
+    min_pelvis_height_m: float = 0.7
 
     def __post_init__(self) -> None:
+        if not self.min_pelvis_height_m > 0:
+            raise ValueError(
+                f"min_pelvis_height_m must be positive, got {self.min_pelvis_height_m}"
+            )
         if not self.engage_s >= 0:
             raise ValueError(f"engage_s must be >= 0, got {self.engage_s}")
         if not self.character_height_m > 0:
@@ -197,6 +206,10 @@ class MotionStage:
         ]
         self._character_com_height_m = float(self._rest_com[2] - np.mean(rest_ankles_z))
         self._com_height_ratio: float | None = None
+        # The COM may sink as far below its standing height as the pelvis may.
+        self._min_com_height_m = self.config.min_pelvis_height_m - (
+            self._character_start_root_z - float(self._rest_com[2])
+        )
         self._previous_operator_com: np.ndarray | None = None
         self._features: StyleFeatures | None = None
         self._held_legs: dict[str, np.ndarray] | None = None
@@ -270,6 +283,8 @@ class MotionStage:
         )
         self._previous_operator_com = com
         velocity = self._com_height_ratio * operator_velocity
+        if desired_com[2] < self._min_com_height_m:  # held at the depth limit: no sinking
+            desired_com[2], velocity[2] = self._min_com_height_m, 0.0
         reference_root = self._scaled(
             positions[Joint.PELVIS], operator_start_pelvis_z, self._character_start_root_z
         )
@@ -375,6 +390,7 @@ class MotionStage:
             character_ankles_in_world_m=ankles,
             character_ground_height_m=0.0,
             pelvis_orientation_in_world_xyzw=root_in_world_basis.as_quat(),
+            min_pelvis_height_m=self.config.min_pelvis_height_m,
         )
         return lower_body_joint_positions(lower)
 

@@ -22,6 +22,7 @@ from styleteleop.capture.joints import Joint
 from styleteleop.control.targets import ControlTargets, HumanLipm, Stance
 from styleteleop.motion.balance import (
     BalanceStrategyConfig,
+    com_on_support_in_world_m,
     root_orientation_from_heading_xyzw,
     stance_hip_blend_xyzw,
 )
@@ -60,8 +61,12 @@ class MotionConfig:
             map's leg rotations straight through (for comparison).
         character_height_m: H_C of eq 9.
         engage_s: at the start the character blends from its standing pose to the
-            operator's over this long [s], in double stance (the paper is silent: a
-            reference applied at once is a step the controller cannot follow).
+            operator's over this long [s] (the paper is silent: a reference applied at once
+            is a step the controller cannot follow).
+        min_pelvis_height_m: the lowest pelvis (root) the legs are asked for [m], and the
+            COM target is kept as far above its standing height as the pelvis is; a deeper
+            squat is held at this depth (the paper is silent; the fall rule is 0.4 m, and
+            0.7 m leaves the knees at about 75 degrees, within what the PID holds).
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
@@ -69,8 +74,13 @@ class MotionConfig:
     optimise_lower_body: bool = True
     character_height_m: float = CHARACTER_HEIGHT_M
     engage_s: float = 1.0
+    min_pelvis_height_m: float = 0.7
 
     def __post_init__(self) -> None:
+        if not self.min_pelvis_height_m > 0:
+            raise ValueError(
+                f"min_pelvis_height_m must be positive, got {self.min_pelvis_height_m}"
+            )
         if not self.engage_s >= 0:
             raise ValueError(f"engage_s must be >= 0, got {self.engage_s}")
         if not self.character_height_m > 0:
@@ -91,7 +101,7 @@ class MotionOutput:
 
 
 def character_lower_body_geometry(
-    rest_state: CharacterState, model: CharacterModel, height_m: float = CHARACTER_HEIGHT_M
+    rest_state: CharacterState, model: CharacterModel
 ) -> LowerBodyGeometry:
     """The character's legs measured on its rest pose (standing, heading +x, feet flat)."""
     positions = rest_state.link_frame_positions_in_world_m
@@ -105,7 +115,7 @@ def character_lower_body_geometry(
             shank_length_m=float(np.linalg.norm(ankle_m - knee_m)),
             ankle_height_m=float(ankle_m[2]),
         )
-    return LowerBodyGeometry(left=legs[Side.LEFT], right=legs[Side.RIGHT], height_m=height_m)
+    return LowerBodyGeometry(left=legs[Side.LEFT], right=legs[Side.RIGHT])
 
 
 def lower_body_joint_positions(lower: LowerBodyPose) -> dict[str, np.ndarray]:
@@ -167,6 +177,7 @@ class MotionStage:
         model: CharacterModel,
         rest_state: CharacterState,
         operator_height_m: float,
+        operator_leg_length_m: float,
         control_period_s: float,
         config: MotionConfig | None = None,
     ) -> None:
@@ -174,11 +185,12 @@ class MotionStage:
         self.config = config or MotionConfig()
         if not operator_height_m > 0:
             raise ValueError(f"operator_height_m must be positive, got {operator_height_m}")
+        if not operator_leg_length_m > 0:
+            raise ValueError(f"operator_leg_length_m must be positive, got {operator_leg_length_m}")
         self.operator_height_m = float(operator_height_m)
+        self.operator_leg_length_m = float(operator_leg_length_m)
         self.scale = self.config.character_height_m / self.operator_height_m
-        self.geometry = character_lower_body_geometry(
-            rest_state, model, self.config.character_height_m
-        )
+        self.geometry = character_lower_body_geometry(rest_state, model)
         self.fsm = StanceStateMachine(self.config.stance, control_period_s)
         self._period_s = control_period_s
         # The operator's start COM is put on the character's (horizontally).
@@ -186,11 +198,20 @@ class MotionStage:
         self._rest_joints = dict(rest_state.joint_positions)
         self._rest_com = np.array(rest_state.com_position_in_world_m)
         self._first_time_s: float | None = None
-        self._character_start_com_z = float(rest_state.com_position_in_world_m[2])
         self._character_start_root_z = float(rest_state.root_position_in_world_m[2])
         self._alignment: tuple[np.ndarray, Rotation, float, float] | None = None
+        rest_ankles_z = [
+            rest_state.link_frame_positions_in_world_m[model.link_index(names[2])][2]
+            for names in LEG_JOINT_NAMES.values()
+        ]
+        self._character_com_height_m = float(self._rest_com[2] - np.mean(rest_ankles_z))
+        self._com_height_ratio: float | None = None
+        # The COM may sink as far below its standing height as the pelvis may.
+        self._min_com_height_m = self.config.min_pelvis_height_m - (
+            self._character_start_root_z - float(self._rest_com[2])
+        )
+        self._previous_operator_com: np.ndarray | None = None
         self._features: StyleFeatures | None = None
-        self._previous_com: np.ndarray | None = None
         self._held_legs: dict[str, np.ndarray] | None = None
 
     def to_character_world(self, points_in_operator_world_m: np.ndarray) -> np.ndarray:
@@ -211,6 +232,12 @@ class MotionStage:
             float(reference.com_position_in_world_m[2]),
             float(positions[Joint.PELVIS][2]),
         )
+        # h_C / h_H of the IPM (section 6.3): the COM heights over the ankles at the start.
+        operator_ankles_z = np.min(positions[[Joint.ANKLE_LEFT, Joint.ANKLE_RIGHT], 2])
+        operator_com_height_m = float(reference.com_position_in_world_m[2] - operator_ankles_z)
+        if not operator_com_height_m > 0:
+            raise ValueError(f"operator COM {operator_com_height_m} m over the ankles at the start")
+        self._com_height_ratio = self._character_com_height_m / operator_com_height_m
 
     def _scaled(
         self,
@@ -246,8 +273,18 @@ class MotionStage:
         )
         joints = self._joint_targets(reference, state, stance, positions, root_in_world_basis)
 
-        _, _, operator_start_com_z, operator_start_pelvis_z = self._alignment
-        desired_com = self._scaled(com, operator_start_com_z, self._character_start_com_z)
+        _, _, _, operator_start_pelvis_z = self._alignment
+        desired_com = self._com_on_support(stance, state)
+        # The operator's COM velocity mapped like its position (the ankles are still).
+        operator_velocity = (
+            np.zeros(3)
+            if self._previous_operator_com is None
+            else (com - self._previous_operator_com) / self._period_s
+        )
+        self._previous_operator_com = com
+        velocity = self._com_height_ratio * operator_velocity
+        if desired_com[2] < self._min_com_height_m:  # held at the depth limit: no sinking
+            desired_com[2], velocity[2] = self._min_com_height_m, 0.0
         reference_root = self._scaled(
             positions[Joint.PELVIS], operator_start_pelvis_z, self._character_start_root_z
         )
@@ -262,13 +299,7 @@ class MotionStage:
         if engage < 1.0:
             joints = blend_joint_positions(self._rest_joints, joints, engage)
             desired_com = self._rest_com + engage * (desired_com - self._rest_com)
-            control_stance, human = Stance.DOUBLE, None
-        velocity = (
-            np.zeros(3)
-            if self._previous_com is None
-            else (desired_com - self._previous_com) / self._period_s
-        )
-        self._previous_com = desired_com
+            velocity = engage * velocity
         targets = ControlTargets(
             joint_positions=joints,
             root_orientation_in_world_xyzw=character_root_orientation(
@@ -287,6 +318,24 @@ class MotionStage:
             features=self._features,
             operator_com_in_character_world_m=desired_com,
             reference_root_position_in_world_m=reference_root,
+        )
+
+    def _com_on_support(self, stance: StanceState, state: CharacterState) -> np.ndarray:
+        """The desired COM on the character's support ankles (`com_on_support_in_world_m`)."""
+        support = [stance.swing_side.other] if stance.swing_side is not None else list(Side)
+        features = self._features
+        segments = {
+            Side.LEFT: features.com_to_left_ankle_m,
+            Side.RIGHT: features.com_to_right_ankle_m,
+        }
+        ankles = []
+        for side in support:  # on the ground, as section 5.3 puts a foot in contact
+            ankle = state.link_frame_positions_in_world_m[
+                self.model.link_index(LEG_JOINT_NAMES[side][2])
+            ]
+            ankles.append(np.array([ankle[0], ankle[1], self.geometry.leg(side).ankle_height_m]))
+        return com_on_support_in_world_m(
+            ankles, [segments[side] for side in support], self._com_height_ratio
         )
 
     def _joint_targets(
@@ -336,12 +385,12 @@ class MotionStage:
             stance,
             positions,
             self._features,
-            operator_floor_height_m=0.0,
-            operator_height_m=self.operator_height_m,
+            operator_leg_length_m=self.operator_leg_length_m,
             character=self.geometry,
             character_ankles_in_world_m=ankles,
             character_ground_height_m=0.0,
             pelvis_orientation_in_world_xyzw=root_in_world_basis.as_quat(),
+            min_pelvis_height_m=self.config.min_pelvis_height_m,
         )
         return lower_body_joint_positions(lower)
 

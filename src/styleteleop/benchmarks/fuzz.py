@@ -40,8 +40,9 @@ from styleteleop.errors import InputError
 
 CASE_TIMEOUT_S = 10.0
 EXAMPLE_COUNT = 5
-# A clear error is one line a person reads at a glance; longer dumps part of the file.
-MAX_MESSAGE_CHARS = 400
+# A clear error is one line a person can read; longer means it dumps part of the file (a
+# skeleton's 32 joint names, the longest useful message, take about 600).
+MAX_MESSAGE_CHARS = 1000
 # Values a field may wrongly hold: every JSON type, and numbers no reader expects.
 WRONG_VALUES: tuple[Any, ...] = (
     "text",

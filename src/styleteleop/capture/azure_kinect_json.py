@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import reprlib
 import tempfile
 from collections import Counter
 from dataclasses import dataclass
@@ -49,6 +50,12 @@ DEFAULT_WRITE_CAMERA = CameraPose(height_m=1.0, pitch_deg=0.0, roll_deg=0.0)
 TRACKED_CONFIDENCE = JointConfidence.MEDIUM
 
 _MM_PER_M = 1000.0
+# The SDK's timestamps are uint64 microseconds; a magnitude past 2**63 is no timestamp, and
+# keeping within it keeps every difference of two timestamps exact enough in seconds.
+MAX_ABS_TIMESTAMP_USEC = 2**63
+# The Azure Kinect's deepest depth mode reaches 5.46 m; a joint coordinate beyond 1 km from the
+# camera is a corrupt value, not a measurement (and would overflow later squared lengths).
+MAX_ABS_COORDINATE_MM = 1e6
 _REQUIRED_INDICES = np.array([int(joint) for joint in REQUIRED_JOINTS])
 
 
@@ -68,6 +75,18 @@ class _Frame:
 
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _as_finite_float(value: Any) -> float | None:
+    """The value as a finite float; None when it is no number, not finite, or an integer too
+    large for a float (JSON integers have no size limit)."""
+    if not _is_number(value):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
+    return number if math.isfinite(number) else None
 
 
 def _load_document(path: Path) -> dict[str, Any]:
@@ -90,6 +109,8 @@ def _load_document(path: Path) -> dict[str, Any]:
         raise InputError(source, "", "file is empty")
     try:
         document = json.loads(text)
+    except RecursionError:
+        raise InputError(source, "", "the JSON is nested too deeply to be this schema") from None
     except json.JSONDecodeError as error:
         truncated = error.pos >= len(text.rstrip())
         problem = "the JSON ends early (truncated file?)" if truncated else "malformed JSON"
@@ -120,7 +141,9 @@ def _check_top_level(document: dict[str, Any], source: str) -> list[Any]:
     for index, (name, expected) in enumerate(zip(names, JOINT_NAMES, strict=True)):
         if name != expected:
             raise InputError(
-                source, f"joint_names[{index}]", f"expected {expected!r} (SDK order), got {name!r}"
+                source,
+                f"joint_names[{index}]",
+                f"expected {expected!r} (SDK order), got {reprlib.repr(name)}",
             )
     frames = document["frames"]
     if not isinstance(frames, list):
@@ -128,9 +151,12 @@ def _check_top_level(document: dict[str, Any], source: str) -> list[Any]:
     return frames
 
 
-def _read_joint_rows(rows: Any, width: int, key: str, source: str, place: str) -> np.ndarray:
+def _read_joint_rows(
+    rows: Any, width: int, key: str, source: str, place: str, max_abs: float
+) -> np.ndarray:
     """(32, width) float rows from a list of 32 entries, each null or ``width`` numbers; null or
-    non-finite entries become NaN rows (untracked)."""
+    non-finite entries become NaN rows (untracked). A finite number beyond ``max_abs``, or an
+    integer too large for a float, is corrupt input."""
     if not isinstance(rows, list):
         raise InputError(source, place, f"{key} must be a list, got {type(rows).__name__}")
     if len(rows) != JOINT_COUNT:
@@ -139,13 +165,22 @@ def _read_joint_rows(rows: Any, width: int, key: str, source: str, place: str) -
     for index, row in enumerate(rows):
         if row is None:
             continue
+        joint_place = f"{place}, {key}[{index}] ({JOINT_NAMES[index]})"
         if not (isinstance(row, list) and len(row) == width and all(map(_is_number, row))):
             raise InputError(
-                source,
-                f"{place}, {key}[{index}] ({JOINT_NAMES[index]})",
-                f"expected null or {width} numbers, got {json.dumps(row)[:60]}",
+                source, joint_place, f"expected null or {width} numbers, got {reprlib.repr(row)}"
             )
-        values[index] = row
+        try:
+            values[index] = [float(number) for number in row]
+        except OverflowError:
+            raise InputError(
+                source, joint_place, f"a number too large: {reprlib.repr(row)}"
+            ) from None
+        finite = values[index][np.isfinite(values[index])]  # non-finite: untracked, below
+        if np.any(np.abs(finite) > max_abs):
+            raise InputError(
+                source, joint_place, f"a value beyond {max_abs:g} in magnitude: {reprlib.repr(row)}"
+            )
     values[~np.isfinite(values).all(axis=1)] = np.nan
     return values
 
@@ -155,15 +190,20 @@ def _read_body(body: Any, source: str, place: str) -> tuple[int, _Body]:
         raise InputError(source, place, f"a body must be an object, got {type(body).__name__}")
     body_id = body.get("body_id")
     if not isinstance(body_id, int) or isinstance(body_id, bool):
-        raise InputError(source, place, f"body_id must be an integer, got {body_id!r}")
+        raise InputError(source, place, f"body_id must be an integer, got {reprlib.repr(body_id)}")
     place = f"{place} (body_id {body_id})"
     if body.get("joint_positions") is None:
         raise InputError(source, place, "the body has no joint_positions")
-    positions_mm = _read_joint_rows(body["joint_positions"], 3, "joint_positions", source, place)
+    positions_mm = _read_joint_rows(
+        body["joint_positions"], 3, "joint_positions", source, place, MAX_ABS_COORDINATE_MM
+    )
     orientations = body.get("joint_orientations")
     if orientations is not None:
-        orientations = _read_joint_rows(orientations, 4, "joint_orientations", source, place)
-        orientations[np.linalg.norm(orientations, axis=1) == 0.0] = np.nan
+        # Any finite quaternion is normalised downstream (camera.py), whatever its scale.
+        orientations = _read_joint_rows(
+            orientations, 4, "joint_orientations", source, place, math.inf
+        )
+        orientations[np.max(np.abs(orientations), axis=1) == 0.0] = np.nan  # no underflow
         orientations[np.isnan(positions_mm).any(axis=1)] = np.nan
     return body_id, _Body(positions_mm, orientations)
 
@@ -178,9 +218,17 @@ def _read_frames(frames: list[Any], source: str) -> list[_Frame]:
                 source, place, f"a frame must be an object, got {type(frame).__name__}"
             )
         timestamp_usec = frame.get("timestamp_usec")
-        if not _is_number(timestamp_usec) or not math.isfinite(timestamp_usec):
+        if _as_finite_float(timestamp_usec) is None:
             raise InputError(
-                source, place, f"timestamp_usec must be a number, got {timestamp_usec!r}"
+                source,
+                place,
+                f"timestamp_usec must be a number, got {reprlib.repr(timestamp_usec)}",
+            )
+        if not abs(timestamp_usec) < MAX_ABS_TIMESTAMP_USEC:
+            raise InputError(
+                source,
+                place,
+                f"timestamp_usec {reprlib.repr(timestamp_usec)} is beyond 2^63 microseconds",
             )
         if previous_usec is not None and timestamp_usec <= previous_usec:
             problem = "repeats" if timestamp_usec == previous_usec else "goes backwards from"
@@ -189,16 +237,29 @@ def _read_frames(frames: list[Any], source: str) -> list[_Frame]:
                 place,
                 f"timestamp_usec {timestamp_usec} {problem} the previous frame's {previous_usec}",
             )
+        if previous_usec is not None and timestamp_usec - previous_usec < 1:
+            raise InputError(
+                source,
+                place,
+                f"timestamp_usec {timestamp_usec} is less than the format's 1 microsecond after "
+                f"the previous frame's {previous_usec}",
+            )
         previous_usec = timestamp_usec
         num_bodies = frame.get("num_bodies")
         if not isinstance(num_bodies, int) or isinstance(num_bodies, bool) or num_bodies < 0:
-            raise InputError(source, place, f"num_bodies must be a count, got {num_bodies!r}")
+            raise InputError(
+                source, place, f"num_bodies must be a count, got {reprlib.repr(num_bodies)}"
+            )
         bodies = frame.get("bodies")
         if num_bodies == 0 and not bodies:
             parsed.append(_Frame(timestamp_usec, {}))  # nobody in view: a legitimate gap
             continue
         if not isinstance(bodies, list) or len(bodies) != num_bodies:
-            got = f"{len(bodies)} bodies" if isinstance(bodies, list) else f"bodies {bodies!r}"
+            got = (
+                f"{len(bodies)} bodies"
+                if isinstance(bodies, list)
+                else f"bodies {reprlib.repr(bodies)}"
+            )
             raise InputError(
                 source, place, f"a frame with no body: num_bodies is {num_bodies} but it has {got}"
             )
@@ -270,9 +331,42 @@ def _extension_operator_height_m(document: dict[str, Any], source: str) -> float
     value = extension.get("operator_height_m") if isinstance(extension, dict) else None
     if value is None:
         return None
-    if not isinstance(value, (int, float)) or not value > 0:
-        raise InputError(source, f"{EXTENSION_KEY}.operator_height_m", "expected a positive number")
-    return float(value)
+    height_m = _as_finite_float(value)
+    if height_m is None or not height_m > 0:
+        raise InputError(
+            source,
+            f"{EXTENSION_KEY}.operator_height_m",
+            f"expected a positive finite number, got {reprlib.repr(value)}",
+        )
+    return height_m
+
+
+def _sdk_version(document: dict[str, Any], source: str) -> str | None:
+    """The ``k4abt_sdk_version`` string (None when absent), kept in the metadata."""
+    version = document.get("k4abt_sdk_version")
+    if version is not None and not isinstance(version, str):
+        raise InputError(
+            source, "k4abt_sdk_version", f"expected a string, got {reprlib.repr(version)}"
+        )
+    return version
+
+
+def _seconds_from_first(frames: list[_Frame], kept_indices: list[int], source: str) -> np.ndarray:
+    """Timestamps [s] of the kept frames from the first, checked still strictly increasing:
+    microseconds far from zero can round to one value in seconds."""
+    first_usec = frames[kept_indices[0]].timestamp_usec
+    timestamps_s = np.array([(frames[i].timestamp_usec - first_usec) / 1e6 for i in kept_indices])
+    for previous, index, step_s in zip(
+        kept_indices, kept_indices[1:], np.diff(timestamps_s), strict=False
+    ):
+        if not step_s > 0:
+            raise InputError(
+                source,
+                f"frames[{index}]",
+                f"timestamp_usec {frames[index].timestamp_usec} is too close to frames[{previous}]'s "
+                f"{frames[previous].timestamp_usec} to tell apart in seconds",
+            )
+    return timestamps_s
 
 
 def read_azure_kinect_json(
@@ -327,9 +421,7 @@ def read_azure_kinect_json(
         )
 
     first_usec = frames[kept[0][0]].timestamp_usec
-    timestamps_s = np.array(
-        [(frames[index].timestamp_usec - first_usec) / 1e6 for index, _ in kept]
-    )
+    timestamps_s = _seconds_from_first(frames, [index for index, _ in kept], source)
     # SDK convention (mm, depth-camera frame) -> project convention (m, Z-up world), here only.
     positions_in_camera_m = np.stack([body.positions_in_camera_mm for _, body in kept]) / _MM_PER_M
 
@@ -373,7 +465,7 @@ def read_azure_kinect_json(
         "empty_frame_count": empty_frames,
         "frames_without_body_count": without_body,
         "frames_without_required_joints_count": without_required,
-        "k4abt_sdk_version": document.get("k4abt_sdk_version"),
+        "k4abt_sdk_version": _sdk_version(document, source),
         "operator_height_m": _extension_operator_height_m(document, source),
     }
     return Recording(

@@ -26,7 +26,9 @@ Joint mapping: `styleteleop.capture.bvh_skeletons`.
 
 from __future__ import annotations
 
+import math
 import re
+import reprlib
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -54,6 +56,17 @@ LENGTH_UNITS_M: dict[str, float] = {
     "ft": 0.3048,
 }
 TYPICAL_STATURE_M = 1.7
+# Human skeletons nest about 15 joints deep (root, spine, arm, hand, three finger bones); a
+# deeper chain is not a body, and the recursive parser must not exhaust Python's stack.
+MAX_JOINT_DEPTH = 64
+# A length (OFFSET, position channel) beyond 1e9 file units is 1000 km even in millimetres:
+# corrupt, and large enough to overflow forward kinematics.
+MAX_ABS_LENGTH_UNITS = 1e9
+# No capture volume is a kilometre wide: a joint that far from the origin is corrupt data.
+MAX_ABS_POSITION_M = 1e3
+# A frame time under a microsecond (a 1 MHz capture) is no motion capture.
+MIN_FRAME_TIME_S = 1e-6
+_COUNT = re.compile(r"[0-9]+")  # ASCII digits: str.isdigit() also takes "²", which int() refuses
 # Drillis & Contini body proportions: thigh 0.245 + shank 0.246 of stature.
 LEG_LENGTH_PER_STATURE = 0.491
 
@@ -97,6 +110,7 @@ class BvhClip:
         frame_time_s: time between frames [s].
         motion: (frames, channels) channel values as written [file units, degrees].
         root_line, motion_line: line numbers of the ROOT and MOTION statements.
+        first_frame_line: line number of the first motion line (frame 0).
     """
 
     source: str
@@ -105,6 +119,7 @@ class BvhClip:
     motion: np.ndarray
     root_line: int
     motion_line: int
+    first_frame_line: int
 
 
 @dataclass(frozen=True)
@@ -150,14 +165,20 @@ def _parse_numbers(lines: _Lines, line: int, tokens: Sequence[str], what: str) -
     try:
         values = np.array([float(token) for token in tokens])
     except ValueError:
-        raise lines.error(line, f"{what} needs numbers, got {' '.join(tokens)!r}") from None
+        raise lines.error(
+            line, f"{what} needs numbers, got {reprlib.repr(' '.join(tokens))}"
+        ) from None
     if values.shape != (3,) or not np.all(np.isfinite(values)):
-        raise lines.error(line, f"{what} needs 3 finite numbers, got {' '.join(tokens)!r}")
+        raise lines.error(
+            line, f"{what} needs 3 finite numbers, got {reprlib.repr(' '.join(tokens))}"
+        )
+    if np.any(np.abs(values) > MAX_ABS_LENGTH_UNITS):
+        raise lines.error(line, f"{what} has a value beyond {MAX_ABS_LENGTH_UNITS:g} units")
     return values
 
 
 def _parse_channels(lines: _Lines, line: int, tokens: Sequence[str]) -> tuple[str, ...]:
-    if not tokens or not tokens[0].isdigit():
+    if not tokens or not _COUNT.fullmatch(tokens[0]):
         raise lines.error(line, "CHANNELS needs a count then the channel names")
     count, names = int(tokens[0]), tokens[1:]
     if len(names) != count:
@@ -166,10 +187,10 @@ def _parse_channels(lines: _Lines, line: int, tokens: Sequence[str]) -> tuple[st
     for name in names:
         if name.lower() not in CHANNEL_NAMES:
             valid = ", ".join(CHANNEL_NAMES.values())
-            raise lines.error(line, f"unknown channel {name!r} (valid: {valid})")
+            raise lines.error(line, f"unknown channel {reprlib.repr(name)} (valid: {valid})")
         channels.append(CHANNEL_NAMES[name.lower()])
     if len(set(channels)) != len(channels):
-        raise lines.error(line, f"CHANNELS lists a channel twice: {' '.join(names)}")
+        raise lines.error(line, f"CHANNELS lists a channel twice: {reprlib.repr(' '.join(names))}")
     return tuple(channels)
 
 
@@ -180,19 +201,25 @@ def _expect_open_brace(lines: _Lines, tokens: list[str], what: str) -> None:
         return
     line, brace = lines.next(f"before the '{{' of {what}")
     if brace != ["{"]:
-        raise lines.error(line, f"expected '{{' to open {what}, got {' '.join(brace)!r}")
+        raise lines.error(
+            line, f"expected '{{' to open {what}, got {reprlib.repr(' '.join(brace))}"
+        )
 
 
 def _parse_end_site(lines: _Lines, tokens: list[str], owner: str) -> np.ndarray:
-    what = f"the End Site of {owner!r}"
+    what = f"the End Site of {reprlib.repr(owner)}"
     _expect_open_brace(lines, tokens, what)
     offset_line, offset_tokens = lines.next(f"inside {what}")
     if offset_tokens[0].upper() != "OFFSET":
-        raise lines.error(offset_line, f"expected OFFSET in {what}, got {offset_tokens[0]!r}")
+        raise lines.error(
+            offset_line, f"expected OFFSET in {what}, got {reprlib.repr(offset_tokens[0])}"
+        )
     offset = _parse_numbers(lines, offset_line, offset_tokens[1:], "OFFSET")
     close_line, close = lines.next(f"inside {what} (missing '}}')")
     if close != ["}"]:
-        raise lines.error(close_line, f"expected '}}' to close {what}, got {' '.join(close)!r}")
+        raise lines.error(
+            close_line, f"expected '}}' to close {what}, got {reprlib.repr(' '.join(close))}"
+        )
     return offset
 
 
@@ -203,29 +230,35 @@ def _parse_joint(
     parent: int | None,
     joints: list[BvhJoint],
     next_channel: int,
+    depth: int = 0,
 ) -> int:
-    """Parse one ROOT/JOINT block (header `tokens` on `line`) and its children into `joints`.
+    """Parse one ROOT/JOINT block (header `tokens` on `line`, `depth` joints below the root)
+    and its children into `joints`.
 
     Returns the motion column after the last channel of this block.
     """
+    if depth > MAX_JOINT_DEPTH:
+        raise lines.error(line, f"joints nested more than {MAX_JOINT_DEPTH} deep: not a skeleton")
     name_tokens = tokens[1:]
     brace = ["{"] if name_tokens and name_tokens[-1] == "{" else []
     name_tokens = name_tokens[: len(name_tokens) - len(brace)]
     if not name_tokens:
         raise lines.error(line, f"{tokens[0].upper()} without a name")
     name = " ".join(name_tokens)
-    _expect_open_brace(lines, brace, f"joint {name!r}")
+    _expect_open_brace(lines, brace, f"joint {reprlib.repr(name)}")
     offset: np.ndarray | None = None
     channels: tuple[str, ...] = ()
     end_site: np.ndarray | None = None
     index: int | None = None
-    inside = f"inside joint {name!r} (missing '}}')"
+    inside = f"inside joint {reprlib.repr(name)} (missing '}}')"
     while True:
         item_line, item = lines.next(inside)
         word = item[0].upper()
         if word in ("OFFSET", "CHANNELS"):
             if index is not None:
-                raise lines.error(item_line, f"{word} of joint {name!r} after its children")
+                raise lines.error(
+                    item_line, f"{word} of joint {reprlib.repr(name)} after its children"
+                )
             if word == "OFFSET":
                 offset = _parse_numbers(lines, item_line, item[1:], "OFFSET")
             else:
@@ -234,22 +267,28 @@ def _parse_joint(
         if index is None:
             # The joint's channels precede its children's in a motion line: register it now.
             if offset is None:
-                raise lines.error(line, f"joint {name!r} has no OFFSET")
+                raise lines.error(line, f"joint {reprlib.repr(name)} has no OFFSET")
             index = len(joints)
             joints.append(BvhJoint(name, parent, offset, channels, next_channel, None, line))
             next_channel += len(channels)
         if word == "}":
             if len(item) != 1:
-                raise lines.error(item_line, f"unexpected {' '.join(item[1:])!r} after '}}'")
+                raise lines.error(
+                    item_line, f"unexpected {reprlib.repr(' '.join(item[1:]))} after '}}'"
+                )
             break
         if word == "JOINT":
-            next_channel = _parse_joint(lines, item_line, item, index, joints, next_channel)
+            next_channel = _parse_joint(
+                lines, item_line, item, index, joints, next_channel, depth + 1
+            )
         elif word == "END" and len(item) >= 2 and item[1].upper() == "SITE":
             if end_site is not None:
-                raise lines.error(item_line, f"joint {name!r} has a second End Site")
+                raise lines.error(item_line, f"joint {reprlib.repr(name)} has a second End Site")
             end_site = _parse_end_site(lines, item[2:], name)
         else:
-            raise lines.error(item_line, f"unexpected {item[0]!r} in joint {name!r}")
+            raise lines.error(
+                item_line, f"unexpected {reprlib.repr(item[0])} in joint {reprlib.repr(name)}"
+            )
     if end_site is not None:
         joints[index] = replace(joints[index], end_site_offset=end_site)
     return next_channel
@@ -259,17 +298,46 @@ _FRAMES = re.compile(r"^\s*frames\s*:\s*(\S*)\s*$", re.IGNORECASE)
 _FRAME_TIME = re.compile(r"^\s*frame\s+time\s*:\s*(\S*)\s*$", re.IGNORECASE)
 
 
+def _is_finite_number(token: str) -> bool:
+    try:
+        return math.isfinite(float(token))
+    except ValueError:
+        return False
+
+
+def _motion_values(source: str, rows: list[list[str]], first_line: int) -> np.ndarray:
+    """(frames, channels) values of the motion lines (the first on line `first_line`, all of
+    the same length); InputError at the first token that is no finite number."""
+    values = []
+    for number, row in enumerate(rows, start=first_line):
+        try:
+            parsed = [float(token) for token in row]
+        except ValueError:
+            parsed = []
+        if len(parsed) != len(row) or not all(map(math.isfinite, parsed)):
+            bad = next(token for token in row if not _is_finite_number(token))
+            raise InputError(
+                source, f"line {number}", f"{reprlib.repr(bad)} is not a finite number"
+            )
+        values.append(parsed)
+    return np.array(values, dtype=np.float64)
+
+
 def _parse_motion(
     source: str, text_lines: Sequence[str], motion_index: int, channel_count: int
-) -> tuple[float, np.ndarray]:
-    """Parse the lines after MOTION: Frames, Frame Time, one line of values per frame."""
+) -> tuple[float, np.ndarray, int]:
+    """Parse the lines after MOTION: Frames, Frame Time, one line of values per frame.
+
+    Returns the frame time [s], the (frames, channels) values and the line number of the first
+    motion line.
+    """
     header = [i for i in range(motion_index + 1, len(text_lines)) if text_lines[i].strip()][:2]
     if len(header) < 2:
         raise InputError(
             source, f"line {motion_index + 1}", "MOTION needs 'Frames:' and 'Frame Time:' lines"
         )
     frames_match = _FRAMES.match(text_lines[header[0]])
-    if frames_match is None or not frames_match.group(1).isdigit():
+    if frames_match is None or not _COUNT.fullmatch(frames_match.group(1)):
         raise InputError(source, f"line {header[0] + 1}", "expected 'Frames: <count>'")
     frame_count = int(frames_match.group(1))
     if frame_count == 0:
@@ -282,6 +350,18 @@ def _parse_motion(
     if not (np.isfinite(frame_time_s) and frame_time_s > 0):
         raise InputError(
             source, f"line {header[1] + 1}", "expected 'Frame Time: <seconds>', a positive number"
+        )
+    if frame_time_s < MIN_FRAME_TIME_S:
+        raise InputError(
+            source,
+            f"line {header[1] + 1}",
+            f"Frame Time {frame_time_s:g} s is under {MIN_FRAME_TIME_S:g} s: not a capture rate",
+        )
+    if not math.isfinite(frame_time_s * frame_count):
+        raise InputError(
+            source,
+            f"line {header[1] + 1}",
+            f"Frame Time {frame_time_s:g} s times {frame_count} frames is no finite duration",
         )
     first = header[1] + 1
     last = len(text_lines)
@@ -300,20 +380,27 @@ def _parse_motion(
             raise InputError(
                 source, f"line {number}", f"expected {channel_count} values, got {len(row)}"
             )
-    try:
-        motion = np.array(rows, dtype=np.float64).reshape(frame_count, channel_count)
-    except ValueError:
-        motion = None
-    if motion is None or not np.all(np.isfinite(motion)):
-        for number, row in enumerate(rows, start=first + 1):
-            for token in row:
-                try:
-                    value = float(token)
-                except ValueError:
-                    value = float("nan")
-                if not np.isfinite(value):
-                    raise InputError(source, f"line {number}", f"{token!r} is not a finite number")
-    return frame_time_s, motion
+    return frame_time_s, _motion_values(source, rows, first + 1), first + 1
+
+
+def _check_position_channels(
+    source: str, joints: Sequence[BvhJoint], motion: np.ndarray, first_frame_line: int
+) -> None:
+    """Position channels replace OFFSETs: the same bound on lengths applies to them."""
+    columns = [
+        joint.first_channel + column
+        for joint in joints
+        for column, channel in enumerate(joint.channels)
+        if channel.endswith("position")
+    ]
+    too_far = np.abs(motion[:, columns]) > MAX_ABS_LENGTH_UNITS
+    if too_far.any():
+        frame = int(np.flatnonzero(too_far.any(axis=1))[0])
+        raise InputError(
+            source,
+            f"line {first_frame_line + frame}",
+            f"a position channel beyond {MAX_ABS_LENGTH_UNITS:g} units",
+        )
 
 
 def parse_bvh(text: str, source: str) -> BvhClip:
@@ -333,21 +420,27 @@ def parse_bvh(text: str, source: str) -> BvhClip:
     lines = _Lines(text_lines[:motion_index], source)
     line, tokens = lines.next("before HIERARCHY")
     if [token.upper() for token in tokens] != ["HIERARCHY"]:
-        raise lines.error(line, f"expected HIERARCHY, got {' '.join(tokens)!r}")
+        raise lines.error(line, f"expected HIERARCHY, got {reprlib.repr(' '.join(tokens))}")
     root_line, root = lines.next("before ROOT (no skeleton)")
     if root[0].upper() != "ROOT":
-        raise lines.error(root_line, f"expected ROOT, got {' '.join(root)!r}")
+        raise lines.error(root_line, f"expected ROOT, got {reprlib.repr(' '.join(root))}")
     joints: list[BvhJoint] = []
     channel_count = _parse_joint(lines, root_line, root, None, joints, 0)
     if lines.position < len(lines.items):
         extra_line, extra = lines.items[lines.position]
         raise lines.error(
-            extra_line, f"unexpected {' '.join(extra)!r} after the skeleton (one ROOT per file)"
+            extra_line,
+            f"unexpected {reprlib.repr(' '.join(extra))} after the skeleton (one ROOT per file)",
         )
     if channel_count == 0:
         raise lines.error(root_line, "the skeleton has no CHANNELS")
-    frame_time_s, motion = _parse_motion(source, text_lines, motion_index, channel_count)
-    return BvhClip(source, tuple(joints), frame_time_s, motion, root_line, motion_index + 1)
+    frame_time_s, motion, first_frame_line = _parse_motion(
+        source, text_lines, motion_index, channel_count
+    )
+    _check_position_channels(source, joints, motion, first_frame_line)
+    return BvhClip(
+        source, tuple(joints), frame_time_s, motion, root_line, motion_index + 1, first_frame_line
+    )
 
 
 def euler_channels_to_rotation(angles_deg: np.ndarray, axes: str) -> Rotation:
@@ -509,6 +602,13 @@ def detect_up_axis(azure_positions: np.ndarray) -> str | None:
     return "xyz"[axis]
 
 
+def _listed(names: Sequence[str], limit: int = 32) -> str:
+    """``a, b, c`` for an error message; past `limit` names, the first ones and the count."""
+    if len(names) <= limit:
+        return ", ".join(names)
+    return f"{', '.join(names[:limit])}... ({len(names)} in all)"
+
+
 def _check_options(source: str, scale_m_per_unit: float | None, up_axis: str | None) -> None:
     if scale_m_per_unit is not None and not (
         np.isfinite(scale_m_per_unit) and scale_m_per_unit > 0
@@ -555,15 +655,19 @@ def read_bvh(
         names, rest.positions[0], with_end_site, REQUIRED_JOINTS, 1e-3 * max(extent, 1e-12)
     )
     if mapping.missing_required:
-        missing = ", ".join(joint.name for joint in mapping.missing_required)
+        missing = _listed([joint.name for joint in mapping.missing_required])
         raise InputError(
             source,
             f"line {clip.root_line}",
             f"cannot map required joints {missing} to this skeleton; its joints are "
-            f"{', '.join(names)}",
+            f"{_listed(names)}",
         )
     rest_azure, _, _ = azure_joints_from_pose(rest, mapping)
     stature_units = stature_from_leg_length(rest_azure[0])
+    if not (math.isfinite(stature_units) and stature_units > 0):
+        raise InputError(
+            source, f"line {clip.root_line}", "the skeleton's legs have no length in the rest pose"
+        )
     unit = "option" if scale_m_per_unit is not None else detect_length_unit(stature_units)
     scale = scale_m_per_unit if scale_m_per_unit is not None else LENGTH_UNITS_M[unit]
 
@@ -581,6 +685,15 @@ def read_bvh(
     to_world = _FILE_TO_WORLD[axis]
     frame_count = positions.shape[0]
     world_positions = to_world.apply(positions.reshape(-1, 3) * scale).reshape(positions.shape)
+    too_far = ~(np.abs(world_positions[:, tracked]) <= MAX_ABS_POSITION_M).all(axis=(1, 2))
+    if too_far.any():
+        frame = int(np.flatnonzero(too_far)[0])
+        raise InputError(
+            source,
+            f"line {clip.first_frame_line + frame}",
+            f"frame {frame} puts a joint beyond {MAX_ABS_POSITION_M:g} m from the origin "
+            f"(at {scale:g} m per unit)",
+        )
     world_orientations = np.full_like(orientations, np.nan)
     world_orientations[:, tracked] = (
         (to_world * Rotation.from_quat(orientations[:, tracked].reshape(-1, 4)))

@@ -18,6 +18,7 @@ about the camera's own forward axis; its heading is zero by the definition of wo
 from __future__ import annotations
 
 import math
+import reprlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -58,10 +59,14 @@ class CameraPose:
         for name in ("height_m", "pitch_deg", "roll_deg"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"CameraPose.{name} must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"CameraPose.{name} must be finite, got {value!r}")
-            object.__setattr__(self, name, float(value))
+                raise ValueError(f"CameraPose.{name} must be a number, got {reprlib.repr(value)}")
+            try:
+                number = float(value)
+            except OverflowError:  # an integer too large for a float (JSON has no limit)
+                number = math.inf
+            if not math.isfinite(number):
+                raise ValueError(f"CameraPose.{name} must be finite, got {reprlib.repr(value)}")
+            object.__setattr__(self, name, number)
         if self.height_m <= 0.0:
             raise ValueError(
                 f"CameraPose.height_m must be > 0 (above the floor), got {self.height_m}"
@@ -85,7 +90,8 @@ class CameraPose:
         expected = {"height_m", "pitch_deg", "roll_deg"}
         if set(values) != expected:
             raise ValueError(
-                f"a camera pose needs exactly the keys {sorted(expected)}, got {sorted(values)}"
+                f"a camera pose needs exactly the keys {sorted(expected)}, "
+                f"got {reprlib.repr(sorted(values))}"
             )
         return cls(**values)
 
@@ -121,13 +127,21 @@ def world_positions_to_camera(positions_in_world_m: np.ndarray, camera: CameraPo
 
 
 def _map_finite_quaternions(quaternions: np.ndarray, convert) -> np.ndarray:
-    """Apply ``convert`` to the finite, non-zero rows of (..., 4); the others become NaN."""
+    """Apply ``convert`` to the finite, non-zero rows of (..., 4), normalised; the others
+    become NaN.
+
+    Rows are scaled by their largest component before normalising, so a quaternion of tiny
+    or huge components (1e-200, 1e308) is a rotation like any other: its squared norm would
+    underflow to zero or overflow to infinity.
+    """
     quaternions = np.asarray(quaternions, dtype=np.float64)
     flat = quaternions.reshape(-1, 4)
     result = np.full_like(flat, np.nan)
-    valid = np.isfinite(flat).all(axis=1) & (np.linalg.norm(flat, axis=1) > 0.0)
+    largest = np.max(np.abs(flat), axis=1)
+    valid = np.isfinite(flat).all(axis=1) & (largest > 0.0)
     if valid.any():
-        result[valid] = convert(flat[valid])
+        scaled = flat[valid] / largest[valid, None]
+        result[valid] = convert(scaled / np.linalg.norm(scaled, axis=1, keepdims=True))
     return result.reshape(quaternions.shape)
 
 

@@ -218,17 +218,18 @@ def _read_frames(frames: list[Any], source: str) -> list[_Frame]:
                 source, place, f"a frame must be an object, got {type(frame).__name__}"
             )
         timestamp_usec = frame.get("timestamp_usec")
-        if _as_finite_float(timestamp_usec) is None:
+        if not _is_number(timestamp_usec):
             raise InputError(
                 source,
                 place,
                 f"timestamp_usec must be a number, got {reprlib.repr(timestamp_usec)}",
             )
-        if not abs(timestamp_usec) < MAX_ABS_TIMESTAMP_USEC:
+        if not abs(timestamp_usec) < MAX_ABS_TIMESTAMP_USEC:  # also NaN and infinities
             raise InputError(
                 source,
                 place,
-                f"timestamp_usec {reprlib.repr(timestamp_usec)} is beyond 2^63 microseconds",
+                f"timestamp_usec {reprlib.repr(timestamp_usec)} is not a finite number within "
+                "2^63 microseconds",
             )
         if previous_usec is not None and timestamp_usec <= previous_usec:
             problem = "repeats" if timestamp_usec == previous_usec else "goes backwards from"

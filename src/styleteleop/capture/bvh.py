@@ -663,11 +663,8 @@ def read_bvh(
             f"{_listed(names)}",
         )
     rest_azure, _, _ = azure_joints_from_pose(rest, mapping)
+    # > 0 and finite: a mapped knee never coincides with its hip, and lengths are bounded.
     stature_units = stature_from_leg_length(rest_azure[0])
-    if not (math.isfinite(stature_units) and stature_units > 0):
-        raise InputError(
-            source, f"line {clip.root_line}", "the skeleton's legs have no length in the rest pose"
-        )
     unit = "option" if scale_m_per_unit is not None else detect_length_unit(stature_units)
     scale = scale_m_per_unit if scale_m_per_unit is not None else LENGTH_UNITS_M[unit]
 

@@ -39,6 +39,7 @@ from styleteleop.capture.joints import JOINT_COUNT, REQUIRED_JOINTS
 from styleteleop.errors import InputError
 
 CASE_TIMEOUT_S = 10.0
+NOT_CRASHES = ("accepted", "input_error")
 EXAMPLE_COUNT = 5
 # A clear error is one line a person can read; longer means it dumps part of the file (a
 # skeleton's 32 joint names, the longest useful message, take about 600).
@@ -150,7 +151,7 @@ class CaseOutcome:
 
     @property
     def crashed(self) -> bool:
-        return self.kind not in ("accepted", "input_error")
+        return self.kind not in NOT_CRASHES
 
 
 # --- seed files built in code -------------------------------------------------------------
@@ -312,11 +313,13 @@ def _position(rng: Rng, data: bytes) -> int:
 
 
 def truncate(data: bytes, rng: Rng) -> tuple[bytes, str]:
+    """Cut the file at a random byte."""
     cut = _position(rng, data)
     return data[:cut], f"truncate at byte {cut} of {len(data)}"
 
 
 def flip_bits(data: bytes, rng: Rng) -> tuple[bytes, str]:
+    """Flip one bit in each of 1-8 random bytes."""
     mutated = bytearray(data)
     places = rng.integers(0, max(len(data), 1), size=int(rng.integers(1, 9)))
     for place in places:
@@ -326,18 +329,21 @@ def flip_bits(data: bytes, rng: Rng) -> tuple[bytes, str]:
 
 
 def insert_bytes(data: bytes, rng: Rng) -> tuple[bytes, str]:
+    """Insert 1-16 random bytes at a random place."""
     place = _position(rng, data)
     inserted = rng.integers(0, 256, size=int(rng.integers(1, 17)), dtype=np.uint8).tobytes()
     return data[:place] + inserted + data[place:], f"insert {inserted!r} at byte {place}"
 
 
 def delete_bytes(data: bytes, rng: Rng) -> tuple[bytes, str]:
+    """Delete a span of 1-64 bytes."""
     start = _position(rng, data)
     stop = min(len(data), start + int(rng.integers(1, 65)))
     return data[:start] + data[stop:], f"delete bytes {start}-{stop}"
 
 
 def duplicate_span(data: bytes, rng: Rng) -> tuple[bytes, str]:
+    """Copy a span of up to 256 bytes to another place."""
     start = _position(rng, data)
     stop = min(len(data), start + int(rng.integers(1, 257)))
     place = _position(rng, data)
@@ -346,6 +352,7 @@ def duplicate_span(data: bytes, rng: Rng) -> tuple[bytes, str]:
 
 
 def insert_non_utf8(data: bytes, rng: Rng) -> tuple[bytes, str]:
+    """Insert a byte sequence that is not UTF-8 (or a NUL)."""
     place = _position(rng, data)
     inserted = (b"\xff", b"\xfe\xff", b"\xc3\x28", b"\x80", b"\xed\xa0\x80", b"\x00")[
         int(rng.integers(0, 6))
@@ -433,6 +440,7 @@ def _schema_path(document: Any, rng: Rng) -> JsonPath | None:
 
 
 def delete_key(document: Any, rng: Rng) -> str:
+    """Delete a schema key (or any node) from the document."""
     path = _schema_path(document, rng) or _random_path(document, rng, lambda n: bool(n))
     if not path:
         return "nothing to delete"
@@ -441,6 +449,7 @@ def delete_key(document: Any, rng: Rng) -> str:
 
 
 def rename_key(document: Any, rng: Rng) -> str:
+    """Rename a schema key: upper case, a suffix, empty, another name."""
     path = _schema_path(document, rng)
     if path is None:
         return "nothing to rename"
@@ -451,6 +460,7 @@ def rename_key(document: Any, rng: Rng) -> str:
 
 
 def wrong_type(document: Any, rng: Rng) -> str:
+    """Give a field (a schema key or any node) a value of a wrong type or range."""
     path = _schema_path(document, rng) if rng.random() < 0.6 else _random_path(document, rng)
     path = path if path is not None else _random_path(document, rng)
     value = _choice(rng, WRONG_VALUES)
@@ -459,6 +469,7 @@ def wrong_type(document: Any, rng: Rng) -> str:
 
 
 def resize_list(document: Any, rng: Rng) -> str:
+    """Shorten a list, or lengthen it with copies, nulls or zeros."""
     path = _random_path(document, rng, lambda node: isinstance(node, list) and len(node) > 0)
     items = _node(document, path)
     if not isinstance(items, list) or not items:
@@ -476,6 +487,7 @@ def resize_list(document: Any, rng: Rng) -> str:
 
 
 def reorder_frames(document: Any, rng: Rng) -> str:
+    """Shuffle, duplicate, reverse or drop the frames."""
     frames = document.get("frames") if isinstance(document, dict) else None
     if not isinstance(frames, list) or len(frames) < 2:
         return "no frames to reorder"
@@ -494,6 +506,7 @@ def reorder_frames(document: Any, rng: Rng) -> str:
 
 
 def bend_timestamps(document: Any, rng: Rng) -> str:
+    """Make one timestamp go backwards, repeat, jump huge or negative, or step by a fraction."""
     paths = _paths_of_key(document, "timestamp_usec")
     if len(paths) < 2:
         return "no timestamps to bend"
@@ -549,6 +562,7 @@ def _number_paths(node: Any, path: JsonPath) -> list[JsonPath]:
 
 
 def mismatch_num_bodies(document: Any, rng: Rng) -> str:
+    """Make one frame's num_bodies disagree with its bodies."""
     paths = _paths_of_key(document, "num_bodies")
     if not paths:
         return "no num_bodies"
@@ -559,6 +573,7 @@ def mismatch_num_bodies(document: Any, rng: Rng) -> str:
 
 
 def duplicate_body(document: Any, rng: Rng) -> str:
+    """Add a copy of a body to a frame, with the same or another body_id."""
     paths = [p for p in _paths_of_key(document, "bodies") if _node(document, p)]
     if not paths:
         return "no body to duplicate"
@@ -627,6 +642,7 @@ def _replace_token(line: str, rng: Rng, token: str, first: int = 0) -> str:
 
 
 def delete_lines(lines: list[str], rng: Rng) -> str:
+    """Delete 1-5 lines."""
     start = int(rng.integers(0, len(lines)))
     count = int(rng.choice([1, 1, 2, 5]))
     del lines[start : start + count]
@@ -634,6 +650,7 @@ def delete_lines(lines: list[str], rng: Rng) -> str:
 
 
 def duplicate_lines(lines: list[str], rng: Rng) -> str:
+    """Repeat 1-8 lines in place."""
     start = int(rng.integers(0, len(lines)))
     count = int(rng.choice([1, 1, 3, 8]))
     lines[start:start] = lines[start : start + count]
@@ -641,6 +658,7 @@ def duplicate_lines(lines: list[str], rng: Rng) -> str:
 
 
 def break_braces(lines: list[str], rng: Rng) -> str:
+    """Delete, double, flip or extend a brace line."""
     braces = _line_indices(lines, lambda line: line in ("{", "}"))
     if not braces:
         return "no braces"
@@ -658,6 +676,7 @@ def break_braces(lines: list[str], rng: Rng) -> str:
 
 
 def bend_channels(lines: list[str], rng: Rng) -> str:
+    """Change a CHANNELS count or one of its channel names."""
     found = _line_indices(lines, lambda line: line.upper().startswith("CHANNELS"))
     if not found:
         return "no CHANNELS"
@@ -675,6 +694,7 @@ def bend_channels(lines: list[str], rng: Rng) -> str:
 
 
 def unknown_keyword(lines: list[str], rng: Rng) -> str:
+    """Insert an unknown or incomplete statement into the hierarchy."""
     index = int(rng.integers(0, _motion_index(lines) + 1))
     keyword = _choice(rng, ("FOO bar", "ROTATION 1 2 3", "OFFSET", "CHANNELS", "JOINT", "End"))
     lines.insert(index, keyword)
@@ -682,6 +702,7 @@ def unknown_keyword(lines: list[str], rng: Rng) -> str:
 
 
 def bend_frames_line(lines: list[str], rng: Rng) -> str:
+    """Give 'Frames:' a wrong, huge or non-numeric count."""
     found = _line_indices(lines, lambda line: line.lower().startswith("frames"))
     if not found:
         return "no Frames line"
@@ -693,6 +714,7 @@ def bend_frames_line(lines: list[str], rng: Rng) -> str:
 
 
 def bend_frame_time(lines: list[str], rng: Rng) -> str:
+    """Give 'Frame Time:' a zero, negative, non-finite, tiny, huge or non-numeric value."""
     found = _line_indices(lines, lambda line: line.lower().startswith("frame time"))
     if not found:
         return "no Frame Time line"
@@ -716,6 +738,7 @@ def bend_number(lines: list[str], rng: Rng) -> str:
 
 
 def huge_offsets(lines: list[str], rng: Rng) -> str:
+    """Scale every OFFSET by a huge factor, zero or -1."""
     scale = _choice(rng, ("1e150", "1e300", "0", "-1"))
     for index in _line_indices(lines, lambda line: line.upper().startswith("OFFSET")):
         values = lines[index].split()[1:]
@@ -727,6 +750,7 @@ def huge_offsets(lines: list[str], rng: Rng) -> str:
 
 
 def empty_hierarchy(lines: list[str], rng: Rng) -> str:
+    """Remove all but the first 1-3 hierarchy lines."""
     motion = _motion_index(lines)
     keep = _choice(rng, (1, 2, 3))
     del lines[keep:motion]
@@ -734,6 +758,7 @@ def empty_hierarchy(lines: list[str], rng: Rng) -> str:
 
 
 def nest_end_sites(lines: list[str], rng: Rng) -> str:
+    """Put an End Site or a JOINT inside an End Site."""
     found = _line_indices(lines, lambda line: line.upper() == "END SITE")
     if not found:
         return "no End Site"
@@ -760,6 +785,7 @@ def deep_joints(lines: list[str], rng: Rng) -> str:
 
 
 def extra_root(lines: list[str], rng: Rng) -> str:
+    """Repeat part of the hierarchy after it, as a second ROOT."""
     motion = _motion_index(lines)
     roots = _line_indices(lines, lambda line: line.upper().startswith("ROOT"))
     if not roots:
@@ -770,6 +796,7 @@ def extra_root(lines: list[str], rng: Rng) -> str:
 
 
 def rename_joints(lines: list[str], rng: Rng) -> str:
+    """Give joints one shared name, a random name, swapped sides, no name or a tool prefix."""
     found = _line_indices(lines, lambda line: line.upper().startswith(("JOINT", "ROOT")))
     if not found:
         return "no joints"
@@ -794,6 +821,7 @@ def rename_joints(lines: list[str], rng: Rng) -> str:
 
 
 def bend_motion_lines(lines: list[str], rng: Rng) -> str:
+    """Make a motion line one value short or long, drop, repeat or blank it."""
     motion = _motion_index(lines)
     rows = list(range(motion + 3, len(lines)))
     if not rows:
@@ -814,6 +842,7 @@ def bend_motion_lines(lines: list[str], rng: Rng) -> str:
 
 
 def drop_motion_keyword(lines: list[str], rng: Rng) -> str:
+    """Misspell or remove the MOTION statement."""
     motion = _motion_index(lines)
     if motion < len(lines):
         lines[motion] = _choice(rng, ("", "MOTIONS", "motion", "MOTION extra"))
@@ -1049,7 +1078,7 @@ def run_fuzz(
             if progress is not None:
                 progress(index + 1, cases)
     crash_kinds = {
-        kind: count for kind, count in sorted(outcomes.items()) if kind not in _NOT_CRASHES
+        kind: count for kind, count in sorted(outcomes.items()) if kind not in NOT_CRASHES
     }
     return {
         "fuzz": {
@@ -1065,9 +1094,6 @@ def run_fuzz(
             "examples": examples,
         }
     }
-
-
-_NOT_CRASHES = ("accepted", "input_error")
 
 
 def format_fuzz_table(result: dict) -> str:

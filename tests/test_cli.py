@@ -12,6 +12,7 @@ import pytest
 from styleteleop.cli import EXIT_BAD_INPUT, build_parser, main
 
 COMMANDS = ("inspect", "record", "run", "bench")
+BENCHES = ("stand", "fuzz")
 
 
 @pytest.mark.parametrize("command", COMMANDS)
@@ -156,3 +157,20 @@ def test_json_output_is_only_json_even_with_pybullet_loaded(tmp_path: Path) -> N
     )
     assert completed.returncode == 0, completed.stderr
     assert json.loads(completed.stdout)["frames"] > 0
+
+
+@pytest.mark.parametrize("bench", BENCHES)
+def test_every_bench_has_help(bench: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["bench", bench, "--help"])
+    assert exit_info.value.code == 0
+    assert bench in capsys.readouterr().out
+
+
+def test_bench_fuzz_small_pass_writes_its_json(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "fuzz.json"
+    assert main(["bench", "fuzz", "--cases", "40", "--json", str(out)]) == 0
+    result = json.loads(out.read_text())["fuzz"]
+    assert result["cases"] == 40
+    assert result["crashes"] == 0
+    assert "0 crashes" in capsys.readouterr().out

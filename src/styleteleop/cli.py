@@ -203,19 +203,37 @@ def _progress_printer():
 
 def _cmd_bench_stand(args: argparse.Namespace) -> int:
     from styleteleop.benchmarks.stand import format_stand_table, run_stand_bench
-    from styleteleop.run_folder import write_json_atomic
 
     result = run_stand_bench(
         stand_duration_s=args.duration,
         progress=lambda message: print(message, file=sys.stderr),
     )
     print(format_stand_table(result))
-    if args.json:
-        out = Path(args.json)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        write_json_atomic(out, result)
-        print(f"wrote {out}")
+    _write_bench_json(args.json, result)
     return 0
+
+
+def _cmd_bench_fuzz(args: argparse.Namespace) -> int:
+    from styleteleop.benchmarks.fuzz import format_fuzz_table, run_fuzz
+
+    seeds_dir = Path(args.seeds_dir) if args.seeds_dir else None
+    if seeds_dir is not None and not seeds_dir.is_dir():
+        raise InputError(str(seeds_dir), "", "no such folder (--seeds-dir)")
+    result = run_fuzz(cases=args.cases, seed=args.seed, seeds_dir=seeds_dir)
+    print(format_fuzz_table(result))
+    _write_bench_json(args.json, result)
+    return 0
+
+
+def _write_bench_json(path: str | None, result: dict) -> None:
+    if not path:
+        return
+    from styleteleop.run_folder import write_json_atomic
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out, result)
+    print(f"wrote {out}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -359,6 +377,29 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write the result as JSON (default runs/bench/stand.json)",
     )
     stand.set_defaults(handler=_cmd_bench_stand)
+    fuzz = benches.add_parser(
+        "fuzz",
+        help="seeded fuzz pass over mutated Azure Kinect JSON and BVH files: counts crashes",
+        description="Mutates valid Azure Kinect JSON and BVH files (byte-level and structure-"
+        "aware), reads each through the same entry point as the CLI, and counts crashes: any "
+        "error other than the one-line InputError, a recording breaking its invariants, or a "
+        "case over 10 s.",
+    )
+    fuzz.add_argument("--cases", type=int, default=1000, help="how many cases (default 1000)")
+    fuzz.add_argument("--seed", type=int, default=0, help="the mutation seed (default 0)")
+    fuzz.add_argument(
+        "--seeds-dir",
+        metavar="DIR",
+        help="also mutate the .json and .bvh files under DIR (e.g. ../shared/eval/dev)",
+    )
+    fuzz.add_argument(
+        "--json",
+        nargs="?",
+        const="runs/bench/fuzz.json",
+        metavar="FILE",
+        help="also write the result as JSON (default runs/bench/fuzz.json)",
+    )
+    fuzz.set_defaults(handler=_cmd_bench_fuzz)
     return parser
 
 

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT
+from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noise
 from styleteleop.capture.virtual_body import VirtualHumanBody
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
@@ -32,5 +35,19 @@ def test_a_standing_operator_keeps_the_character_standing(tmp_path) -> None:
     """Before eq 9 was read on leg lengths this fell at 1.1-1.6 s (the legs sank to 60 deg)."""
     config = TeleopConfig(duration_s=3.0, operator_height_m=1.75)
     metrics = TeleopRun(config, tmp_path, recording=standing_recording(1.75, 3.5)).run()
+    assert not metrics["fell"]
+    assert metrics["duration_s"] >= 2.99
+
+
+def test_a_noisy_standing_operator_keeps_the_character_standing(tmp_path) -> None:
+    """With the default sensor noise this fell at 1.7 s: the straight legs' plane normals N
+    pointed anywhere (fixed by the pull toward the pelvis axis: alone, a fall at 1.96 s) and
+    the feet, re-targeted where they slipped, spread apart (fixed by the planted ankles: alone,
+    a fall at 1.39 s)."""
+    clean = standing_recording(1.75, 3.5)
+    noisy = apply_sensor_noise(clean.frames, SensorNoiseConfig(), np.random.default_rng(0))
+    recording = dataclasses.replace(clean, frames=noisy)
+    config = TeleopConfig(duration_s=3.0, operator_height_m=1.75)
+    metrics = TeleopRun(config, tmp_path, recording=recording).run()
     assert not metrics["fell"]
     assert metrics["duration_s"] >= 2.99

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
 
@@ -67,25 +65,42 @@ def test_heading_wraps_to_minus_pi_pi():
 
 
 def test_normal_points_left_for_a_forward_knee_and_right_for_a_hyperextended_one():
-    hip, ankle = np.array([0, 0, 1.0]), np.array([0, 0, 0.2])
-    forward_knee = leg_plane_normal_in_world(hip, [0.1, 0, 0.6], ankle, [0, 0, 1])
-    backward_knee = leg_plane_normal_in_world(hip, [-0.1, 0, 0.6], ankle, [0, 0, 1])
+    hip, ankle, pelvis_left = np.array([0, 0, 1.0]), np.array([0, 0, 0.2]), [0, 1.0, 0]
+    forward_knee = leg_plane_normal_in_world(hip, [0.1, 0, 0.6], ankle, pelvis_left)
+    backward_knee = leg_plane_normal_in_world(hip, [-0.1, 0, 0.6], ankle, pelvis_left)
     np.testing.assert_allclose(forward_knee, [0, 1, 0], atol=1e-12)
     np.testing.assert_allclose(backward_knee, [0, -1, 0], atol=1e-12)
 
 
-def test_straight_leg_falls_back_to_previous_normal_then_pelvis_axis():
+def test_normal_is_pulled_toward_the_pelvis_left_axis_by_the_squared_sines():
+    # thigh (0.1, 0, -0.4), shank (-0.1, 0, -0.4): thigh x shank = (0, 0.08, 0), |.|^2 = 0.17
+    # each, sin = 0.08 / 0.17; the pull s0^2 along L = +x.
+    hip, knee, ankle = np.array([0, 0, 1.0]), np.array([0.1, 0, 0.6]), np.array([0, 0, 0.2])
+    sine = 0.08 / 0.17
+    expected_angle_from_plane = np.arctan2(0.15**2, sine**2)
+    normal = leg_plane_normal_in_world(hip, knee, ankle, [2.0, 0, 0], pull_sine=0.15)
+    assert np.linalg.norm(normal) == pytest.approx(1.0)
+    assert normal[2] == pytest.approx(0.0, abs=1e-12)
+    assert np.arctan2(normal[0], normal[1]) == pytest.approx(expected_angle_from_plane, abs=1e-12)
+    # At sin = s0 the plane and the pelvis axis weigh the same: N halfway (45 deg).
+    at_s0 = leg_plane_normal_in_world(hip, knee, ankle, [1.0, 0, 0], pull_sine=sine)
+    np.testing.assert_allclose(at_s0, [np.sqrt(0.5), np.sqrt(0.5), 0], atol=1e-12)
+
+
+def test_straight_leg_takes_the_pelvis_axis_and_sensor_noise_barely_turns_it():
     positions = synthetic_operator(0.0, 0.0, 0.0, knee_bend_rad=0.0)
-    pelvis_left = np.array([0.0, 1.0, 0.0])
-    first = extract_style_features(positions, np.zeros(3))
-    np.testing.assert_allclose(first.leg_plane_normal_left, pelvis_left, atol=1e-12)
-    tilted = np.array([0.0, 0.8, 0.6])
-    previous = replace(first, leg_plane_normal_left=tilted)
-    second = extract_style_features(positions, np.zeros(3), previous=previous)
-    np.testing.assert_allclose(second.leg_plane_normal_left, tilted, atol=1e-12)
-    # A bent leg ignores the previous normal: it has a plane of its own.
-    bent = extract_style_features(synthetic_operator(0.0, 0, 0), np.zeros(3), previous=previous)
-    np.testing.assert_allclose(bent.leg_plane_normal_left, pelvis_left, atol=1e-12)
+    features = extract_style_features(positions, np.zeros(3))
+    np.testing.assert_allclose(features.leg_plane_normal_left, [0, 1, 0], atol=1e-12)
+    np.testing.assert_allclose(features.leg_plane_normal_right, [0, 1, 0], atol=1e-12)
+    # The knee 1.5 cm sideways on a straight leg (sin 0.074, the p90 of a noisy standing
+    # operator's): thigh x shank alone points forward (90 deg off); the pulled N stays within
+    # atan(0.074^2 / 0.15^2) = 13.6 deg of the pelvis axis.
+    hip, ankle = np.array([0, 0.1, 0.9]), np.array([0, 0.1, 0.08])
+    knee = np.array([0, 0.1 + 0.015, 0.48])
+    raw = np.cross(knee - hip, ankle - knee)
+    assert abs(raw[1]) < 1e-12  # the leg's own plane normal is horizontal and forward
+    normal = leg_plane_normal_in_world(hip, knee, ankle, [0, 1.0, 0])
+    assert np.degrees(np.arccos(normal[1])) < 14.0
 
 
 def test_twist_of_a_foot_along_the_shank_is_refused():

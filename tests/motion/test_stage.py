@@ -18,6 +18,7 @@ from styleteleop.motion.stage import (
     LEG_JOINT_NAMES,
     character_lower_body_geometry,
     lower_body_joint_positions,
+    planted_ankles_in_world_m,
 )
 from styleteleop.motion.stance import StanceState
 from styleteleop.processing.joint_map import character_root_orientation
@@ -121,3 +122,18 @@ def test_a_standing_operator_maps_to_the_standing_character(rest_state, stature_
     )
     for side in Side:
         assert lower.leg(side).knee_flexion_rad < np.radians(3.0)
+
+
+def test_a_planted_foot_keeps_its_ankle_and_a_swing_foot_is_read_afresh() -> None:
+    planted = {Side.LEFT: np.array([0.0, 0.09, 0.05]), Side.RIGHT: np.array([0.0, -0.09, 0.05])}
+    slipped = {Side.LEFT: np.array([0.02, 0.15, 0.05]), Side.RIGHT: np.array([0.3, -0.1, 0.2])}
+    # Left stance: the left foot stays where it was planted, the swing right foot is current.
+    ankles = planted_ankles_in_world_m(planted, slipped, StanceState.LEFT_STANCE)
+    np.testing.assert_array_equal(ankles[Side.LEFT], planted[Side.LEFT])
+    np.testing.assert_array_equal(ankles[Side.RIGHT], slipped[Side.RIGHT])
+    # A foot landing this tick (nothing planted yet) is planted where it is.
+    ankles = planted_ankles_in_world_m(
+        {Side.LEFT: planted[Side.LEFT], Side.RIGHT: None}, slipped, StanceState.DOUBLE_STANCE
+    )
+    np.testing.assert_array_equal(ankles[Side.LEFT], planted[Side.LEFT])
+    np.testing.assert_array_equal(ankles[Side.RIGHT], slipped[Side.RIGHT])

@@ -6,8 +6,13 @@ sources have none, so the paper's "vertical axis of the ankle quaternion" and "o
 the root link" are rebuilt from positions (hip line for the heading, ANKLE->FOOT for the twist).
 
 Sign conventions:
-- N (leg-plane normal): unit(thigh x shank), thigh = KNEE - HIP, shank = ANKLE - KNEE. For a
-  knee bent forward it points to the body's left, on both legs.
+- N (leg-plane normal): the unit normal of the plane of thigh = KNEE - HIP and shank =
+  ANKLE - KNEE, unit(sin^2 n + s0^2 L), n = unit(thigh x shank), sin the sine of the
+  thigh-shank angle, L the pelvis's left axis. For a knee bent forward it points to the
+  body's left, on both legs. The pull toward L (`LEG_PLANE_PULL_SINE`) is this project's: a
+  straight leg has no plane, and with sensor noise its thigh x shank points anywhere
+  (measured: (0.95, -0.3, 0) on a standing operator, twisting the thigh targets by -46 to
+  -71 deg); the pull makes N fade continuously to L as the knee straightens.
 - T (ankle twist): the angle of the foot direction ANKLE->FOOT, projected on the plane normal
   to the shank, from the knee's forward direction (shank x N), measured about the lower-leg
   axis pointing up (ankle to knee): positive turns the toes to the body's left (toe-out on
@@ -26,9 +31,12 @@ from styleteleop.capture.joints import Joint
 from styleteleop.motion.geometry import Side
 from styleteleop.motion.pose import DEGENERATE_LENGTH, WORLD_UP, read_only_vector
 
-# A leg straighter than this (sine of the thigh-shank angle, about 3 degrees) has no
-# well-defined plane: its normal falls back to the previous one or the pelvis's left axis.
-MIN_LEG_PLANE_SINE = 0.05
+# s0: the sine of the thigh-shank angle at which the leg's own plane and the pelvis's left
+# axis weigh the same in N. Measured on a standing operator with the default sensor noise
+# after processing (/tmp scratch, 3.3 s): the straight legs' sine has median 0.037, p90 0.065,
+# p99 0.15; 0.15 (8.6 deg of knee bend) keeps N within 3.5 deg of L at the median and 11 deg
+# at p90, and a walking knee (sine 0.3-1) within 1-4 deg of its own plane.
+LEG_PLANE_PULL_SINE = 0.15
 
 _LEG_JOINTS = {
     Side.LEFT: (Joint.HIP_LEFT, Joint.KNEE_LEFT, Joint.ANKLE_LEFT, Joint.FOOT_LEFT),
@@ -59,20 +67,29 @@ def leg_plane_normal_in_world(
     hip_in_world_m: np.ndarray,
     knee_in_world_m: np.ndarray,
     ankle_in_world_m: np.ndarray,
-    fallback_normal_in_world: np.ndarray,
+    pelvis_left_in_world: np.ndarray,
+    pull_sine: float = LEG_PLANE_PULL_SINE,
 ) -> np.ndarray:
-    """N: unit normal of the plane of thigh and shank, unit(thigh x shank) (section 5.2).
+    """N (section 5.2): unit(sin^2 n + s0^2 L), the plane normal n = unit(thigh x shank)
+    weighted by the squared sine of the thigh-shank angle and pulled toward the pelvis's left
+    axis L with weight s0^2 (`pull_sine`; module doc for why).
 
-    A near-straight leg (sine of the thigh-shank angle below `MIN_LEG_PLANE_SINE`) has no
-    plane of its own; it returns `fallback_normal_in_world` (normalised), which the caller
-    chooses: the previous frame's normal, else the pelvis's left axis.
+    A bent knee (sin >> s0) gives its own plane, a straight one (sin << s0) gives L.
+
+    Raises:
+        ValueError: the pulled normal vanishes (a hyperextended knee with sin = s0 whose
+            plane normal is exactly -L).
     """
-    thigh = knee_in_world_m - hip_in_world_m
-    shank = ankle_in_world_m - knee_in_world_m
-    normal = np.cross(thigh, shank)
-    if np.linalg.norm(normal) < MIN_LEG_PLANE_SINE * np.linalg.norm(thigh) * np.linalg.norm(shank):
-        return _unit(np.asarray(fallback_normal_in_world, dtype=np.float64))
-    return _unit(normal)
+    thigh = np.asarray(knee_in_world_m, dtype=np.float64) - hip_in_world_m
+    shank = np.asarray(ankle_in_world_m, dtype=np.float64) - knee_in_world_m
+    # sin * (thigh x shank) / (|thigh| |shank|) = sin^2 n, with no division by a small sine.
+    normal_times_sine = np.cross(thigh, shank) / (np.linalg.norm(thigh) * np.linalg.norm(shank))
+    sine = np.linalg.norm(normal_times_sine)
+    pelvis_left = _unit(np.asarray(pelvis_left_in_world, dtype=np.float64))
+    pulled = sine * normal_times_sine + pull_sine**2 * pelvis_left
+    if np.linalg.norm(pulled) < DEGENERATE_LENGTH:
+        raise ValueError("leg plane normal vanishes: thigh x shank cancels the pelvis pull")
+    return _unit(pulled)
 
 
 def ankle_twist_rad(
@@ -144,12 +161,8 @@ class StyleFeatures:
 def extract_style_features(
     positions_in_world_m: np.ndarray,
     com_in_world_m: np.ndarray,
-    previous: StyleFeatures | None = None,
 ) -> StyleFeatures:
     """F from one frame's (32, 3) joint positions [m, world] and the operator COM [m, world].
-
-    `previous` (the last frame's features) supplies the normal of a near-straight leg, so a
-    leg passing through straight keeps its plane instead of flipping to the pelvis axis.
 
     Raises:
         ValueError: a joint the features need (hips, knees, ankles, feet) is untracked (NaN),
@@ -166,9 +179,8 @@ def extract_style_features(
     normals = {}
     twists = {}
     for side, (hip, knee, ankle, foot) in _LEG_JOINTS.items():
-        fallback = pelvis_left if previous is None else previous.leg_plane_normal(side)
         normals[side] = leg_plane_normal_in_world(
-            positions[hip], positions[knee], positions[ankle], fallback
+            positions[hip], positions[knee], positions[ankle], pelvis_left
         )
         twists[side] = ankle_twist_rad(
             positions[knee], positions[ankle], positions[foot], normals[side]

@@ -135,6 +135,31 @@ def lower_body_joint_positions(lower: LowerBodyPose) -> dict[str, np.ndarray]:
     return joints
 
 
+def planted_ankles_in_world_m(
+    planted_ankles_in_world_m: dict[Side, np.ndarray | None],
+    current_ankles_in_world_m: dict[Side, np.ndarray],
+    stance: StanceState,
+) -> dict[Side, np.ndarray]:
+    """The ankles section 5.3 keeps "fixed by the current pose" [m, world], per side.
+
+    A foot the FSM puts in contact keeps the ankle it had when it was planted (the tick it
+    entered contact); a swinging foot, or one just planted, gives its current ankle. The
+    paper's "current pose" read afresh every tick is a neutral equilibrium: a foot that slips
+    is re-targeted where it slipped to and nothing brings it back (measured: a standing
+    operator with sensor noise spread the character's feet from 0.17 m to 0.47 m apart in
+    1.1 s, and it fell at 1.4 s).
+    """
+    return {
+        side: np.array(
+            planted
+            if stance.in_contact(side) and planted is not None
+            else current_ankles_in_world_m[side],
+            dtype=np.float64,
+        )
+        for side, planted in planted_ankles_in_world_m.items()
+    }
+
+
 def _yaw(angle_rad: float) -> Rotation:
     return Rotation.from_rotvec([0.0, 0.0, angle_rad])
 
@@ -213,6 +238,12 @@ class MotionStage:
         self._previous_operator_com: np.ndarray | None = None
         self._features: StyleFeatures | None = None
         self._held_legs: dict[str, np.ndarray] | None = None
+        # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
+        # it swings. Both feet stand at the start.
+        self._planted_ankles: dict[Side, np.ndarray | None] = {
+            side: np.array(rest_state.link_frame_positions_in_world_m[model.link_index(names[2])])
+            for side, names in LEG_JOINT_NAMES.items()
+        }
 
     def to_character_world(self, points_in_operator_world_m: np.ndarray) -> np.ndarray:
         """Operator points (..., 3) moved into the character's world, at operator scale."""
@@ -267,7 +298,7 @@ class MotionStage:
             state.feet_in_contact["left"],
             state.feet_in_contact["right"],
         )
-        self._features = extract_style_features(positions, com, self._features)
+        self._features = extract_style_features(positions, com)
         root_in_world_basis = Rotation.from_quat(
             root_orientation_from_heading_xyzw(self._features.heading_rad)
         )
@@ -377,9 +408,16 @@ class MotionStage:
         positions: np.ndarray,
         root_in_world_basis: Rotation,
     ) -> dict[str, np.ndarray]:
-        ankles = {
-            side: state.link_frame_positions_in_world_m[self.model.link_index(names[2])]
-            for side, names in LEG_JOINT_NAMES.items()
+        ankles = planted_ankles_in_world_m(
+            self._planted_ankles,
+            {
+                side: state.link_frame_positions_in_world_m[self.model.link_index(names[2])]
+                for side, names in LEG_JOINT_NAMES.items()
+            },
+            stance,
+        )
+        self._planted_ankles = {
+            side: ankles[side] if stance.in_contact(side) else None for side in Side
         }
         lower = optimise_lower_body_pose(
             stance,

@@ -51,3 +51,12 @@ def test_a_noisy_standing_operator_keeps_the_character_standing(tmp_path) -> Non
     metrics = TeleopRun(config, tmp_path, recording=recording).run()
     assert not metrics["fell"]
     assert metrics["duration_s"] >= 2.99
+
+
+def test_the_shared_kinect_squat_does_not_fall_over_its_length(dev_kinect_files, tmp_path) -> None:
+    """The deep squat fell at 1.75 s standing back up (a foot rolled onto its edge) until
+    the planted feet and the pulled leg-plane normals."""
+    for path in dev_kinect_files:
+        metrics = TeleopRun(TeleopConfig(source=str(path), duration_s=None), tmp_path).run()
+        assert not metrics["fell"], path.name
+        assert metrics["duration_s"] > 2.0

@@ -37,6 +37,12 @@ def _to_jsonable(value: Any) -> Any:
     return value
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_json_atomic(path: Path, payload: Any) -> None:
     """Write JSON to a temporary file beside ``path`` and rename it into place."""
     path = Path(path)
@@ -45,6 +51,7 @@ def write_json_atomic(path: Path, payload: Any) -> None:
         with os.fdopen(handle, "w", encoding="utf-8") as stream:
             json.dump(_to_jsonable(payload), stream, indent=2, allow_nan=False)
             stream.write("\n")
+        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it 0600; files follow the umask
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)

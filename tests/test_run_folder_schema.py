@@ -1,0 +1,71 @@
+"""`styleteleop run` writes the run folder DESIGN.md and issue 5 name, with SI metrics."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from styleteleop.capture.azure_kinect_json import read_azure_kinect_json
+from styleteleop.cli import main
+from styleteleop.metrics.run_metrics import METRIC_KEYS
+from styleteleop.run_folder import read_json_lines
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("run") / "walk"
+    assert main(["run", "clip:walk", "--duration", "1.0", "--out", str(out)]) == 0
+    return out
+
+
+def test_run_folder_has_every_file(run_dir: Path) -> None:
+    for name in (
+        "config.json",
+        "metrics.json",
+        "trajectory.jsonl",
+        "events.jsonl",
+        "operator.k4a.json",
+    ):
+        assert (run_dir / name).is_file(), name
+
+
+def test_metrics_json_schema(run_dir: Path) -> None:
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    for key in METRIC_KEYS:
+        assert key in metrics, key
+    assert isinstance(metrics["fell"], bool)
+    assert metrics["fall_time_s"] is None or 0 <= metrics["fall_time_s"] <= metrics["duration_s"]
+    assert isinstance(metrics["unmatched_transitions"], int)
+    for key in ("realtime_factor", "physics_realtime_factor", "duration_s"):
+        assert metrics[key] > 0, key
+    for key in (
+        "sync_delay_max_s",
+        "sync_delay_mean_s",
+        "com_lag_s",
+        "mpjpe_local_mm",
+        "mpjpe_global_mm",
+    ):
+        assert metrics[key] is None or math.isfinite(metrics[key]), key
+
+
+def test_trajectory_has_one_line_per_control_tick(run_dir: Path) -> None:
+    ticks = read_json_lines(run_dir / "trajectory.jsonl")
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    assert len(ticks) == metrics["control_ticks"]
+    # 133 ticks per simulated second (the rate contract), to within the tick in progress.
+    assert abs(len(ticks) - 133 * metrics["duration_s"]) <= 1
+    times = [tick["time_s"] for tick in ticks]
+    assert times == sorted(times)
+    assert {"root_position_m", "com_position_m", "link_positions_m", "contact"} <= set(ticks[0])
+
+
+def test_config_and_operator_frames_replay(run_dir: Path) -> None:
+    config = json.loads((run_dir / "config.json").read_text())
+    assert config["teleop"]["source"] == "clip:walk"
+    assert config["teleop"]["controller"]["pid_rate_hz"] == 600.0
+    operator = read_azure_kinect_json(run_dir / "operator.k4a.json")
+    assert len(operator.frames) > 10
+    assert operator.metadata["operator_height_m"] == 1.75

@@ -69,3 +69,50 @@ def test_config_and_operator_frames_replay(run_dir: Path) -> None:
     operator = read_azure_kinect_json(run_dir / "operator.k4a.json")
     assert len(operator.frames) > 10
     assert operator.metadata["operator_height_m"] == 1.75
+
+
+def test_sigterm_closes_the_run_folder_with_what_it_had(tmp_path: Path, standing_recording) -> None:
+    """A run stopped by SIGTERM exits 130 and leaves a complete metrics.json and trajectory."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from styleteleop.capture.azure_kinect_json import write_azure_kinect_json
+
+    source = tmp_path / "standing.k4a.json"
+    write_azure_kinect_json(standing_recording(1.75, 30.0), source)
+    out = tmp_path / "run"
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "styleteleop",
+            "run",
+            str(source),
+            "--duration",
+            "30",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while (
+        not (out / "trajectory.jsonl").exists()
+        or (out / "trajectory.jsonl").stat().st_size < 100_000
+    ):
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline
+        time.sleep(0.2)
+    process.send_signal(signal.SIGTERM)
+    stdout, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["interrupted"] is True
+    assert 0 < metrics["duration_s"] < 30
+    assert len(read_json_lines(out / "trajectory.jsonl")) == metrics["control_ticks"]
+    assert (out / "operator.k4a.json").is_file()

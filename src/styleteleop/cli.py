@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -179,10 +180,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     out = Path(args.out) if args.out else _default_run_dir(args.source)
     run = TeleopRun(config, out)
-    metrics = run.run(progress=_progress_printer() if sys.stderr.isatty() else None)
+    # SIGTERM ends the run like Ctrl-C: the loop stops and the run folder is closed whole.
+    previous = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
+    try:
+        metrics = run.run(progress=_progress_printer() if sys.stderr.isatty() else None)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print(format_run_summary(metrics))
     print(f"run folder: {out}")
+    if metrics.get("interrupted"):
+        print(
+            "styleteleop: interrupted; the run folder holds everything up to then", file=sys.stderr
+        )
+        return EXIT_INTERRUPTED
     return 0
+
+
+def _raise_keyboard_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def _default_run_dir(source: str) -> Path:

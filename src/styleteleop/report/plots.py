@@ -1,0 +1,401 @@
+"""The report's plots (matplotlib, Agg), each a function of a `RunData` returning a Figure.
+
+A plot draws what the run recorded: a missing optional series is left out and named in
+``notes``; a plot with nothing to draw raises `PlotSkipped`, which the report turns into a
+note. Character series come from the simulated state, "target" series from the motion stage
+(the retargeted reference), "operator" series from the operator frames the run consumed.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, no display
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from styleteleop.capture.joints import Joint  # noqa: E402
+from styleteleop.motion.features import leg_plane_normal_in_world  # noqa: E402
+from styleteleop.report.run_data import RunData, Series  # noqa: E402
+
+
+@functools.cache
+def character_link_names() -> tuple[str, ...]:
+    """`CharacterModel.link_names`: the order of trajectory.jsonl's link_positions_m."""
+    from styleteleop.sim.character import load_character_model
+
+    return load_character_model().link_names
+
+
+def _link_index(name: str) -> int:
+    return character_link_names().index(name)
+
+
+STATE_COLOURS = {"DS": "tab:green", "LS": "tab:blue", "RS": "tab:orange", "FL": "tab:red"}
+SIDE_COLOURS = {"left": "tab:blue", "right": "tab:red"}
+FEET_ON_GROUND = {"DS": ("left", "right"), "LS": ("left",), "RS": ("right",), "FL": ()}
+FIGURE_SIZE_IN = (9.0, 4.0)
+# A foot that touches down for less than this is chattering, not stepping: the 1.2 s clip:walk
+# sample's contacts flicker FL/RS/DS for 1-3 ticks (8-23 ms) while a foot skims the ground.
+FOOTSTEP_MIN_DOWN_S = 0.05
+
+
+class PlotSkipped(Exception):
+    """The run recorded nothing this plot draws; the message says what is missing."""
+
+
+@dataclass(frozen=True)
+class PlotSpec:
+    """One plot of the report: its title, what it shows, and the function drawing it."""
+
+    title: str
+    caption: str
+    draw: Callable[[RunData, list[str]], Figure]
+
+
+def _mark_fall(run: RunData, axes: Sequence[plt.Axes]) -> None:
+    fall_s = run.fall_time_s
+    if fall_s is None:
+        return
+    for axis in axes:
+        axis.axvline(fall_s, color="black", ls=":", lw=1.2)
+    axes[0].annotate(
+        "fall",
+        (fall_s, 1.0),
+        xycoords=("data", "axes fraction"),
+        ha="right",
+        va="bottom",
+        fontsize=8,
+    )
+
+
+def state_intervals(
+    times_s: np.ndarray, states: Sequence[str], period_s: float
+) -> dict[str, list[tuple[float, float]]]:
+    """(start [s], length [s]) of each run of one state along a sampled timeline; the last
+    sample lasts ``period_s``. Keys: the states that occur."""
+    intervals: dict[str, list[tuple[float, float]]] = {}
+    if len(states) == 0:
+        return intervals
+    ends = np.append(times_s[1:], times_s[-1] + period_s)
+    start = 0
+    for k in range(1, len(states) + 1):
+        if k == len(states) or states[k] != states[start]:
+            intervals.setdefault(states[start], []).append(
+                (float(times_s[start]), float(ends[k - 1] - times_s[start]))
+            )
+            start = k
+    return intervals
+
+
+def _tick_period_s(times_s: np.ndarray) -> float:
+    return float(np.median(np.diff(times_s))) if len(times_s) > 1 else 1.0 / 133.0
+
+
+def draw_stance_timelines(run: RunData, notes: list[str]) -> Figure:
+    """Figure 11 style: the operator's stance (FSM on the operator's feet), the character's
+    stance (the FSM driving its control) and its actual foot contacts, on one time axis."""
+    rows = [
+        ("operator stance", "operator_stance"),
+        ("character stance (FSM)", "stance"),
+        ("character contact", "contact"),
+    ]
+    timelines = []
+    for label, key in rows:
+        times_s, states = run.labels(key)
+        if states:
+            timelines.append((label, times_s, states))
+        else:
+            notes.append(f"{label}: not recorded ({key})")
+    if not timelines:
+        raise PlotSkipped("no stance or contact recorded")
+    figure, axis = plt.subplots(figsize=(9.0, 0.7 * len(timelines) + 1.4), layout="constrained")
+    seen = set()
+    for row, (_, times_s, states) in enumerate(reversed(timelines)):
+        for state, spans in state_intervals(times_s, states, _tick_period_s(times_s)).items():
+            axis.broken_barh(
+                spans,
+                (row - 0.35, 0.7),
+                color=STATE_COLOURS[state],
+                label=None if state in seen else state,
+            )
+            seen.add(state)
+    axis.set_yticks(range(len(timelines)), [label for label, _, _ in reversed(timelines)])
+    axis.set_xlabel("time [s]")
+    axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, title="state")
+    axis.grid(axis="x", alpha=0.3)
+    _mark_fall(run, [axis])
+    return figure
+
+
+def footsteps_in_world_m(
+    contacts: Sequence[str],
+    ankle_positions_in_world_m: dict[str, np.ndarray],
+    min_down_ticks: int = 1,
+) -> dict[str, np.ndarray]:
+    """Where each foot was planted: per side, (n, 3) ankle positions [m] at the ticks where
+    that foot comes onto the ground (or is down at the first tick) and then stays down for
+    at least ``min_down_ticks`` ticks (shorter touches are contact chatter, not steps)."""
+    steps: dict[str, np.ndarray] = {}
+    for side, ankle in ankle_positions_in_world_m.items():
+        down = np.array([side in FEET_ON_GROUND[contact] for contact in contacts], dtype=bool)
+        landings = []
+        for k in np.flatnonzero(down & ~np.concatenate(([False], down[:-1]))):
+            lifted = np.flatnonzero(~down[k:])
+            down_ticks = int(lifted[0]) if lifted.size else len(down) - k
+            if down_ticks >= min_down_ticks:
+                landings.append(k)
+        steps[side] = np.asarray(ankle, dtype=float)[landings].reshape(-1, 3)
+    return steps
+
+
+def _link_series(run: RunData) -> Series | None:
+    return run.series("link_positions_m", shape=(len(character_link_names()), 3))
+
+
+def draw_com_top_view(run: RunData, notes: list[str]) -> Figure:
+    """Figure 13 style: the character's COM and the target COM seen from above (world X, Y),
+    with the footsteps (ankle positions where each foot was planted for at least
+    `FOOTSTEP_MIN_DOWN_S`)."""
+    com = run.series("com_position_m", shape=(3,))
+    if com is None:
+        raise PlotSkipped("no com_position_m recorded")
+    figure, axis = plt.subplots(figsize=(7.0, 5.5), layout="constrained")
+    axis.plot(com.values[:, 0], com.values[:, 1], color="black", lw=1.6, label="character COM")
+    axis.plot(*com.values[0, :2], "k^", ms=7, label="start")
+    target = run.series("target_com_position_m", shape=(3,))
+    if target is None:
+        notes.append("target COM: not recorded (target_com_position_m)")
+    else:
+        axis.plot(
+            target.values[:, 0],
+            target.values[:, 1],
+            color="tab:purple",
+            ls="--",
+            label="target COM",
+        )
+    links = _link_series(run)
+    times_s, contacts = run.labels("contact")
+    if links is None or len(contacts) != len(links.lines):
+        notes.append("footsteps: need contact and link_positions_m on every tick")
+    else:
+        ankles = {side: links.values[:, _link_index(f"{side}_ankle")] for side in SIDE_COLOURS}
+        min_down_ticks = max(1, round(FOOTSTEP_MIN_DOWN_S / _tick_period_s(times_s)))
+        for side, steps in footsteps_in_world_m(contacts, ankles, min_down_ticks).items():
+            axis.plot(
+                steps[:, 0],
+                steps[:, 1],
+                "s",
+                ms=9,
+                mfc="none",
+                mew=2,
+                color=SIDE_COLOURS[side],
+                label=f"{side} footstep ({len(steps)})",
+            )
+    axis.set(xlabel="world X [m]", ylabel="world Y [m]")
+    axis.set_aspect("equal", adjustable="datalim")
+    axis.grid(alpha=0.3)
+    axis.legend(loc="best", fontsize=8)
+    return figure
+
+
+def _horizontal_speed_m_per_s(velocity: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(velocity[:, :2], axis=1)
+
+
+def draw_com_height_and_speed(run: RunData, notes: list[str]) -> Figure:
+    """COM height [m] and horizontal COM speed [m/s] of the character against the target."""
+    com = run.series("com_position_m", shape=(3,))
+    velocity = run.series("com_velocity_m_per_s", shape=(3,))
+    if com is None and velocity is None:
+        raise PlotSkipped("no com_position_m or com_velocity_m_per_s recorded")
+    figure, (top, bottom) = plt.subplots(
+        2, 1, figsize=(9.0, 5.5), sharex=True, layout="constrained"
+    )
+    pairs = [
+        (top, com, "target_com_position_m", lambda v: v[:, 2], "COM height [m]"),
+        (
+            bottom,
+            velocity,
+            "target_com_velocity_m_per_s",
+            _horizontal_speed_m_per_s,
+            "horizontal COM speed [m/s]",
+        ),
+    ]
+    for axis, actual, target_key, of, ylabel in pairs:
+        if actual is not None:
+            axis.plot(actual.times_s, of(actual.values), color="black", lw=1.5, label="character")
+        target = run.series(target_key, shape=(3,))
+        if target is None:
+            notes.append(f"{ylabel}: no target recorded ({target_key})")
+        else:
+            axis.plot(
+                target.times_s, of(target.values), color="tab:purple", ls="--", label="target"
+            )
+        axis.set_ylabel(ylabel)
+        axis.grid(alpha=0.3)
+        axis.legend(loc="best", fontsize=8)
+    bottom.set_xlabel("time [s]")
+    _mark_fall(run, [top, bottom])
+    return figure
+
+
+def draw_torque_terms(run: RunData, notes: list[str]) -> Figure:
+    """The norm [N m] of each controller torque term over time (symlog: terms differ by
+    orders of magnitude)."""
+    names = sorted(
+        {
+            name
+            for tick in run.ticks
+            if isinstance(tick.get("torque_terms_norm_nm"), dict)
+            for name in tick["torque_terms_norm_nm"]
+        }
+    )
+    if not names:
+        raise PlotSkipped("no torque_terms_norm_nm recorded")
+    figure, axis = plt.subplots(figsize=FIGURE_SIZE_IN, layout="constrained")
+    for name in names:
+        term = run.series("torque_terms_norm_nm", name)
+        axis.plot(term.times_s, term.values, lw=1.2, label=name)
+    axis.set_yscale("symlog", linthresh=1.0)
+    axis.set(xlabel="time [s]", ylabel="|torque term| [N m]")
+    axis.grid(alpha=0.3)
+    axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    _mark_fall(run, [axis])
+    return figure
+
+
+def character_leg_plane_normals_in_world(
+    link_positions_in_world_m: np.ndarray, side: str
+) -> np.ndarray:
+    """(T, 3) N of section 5.2 on the character: the plane of its hip, knee and ankle joint
+    origins, with the pelvis's left axis from its right to its left hip joint (as the
+    operator's N is computed, `leg_plane_normal_in_world`)."""
+    index = {name: _link_index(f"{side}_{name}") for name in ("hip", "knee", "ankle")}
+    normals = np.full((len(link_positions_in_world_m), 3), np.nan)
+    for k, links in enumerate(link_positions_in_world_m):
+        left = links[_link_index("left_hip")] - links[_link_index("right_hip")]
+        left = np.array([left[0], left[1], 0.0])
+        norm = np.linalg.norm(left)
+        if not np.isfinite(norm) or norm == 0.0:
+            continue
+        try:
+            normals[k] = leg_plane_normal_in_world(
+                links[index["hip"]], links[index["knee"]], links[index["ankle"]], left / norm
+            )
+        except ValueError:  # a degenerate leg (see leg_plane_normal_in_world): no plane here
+            continue
+    return normals
+
+
+def vertical_speed_m_per_s(times_s: np.ndarray, heights_m: np.ndarray) -> np.ndarray:
+    """d(height)/dt [m/s] by central differences (one-sided at the ends); NaN for < 2 samples."""
+    if len(times_s) < 2:
+        return np.full(len(times_s), np.nan)
+    return np.gradient(heights_m, times_s)
+
+
+def draw_style_features(run: RunData, notes: list[str]) -> Figure:
+    """Figure 14 style: (a) the horizontal (world X, Y) components of the right leg's plane
+    normal N_r, operator and character; (b) ankle heights [m]; (c) ankle vertical speeds."""
+    operator_normal = run.series("features", "leg_plane_normal_right", shape=(3,))
+    links = _link_series(run)
+    if links is None and operator_normal is None:
+        raise PlotSkipped("no link_positions_m or features recorded")
+    figure, (top, middle, bottom) = plt.subplots(
+        3, 1, figsize=(9.0, 8.0), sharex=True, layout="constrained"
+    )
+    if operator_normal is None:
+        notes.append("operator N_r: not recorded (features.leg_plane_normal_right)")
+    for axis_index, (axis_name, style) in enumerate((("X", "tab:cyan"), ("Y", "tab:olive"))):
+        if operator_normal is not None:
+            top.plot(
+                operator_normal.times_s,
+                operator_normal.values[:, axis_index],
+                color=style,
+                ls="--",
+                label=f"operator N_r {axis_name}",
+            )
+        if links is not None:
+            normal = character_leg_plane_normals_in_world(links.values, "right")
+            top.plot(
+                links.times_s,
+                normal[:, axis_index],
+                color=style,
+                label=f"character N_r {axis_name}",
+            )
+    top.set_ylabel("N_r component")
+    top.set_title("(a) right leg-plane normal, horizontal components (world)", fontsize=9)
+    operator = run.operator
+    if operator is None:
+        notes.append("operator ankles: no operator.k4a.json")
+    for side, joint in (("left", Joint.ANKLE_LEFT), ("right", Joint.ANKLE_RIGHT)):
+        colour = SIDE_COLOURS[side]
+        if links is not None:
+            height_m = links.values[:, _link_index(f"{side}_ankle"), 2]
+            middle.plot(links.times_s, height_m, color=colour, label=f"character {side}")
+            bottom.plot(
+                links.times_s,
+                vertical_speed_m_per_s(links.times_s, height_m),
+                color=colour,
+                label=f"character {side}",
+            )
+        if operator is not None:
+            times_s = operator.timestamps_s
+            height_m = operator.positions_m()[:, joint, 2]
+            middle.plot(times_s, height_m, color=colour, ls="--", label=f"operator {side}")
+            bottom.plot(
+                times_s,
+                vertical_speed_m_per_s(times_s, height_m),
+                color=colour,
+                ls="--",
+                label=f"operator {side}",
+            )
+    middle.set_ylabel("ankle height [m]")
+    middle.set_title("(b) ankle heights (world Z)", fontsize=9)
+    bottom.set_ylabel("ankle vertical speed [m/s]")
+    bottom.set_title("(c) ankle vertical speeds", fontsize=9)
+    bottom.set_xlabel("time [s]")
+    for axis in (top, middle, bottom):
+        axis.grid(alpha=0.3)
+        axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    _mark_fall(run, [top, middle, bottom])
+    return figure
+
+
+PLOTS: tuple[PlotSpec, ...] = (
+    PlotSpec(
+        "Stance timelines",
+        "Operator stance vs the character's stance machine and its actual foot contacts "
+        "(paper Figure 11). DS double, LS left, RS right stance, FL no foot on the ground.",
+        draw_stance_timelines,
+    ),
+    PlotSpec(
+        "COM trajectory, top view",
+        "The character's COM and the target COM from above, with the footsteps: the ankle "
+        "where each foot came onto the ground (paper Figure 13).",
+        draw_com_top_view,
+    ),
+    PlotSpec(
+        "COM height and horizontal speed",
+        "The character's COM height and horizontal speed against the motion stage's target.",
+        draw_com_height_and_speed,
+    ),
+    PlotSpec(
+        "Torque terms",
+        "Norm of each controller torque term per tick (PID, gravity compensation, CR-VC "
+        "force and torque, model-based compensation).",
+        draw_torque_terms,
+    ),
+    PlotSpec(
+        "Style features",
+        "The right leg-plane normal N_r, ankle heights and vertical speeds, operator "
+        "(dashed, unscaled) and character (solid) (paper Figure 14).",
+        draw_style_features,
+    ),
+)

@@ -40,8 +40,8 @@ STATE_COLOURS = {"DS": "tab:green", "LS": "tab:blue", "RS": "tab:orange", "FL": 
 SIDE_COLOURS = {"left": "tab:blue", "right": "tab:red"}
 FEET_ON_GROUND = {"DS": ("left", "right"), "LS": ("left",), "RS": ("right",), "FL": ()}
 FIGURE_SIZE_IN = (9.0, 4.0)
-# A foot that touches down for less than this is chattering, not stepping: the 1.2 s clip:walk
-# sample's contacts flicker FL/RS/DS for 1-3 ticks (8-23 ms) while a foot skims the ground.
+# A foot that touches down for less than this is chattering, not stepping: in a 1.2 s clip:walk
+# run the left foot's touches last 7-45 ms while it skims the ground, its plants 80-100 ms.
 FOOTSTEP_MIN_DOWN_S = 0.05
 
 

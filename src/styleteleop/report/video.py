@@ -38,7 +38,7 @@ class VideoConfig:
     frames_per_s: float = 10.0
     panel_width_px: int = 320
     panel_height_px: int = 240
-    camera_distance_m: float = 3.2
+    camera_distance_m: float = 2.6
     camera_yaw_deg: float = 50.0  # PyBullet's yaw about world Z
     camera_pitch_deg: float = -15.0
     field_of_view_deg: float = 50.0
@@ -315,7 +315,8 @@ def render_video_gif(
             if fall_s is not None and time_s >= fall_s - 1e-9:
                 draw.rectangle([(0, 0), (2 * width - 1, height - 1)], outline=FALL_COLOUR, width=4)
                 draw.text((width - 110, 4), f"FALL {fall_s:.2f} s", fill=FALL_COLOUR, font=font)
-            frames.append(image)
+            # Fast octree palette per frame: Pillow's default (median cut) is ~3x slower here.
+            frames.append(image.quantize(colors=128, method=Image.Quantize.FASTOCTREE))
             if on_frame is not None:
                 on_frame()
     finally:

@@ -255,4 +255,4 @@ def test_metric_formatting() -> None:
     assert format_metric(0.12345, "{:.3f} s") == "0.123 s"
     assert format_metric(None, "{:.3f} s") == "–"
     assert format_metric(float("nan"), "{:.1f} mm") == "–"
-    assert format_metric(True, "{}") == "True"
+    assert format_metric(True, "{}") == "yes"

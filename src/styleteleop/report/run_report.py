@@ -124,6 +124,8 @@ def format_metric(value: Any, pattern: str) -> str:
     """A metric for the table: ``pattern`` filled in, or "–" when not available (null/NaN)."""
     if value is None or (isinstance(value, float) and not np.isfinite(value)):
         return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
     try:
         return pattern.format(value)
     except (ValueError, TypeError):  # a value of another type than expected: show it as is
@@ -162,9 +164,19 @@ def _metrics_section(run: RunData) -> str:
     )
 
 
+def _event_value(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, list):
+        return ", ".join(_event_value(item) for item in value)
+    return str(value)
+
+
 def _event_details(event: dict[str, Any]) -> str:
-    return ", ".join(
-        f"{key}={value}" for key, value in event.items() if key not in ("time_s", "kind")
+    return "; ".join(
+        f"{key} {_event_value(value)}"
+        for key, value in event.items()
+        if key not in ("time_s", "kind")
     )
 
 

@@ -189,6 +189,14 @@ def test_without_operator_fields_the_report_renders_with_notes(run_dir, tmp_path
     assert all(_grey_std(image) > BLANK_STD for _, image in images)
 
 
+def test_without_character_poses_the_video_is_left_out_with_a_note(run_dir, tmp_path) -> None:
+    copy = _copy_run(run_dir, tmp_path)
+    _rewrite_ticks(copy, lambda _, tick: {k: v for k, v in tick.items() if k != "joint_positions"})
+    html = build_report(copy).read_text(encoding="utf-8")
+    assert "Note: no video: the ticks do not all record the character" in html
+    assert [mime for mime, _ in _embedded_images(html)] == ["png"] * 5
+
+
 def test_state_intervals_by_hand() -> None:
     times_s = np.array([0.0, 0.1, 0.2, 0.3, 0.4])
     spans = state_intervals(times_s, ["DS", "DS", "LS", "DS", "DS"], period_s=0.1)

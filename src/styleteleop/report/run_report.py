@@ -264,7 +264,10 @@ def build_report(
         body.append("<h2>Character and operator</h2>")
         gif = render_video_gif(run, frame_times_s=frame_times_s, on_frame=step)
         if gif is None:
-            body.append('<p class="note">Note: no video (no tick to show).</p>')
+            body.append(
+                '<p class="note">Note: no video: the ticks do not all record the character\'s '
+                "pose (root_position_m, root_orientation_xyzw, joint_positions).</p>"
+            )
         else:
             body.append(
                 "<p>Left: the character (PyBullet TinyRenderer, posed from the recorded joint "

@@ -29,6 +29,7 @@ from styleteleop.sim.character import Character  # noqa: E402
 from styleteleop.sim.world import World, WorldConfig  # noqa: E402
 
 FALL_COLOUR = (200, 0, 0)
+POSE_FIELDS = ("root_position_m", "root_orientation_xyzw", "joint_positions")
 
 
 @dataclass(frozen=True)
@@ -63,8 +64,16 @@ class VideoConfig:
             )
 
 
+def has_character_poses(run: RunData) -> bool:
+    """Every tick records the character's pose (root pose and joint positions)."""
+    return all(all(field in tick for field in POSE_FIELDS) for tick in run.ticks)
+
+
 def video_frame_times_s(run: RunData, config: VideoConfig = VideoConfig()) -> np.ndarray:
-    """The instants [s] shown: every 1/fps from the first tick, and the last tick (a fall)."""
+    """The instants [s] shown: every 1/fps from the first tick, and the last tick (a fall);
+    none when the ticks lack the character's pose."""
+    if not has_character_poses(run):
+        return np.zeros(0)
     first_s, last_s = run.ticks[0]["time_s"], run.ticks[-1]["time_s"]
     times_s = np.arange(first_s, last_s, 1.0 / config.frames_per_s)
     return np.append(times_s, last_s)
@@ -274,13 +283,14 @@ def render_video_gif(
 ) -> bytes | None:
     """GIF bytes of the character (left) beside the operator's skeleton (right) at each of
     ``frame_times_s`` (default `video_frame_times_s`), with a time stamp and, from the fall
-    on, a red frame and "FALL"; None when there is no instant to show.
+    on, a red frame and "FALL"; None when there is no instant to show (no times, or ticks
+    without the character's pose: `has_character_poses`).
 
     Raises:
         InputError: a tick without a usable pose (root pose and joint positions).
     """
     times_s = video_frame_times_s(run, config) if frame_times_s is None else frame_times_s
-    if len(times_s) == 0:
+    if len(times_s) == 0 or not has_character_poses(run):
         return None
     tick_times_s = np.array([tick["time_s"] for tick in run.ticks])
     operator = run.operator

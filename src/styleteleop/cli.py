@@ -205,15 +205,26 @@ def _default_run_dir(source: str) -> Path:
     return Path("runs") / f"{time.strftime('%Y%m%d-%H%M%S')}-{stem}"
 
 
-def _progress_printer():
-    def show(simulated_s: float, total_s: float) -> None:
-        done = min(1.0, simulated_s / total_s) if total_s > 0 else 1.0
-        bar = "#" * int(30 * done)
-        print(f"\r[{bar:<30}] {simulated_s:5.1f}/{total_s:.1f} s", end="", file=sys.stderr)
-        if done >= 1.0:
+def _progress_printer(unit: str = " s"):
+    """A one-line progress bar on stderr: ``show(done, total)``, ``unit`` after the counts."""
+
+    def show(done: float, total: float) -> None:
+        fraction = min(1.0, done / total) if total > 0 else 1.0
+        bar = "#" * int(30 * fraction)
+        print(f"\r[{bar:<30}] {done:5.1f}/{total:.1f}{unit}", end="", file=sys.stderr)
+        if fraction >= 1.0:
             print(file=sys.stderr)
 
     return show
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from styleteleop.report.run_report import build_report
+
+    progress = _progress_printer(unit=" steps") if sys.stderr.isatty() else None
+    path = build_report(Path(args.run_dir), video=not args.no_video, progress=progress)
+    print(f"report: {path}")
+    return 0
 
 
 def _cmd_bench_stand(args: argparse.Namespace) -> int:
@@ -363,6 +374,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_source_options(run)
     run.set_defaults(handler=_cmd_run)
+
+    report = commands.add_parser(
+        "report",
+        help="build RUN_DIR/report.html from any run folder (plots, metrics, a GIF of the run)",
+        description="Rebuild a run folder's self-contained report.html: metrics with their "
+        "definitions, events, an animated GIF of the character beside the operator's skeleton, "
+        "stance timelines, COM top view with footsteps, COM against its target, torque terms, "
+        "style features.",
+    )
+    report.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by `styleteleop run`")
+    report.add_argument("--no-video", action="store_true", help="leave out the animated GIF")
+    report.set_defaults(handler=_cmd_report)
 
     bench = commands.add_parser(
         "bench",

@@ -25,7 +25,7 @@ from styleteleop.body.measurement import BodyMeasurement
 from styleteleop.capture.frame import Recording
 from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.control.controller import BalanceController, ControllerConfig
-from styleteleop.control.loop import ControlLoop
+from styleteleop.control.loop import ControlLoop, StageTimer
 from styleteleop.control.targets import ControlTargets
 from styleteleop.motion.stage import MotionConfig, MotionOutput, MotionStage
 from styleteleop.processing.stage import ProcessingConfig, stage_for_recording
@@ -108,8 +108,16 @@ class TeleopRun:
         self.recording = recording
         self.out_dir = Path(out_dir)
 
-    def run(self, progress: Callable[[float, float], None] | None = None) -> dict[str, Any]:
-        """Run to the end (or the first fall), write the folder, return the metrics."""
+    def run(
+        self,
+        progress: Callable[[float, float], None] | None = None,
+        timer: StageTimer | None = None,
+    ) -> dict[str, Any]:
+        """Run to the end (or the first fall), write the folder, return the metrics.
+
+        ``timer`` (the speed bench's) gets each tick's stage laps: capture_processing,
+        motion, control, physics (ControlLoop), and recording (records, events, fall check).
+        """
         from styleteleop.capture.summary import operator_stature
         from styleteleop.metrics.run_metrics import compute_run_metrics
 
@@ -135,7 +143,7 @@ class TeleopRun:
                 physics_hz=round(1.0 / config.world.timestep_s), control_hz=config.control_rate_hz
             )
             controller = BalanceController(model, config.controller)
-            loop = ControlLoop(world, character, controller, clock)
+            loop = ControlLoop(world, character, controller, clock, timer)
             processing = stage_for_recording(self.recording, model, config.processing)
             operator_height_m = config.operator_height_m or operator_stature(self.recording)[0]
             motion: MotionStage | None = None
@@ -150,6 +158,8 @@ class TeleopRun:
                     processing.push(frames[next_frame])
                     next_frame += 1
                 reference = processing.sample(now_s)
+                if timer is not None:
+                    timer.lap("capture_processing")
                 last["reference"] = reference
                 if reference is None:  # still calibrating: stand still
                     last["motion"] = None
@@ -190,6 +200,8 @@ class TeleopRun:
                         folder.events.append(event)
                         if config.stop_at_fall:
                             break
+                    if timer is not None:
+                        timer.lap("recording")
                     if config.realtime:
                         _pace(wall_start, state.time_s)
                     if progress is not None and len(ticks) % 133 == 0:

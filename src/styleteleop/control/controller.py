@@ -37,7 +37,7 @@ from styleteleop.control.gravity import (
     gravity_compensation_torques,
     stance_leg_weight_support_torques,
 )
-from styleteleop.control.pid import JointPid, PidGains, joint_errors
+from styleteleop.control.pid import DesiredJointPose, JointPid, PidGains
 from styleteleop.control.targets import ControlTargets, Stance
 from styleteleop.sim.character import FOOT_LINKS, LEG_JOINTS, CharacterModel, CharacterState
 
@@ -202,6 +202,8 @@ class BalanceController:
         }
         self._held_sum = np.zeros(model.dof_count)
         self._desired: Mapping[str, np.ndarray] | None = None
+        self._desired_pose: DesiredJointPose | None = None
+        self._joint_dofs = {spec.name: model.dof_slice(spec.name) for spec in model.actuated_joints}
         self._stance_sides: tuple[str, ...] = ()
 
     def reset(self) -> None:
@@ -223,6 +225,9 @@ class BalanceController:
         weights = stance_leg_weights(targets.stance, state.com_position_in_world_m, ankles)
         self._stance_sides = tuple(side for side, weight in weights.items() if weight > 0)
         self._desired = targets.joint_positions
+        self._desired_pose = DesiredJointPose(
+            targets.joint_positions, model.actuated_joints, model.dof_count
+        )
         if math.isfinite(config.max_damping_per_step):
             self._pid.set_derivative_gains(
                 capped_derivative_gains(
@@ -297,9 +302,7 @@ class BalanceController:
         model, config = self.model, self.config
         pid = np.zeros(model.dof_count)
         if config.use_pid:
-            pid = self._pid.step(
-                joint_errors(self._desired, joint_positions, model.actuated_joints, model.dof_count)
-            )
+            pid = self._pid.step(self._desired_pose.errors(joint_positions))
         total = pid + self._held_sum
         events: list[BoundEvent] = []
         if config.use_bounds:
@@ -313,7 +316,7 @@ class BalanceController:
                             time_s, "ankle_flip", f"{side}_ankle", requested, self._flip_limit_nm
                         )
                     )
-        torques = {spec.name: total[model.dof_slice(spec.name)] for spec in model.actuated_joints}
+        torques = {name: total[dofs] for name, dofs in self._joint_dofs.items()}
         return ControlOutput(torques, {"pid": pid, **self._held}, total, tuple(events))
 
     def _through_stance_legs(

@@ -43,7 +43,11 @@ def spherical_joint_errors_in_child(
     Equal to R_f^T rotvec(q_d * q_f^-1); the child frame is where PyBullet applies spherical
     joint torques. Vectorised over joints: one scipy call for all of them.
     """
-    return (Rotation.from_quat(actual_xyzw).inv() * Rotation.from_quat(desired_xyzw)).as_rotvec()
+    return _rotvecs_to_desired(actual_xyzw, Rotation.from_quat(desired_xyzw))
+
+
+def _rotvecs_to_desired(actual_xyzw: np.ndarray, desired: Rotation) -> np.ndarray:
+    return (Rotation.from_quat(actual_xyzw).inv() * desired).as_rotvec()
 
 
 class JointPid:
@@ -98,6 +102,48 @@ class JointPid:
         )
 
 
+class DesiredJointPose:
+    """Eq 13's q_d laid out once per control tick, so each PID step only reads q_f.
+
+    The spherical targets are one scipy Rotation built here; ``errors`` then costs one
+    Rotation of the actual pose per step. Joints without a target have zero error.
+    """
+
+    def __init__(self, desired: Mapping[str, np.ndarray], joints: tuple, dof_count: int) -> None:
+        spherical = [spec for spec in joints if spec.dof_count == 3 and spec.name in desired]
+        revolute = [spec for spec in joints if spec.dof_count == 1 and spec.name in desired]
+        self.dof_count = dof_count
+        self._spherical_names = [spec.name for spec in spherical]
+        self._spherical_dofs = np.array(
+            [spec.dof_start + axis for spec in spherical for axis in range(3)], dtype=int
+        )
+        self._desired_rotation = (
+            Rotation.from_quat(np.array([desired[spec.name] for spec in spherical], dtype=float))
+            if spherical
+            else None
+        )
+        self._revolute_names = [spec.name for spec in revolute]
+        self._revolute_dofs = np.array([spec.dof_start for spec in revolute], dtype=int)
+        self._revolute_desired_rad = np.array(
+            [float(np.asarray(desired[spec.name]).ravel()[0]) for spec in revolute], dtype=float
+        )
+
+    def errors(self, actual: Mapping[str, np.ndarray]) -> np.ndarray:
+        """q_d - q_f over the DoF vector [rad]: spherical joints as child-frame rotation
+        vectors (``spherical_joint_errors_in_child``), revolute joints as angle differences."""
+        error = np.zeros(self.dof_count)
+        if self._desired_rotation is not None:
+            actual_xyzw = np.array([actual[name] for name in self._spherical_names], dtype=float)
+            rotvecs = _rotvecs_to_desired(actual_xyzw, self._desired_rotation)
+            error[self._spherical_dofs] = rotvecs.ravel()
+        if self._revolute_names:
+            actual_rad = np.array(
+                [float(np.asarray(actual[name]).ravel()[0]) for name in self._revolute_names]
+            )
+            error[self._revolute_dofs] = self._revolute_desired_rad - actual_rad
+        return error
+
+
 def joint_errors(
     desired: Mapping[str, np.ndarray],
     actual: Mapping[str, np.ndarray],
@@ -105,18 +151,4 @@ def joint_errors(
     dof_count: int,
 ) -> np.ndarray:
     """Eq 13's error q_d - q_f over the DoF vector; joints without a target have zero error."""
-    error = np.zeros(dof_count)
-    spherical = [spec for spec in joints if spec.dof_count == 3 and spec.name in desired]
-    if spherical:
-        rotvecs = spherical_joint_errors_in_child(
-            np.array([desired[spec.name] for spec in spherical], dtype=float),
-            np.array([actual[spec.name] for spec in spherical], dtype=float),
-        )
-        for spec, rotvec in zip(spherical, rotvecs, strict=True):
-            error[spec.dof_start : spec.dof_start + 3] = rotvec
-    for spec in joints:
-        if spec.dof_count == 1 and spec.name in desired:
-            error[spec.dof_start] = float(np.asarray(desired[spec.name]).ravel()[0]) - float(
-                np.asarray(actual[spec.name]).ravel()[0]
-            )
-    return error
+    return DesiredJointPose(desired, joints, dof_count).errors(actual)

@@ -8,6 +8,7 @@ the character faces +X with its left side towards +Y). Joint and link names are 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -166,6 +167,7 @@ class Character:
             )
         self.model = self._build_model()
         self._actuated = self.model.actuated_joints
+        self._actuated_names = frozenset(j.name for j in self._actuated)
         self._disable_default_motors()
         if root_position_in_world_m is None:
             self._place_on_ground()
@@ -286,7 +288,7 @@ class Character:
         to its limit norm, a revolute torque clipped. Joints not named get zero torque.
         Returns the torques actually held.
         """
-        unknown = set(torques_by_joint) - {j.name for j in self._actuated}
+        unknown = set(torques_by_joint) - self._actuated_names
         if unknown:
             raise ValueError(
                 f"no actuated joint {sorted(unknown)}; joints are {[j.name for j in self._actuated]}"
@@ -300,7 +302,7 @@ class Character:
                 raise ValueError(
                     f"torque for {spec.name} has shape {torque.shape}, expected ({spec.dof_count},)"
                 )
-            norm = float(np.linalg.norm(torque))
+            norm = math.sqrt(torque.dot(torque))  # np.linalg.norm's own sum, without its overhead
             if norm > spec.torque_limit_nm:
                 torque = torque * (spec.torque_limit_nm / norm)
             held[spec.name] = torque

@@ -6,7 +6,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from styleteleop.control.jacobian import jacobian_transpose_torques, point_jacobian_in_world
+from styleteleop.control.jacobian import (
+    cross_3d,
+    jacobian_transpose_torques,
+    point_jacobian_in_world,
+)
 from styleteleop.sim.character import SPHERICAL, Character
 from styleteleop.sim.world import World, WorldConfig
 
@@ -100,3 +104,13 @@ def test_jacobian_transpose_torques_equal_transposed_jacobian_times_force(fixed_
     )
     np.testing.assert_allclose(torques, jacobian.T @ force, atol=1e-12)
     assert np.count_nonzero(torques) == np.count_nonzero(mask)
+
+
+def test_cross_3d_is_np_cross_to_the_bit_when_broadcast():
+    rng = np.random.default_rng(3)
+    axes = rng.normal(size=(30, 1, 3))
+    levers = rng.normal(size=(30, 15, 3))
+    force = rng.normal(size=3)
+    assert np.array_equal(cross_3d(axes, levers), np.cross(axes, levers))
+    assert np.array_equal(cross_3d(levers, force), np.cross(levers, force))
+    assert np.array_equal(cross_3d(np.eye(3)[0], np.eye(3)[1]), [0.0, 0.0, 1.0])

@@ -14,6 +14,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from styleteleop.control.jacobian import cross_3d
+
 
 def dof_subtree_inertias_kg_m2(
     link_com_positions_in_world_m: np.ndarray,
@@ -33,7 +35,7 @@ def dof_subtree_inertias_kg_m2(
     inertias_in_world = rotations @ link_inertias_in_link_kg_m2 @ rotations.transpose(0, 2, 1)
     about_axis = np.einsum("di,lij,dj->dl", dof_axes_in_world, inertias_in_world, dof_axes_in_world)
     levers = link_com_positions_in_world_m[None, :, :] - dof_origins_in_world_m[:, None, :]
-    offsets = np.cross(dof_axes_in_world[:, None, :], levers)
+    offsets = cross_3d(dof_axes_in_world[:, None, :], levers)
     point_masses = link_masses_kg[None, :] * np.einsum("dlj,dlj->dl", offsets, offsets)
     return ((about_axis + point_masses) * link_ancestor_dofs.T).sum(axis=1)
 

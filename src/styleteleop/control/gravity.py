@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from styleteleop.control.jacobian import jacobian_transpose_torques
+from styleteleop.control.jacobian import cross_3d, jacobian_transpose_torques
 
 
 def gravity_compensation_torques(
@@ -22,7 +22,7 @@ def gravity_compensation_torques(
     """
     forces = -link_masses_kg[:, None] * gravity_in_world_m_per_s2[None, :]  # (links, 3)
     levers = link_com_positions_in_world_m[None, :, :] - dof_origins_in_world_m[:, None, :]
-    moments = np.cross(levers, forces[None, :, :])  # (dofs, links, 3)
+    moments = cross_3d(levers, forces[None, :, :])  # (dofs, links, 3)
     per_link = np.einsum("dj,dlj->dl", dof_axes_in_world, moments)
     return (per_link * link_ancestor_dofs.T).sum(axis=1)
 

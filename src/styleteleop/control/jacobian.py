@@ -12,6 +12,15 @@ from __future__ import annotations
 import numpy as np
 
 
+def cross_3d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (length 3), broadcast: np.cross's own formula and rounding
+    (a1 b2 - a2 b1, a2 b0 - a0 b2, a0 b1 - a1 b0) without its axis handling, which costs more
+    than the product on the controller's small arrays."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+
+
 def point_jacobian_in_world(
     point_in_world_m: np.ndarray,
     dof_axes_in_world: np.ndarray,
@@ -19,7 +28,7 @@ def point_jacobian_in_world(
     dof_mask: np.ndarray,
 ) -> np.ndarray:
     """Linear Jacobian (3, dofs) [m/rad] of a point w.r.t. the DoFs selected by ``dof_mask``."""
-    columns = np.cross(dof_axes_in_world, point_in_world_m - dof_origins_in_world_m)
+    columns = cross_3d(dof_axes_in_world, point_in_world_m - dof_origins_in_world_m)
     return (columns * dof_mask[:, None]).T
 
 
@@ -35,4 +44,4 @@ def jacobian_transpose_torques(
     Per DoF, a_d . ((x - o_d) x F), the moment of F about the DoF's axis; zero off the mask.
     """
     lever = point_in_world_m - dof_origins_in_world_m
-    return np.einsum("dj,dj->d", dof_axes_in_world, np.cross(lever, force_in_world_n)) * dof_mask
+    return np.einsum("dj,dj->d", dof_axes_in_world, cross_3d(lever, force_in_world_n)) * dof_mask

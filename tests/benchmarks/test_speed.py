@@ -1,0 +1,115 @@
+"""The speed bench: its stage timer, its percentiles, its schema on a short run (no timing)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from styleteleop.benchmarks.speed import (
+    NON_PHYSICS,
+    STAGES,
+    format_speed_table,
+    run_speed_bench,
+    stage_percentiles_ms,
+)
+from styleteleop.benchmarks.stand import standing_targets
+from styleteleop.control import loop as loop_module
+from styleteleop.control.controller import BalanceController
+from styleteleop.control.loop import ControlLoop, StageTimer
+from styleteleop.sim.character import Character
+from styleteleop.sim.world import World
+
+
+class FakeClock:
+    """perf_counter stand-in: each call returns the next of the given times [s]."""
+
+    def __init__(self, times_s: list[float]) -> None:
+        self._times_s = iter(times_s)
+
+    def __call__(self) -> float:
+        return next(self._times_s)
+
+
+def test_timer_charges_each_lap_to_its_stage_in_the_running_tick(monkeypatch):
+    monkeypatch.setattr(
+        loop_module.time, "perf_counter", FakeClock([0.0, 1.0, 1.5, 2.0, 4.0, 4.5, 7.0, 7.25])
+    )
+    timer = StageTimer()  # mark at 0.0
+    timer.lap("physics")  # 1.0: before any tick, charged to none
+    timer.begin_tick()
+    timer.lap("control")  # 1.5: 0.5 s
+    timer.lap("control")  # 2.0: 0.5 s more
+    timer.lap("physics")  # 4.0: 2.0 s
+    timer.mark()  # 4.5: the 0.5 s since 4.0 is charged to none
+    timer.begin_tick()
+    timer.lap("physics")  # 7.0: 2.5 s
+    assert timer.ticks == [{"control": 1.0, "physics": 2.0}, {"physics": 2.5}]
+
+
+def test_percentiles_by_hand():
+    ticks = [
+        {"physics": 0.001, "control": 0.002, "motion": 0.001},
+        {"physics": 0.003},  # every other stage took 0 s in this tick
+    ]
+    stages = stage_percentiles_ms(ticks)
+    assert set(stages) == {*STAGES, NON_PHYSICS, "total"}
+    assert stages[NON_PHYSICS]["p50_ms"] == pytest.approx(1.5)  # median of 3 ms and 0 ms
+    assert stages[NON_PHYSICS]["p99_ms"] == pytest.approx(2.97)  # 0 + 0.99 (3 - 0), linear
+    assert stages["physics"]["mean_ms"] == pytest.approx(2.0)
+    assert stages["total"]["p50_ms"] == pytest.approx(3.5)  # median of 4 ms and 3 ms
+    assert stages["recording"] == {"p50_ms": 0.0, "p99_ms": 0.0, "mean_ms": 0.0}
+
+
+def test_a_timed_loop_steps_exactly_as_an_untimed_one():
+    def trajectory(timer: StageTimer | None) -> list[np.ndarray]:
+        with World() as world:
+            character = Character(world)
+            loop = ControlLoop(world, character, BalanceController(character.model), timer=timer)
+            targets = standing_targets(character, character.read_state())
+            states = [loop.step(targets) for _ in range(40)]
+            return [s.link_com_positions_in_world_m for s in states if s is not None]
+
+    timer = StageTimer()
+    timed = trajectory(timer)
+    untimed = trajectory(None)
+    assert len(timed) == len(untimed) == len(timer.ticks) == 9  # ticks on steps 0, 5, ..., 37
+    assert all(np.array_equal(a, b) for a, b in zip(timed, untimed, strict=True))
+    assert all({"state_read", "control", "physics"} <= set(tick) for tick in timer.ticks)
+
+
+def test_bench_schema_on_a_short_walk(tmp_path):
+    result = run_speed_bench("clip:walk", duration_s=0.5, out_dir=tmp_path / "run")
+    # The run ends at the clip's last frame before 0.5 s, whatever the clip's rate.
+    assert 0.4 < result["simulated_s"] <= 0.5
+    assert result["fell"] is False and result["fall_time_s"] is None
+    steps = round(result["simulated_s"] * 600)
+    assert result["control_ticks"] == (steps - 1) * 133 // 600 + 1  # ticks on steps 0..n-1
+    assert result["physics_realtime_factor"] > 0 and result["loop_realtime_factor"] > 0
+    assert result["ratio"] == pytest.approx(
+        result["loop_realtime_factor"] / result["physics_realtime_factor"]
+    )
+    assert set(result["stages"]) == {*STAGES, NON_PHYSICS, "total"}
+    for name, row in result["stages"].items():
+        assert 0.0 <= row["p50_ms"] <= row["p99_ms"], name
+    # The clip drives the character from its first tick: every stage ran.
+    assert all(result["stages"][stage]["mean_ms"] > 0 for stage in STAGES)
+    assert (tmp_path / "run" / "trajectory.jsonl").exists()
+    table = format_speed_table(result)
+    assert all(name in table for name in result["stages"])
+    assert "fell" not in table
+
+
+def test_table_says_when_the_run_fell():
+    result = {
+        "source": "clip:walk",
+        "duration_s": 20.0,
+        "simulated_s": 1.17,
+        "fell": True,
+        "fall_time_s": 1.17,
+        "control_ticks": 156,
+        "physics_realtime_factor": 10.0,
+        "loop_realtime_factor": 2.0,
+        "ratio": 0.2,
+        "stages": stage_percentiles_ms([{"physics": 0.001}]),
+    }
+    assert "1.17 of 20.00 s simulated (fell at 1.17 s" in format_speed_table(result)

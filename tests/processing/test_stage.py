@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from styleteleop.capture.deepmimic_clip import clip_pose_at, load_deepmimic_clip
+from styleteleop.capture.frame import JointConfidence
+from styleteleop.capture.joints import Joint
 from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.capture.virtual_body import humanoid_skeleton
 from styleteleop.processing.joint_map import JointMapConfig
@@ -16,6 +18,7 @@ from styleteleop.processing.stage import (
     ProcessingConfig,
     ProcessingStage,
     process_recording,
+    stage_for_recording,
 )
 
 WALK_S = 4.0
@@ -97,6 +100,29 @@ def test_kinect_squat_com_drops_and_comes_back(character_model, dev_kinect_files
     knee_rad = np.array([s.pose.joint_angles_rad["right_knee"] for s in run.samples])
     assert knee_rad.min() < math.radians(-80) and knee_rad.max() <= 0.0
     assert run.body.method == "anthropometric"
+
+
+def test_a_low_confidence_joint_in_the_first_frame_is_measured_not_a_crash(
+    character_model,
+) -> None:
+    """The first frame segments the virtual depth cameras' clouds (section 4.2); a joint
+    reported at low confidence there (the sensor noise model does that) used to leave a NaN
+    in the held pose and crash the cloud grid. With nothing held yet, its reading is used."""
+    clean = load_recording("clip:walk", SourceOptions(duration_s=1.0, noise="none"))
+    first = clean.frames[0]
+    confidence = first.confidence.copy()
+    confidence[Joint.ELBOW_RIGHT] = JointConfidence.LOW
+    frames = (dataclasses.replace(first, confidence=confidence), *clean.frames[1:])
+    recording = dataclasses.replace(clean, frames=frames)
+    stage = stage_for_recording(recording, character_model)
+    for frame in recording.frames:
+        stage.push(frame)
+    sample = stage.sample(recording.frames[-1].timestamp_s)
+    assert stage.body.method == "point-cloud"
+    assert np.isfinite(sample.joint_positions_in_world_m).all()
+    # The low-confidence reading is the clean elbow itself here: it is measured as such.
+    reference = process_recording(clean, character_model)
+    assert stage.body.link_lengths_m == pytest.approx(reference.body.link_lengths_m)
 
 
 def test_calibration_window_buffers_then_maps_everything(character_model) -> None:

@@ -261,6 +261,9 @@ class ProcessingStage:
 
     def _process(self, frame: OperatorFrame) -> MappedFrame:
         good = (frame.confidence >= self.config.joint_map.min_confidence) & frame.tracked
+        # Before anything is held, a low-confidence joint is the best estimate there is: the
+        # body measurement (and its virtual depth cameras) needs every joint of the first frame.
+        good |= frame.tracked & ~np.isfinite(self._held_positions_m).all(axis=1)
         self._held_positions_m[good] = frame.positions_in_world_m[good]
         held = OperatorFrame(
             frame.timestamp_s,

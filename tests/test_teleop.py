@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT
 from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noise
-from styleteleop.capture.virtual_body import VirtualHumanBody
+from styleteleop.capture.virtual_body import VirtualHumanBody, humanoid_skeleton
+from styleteleop.control.controller import ControllerConfig
 from styleteleop.teleop import TeleopConfig, TeleopRun
+
+SHIFT_SETTLE_S, SHIFT_PERIOD_S, SHIFT_AMPLITUDE_M = 1.5, 4.0, 0.06
 
 
 def standing_recording(stature_m: float, duration_s: float, rate_hz: float = 16.0) -> Recording:
@@ -29,6 +34,73 @@ def standing_recording(stature_m: float, duration_s: float, rate_hz: float = 16.
         frames=frames,
         metadata={"operator_height_m": stature_m},
     )
+
+
+def weight_shift_recording(stature_m: float, duration_s: float, rate_hz: float = 16.0) -> Recording:
+    """The virtual body standing still for SHIFT_SETTLE_S, then swaying its pelvis sideways,
+    SHIFT_AMPLITUDE_M * sin(2 pi t / SHIFT_PERIOD_S) along +y (left first), feet flat and
+    fixed: both legs roll about the forward axis by asin(shift / leg), the ankles undo it."""
+    body = VirtualHumanBody(stature_m)
+    rest = body.rest_link_poses().positions_in_world_m
+    leg_m = float(rest["left_hip"][0, 2] - rest["left_ankle"][0, 2])
+    times_s = np.arange(int(duration_s * rate_hz) + 1) / rate_hz
+    phase = 2 * np.pi * np.maximum(times_s - SHIFT_SETTLE_S, 0.0) / SHIFT_PERIOD_S
+    shift_m = SHIFT_AMPLITUDE_M * np.sin(phase)
+    roll_rad = -np.arcsin(shift_m / leg_m)
+    root_m = np.zeros((len(times_s), 3))
+    root_m[:, 1] = shift_m
+    root_m[:, 2] = body.hip_height_m - leg_m * (1 - np.cos(roll_rad))
+    count = len(times_s)
+    joints = {
+        j.name: Rotation.identity(count) for j in humanoid_skeleton().joints if j.kind != "fixed"
+    }
+    for side in ("left", "right"):
+        joints[f"{side}_hip"] = Rotation.from_rotvec(np.outer(roll_rad, [1.0, 0.0, 0.0]))
+        joints[f"{side}_ankle"] = joints[f"{side}_hip"].inv()
+    poses = body.link_poses(root_m, Rotation.identity(count), joints)
+    positions_m, orientations_xyzw = body.azure_joints_in_world(poses)
+    confidence = np.full(JOINT_COUNT, JointConfidence.HIGH, dtype=np.uint8)
+    frames = tuple(
+        OperatorFrame(float(times_s[k]), positions_m[k], confidence, orientations_xyzw[k])
+        for k in range(count)
+    )
+    return Recording(
+        source="test:weight-shift",
+        format="deepmimic-clip",
+        frames=frames,
+        metadata={"operator_height_m": stature_m},
+    )
+
+
+def _com_sway(tmp_path, controller: ControllerConfig) -> tuple[bool, float, float]:
+    """(fell, amplitude [m], correlation) of the character's lateral COM against the sway."""
+    duration_s = SHIFT_SETTLE_S + SHIFT_PERIOD_S
+    config = TeleopConfig(duration_s=duration_s, operator_height_m=1.75, controller=controller)
+    run = TeleopRun(config, tmp_path, recording=weight_shift_recording(1.75, duration_s + 0.5))
+    metrics = run.run()
+    ticks = [json.loads(line) for line in (tmp_path / "trajectory.jsonl").read_text().splitlines()]
+    times_s = np.array([tick["time_s"] for tick in ticks])
+    com_y_m = np.array([tick["com_position_m"][1] for tick in ticks])
+    swaying = times_s > SHIFT_SETTLE_S
+    sway = np.sin(2 * np.pi * (times_s[swaying] - SHIFT_SETTLE_S) / SHIFT_PERIOD_S)
+    centred = com_y_m[swaying] - com_y_m[swaying].mean()
+    amplitude_m = float(sway @ centred / (sway @ sway))
+    return metrics["fell"], amplitude_m, float(np.corrcoef(sway, centred)[0, 1])
+
+
+def test_the_load_share_ankle_bound_lets_the_character_follow_a_weight_shift(tmp_path) -> None:
+    """The first rung before stepping. The operator's COM sways ~0.05 m (scaled). Under eq
+    27's whole-body flip bound the feet roll onto their edges and slide sideways with the
+    push: the character's COM sways 0.013 m (correlation 0.68) over this 5.5 s run; with each
+    stance ankle bounded by its own foot's tipping torque it sways 0.050 m (0.88). Both stand."""
+    fell, amplitude_m, correlation = _com_sway(
+        tmp_path / "load_share", ControllerConfig(ankle_flip_bound="load_share")
+    )
+    assert not fell
+    assert amplitude_m > 0.035 and correlation > 0.8
+    fell, amplitude_m, _ = _com_sway(tmp_path / "whole_body", ControllerConfig())
+    assert not fell
+    assert amplitude_m < 0.035
 
 
 def test_a_standing_operator_keeps_the_character_standing(tmp_path) -> None:

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from styleteleop.benchmarks.stand import standing_targets
+from styleteleop.control.bounds import loaded_foot_roll_torque_nm
 from styleteleop.control.compensation import ipm_ankle_torque_in_world
 from styleteleop.control.controller import BalanceController, ControllerConfig
 from styleteleop.control.gravity import stance_leg_weight_support_torques
@@ -32,6 +33,8 @@ def test_weight_support_about_a_joint_is_eq20_about_that_joint():
 
 
 def test_config_rejects_bad_values():
+    with pytest.raises(ValueError, match="ankle_flip_bound"):
+        ControllerConfig(ankle_flip_bound="none")
     with pytest.raises(ValueError, match="ipm_offset_from"):
         ControllerConfig(ipm_offset_from="guessed")
     with pytest.raises(ValueError, match="max_damping_per_step"):
@@ -83,3 +86,44 @@ def test_pid_at_the_control_rate_only_steps_on_ticks():
             loop.step(targets)
             new_outputs += loop.last_output is not previous
         assert new_outputs == 133
+
+
+def test_load_share_bound_clamps_each_stance_ankle_at_its_own_tipping_torque():
+    """Asked for a 1 rad ankle roll on both planted feet, each ankle's torque is cut to the
+    torque that tips that foot under its lever-rule share of the weight (whole_body: eq 27's
+    single limit for both)."""
+    with World() as world:
+        character = Character(world)
+        model = character.model
+        state = character.read_state()
+        targets = standing_targets(character, state)
+        rolled = {
+            **targets.joint_positions,
+            "left_ankle": np.array([np.sin(0.5), 0.0, 0.0, np.cos(0.5)]),
+            "right_ankle": np.array([np.sin(0.5), 0.0, 0.0, np.cos(0.5)]),
+        }
+        targets = dataclasses.replace(targets, joint_positions=rolled)
+        limits = {}
+        for bound in ("whole_body", "load_share"):
+            controller = BalanceController(model, ControllerConfig(ankle_flip_bound=bound))
+            controller.update(state, targets)
+            output = controller.torques(state.joint_positions, state.time_s)
+            limits[bound] = {e.where: e.limit for e in output.events if e.kind == "ankle_flip"}
+            for side in ("left", "right"):
+                torque = output.torques_by_joint[f"{side}_ankle"]
+                assert np.linalg.norm(torque) <= limits[bound][f"{side}_ankle"] + 1e-9
+        feet = {
+            side: state.link_frame_positions_in_world_m[model.link_index(f"{side}_ankle")]
+            for side in ("left", "right")
+        }
+        axis = feet["left"][:2] - feet["right"][:2]
+        left_share = float(
+            (state.com_position_in_world_m[:2] - feet["right"][:2]) @ axis / (axis @ axis)
+        )
+        for side, share in (("left", left_share), ("right", 1.0 - left_share)):
+            expected = loaded_foot_roll_torque_nm(
+                share, model.total_mass_kg, 9.8, model.foot_length_m, model.foot_width_m
+            )
+            assert limits["load_share"][f"{side}_ankle"] == pytest.approx(expected)
+        eq27_nm = model.total_mass_kg * 9.8 * min(model.foot_length_m, model.foot_width_m)
+        assert list(limits["whole_body"].values()) == [pytest.approx(eq27_nm)] * 2

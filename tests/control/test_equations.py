@@ -7,7 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from styleteleop.control.bounds import foot_flip_torque_nm, lipm_walking_distance_bound_m
+from styleteleop.control.bounds import (
+    foot_flip_torque_nm,
+    lipm_walking_distance_bound_m,
+    loaded_foot_roll_torque_nm,
+)
 from styleteleop.control.compensation import (
     ipm_ankle_torque_in_world,
     ipm_ankle_torque_nm,
@@ -44,6 +48,16 @@ def test_eq28_walking_distance_bound_and_eq27_flip_torque():
     assert math.isinf(lipm_walking_distance_bound_m(0.09, 1.0, 1.0))
     # m g min(L, W) = 45 * 9.8 * 0.09 = 39.69 N m
     assert foot_flip_torque_nm(45.0, 9.8, 0.177, 0.09) == pytest.approx(39.69)
+
+
+def test_a_foot_tips_under_its_share_of_the_weight_at_half_the_plate():
+    # 0.5 * share * m g min(L, W): half the weight on a 0.09 m wide foot, 0.045 m lever:
+    # 0.5 * 0.5 * 45 * 9.8 * 0.09 = 9.9225 N m; the whole weight gives half of eq 27.
+    assert loaded_foot_roll_torque_nm(0.5, 45.0, 9.8, 0.177, 0.09) == pytest.approx(9.9225)
+    assert loaded_foot_roll_torque_nm(1.0, 45.0, 9.8, 0.177, 0.09) == pytest.approx(39.69 / 2)
+    assert loaded_foot_roll_torque_nm(0.0, 45.0, 9.8, 0.177, 0.09) == 0.0
+    with pytest.raises(ValueError, match="load_share"):
+        loaded_foot_roll_torque_nm(1.5, 45.0, 9.8, 0.177, 0.09)
 
 
 def test_eq13_pid_by_hand_with_continuous_gains():

@@ -19,6 +19,29 @@ def foot_flip_torque_nm(
     return total_mass_kg * gravity_m_per_s2 * footplate_distance_m(foot_length_m, foot_width_m)
 
 
+def loaded_foot_roll_torque_nm(
+    load_share: float,
+    total_mass_kg: float,
+    gravity_m_per_s2: float,
+    foot_length_m: float,
+    foot_width_m: float,
+) -> float:
+    """The ankle torque [N m] that tips a foot carrying ``load_share`` of the body's weight
+    onto the edge of its sole: load_share m_C g d_f / 2, the ankle over the middle of the plate.
+
+    Eq 27's m_C g d_f assumes the whole weight on the foot and a lever of the whole plate; a
+    foot in double stance carries its share only, and from the ankle to the nearer edge is
+    half the plate (deviation, opt-in: ``ControllerConfig.ankle_flip_bound = "load_share"``).
+    """
+    if not 0.0 <= load_share <= 1.0:
+        raise ValueError(f"load_share must be in [0, 1], got {load_share}")
+    return (
+        0.5
+        * load_share
+        * foot_flip_torque_nm(total_mass_kg, gravity_m_per_s2, foot_length_m, foot_width_m)
+    )
+
+
 def lipm_walking_distance_bound_m(
     footplate_distance: float, character_com_height_m: float, human_com_height_m: float
 ) -> float:

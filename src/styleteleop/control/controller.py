@@ -22,7 +22,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from styleteleop.control.bounds import clamp_norm, foot_flip_torque_nm, footplate_distance_m
+from styleteleop.control.bounds import (
+    clamp_norm,
+    foot_flip_torque_nm,
+    footplate_distance_m,
+    loaded_foot_roll_torque_nm,
+)
 from styleteleop.control.compensation import ipm_ankle_torque_in_world, lipm_sync_force_n
 from styleteleop.control.crvc import (
     com_force_through_stance_leg,
@@ -58,6 +63,7 @@ DEFAULT_PID_GAINS: dict[str, PidGains] = {**TABLE3_PID_GAINS, "chest": PidGains(
 SLOW_TERM_NAMES = ("gravity", "crvc_force", "crvc_torque", "compensation")
 TERM_NAMES = ("pid", *SLOW_TERM_NAMES)
 IPM_OFFSET_SOURCES = ("measured", "desired")
+ANKLE_FLIP_BOUNDS = ("whole_body", "load_share")
 
 
 def joint_kind(joint_name: str) -> str:
@@ -76,6 +82,13 @@ class ControllerConfig:
     ``gravity_through_stance_legs`` carries the body's weight from the stance foot (eq 14
     after GENBICON) instead of eq 14's root chains alone; ``ipm_offset_from`` says whether
     eq 20's d_C is the measured or the desired COM's horizontal offset from the support.
+    ``ankle_flip_bound``: "whole_body" is eq 27 (m_C g d_f on every stance ankle);
+    "load_share" bounds each stance ankle by the torque that tips it under its share of the
+    weight (`bounds.loaded_foot_roll_torque_nm`). Measured (tele_round3, 1.75 m, 8 s): the
+    clean synthetic weight shift's COM follows the operator's (amplitude 0.022 -> 0.046 m of
+    ~0.05, correlation 0.69 -> 0.88) and the clean march in place lasts 3.26 -> 4.60 s, but
+    with the default sensor noise the shift falls at 4.75 s (5.87 s) and clip:walk at 1.09 s
+    (1.48 s): not the default until the noisy cases gain too.
     """
 
     pid_gains: Mapping[str, PidGains] = field(default_factory=lambda: dict(DEFAULT_PID_GAINS))
@@ -89,6 +102,7 @@ class ControllerConfig:
     gravity_m_per_s2: float = 9.8
     gravity_through_stance_legs: bool = True
     ipm_offset_from: str = "measured"
+    ankle_flip_bound: str = "whole_body"
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -115,6 +129,11 @@ class ControllerConfig:
         ):
             if getattr(self, name) < 0:
                 raise ValueError(f"ControllerConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if self.ankle_flip_bound not in ANKLE_FLIP_BOUNDS:
+            raise ValueError(
+                f"ControllerConfig.ankle_flip_bound must be one of {ANKLE_FLIP_BOUNDS}, "
+                f"got {self.ankle_flip_bound!r}"
+            )
         if self.ipm_offset_from not in IPM_OFFSET_SOURCES:
             raise ValueError(
                 f"ControllerConfig.ipm_offset_from must be one of {IPM_OFFSET_SOURCES}, "
@@ -203,6 +222,7 @@ class BalanceController:
         self._held_sum = np.zeros(model.dof_count)
         self._desired: Mapping[str, np.ndarray] | None = None
         self._stance_sides: tuple[str, ...] = ()
+        self._ankle_flip_limits_nm: dict[str, float] = {}
 
     def reset(self) -> None:
         self._pid.reset()
@@ -222,6 +242,18 @@ class BalanceController:
         }
         weights = stance_leg_weights(targets.stance, state.com_position_in_world_m, ankles)
         self._stance_sides = tuple(side for side, weight in weights.items() if weight > 0)
+        self._ankle_flip_limits_nm = {
+            side: self._flip_limit_nm
+            if config.ankle_flip_bound == "whole_body"
+            else loaded_foot_roll_torque_nm(
+                weight,
+                model.total_mass_kg,
+                config.gravity_m_per_s2,
+                model.foot_length_m,
+                model.foot_width_m,
+            )
+            for side, weight in weights.items()
+        }
         self._desired = targets.joint_positions
         if math.isfinite(config.max_damping_per_step):
             self._pid.set_derivative_gains(
@@ -305,13 +337,12 @@ class BalanceController:
         if config.use_bounds:
             for side in self._stance_sides:
                 dofs = self._ankle_slices[side]
+                limit = self._ankle_flip_limits_nm[side]
                 requested = float(np.linalg.norm(total[dofs]))
-                total[dofs], clamped = clamp_norm(total[dofs], self._flip_limit_nm)
+                total[dofs], clamped = clamp_norm(total[dofs], limit)
                 if clamped:
                     events.append(
-                        BoundEvent(
-                            time_s, "ankle_flip", f"{side}_ankle", requested, self._flip_limit_nm
-                        )
+                        BoundEvent(time_s, "ankle_flip", f"{side}_ankle", requested, limit)
                     )
         torques = {spec.name: total[model.dof_slice(spec.name)] for spec in model.actuated_joints}
         return ControlOutput(torques, {"pid": pid, **self._held}, total, tuple(events))

@@ -251,6 +251,15 @@ def _cmd_bench_fuzz(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_speed(args: argparse.Namespace) -> int:
+    from styleteleop.benchmarks.speed import format_speed_table, run_speed_bench
+
+    result = run_speed_bench(args.source, args.duration)
+    print(format_speed_table(result))
+    _write_bench_json(args.json, result)
+    return 0
+
+
 def _write_bench_json(path: str | None, result: dict) -> None:
     if not path:
         return
@@ -415,6 +424,36 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write the result as JSON (default runs/bench/stand.json)",
     )
     stand.set_defaults(handler=_cmd_bench_stand)
+    speed = benches.add_parser(
+        "speed",
+        help="real-time factor of the whole loop next to raw physics; per-stage time per tick",
+        description="In one process: the raw-physics real-time factor of the standing "
+        "character, the whole loop's (headless), their ratio, and each stage's time per "
+        "control tick (p50, p99): capture and processing, motion, state read, control, "
+        "physics, recording.",
+    )
+    speed.add_argument(
+        "source",
+        nargs="?",
+        default="clip:walk",
+        metavar="SOURCE",
+        help="the source to run (default clip:walk)",
+    )
+    speed.add_argument(
+        "--duration",
+        type=_positive_float,
+        default=20.0,
+        metavar="S",
+        help="seconds to run (default 20; a run that falls is measured up to the fall)",
+    )
+    speed.add_argument(
+        "--json",
+        nargs="?",
+        const="runs/bench/speed.json",
+        metavar="FILE",
+        help="also write the result as JSON (default runs/bench/speed.json)",
+    )
+    speed.set_defaults(handler=_cmd_bench_speed)
     fuzz = benches.add_parser(
         "fuzz",
         help="seeded fuzz pass over mutated Azure Kinect JSON and BVH files: counts crashes",

@@ -54,9 +54,7 @@ def untrack_joints(
     return _with_frames(recording, frames, f"untrack {names} for {duration_s:g} s at {start_s:g} s")
 
 
-def add_position_jitter(
-    recording: Recording, std_m: float, rng: np.random.Generator
-) -> Recording:
+def add_position_jitter(recording: Recording, std_m: float, rng: np.random.Generator) -> Recording:
     """White Gaussian position noise of ``std_m`` per axis on every tracked joint."""
     if not std_m >= 0:
         raise ValueError(f"std_m must be >= 0, got {std_m}")

@@ -261,6 +261,24 @@ def _cmd_bench_speed(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_robust(args: argparse.Namespace) -> int:
+    from styleteleop.benchmarks.robust import format_robust_table, run_robust_bench
+
+    seeds_dir = Path(args.seeds_dir) if args.seeds_dir else None
+    if seeds_dir is not None and not seeds_dir.is_dir():
+        raise InputError(str(seeds_dir), "", "no such folder (--seeds-dir)")
+    result = run_robust_bench(
+        duration_s=args.duration,
+        seed=args.seed,
+        fuzz_cases=args.cases,
+        fuzz_seeds_dir=seeds_dir,
+        progress=lambda message: print(message, file=sys.stderr),
+    )
+    print(format_robust_table(result))
+    _write_bench_json(args.json, result)
+    return 0
+
+
 def _write_bench_json(path: str | None, result: dict) -> None:
     if not path:
         return
@@ -455,6 +473,35 @@ def build_parser() -> argparse.ArgumentParser:
         help="also write the result as JSON (default runs/bench/speed.json)",
     )
     speed.set_defaults(handler=_cmd_bench_speed)
+    robust = benches.add_parser(
+        "robust",
+        help="sensor faults on the walk and the standing operator (falls, MPJPE) and the fuzz pass",
+        description="Dropouts of 0.25, 0.5 and 1 s, untracked joints, jitter of 10, 20 and "
+        "30 mm, a one-frame left/right swap and the body out of view for 2 s, each on "
+        "clip:walk and clip:stand through the whole loop; then the bad-file fuzz pass.",
+    )
+    robust.add_argument(
+        "--duration",
+        type=_positive_float,
+        default=10.0,
+        metavar="S",
+        help="seconds per run (default 10; the fault starts at 3 s)",
+    )
+    robust.add_argument("--seed", type=int, default=0, help="noise and fuzz seed (default 0)")
+    robust.add_argument("--cases", type=int, default=1000, help="fuzz cases (default 1000)")
+    robust.add_argument(
+        "--seeds-dir",
+        metavar="DIR",
+        help="also fuzz the .json and .bvh files under DIR (e.g. ../shared/eval/dev)",
+    )
+    robust.add_argument(
+        "--json",
+        nargs="?",
+        const="runs/bench/robust.json",
+        metavar="FILE",
+        help="also write the result as JSON (default runs/bench/robust.json)",
+    )
+    robust.set_defaults(handler=_cmd_bench_robust)
     fuzz = benches.add_parser(
         "fuzz",
         help="seeded fuzz pass over mutated Azure Kinect JSON and BVH files: counts crashes",

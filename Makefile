@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: demo test lint bench-stand tune-stand clean-venv
+.PHONY: demo test lint bench-stand tune-stand scenarios clean-venv
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -33,3 +33,8 @@ lint: $(STAMP)
 
 clean-venv:
 	rm -rf $(VENV)
+
+# The paper's experiments (section 7.4); each writes runs/scenarios/NAME/report.html.
+scenarios: $(STAMP)
+	$(BIN)/styleteleop scenario sync
+	$(BIN)/styleteleop scenario operators --squat ../shared/eval/dev/kinect/uiprmd_m01_deep_squat.k4a.json

@@ -11,7 +11,7 @@ import pytest
 
 from styleteleop.cli import EXIT_BAD_INPUT, build_parser, main
 
-COMMANDS = ("inspect", "record", "run", "report", "bench")
+COMMANDS = ("inspect", "record", "run", "scenario", "report", "bench")
 BENCHES = ("stand", "speed", "robust", "fuzz")
 
 

@@ -228,6 +228,31 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_scenario(args: argparse.Namespace) -> int:
+    from styleteleop.scenarios.registry import run_scenario
+
+    options = {}
+    if args.squat:
+        if args.name != "operators":
+            raise InputError("--squat", "", "only the operators scenario takes a squat recording")
+        options["squat_file"] = Path(args.squat)
+    out = Path(args.out) if args.out else Path("runs") / "scenarios" / args.name
+    result = run_scenario(
+        args.name,
+        out,
+        quick=args.quick,
+        progress=lambda message: print(message, file=sys.stderr),
+        **options,
+    )
+    for check in result["checks"]:
+        mark = "met" if check["passed"] else "NOT met"
+        print(f"{mark:<8} {check['description']}: {check['measured']} (target {check['target']})")
+    print(
+        f"scenario {args.name}: {'passed' if result['passed'] else 'not passed'}; report: {out / 'report.html'}"
+    )
+    return 0
+
+
 def _cmd_bench_stand(args: argparse.Namespace) -> int:
     from styleteleop.benchmarks.stand import format_stand_table, run_stand_bench
 
@@ -402,6 +427,30 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_source_options(run)
     run.set_defaults(handler=_cmd_run)
+
+    scenario = commands.add_parser(
+        "scenario",
+        help="run one of the paper's experiments (section 7.4) and report it",
+        description="Run a scenario of the paper's section 7.4 into a folder with one run "
+        "folder (and report) per run, scenario.json and a report.html comparing each target "
+        "with the measurement and the paper's figure.",
+    )
+    scenario.add_argument("name", choices=("sync", "operators"), help="the scenario")
+    scenario.add_argument(
+        "--out", metavar="DIR", help="the scenario folder (default runs/scenarios/NAME)"
+    )
+    scenario.add_argument(
+        "--quick",
+        action="store_true",
+        help="the reduced form the tests use (short runs, one operator, no videos)",
+    )
+    scenario.add_argument(
+        "--squat",
+        metavar="FILE",
+        help="operators: a squat recording to rescale to each height "
+        "(e.g. ../shared/eval/dev/kinect/uiprmd_m01_deep_squat.k4a.json)",
+    )
+    scenario.set_defaults(handler=_cmd_scenario)
 
     report = commands.add_parser(
         "report",

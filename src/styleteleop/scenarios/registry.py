@@ -1,0 +1,25 @@
+"""The scenarios by name, and the one entry point the CLI calls."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from styleteleop.errors import InputError
+from styleteleop.scenarios.base import Progress, write_scenario
+from styleteleop.scenarios.operators import run_operators
+from styleteleop.scenarios.sync import run_sync
+
+SCENARIOS = {"sync": run_sync, "operators": run_operators}
+
+
+def run_scenario(
+    name: str, out_dir: Path, quick: bool = False, progress: Progress | None = None, **options: Any
+) -> dict[str, Any]:
+    """Run a scenario into ``out_dir``; its scenario.json content."""
+    if name not in SCENARIOS:
+        raise InputError(name, "", f"unknown scenario; the scenarios are: {', '.join(SCENARIOS)}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    result = SCENARIOS[name](out_dir, quick=quick, progress=progress, **options)
+    write_scenario(result, out_dir)
+    return result.to_dict()

@@ -1,0 +1,79 @@
+"""`sync` (paper §7.4.1, Figure 11): the same walk with and without the torque compensation.
+
+The paper: with compensation the largest stance-transition delay is under 0.172 s; without,
+up to 0.798 s and the character falls within 3 steps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+from styleteleop.report.plots import draw_stance_timelines
+from styleteleop.report.run_data import read_run_folder
+from styleteleop.report.run_report import figure_png
+from styleteleop.scenarios.base import Check, Progress, ScenarioResult, format_seconds, run_one
+from styleteleop.teleop import TeleopConfig
+
+PAPER_MAX_DELAY_WITH_S = 0.172
+PAPER_MAX_DELAY_WITHOUT_S = 0.798
+
+
+def run_sync(
+    out_dir: Path, quick: bool = False, progress: Progress | None = None
+) -> ScenarioResult:
+    duration_s = 4.0 if quick else 20.0
+    result = ScenarioResult("sync", parameters={"source": "clip:walk", "duration_s": duration_s})
+    base = TeleopConfig(source="clip:walk", duration_s=duration_s)
+    runs = {
+        "with_compensation": base,
+        "without_compensation": dataclasses.replace(
+            base, controller=dataclasses.replace(base.controller, use_compensation=False)
+        ),
+    }
+    for name, config in runs.items():
+        run_one(result, out_dir, name, config, video=not quick, progress=progress)
+        notes: list[str] = []
+        figure = draw_stance_timelines(read_run_folder(out_dir / name), notes)
+        figure.suptitle(f"stance timelines, {name.replace('_', ' ')}")
+        result.figures.append((f"Figure 11 style: {name.replace('_', ' ')}", figure_png(figure)))
+        plt.close(figure)
+        result.notes.extend(f"{name}: {note}" for note in notes)
+    with_, without = result.runs["with_compensation"], result.runs["without_compensation"]
+    delay_with, delay_without = with_.get("sync_delay_max_s"), without.get("sync_delay_max_s")
+    result.checks.append(
+        Check(
+            "the walk with compensation does not fall",
+            f"no fall in {duration_s:g} s",
+            "no fall" if not with_["fell"] else f"falls at {with_['fall_time_s']:.2f} s",
+            not with_["fell"],
+            "no fall",
+        )
+    )
+    result.checks.append(
+        Check(
+            "max sync delay with compensation",
+            f"<= {PAPER_MAX_DELAY_WITH_S} s",
+            format_seconds(delay_with),
+            delay_with is not None and not with_["fell"] and delay_with <= PAPER_MAX_DELAY_WITH_S,
+            f"< {PAPER_MAX_DELAY_WITH_S} s",
+        )
+    )
+    worse = (
+        delay_with is not None
+        and delay_without is not None
+        and (delay_without > delay_with or (without["fell"] and not with_["fell"]))
+    )
+    result.checks.append(
+        Check(
+            "without compensation it is clearly worse",
+            "larger max delay, or a fall the compensated run avoids",
+            f"{format_seconds(delay_without)}"
+            + (f", falls at {without['fall_time_s']:.2f} s" if without["fell"] else ", no fall"),
+            bool(worse) and not with_["fell"],
+            f"{PAPER_MAX_DELAY_WITHOUT_S} s, falls within 3 steps",
+        )
+    )
+    return result

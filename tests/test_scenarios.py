@@ -1,0 +1,52 @@
+"""Each scenario runs in its reduced form and its report renders with embedded images only."""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from styleteleop.errors import InputError
+from styleteleop.scenarios.registry import run_scenario
+
+IMAGE_SOURCE = re.compile(r"""<img[^>]*\bsrc=['"]([^'"]+)['"]""")
+
+
+def embedded_images(page: str) -> list[np.ndarray]:
+    """Every <img> of the page, decoded; fails on any image that is not a data URI."""
+    images = []
+    for source in IMAGE_SOURCE.findall(page):
+        assert source.startswith("data:image/png;base64,"), source[:60]
+        image = Image.open(io.BytesIO(base64.b64decode(source.split(",", 1)[1])))
+        images.append(np.asarray(image.convert("L"), dtype=float))
+    return images
+
+
+@pytest.mark.parametrize("name", ["sync", "operators"])
+def test_quick_scenario_writes_its_folder_and_report(
+    name: str, tmp_path: Path, dev_kinect_files
+) -> None:
+    options = {"squat_file": dev_kinect_files[0]} if name == "operators" else {}
+    result = run_scenario(name, tmp_path, quick=True, **options)
+    assert result["checks"], "a scenario without checks cannot pass or fail"
+    assert json.loads((tmp_path / "scenario.json").read_text())["scenario"] == name
+    page = (tmp_path / "report.html").read_text()
+    assert "http" not in page.replace("http-equiv", "")
+    for image in embedded_images(page):
+        assert image.std() > 5, "a blank image"
+    for run in result["runs"]:
+        assert (tmp_path / run / "report.html").is_file()
+        assert (tmp_path / run / "metrics.json").is_file()
+    if name == "sync":
+        assert len(embedded_images(page)) == 2  # Figure 11 for both runs
+
+
+def test_unknown_scenario_lists_the_known_ones(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="sync"):
+        run_scenario("moonwalk", tmp_path)

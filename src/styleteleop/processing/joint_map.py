@@ -53,6 +53,8 @@ from styleteleop.capture.frame import JointConfidence, OperatorFrame
 from styleteleop.capture.joints import Joint
 from styleteleop.capture.virtual_body import DEEPMIMIC_TO_WORLD
 from styleteleop.errors import InputError
+from styleteleop.processing import quaternion
+from styleteleop.processing.quaternion import Quaternion
 from styleteleop.sim.character import REVOLUTE, SPHERICAL, CharacterModel
 
 ROOT = "root"
@@ -62,10 +64,31 @@ TWIST_FROM_DIRECTIONS = "directions"
 TWIST_KEPT = "kept"
 
 
+def _rotation(quaternion: Quaternion) -> Rotation:
+    """A `Rotation` holding exactly these quaternion bits (no renormalisation)."""
+    return Rotation(np.array(quaternion), normalize=False)
+
+
+def _quaternion(rotation: Rotation) -> Quaternion:
+    return tuple(rotation.as_quat().tolist())
+
+
+_C = _quaternion(DEEPMIMIC_TO_WORLD)
+_C_INVERSE = quaternion.inverse(_C)
+
+
+def _to_pybullet_joint_quaternion(q_world: Quaternion) -> Quaternion:
+    return quaternion.compose(quaternion.compose(_C_INVERSE, q_world), _C)
+
+
+def _character_root_quaternion(root_in_world_basis: Quaternion) -> Quaternion:
+    return quaternion.compose(root_in_world_basis, _C)
+
+
 def to_pybullet_joint_frame(rotation_in_world_basis: Rotation) -> Rotation:
     """A joint rotation in the world basis as PyBullet's spherical joint position:
     ``C^-1 q C`` (URDF Y-up joint frame; ``C`` = `DEEPMIMIC_TO_WORLD`)."""
-    return DEEPMIMIC_TO_WORLD.inv() * rotation_in_world_basis * DEEPMIMIC_TO_WORLD
+    return _rotation(_to_pybullet_joint_quaternion(_quaternion(rotation_in_world_basis)))
 
 
 def from_pybullet_joint_frame(rotation_in_joint_frame: Rotation) -> Rotation:
@@ -76,19 +99,49 @@ def from_pybullet_joint_frame(rotation_in_joint_frame: Rotation) -> Rotation:
 def character_root_orientation(root_rotation_in_world_basis: Rotation) -> Rotation:
     """The character's root link orientation for a root link frame in the world basis:
     ``R C`` (the URDF's Y-up root frame turned up by ``C``)."""
-    return root_rotation_in_world_basis * DEEPMIMIC_TO_WORLD
+    return _rotation(_character_root_quaternion(_quaternion(root_rotation_in_world_basis)))
+
+
+# The joint map's vector helpers on (3,) arrays. `np.linalg.norm(v)` is ``sqrt(v.dot(v))``
+# and `np.cross` is the product formula below: the same arithmetic without their per-call
+# overhead (the dot product stays NumPy's, whose BLAS rounding the results carry).
+def _norm(vector: np.ndarray) -> float:
+    return math.sqrt(vector.dot(vector))
 
 
 def _unit(vector: np.ndarray) -> np.ndarray:
-    return vector / np.linalg.norm(vector)
+    return vector / _norm(vector)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+def _frame_quaternion(primary: np.ndarray, secondary: np.ndarray) -> Quaternion:
+    x_axis = _unit(primary)
+    y_axis = _unit(secondary - secondary.dot(x_axis) * x_axis)
+    # Orthonormal columns by construction: scipy's orthogonality repair would not fire.
+    return quaternion.from_matrix(np.column_stack([x_axis, y_axis, _cross(x_axis, y_axis)]))
 
 
 def frame_from_directions(primary: np.ndarray, secondary: np.ndarray) -> Rotation:
     """The orthonormal frame with x along ``primary`` and ``secondary`` in its x-y half-plane
     (TRIAD): columns ``a``, ``b - (b.a) a`` normalised, ``a x b``."""
-    x_axis = _unit(primary)
-    y_axis = _unit(secondary - np.dot(secondary, x_axis) * x_axis)
-    return Rotation.from_matrix(np.column_stack([x_axis, y_axis, np.cross(x_axis, y_axis)]))
+    return _rotation(_frame_quaternion(np.asarray(primary, float), np.asarray(secondary, float)))
+
+
+def _two_directions_quaternion(
+    primary_in_link: np.ndarray,
+    secondary_in_link: np.ndarray,
+    primary_in_world: np.ndarray,
+    secondary_in_world: np.ndarray,
+) -> Quaternion:
+    return quaternion.compose(
+        _frame_quaternion(primary_in_world, secondary_in_world),
+        quaternion.inverse(_frame_quaternion(primary_in_link, secondary_in_link)),
+    )
 
 
 def rotation_from_two_directions(
@@ -100,26 +153,30 @@ def rotation_from_two_directions(
     """The link's world rotation R with ``R primary_in_link`` along ``primary_in_world``
     exactly and ``R secondary_in_link`` as close to ``secondary_in_world`` as that allows:
     ``F(world) F(link)^-1`` with `frame_from_directions`."""
-    return (
-        frame_from_directions(primary_in_world, secondary_in_world)
-        * frame_from_directions(primary_in_link, secondary_in_link).inv()
-    )
+    vectors = (primary_in_link, secondary_in_link, primary_in_world, secondary_in_world)
+    return _rotation(_two_directions_quaternion(*(np.asarray(v, float) for v in vectors)))
+
+
+def _swing_quaternion(from_direction: np.ndarray, to_direction: np.ndarray) -> Quaternion:
+    a, b = _unit(from_direction), _unit(to_direction)
+    axis = _cross(a, b)
+    sine, cosine = _norm(axis), float(a.dot(b))
+    if sine < 1e-12:
+        if cosine > 0:
+            return quaternion.IDENTITY
+        perpendicular = _cross(a, np.array([1.0, 0.0, 0.0]))
+        if _norm(perpendicular) < 1e-6:
+            perpendicular = _cross(a, np.array([0.0, 1.0, 0.0]))
+        return quaternion.from_rotvec(math.pi * _unit(perpendicular))
+    return quaternion.from_rotvec(axis / sine * math.atan2(sine, cosine))
 
 
 def swing_rotation(from_direction: np.ndarray, to_direction: np.ndarray) -> Rotation:
     """The smallest rotation taking ``from_direction`` onto ``to_direction`` (no twist about
     either); a half turn about any perpendicular axis when they are opposite."""
-    a, b = _unit(from_direction), _unit(to_direction)
-    axis = np.cross(a, b)
-    sine, cosine = np.linalg.norm(axis), float(np.dot(a, b))
-    if sine < 1e-12:
-        if cosine > 0:
-            return Rotation.identity()
-        perpendicular = np.cross(a, [1.0, 0.0, 0.0])
-        if np.linalg.norm(perpendicular) < 1e-6:
-            perpendicular = np.cross(a, [0.0, 1.0, 0.0])
-        return Rotation.from_rotvec(math.pi * _unit(perpendicular))
-    return Rotation.from_rotvec(axis / sine * math.atan2(sine, cosine))
+    return _rotation(
+        _swing_quaternion(np.asarray(from_direction, float), np.asarray(to_direction, float))
+    )
 
 
 def signed_angle_about_axis_rad(
@@ -127,10 +184,10 @@ def signed_angle_about_axis_rad(
 ) -> float:
     """The angle [rad] turning ``from_direction`` to ``to_direction`` about ``axis`` (right
     hand), both projected on the plane normal to the axis: ``atan2(n.(r x f), r.f)``."""
-    n = _unit(axis)
+    n = _unit(np.asarray(axis, float))
     r = from_direction - np.dot(from_direction, n) * n
     f = to_direction - np.dot(to_direction, n) * n
-    return float(math.atan2(np.dot(n, np.cross(r, f)), np.dot(r, f)))
+    return float(math.atan2(n.dot(_cross(r, f)), r.dot(f)))
 
 
 def heading_rotation(hip_right_m: np.ndarray, hip_left_m: np.ndarray) -> Rotation:
@@ -327,8 +384,8 @@ def _bend_normal(frame: OperatorFrame, spec: LinkSpec, min_sine: float) -> np.nd
     """Unit normal of the limb's bending plane, ``bone x lower bone``, or None if too straight."""
     upper = _unit(_direction(frame, spec.bone))
     lower = _unit(_direction(frame, (spec.bone[1], spec.bend_child)))
-    normal = np.cross(upper, lower)
-    sine = np.linalg.norm(normal)
+    normal = _cross(upper, lower)
+    sine = _norm(normal)
     return normal / sine if sine >= min_sine else None
 
 
@@ -501,10 +558,15 @@ class JointMap:
         self.config = config or JointMapConfig()
         self.calibration = calibration
         self._revolute = revolute_specs(model)
+        self._orientation_offsets_inverse = {
+            name: quaternion.inverse(_quaternion(link.orientation_offset))
+            for name, link in calibration.links.items()
+            if link.orientation_offset is not None
+        }
         # Last good value per joint, world basis: rotations relative to the parent (root:
         # world rotation), angles [rad]; neutral until first seen.
-        self._rotations: dict[str, Rotation] = {
-            s.joint: Rotation.identity() for s in LINK_SPECS if s.kind == SPHERICAL
+        self._rotations: dict[str, Quaternion] = {
+            s.joint: quaternion.IDENTITY for s in LINK_SPECS if s.kind == SPHERICAL
         }
         self._angles: dict[str, float] = {s.joint: 0.0 for s in LINK_SPECS if s.kind == REVOLUTE}
         self._root_position_m = np.full(3, np.nan)
@@ -516,8 +578,8 @@ class JointMap:
         frame: OperatorFrame,
         good: np.ndarray,
         spec: LinkSpec,
-        parent_rotation: Rotation,
-    ) -> tuple[Rotation, str]:
+        parent_rotation: Quaternion,
+    ) -> tuple[Quaternion, str]:
         """The link's world rotation (world basis) and where its twist came from."""
         calibration = self.calibration.links[spec.joint]
         bone = _unit(_direction(frame, spec.bone))
@@ -530,8 +592,9 @@ class JointMap:
             and np.isfinite(orientations[orientation_joint]).all()
         ):
             # O = R M: the source's orientation, its convention removed by the calibration.
-            reference = Rotation.from_quat(orientations[orientation_joint]) * (
-                calibration.orientation_offset.inv()
+            reference = quaternion.compose(
+                quaternion.normalized(tuple(orientations[orientation_joint].tolist())),
+                self._orientation_offsets_inverse[spec.joint],
             )
             source = TWIST_FROM_ORIENTATION
         else:
@@ -541,34 +604,34 @@ class JointMap:
                 # A limb bent against its joint (a hyperextended knee) flips the plane normal,
                 # which would read as a half-turn of the thigh: keep the side nearer the
                 # previous twist (hips and shoulders turn far less than 90 deg per frame).
-                kept = parent_rotation * self._rotations[spec.joint]
+                kept = quaternion.compose(parent_rotation, self._rotations[spec.joint])
                 if (
                     second is not None
-                    and np.dot(second, kept.apply(calibration.second_in_link)) < 0
+                    and second.dot(quaternion.apply(kept, calibration.second_in_link)) < 0
                 ):
                     second = -second
             else:
                 pair = next((p for p in spec.second_pairs if good[list(p)].all()), None)
                 if pair is not None:
                     second = _direction(frame, pair)
-                    if np.linalg.norm(np.cross(_unit(second), bone)) < self.config.min_bend_sine:
+                    if _norm(_cross(_unit(second), bone)) < self.config.min_bend_sine:
                         second = None
             if second is not None and calibration.second_in_link is not None:
                 return (
-                    rotation_from_two_directions(
+                    _two_directions_quaternion(
                         calibration.bone_in_link, calibration.second_in_link, bone, second
                     ),
                     TWIST_FROM_DIRECTIONS,
                 )
-            reference = parent_rotation * self._rotations[spec.joint]
+            reference = quaternion.compose(parent_rotation, self._rotations[spec.joint])
             source = TWIST_KEPT
-        swing = swing_rotation(reference.apply(calibration.bone_in_link), bone)
-        return swing * reference, source
+        swing = _swing_quaternion(quaternion.apply(reference, calibration.bone_in_link), bone)
+        return quaternion.compose(swing, reference), source
 
     def map(self, frame: OperatorFrame) -> ReferencePose:
         """The reference pose for one operator frame (frames in time order)."""
         good = _good(frame, self.config)
-        world: dict[str, Rotation] = {}
+        world: dict[str, Quaternion] = {}
         sources: dict[str, str] = {}
         hold_s: dict[str, float] = {}
         t_s = frame.timestamp_s
@@ -577,7 +640,7 @@ class JointMap:
         if good[Joint.PELVIS]:
             self._root_position_m = frame.positions_in_world_m[Joint.PELVIS].copy()
         for spec in LINK_SPECS:
-            parent = Rotation.identity() if spec.parent is None else world[spec.parent]
+            parent = quaternion.IDENTITY if spec.parent is None else world[spec.parent]
             needed = list(spec.bone)
             if spec.kind == REVOLUTE:
                 needed += list(_SPECS_BY_JOINT[spec.parent].bone)
@@ -588,32 +651,34 @@ class JointMap:
                 joint = self._revolute[spec.joint]
                 if fresh:
                     angle = signed_angle_about_axis_rad(
-                        parent.apply(self.calibration.links[spec.joint].bone_in_link),
+                        quaternion.apply(parent, self.calibration.links[spec.joint].bone_in_link),
                         _direction(frame, spec.bone),
-                        parent.apply(joint.axis_in_parent),
+                        quaternion.apply(parent, joint.axis_in_parent),
                     )
                     self._angles[spec.joint] = float(
                         np.clip(angle, joint.lower_rad, joint.upper_rad)
                     )
-                world[spec.joint] = parent * Rotation.from_rotvec(
-                    self._angles[spec.joint] * joint.axis_in_parent
+                world[spec.joint] = quaternion.compose(
+                    parent, quaternion.from_rotvec(self._angles[spec.joint] * joint.axis_in_parent)
                 )
             else:
                 if fresh:
                     rotation, sources[spec.joint] = self._link_rotation(frame, good, spec, parent)
-                    self._rotations[spec.joint] = parent.inv() * rotation
+                    self._rotations[spec.joint] = quaternion.compose(
+                        quaternion.inverse(parent), rotation
+                    )
                 else:
                     sources[spec.joint] = TWIST_KEPT
-                world[spec.joint] = parent * self._rotations[spec.joint]
+                world[spec.joint] = quaternion.compose(parent, self._rotations[spec.joint])
             # A joint never seen holds the neutral pose since the first frame.
             last_s = self._last_good_s[spec.joint]
             hold_s[spec.joint] = t_s - (self._first_frame_s if last_s is None else last_s)
         return ReferencePose(
             timestamp_s=t_s,
             root_position_in_world_m=self._root_position_m,
-            root_orientation_in_world_xyzw=character_root_orientation(world[ROOT]).as_quat(),
+            root_orientation_in_world_xyzw=_character_root_quaternion(world[ROOT]),
             joint_rotations_xyzw={
-                name: to_pybullet_joint_frame(rotation).as_quat()
+                name: _to_pybullet_joint_quaternion(rotation)
                 for name, rotation in self._rotations.items()
                 if name != ROOT
             },

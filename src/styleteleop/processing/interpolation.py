@@ -34,7 +34,8 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+
+from styleteleop.processing import quaternion
 
 
 def eq7_interpolation_step(
@@ -205,10 +206,22 @@ class StreamingRotationInterpolator(_ArrivalInterpolator):
         rows = self._rows_present(target)
         if not rows.any():
             return output
-        start_rotation = Rotation.from_quat(start[rows])
-        # as_rotvec is the shortest rotation from start to target, whatever their signs.
-        arc_rotvec = (start_rotation.inv() * Rotation.from_quat(target[rows])).as_rotvec()
-        quats = (start_rotation * Rotation.from_rotvec(fraction[rows, None] * arc_rotvec)).as_quat()
+        # Row by row in Python floats: faster than array arithmetic for ~10 rows (see
+        # processing.quaternion), with scipy Rotation's arithmetic.
+        blended = []
+        for start_q, target_q, fraction_of_arc in zip(
+            start[rows].tolist(), target[rows].tolist(), fraction[rows].tolist(), strict=True
+        ):
+            start_rotation = quaternion.normalized(start_q)
+            # as_rotvec is the shortest rotation from start to target, whatever their signs.
+            arc_rotvec = quaternion.as_rotvec(
+                quaternion.compose(
+                    quaternion.inverse(start_rotation), quaternion.normalized(target_q)
+                )
+            )
+            partial = quaternion.from_rotvec([fraction_of_arc * v for v in arc_rotvec])
+            blended.append(quaternion.compose(start_rotation, partial))
+        quats = np.array(blended)
         quats *= np.where(np.sum(quats * start[rows], axis=1) < 0, -1.0, 1.0)[:, None]
         output[rows] = quats
         return output

@@ -19,7 +19,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+
+from styleteleop.processing import quaternion
 
 
 @dataclass(frozen=True)
@@ -146,16 +147,32 @@ def rotation_one_euro_step(
     if not dt_s > 0:
         raise ValueError(f"dt_s must be > 0, got {dt_s}")
     rotation_xyzw = np.asarray(rotation_xyzw, dtype=np.float64).reshape(-1, 4)
-    previous = Rotation.from_quat(_normalized_or_identity(state.rotation_xyzw))
-    new = Rotation.from_quat(_normalized_or_identity(rotation_xyzw))
-    increment_rotvec = (new * previous.inv()).as_rotvec()
+    # Row by row in Python floats: faster than array arithmetic for ~10 rows (see
+    # processing.quaternion), with scipy Rotation's arithmetic.
+    previous = [
+        quaternion.normalized(q) for q in _normalized_or_identity(state.rotation_xyzw).tolist()
+    ]
+    new = [quaternion.normalized(q) for q in _normalized_or_identity(rotation_xyzw).tolist()]
+    increment_rotvec = np.array(
+        [
+            quaternion.as_rotvec(quaternion.compose(q_new, quaternion.inverse(q_previous)))
+            for q_new, q_previous in zip(new, previous, strict=True)
+        ]
+    )
     velocity_raw = increment_rotvec / dt_s
     velocity = state.angular_speed_in_world_rad_per_s + smoothing_factor(
         config.derivative_cutoff_hz, dt_s
     ) * (velocity_raw - state.angular_speed_in_world_rad_per_s)
     speed = np.linalg.norm(velocity, axis=1)
     alpha = smoothing_factor(adaptive_cutoff_hz(speed, config), dt_s)
-    filtered = (Rotation.from_rotvec(alpha[:, None] * increment_rotvec) * previous).as_quat()
+    filtered = np.array(
+        [
+            quaternion.compose(quaternion.from_rotvec(step), q_previous)
+            for step, q_previous in zip(
+                (alpha[:, None] * increment_rotvec).tolist(), previous, strict=True
+            )
+        ]
+    )
     # Keep the sign of the previous output so consumers see a continuous quaternion path.
     filtered *= np.where(np.sum(filtered * state.rotation_xyzw, axis=1) < 0, -1.0, 1.0)[:, None]
 

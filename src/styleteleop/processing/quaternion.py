@@ -4,20 +4,23 @@
 Why not `Rotation` itself: each call constructs an object and validates its input, which
 costs 10-40 us per call whatever the number of rotations (measured: one composition 12.9 us
 in scipy, 0.4 us as Python floats; 13 at once 16.8 us). The joint map composes single
-rotations along a chain that is sequential (a child needs its parent's world rotation), so
-it uses the scalar functions (tuples of Python floats); the filters and interpolators act on
-all joints at once with the row functions ((N, 4) arrays, one array operation per term).
+rotations along a chain that is sequential (a child needs its parent's world rotation). The
+filters and interpolators hold 9-13 rotations, too few for array arithmetic to pay: one
+composition of 13 rows as NumPy column operations took 16-25 us (about 28 ufunc calls of
+~0.7 us each), the same as scipy's batched call, against ~5 us for a loop over the rows in
+Python floats; so they loop over the rows with these functions.
 
 Every function repeats the arithmetic of scipy 1.17's Cython backend (``_rotation_cy.pyx``)
 operation for operation, including the renormalisation scipy does on every construction
 (``Rotation(q)``, ``p * q``), so results are the same to the bit; `tests/processing/
 test_quaternion.py` checks that against scipy. Transcendental functions are the C library's
-(`math`), as in scipy's Cython code; NumPy's own ``arctan2`` differs from it in the last bit.
+(`math`), as in scipy's Cython code (NumPy's own ``arctan2`` differs from it in the last bit).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -53,7 +56,7 @@ def inverse(q: Quaternion) -> Quaternion:
     return (-q[0], -q[1], -q[2], q[3])
 
 
-def from_rotvec(rotvec: np.ndarray) -> Quaternion:
+def from_rotvec(rotvec: np.ndarray | Sequence[float]) -> Quaternion:
     """The rotation by ``|rotvec|`` [rad] about ``rotvec``: scipy's ``from_rotvec``."""
     x, y, z = (float(v) for v in rotvec)
     angle = math.sqrt(x * x + y * y + z * z)
@@ -63,6 +66,21 @@ def from_rotvec(rotvec: np.ndarray) -> Quaternion:
     else:
         scale = math.sin(angle / 2) / angle
     return (scale * x, scale * y, scale * z, math.cos(angle / 2))
+
+
+def as_rotvec(q: Quaternion) -> tuple[float, float, float]:
+    """The rotation vector [rad] of a unit quaternion, angle in [0, pi]: scipy's
+    ``as_rotvec`` (q first made canonical: w > 0, ties broken on x, then y, then z)."""
+    x, y, z, w = q
+    if w < 0 or (w == 0 and (x < 0 or (x == 0 and (y < 0 or (y == 0 and z < 0))))):
+        x, y, z, w = -x, -y, -z, -w
+    angle = 2 * math.atan2(math.sqrt(x * x + y * y + z * z), w)
+    if angle <= _SMALL_ANGLE_RAD:
+        angle2 = angle * angle
+        scale = 2 + angle2 / 12 + 7 * angle2 * angle2 / 2880
+    else:
+        scale = angle / math.sin(angle / 2)
+    return (scale * x, scale * y, scale * z)
 
 
 def as_matrix(q: Quaternion) -> np.ndarray:
@@ -112,69 +130,3 @@ def from_matrix(matrix: np.ndarray) -> Quaternion:
         q[2] = m[1][0] - m[0][1]
         q[3] = 1 + trace
     return normalized((q[0], q[1], q[2], q[3]))
-
-
-# (N, 4) rows: one array operation per term for all rows.
-
-
-def _elementwise(function, *arrays: np.ndarray) -> np.ndarray:
-    """A C-library `math` function element by element (bit-identical to scipy's Cython)."""
-    return np.fromiter(map(function, *(a.tolist() for a in arrays)), np.float64, len(arrays[0]))
-
-
-def normalized_rows(q: np.ndarray) -> np.ndarray:
-    """(N, 4) rows divided by their norms: `normalized` on every row."""
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    norm = np.sqrt(x * x + y * y + z * z + w * w)
-    return q / norm[:, None]
-
-
-def compose_rows(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Row by row ``p q``, normalised: `compose` on (N, 4) arrays."""
-    px, py, pz, pw = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
-    qx, qy, qz, qw = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    product = np.stack(
-        [
-            pw * qx + qw * px + (py * qz - pz * qy),
-            pw * qy + qw * py + (pz * qx - px * qz),
-            pw * qz + qw * pz + (px * qy - py * qx),
-            pw * qw - px * qx - py * qy - pz * qz,
-        ],
-        axis=1,
-    )
-    return normalized_rows(product)
-
-
-def inverse_rows(q: np.ndarray) -> np.ndarray:
-    """`inverse` on (N, 4) rows."""
-    return q * np.array([-1.0, -1.0, -1.0, 1.0])
-
-
-def from_rotvec_rows(rotvec: np.ndarray) -> np.ndarray:
-    """`from_rotvec` on (N, 3) rotation vectors [rad]; returns (N, 4)."""
-    x, y, z = rotvec[:, 0], rotvec[:, 1], rotvec[:, 2]
-    angle = np.sqrt(x * x + y * y + z * z)
-    angle2 = angle * angle
-    small = angle <= _SMALL_ANGLE_RAD
-    with np.errstate(divide="ignore", invalid="ignore"):
-        large_scale = _elementwise(math.sin, angle / 2) / angle
-    scale = np.where(small, 0.5 - angle2 / 48 + angle2 * angle2 / 3840, large_scale)
-    return np.stack(
-        [scale * x, scale * y, scale * z, _elementwise(math.cos, angle / 2)], axis=1
-    )
-
-
-def as_rotvec_rows(q: np.ndarray) -> np.ndarray:
-    """(N, 3) rotation vectors [rad] of (N, 4) unit rows, angle in [0, pi]: scipy's
-    ``as_rotvec`` (the row first made canonical: w > 0, ties broken on x, then y, then z)."""
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    flip = (w < 0) | ((w == 0) & ((x < 0) | ((x == 0) & ((y < 0) | ((y == 0) & (z < 0))))))
-    q = np.where(flip[:, None], -q, q)
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    angle = 2 * _elementwise(math.atan2, np.sqrt(x * x + y * y + z * z), w)
-    angle2 = angle * angle
-    small = angle <= _SMALL_ANGLE_RAD
-    with np.errstate(divide="ignore", invalid="ignore"):
-        large_scale = angle / _elementwise(math.sin, angle / 2)
-    scale = np.where(small, 2 + angle2 / 12 + 7 * angle2 * angle2 / 2880, large_scale)
-    return q[:, :3] * scale[:, None]

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
 from styleteleop.body.links import link_lengths_m
+from styleteleop.capture.frame import Recording
 from styleteleop.capture.joints import Joint
 from styleteleop.capture.virtual_body import VirtualHumanBody
 from styleteleop.motion.balance import root_orientation_from_heading_xyzw
@@ -16,14 +19,18 @@ from styleteleop.motion.lower_body import LegTarget, LowerBodyPose, optimise_low
 from styleteleop.motion.pose import hip_position_in_world_m, solve_leg_ik
 from styleteleop.motion.stage import (
     LEG_JOINT_NAMES,
+    MotionConfig,
+    MotionStage,
     character_lower_body_geometry,
     lower_body_joint_positions,
     planted_ankles_in_world_m,
+    velocity_over_window_m_per_s,
 )
 from styleteleop.motion.stance import StanceState
 from styleteleop.processing.joint_map import character_root_orientation
-from styleteleop.processing.stage import virtual_operator_neutral_frame
+from styleteleop.processing.stage import stage_for_recording, virtual_operator_neutral_frame
 from styleteleop.sim.character import Character
+from styleteleop.sim.clock import RateClock
 from styleteleop.sim.kinematics import posed_link_positions_m
 from styleteleop.sim.world import World
 
@@ -137,3 +144,48 @@ def test_a_planted_foot_keeps_its_ankle_and_a_swing_foot_is_read_afresh() -> Non
     )
     np.testing.assert_array_equal(ankles[Side.LEFT], planted[Side.LEFT])
     np.testing.assert_array_equal(ankles[Side.RIGHT], slipped[Side.RIGHT])
+
+
+def test_velocity_over_window_uses_the_actual_sample_times() -> None:
+    times = np.array([0.0, 0.0075, 0.0150, 0.0233])  # uneven, as ticks 4 or 5 steps apart
+    positions = np.outer(times, [0.4, -0.2, 0.0]) + [1.0, 2.0, 0.9]
+    np.testing.assert_allclose(velocity_over_window_m_per_s(times, positions), [0.4, -0.2, 0.0])
+    np.testing.assert_array_equal(velocity_over_window_m_per_s(times[:1], positions[:1]), 0.0)
+
+
+def test_the_com_velocity_target_is_the_operator_velocity_on_uneven_ticks(rest_state) -> None:
+    """A COM moving at a constant 0.3 m/s, sampled on the loop's real tick times (4 or 5
+    physics steps apart), gives a constant target h_C/h_H * 0.3 m/s on every tick once the
+    window is full (a fixed 1/133 s period gave 0.3 * 600/133/4 or /5: 13 % high or 10 % low)."""
+    model, state = rest_state
+    frame = virtual_operator_neutral_frame(VirtualHumanBody(1.75))
+    recording = Recording(
+        "test:neutral", "deepmimic-clip", (frame,), metadata={"operator_height_m": 1.75}
+    )
+    processing = stage_for_recording(recording, model)
+    processing.push(frame)
+    reference = processing.sample(0.0)
+    config = MotionConfig(engage_s=0.0)
+    stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+    clock = RateClock(physics_hz=600, control_hz=133.0)
+    speed = np.array([0.3, 0.0, 0.0])
+    gaps = set()
+    previous_s = None
+    for tick in range(40):
+        time_s = clock.step_of_tick(tick) / 600.0
+        if previous_s is not None:
+            gaps.add(round((time_s - previous_s) * 600))
+        previous_s = time_s
+        moved = dataclasses.replace(
+            reference,
+            time_s=time_s,
+            com_position_in_world_m=reference.com_position_in_world_m + speed * time_s,
+        )
+        output = stage.update(moved, state)
+        if time_s >= config.com_velocity_window_s:
+            np.testing.assert_allclose(
+                output.targets.com_velocity_in_world_m_per_s,
+                stage._com_height_ratio * speed,
+                atol=1e-9,
+            )
+    assert gaps == {4, 5}

@@ -13,6 +13,7 @@ scaled by H_C / H_H (the heights of character and operator, as eq 9 does for the
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -67,6 +68,11 @@ class MotionConfig:
             COM target is kept as far above its standing height as the pelvis is; a deeper
             squat is held at this depth (the paper is silent; the fall rule is 0.4 m, and
             0.7 m leaves the knees at about 75 degrees, within what the PID holds).
+        com_velocity_window_s: the operator's COM velocity (the target of eq 16's velocity
+            term) is its displacement over the last this many seconds of ticks divided by
+            the time they span [s]. The paper is silent; the floor-filtered COM moves in
+            steps, so a one-tick difference is zero on most ticks and a spike on the rest
+            (measured on the slow synthetic weight shift: 75 % of ticks zero).
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
@@ -75,8 +81,13 @@ class MotionConfig:
     character_height_m: float = CHARACTER_HEIGHT_M
     engage_s: float = 1.0
     min_pelvis_height_m: float = 0.7
+    com_velocity_window_s: float = 0.1
 
     def __post_init__(self) -> None:
+        if not self.com_velocity_window_s > 0:
+            raise ValueError(
+                f"com_velocity_window_s must be positive, got {self.com_velocity_window_s}"
+            )
         if not self.min_pelvis_height_m > 0:
             raise ValueError(
                 f"min_pelvis_height_m must be positive, got {self.min_pelvis_height_m}"
@@ -160,6 +171,18 @@ def planted_ankles_in_world_m(
     }
 
 
+def velocity_over_window_m_per_s(times_s: np.ndarray, positions_m: np.ndarray) -> np.ndarray:
+    """(p_last - p_first) / (t_last - t_first) over samples (N,) and (N, 3) [m/s].
+
+    The mean velocity over the window (the actual times, not a nominal tick period); zero
+    with fewer than two samples.
+    """
+    positions_m = np.asarray(positions_m, dtype=np.float64)
+    if len(times_s) < 2:
+        return np.zeros(positions_m.shape[1:])
+    return (positions_m[-1] - positions_m[0]) / (float(times_s[-1]) - float(times_s[0]))
+
+
 def _yaw(angle_rad: float) -> Rotation:
     return Rotation.from_rotvec([0.0, 0.0, angle_rad])
 
@@ -217,7 +240,6 @@ class MotionStage:
         self.scale = self.config.character_height_m / self.operator_height_m
         self.geometry = character_lower_body_geometry(rest_state, model)
         self.fsm = StanceStateMachine(self.config.stance, control_period_s)
-        self._period_s = control_period_s
         # The operator's start COM is put on the character's (horizontally).
         self._character_start_xy = np.array(rest_state.com_position_in_world_m[:2])
         self._rest_joints = dict(rest_state.joint_positions)
@@ -235,7 +257,8 @@ class MotionStage:
         self._min_com_height_m = self.config.min_pelvis_height_m - (
             self._character_start_root_z - float(self._rest_com[2])
         )
-        self._previous_operator_com: np.ndarray | None = None
+        # The operator's recent COM samples (time [s], position [m]) for its velocity.
+        self._com_history: deque[tuple[float, np.ndarray]] = deque()
         self._features: StyleFeatures | None = None
         self._held_legs: dict[str, np.ndarray] | None = None
         # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
@@ -307,13 +330,7 @@ class MotionStage:
         _, _, _, operator_start_pelvis_z = self._alignment
         desired_com = self._com_on_support(stance, state)
         # The operator's COM velocity mapped like its position (the ankles are still).
-        operator_velocity = (
-            np.zeros(3)
-            if self._previous_operator_com is None
-            else (com - self._previous_operator_com) / self._period_s
-        )
-        self._previous_operator_com = com
-        velocity = self._com_height_ratio * operator_velocity
+        velocity = self._com_height_ratio * self._operator_com_velocity(reference.time_s, com)
         if desired_com[2] < self._min_com_height_m:  # held at the depth limit: no sinking
             desired_com[2], velocity[2] = self._min_com_height_m, 0.0
         reference_root = self._scaled(
@@ -350,6 +367,14 @@ class MotionStage:
             operator_com_in_character_world_m=desired_com,
             reference_root_position_in_world_m=reference_root,
         )
+
+    def _operator_com_velocity(self, time_s: float, com_m: np.ndarray) -> np.ndarray:
+        history = self._com_history
+        history.append((time_s, com_m))
+        while history[0][0] < time_s - self.config.com_velocity_window_s - 1e-9:
+            history.popleft()
+        times, positions = zip(*history, strict=True)
+        return velocity_over_window_m_per_s(np.array(times), np.array(positions))
 
     def _com_on_support(self, stance: StanceState, state: CharacterState) -> np.ndarray:
         """The desired COM on the character's support ankles (`com_on_support_in_world_m`)."""

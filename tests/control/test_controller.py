@@ -48,6 +48,8 @@ def test_paper_table3_is_table3():
     assert config.pid_gains["chest"].kd_nm_s_per_rad == 36.0
     assert (config.com_kp_n_per_m, config.com_kd_n_s_per_m) == (50.0, 30.0)
     assert (config.root_kp_nm_per_rad, config.root_kd_nm_s_per_rad) == (5000.0, 1000.0)
+    # Table 3 has one root gain: yaw takes it too.
+    assert (config.root_yaw_kp_nm_per_rad, config.root_yaw_kd_nm_s_per_rad) == (5000.0, 1000.0)
     assert config.max_damping_per_step == float("inf")
 
 

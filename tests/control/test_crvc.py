@@ -10,7 +10,9 @@ from styleteleop.control.crvc import (
     com_force_through_stance_leg,
     com_virtual_force_n,
     orientation_error_in_world,
+    root_gains_per_world_axis,
     root_torque_as_hip_torque_in_child,
+    root_virtual_torque_nm,
     stance_leg_weights,
 )
 from styleteleop.control.pid import JointPid, joint_errors
@@ -153,3 +155,19 @@ def test_double_stance_split_is_the_lever_rule():
     weights = stance_leg_weights(Stance.DOUBLE, np.array([0.0, 0.05, 0.9]), ankles)
     assert weights == {"right": 0.25, "left": 0.75}
     assert stance_leg_weights(Stance.RIGHT, np.zeros(3), ankles) == {"right": 1.0, "left": 0.0}
+
+
+def test_root_torque_takes_the_yaw_gain_about_world_z_only():
+    """Hand-computed: a 0.05 rad roll and a 0.05 rad yaw error, 0.1 rad/s of each, with
+    5000 / 20 on roll-pitch and 300 / 20 on yaw: 250 + 2 and 15 + 2 N m."""
+    error = np.array([0.05, 0.0, 0.05])
+    rate = np.array([0.1, 0.0, 0.1])
+    torque = root_virtual_torque_nm(
+        root_gains_per_world_axis(5000.0, 300.0), root_gains_per_world_axis(20.0, 20.0), error, rate
+    )
+    np.testing.assert_allclose(torque, [252.0, 0.0, 17.0])
+    # Equal gains are eq 16 with one scalar gain.
+    np.testing.assert_allclose(
+        root_virtual_torque_nm(root_gains_per_world_axis(7.0, 7.0), 3.0, error, rate),
+        root_virtual_torque_nm(7.0, 3.0, error, rate),
+    )

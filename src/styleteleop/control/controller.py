@@ -33,6 +33,7 @@ from styleteleop.control.crvc import (
     com_force_through_stance_leg,
     com_virtual_force_n,
     orientation_error_in_world,
+    root_gains_per_world_axis,
     root_torque_as_hip_torque_in_child,
     root_virtual_torque_nm,
     stance_leg_weights,
@@ -89,6 +90,13 @@ class ControllerConfig:
     ~0.05, correlation 0.69 -> 0.88) and the clean march in place lasts 3.26 -> 4.60 s, but
     with the default sensor noise the shift falls at 4.75 s (5.87 s) and clip:walk at 1.09 s
     (1.48 s): not the default until the noisy cases gain too.
+    ``root_yaw_*``: eq 16's root gains about the world vertical (the paper has one gain;
+    Table 3's 5000 N m/rad turned a +-0.05 rad heading jitter into several hundred N m that
+    the feet's friction cannot hold, and the stance feet spun). Measured (tele_round4,
+    1.75 m, 8 s, default noise): yaw Kp 5000 / 1000 / 300 / 100: weight shift falls at
+    6.90 / 5.42 / none / none s, march in place at 3.30 / 3.07 / 6.86 / 4.61 s; clean march
+    4.02 -> 5.44 s at 300; clip:walk 1.30 -> 1.45 s; `bench stand` still stands with CR-VC
+    raising the survivable impulse in every direction.
     """
 
     pid_gains: Mapping[str, PidGains] = field(default_factory=lambda: dict(DEFAULT_PID_GAINS))
@@ -99,6 +107,8 @@ class ControllerConfig:
     com_kd_n_s_per_m: float = 200.0
     root_kp_nm_per_rad: float = 5000.0
     root_kd_nm_s_per_rad: float = 20.0
+    root_yaw_kp_nm_per_rad: float = 300.0
+    root_yaw_kd_nm_s_per_rad: float = 20.0
     gravity_m_per_s2: float = 9.8
     gravity_through_stance_legs: bool = True
     ipm_offset_from: str = "measured"
@@ -125,6 +135,8 @@ class ControllerConfig:
             "com_kd_n_s_per_m",
             "root_kp_nm_per_rad",
             "root_kd_nm_s_per_rad",
+            "root_yaw_kp_nm_per_rad",
+            "root_yaw_kd_nm_s_per_rad",
             "gravity_m_per_s2",
         ):
             if getattr(self, name) < 0:
@@ -150,6 +162,8 @@ class ControllerConfig:
             com_kd_n_s_per_m=30.0,
             root_kp_nm_per_rad=5000.0,
             root_kd_nm_s_per_rad=1000.0,
+            root_yaw_kp_nm_per_rad=5000.0,
+            root_yaw_kd_nm_s_per_rad=1000.0,
         )
         return dataclasses.replace(cls(), **{**table3, **overrides})
 
@@ -306,8 +320,10 @@ class BalanceController:
             )
             terms["crvc_force"] = self._through_stance_legs(force, state, weights)
             root_torque = root_virtual_torque_nm(
-                config.root_kp_nm_per_rad,
-                config.root_kd_nm_s_per_rad,
+                root_gains_per_world_axis(config.root_kp_nm_per_rad, config.root_yaw_kp_nm_per_rad),
+                root_gains_per_world_axis(
+                    config.root_kd_nm_s_per_rad, config.root_yaw_kd_nm_s_per_rad
+                ),
                 orientation_error_in_world(
                     targets.root_orientation_in_world_xyzw, state.root_orientation_in_world_xyzw
                 ),

@@ -30,10 +30,25 @@ def root_virtual_torque_nm(
     orientation_error_rad: np.ndarray,
     angular_velocity_error_rad_per_s: np.ndarray,
 ) -> np.ndarray:
-    """tau_r = Kp e_q + Kd e_w (eq 16, second line), world frame [N m]."""
+    """tau_r = Kp e_q + Kd e_w (eq 16, second line), world frame [N m].
+
+    A gain is a scalar or (3,) per world axis (x, y, z), so yaw (about z) can differ from
+    roll and pitch (`root_gains_per_world_axis`).
+    """
     return (
         kp_nm_per_rad * orientation_error_rad + kd_nm_s_per_rad * angular_velocity_error_rad_per_s
     )
+
+
+def root_gains_per_world_axis(roll_pitch_gain: float, yaw_gain: float) -> np.ndarray:
+    """(3,) gains on the world x, y (roll, pitch) and z (yaw) axes of the root error.
+
+    The paper uses one gain. Yaw is set apart because the feet resist a turn about the
+    vertical only by friction (~10 N m per loaded foot), while roll and pitch are held by the
+    ground's normal forces: 5000 N m/rad on a +-0.05 rad heading jitter asks 250 N m of
+    yaw, and the stance feet spin.
+    """
+    return np.array([roll_pitch_gain, roll_pitch_gain, yaw_gain], dtype=np.float64)
 
 
 def stance_leg_weights(

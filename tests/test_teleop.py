@@ -12,7 +12,7 @@ from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT
 from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noise
 from styleteleop.capture.virtual_body import VirtualHumanBody, humanoid_skeleton
-from styleteleop.control.controller import ControllerConfig
+from styleteleop.control.controller import ANKLE_FLIP_BOUNDS, ControllerConfig
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
 SHIFT_SETTLE_S, SHIFT_PERIOD_S, SHIFT_AMPLITUDE_M = 1.5, 4.0, 0.06
@@ -88,19 +88,18 @@ def _com_sway(tmp_path, controller: ControllerConfig) -> tuple[bool, float, floa
     return metrics["fell"], amplitude_m, float(np.corrcoef(sway, centred)[0, 1])
 
 
-def test_the_load_share_ankle_bound_lets_the_character_follow_a_weight_shift(tmp_path) -> None:
-    """The first rung before stepping. The operator's COM sways ~0.05 m (scaled). Under eq
-    27's whole-body flip bound the feet roll onto their edges and slide sideways with the
-    push: the character's COM sways 0.013 m (correlation 0.68) over this 5.5 s run; with each
-    stance ankle bounded by its own foot's tipping torque it sways 0.050 m (0.88). Both stand."""
-    fell, amplitude_m, correlation = _com_sway(
-        tmp_path / "load_share", ControllerConfig(ankle_flip_bound="load_share")
-    )
-    assert not fell
-    assert amplitude_m > 0.035 and correlation > 0.8
-    fell, amplitude_m, _ = _com_sway(tmp_path / "whole_body", ControllerConfig())
-    assert not fell
-    assert amplitude_m < 0.035
+def test_the_character_follows_a_weight_shift_under_either_ankle_bound(tmp_path) -> None:
+    """The first rung before stepping. The operator's COM sways ~0.05 m (scaled). With the COM
+    velocity target a one-tick difference over a nominal 1/133 s, eq 27's whole-body flip bound
+    let the feet roll onto their edges and slide: the COM swayed 0.013 m (correlation 0.68);
+    with the target over a 0.1 s window of the actual tick times it sways 0.040 m (0.83), and
+    with each stance ankle bounded by its own foot's tipping torque 0.051 m (0.88)."""
+    for bound in ANKLE_FLIP_BOUNDS:
+        fell, amplitude_m, correlation = _com_sway(
+            tmp_path / bound, ControllerConfig(ankle_flip_bound=bound)
+        )
+        assert not fell, bound
+        assert amplitude_m > 0.035 and correlation > 0.8, (bound, amplitude_m, correlation)
 
 
 def test_a_standing_operator_keeps_the_character_standing(tmp_path) -> None:

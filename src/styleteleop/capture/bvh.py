@@ -39,6 +39,7 @@ from scipy.spatial.transform import Rotation
 from styleteleop.capture.bvh_skeletons import JointMapping, map_skeleton
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT, REQUIRED_JOINTS, Joint
+from styleteleop.conventions import Y_UP_TO_Z_UP
 from styleteleop.errors import InputError
 
 CHANNEL_NAMES: dict[str, str] = {
@@ -72,7 +73,7 @@ LEG_LENGTH_PER_STATURE = 0.491
 
 # Y-up file -> Z-up world: +90 deg about X takes file +Y to world +Z (and file +Z to world -Y).
 _FILE_TO_WORLD: dict[str, Rotation] = {
-    "y": Rotation.from_euler("x", 90.0, degrees=True),
+    "y": Y_UP_TO_Z_UP,
     "z": Rotation.identity(),
 }
 

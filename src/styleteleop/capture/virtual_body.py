@@ -27,11 +27,12 @@ import pybullet_data
 from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.joints import JOINT_COUNT, Joint
+from styleteleop.conventions import Y_UP_TO_Z_UP
 
 # DeepMimic and its URDF are Y-up (x forward, y up, z to the character's right); the project's
 # world is Z-up (x forward, y left, z up). A +90 degree turn about x maps one onto the other:
 # (x, y, z)_deepmimic -> (x, -z, y)_world. Proper rotation (det +1), so handedness is kept.
-DEEPMIMIC_TO_WORLD = Rotation.from_euler("x", 90.0, degrees=True)
+DEEPMIMIC_TO_WORLD = Y_UP_TO_Z_UP
 
 HUMANOID_URDF_PATH = Path(pybullet_data.getDataPath()) / "humanoid" / "humanoid.urdf"
 # DeepMimic loads the humanoid URDF, authored at 4x size, with globalScaling=0.25.

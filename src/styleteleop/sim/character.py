@@ -15,13 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from styleteleop.conventions import Y_UP_TO_Z_UP
 from styleteleop.sim.native_output import native_output_silenced
 from styleteleop.sim.world import World
 
 HUMANOID_URDF = "humanoid/humanoid.urdf"
 HUMANOID_SCALE = 0.25
 # URDF Y up -> world Z up, stated once.
-URDF_TO_WORLD_XYZW = tuple(Rotation.from_euler("x", 90, degrees=True).as_quat())
+URDF_TO_WORLD_XYZW = tuple(Y_UP_TO_Z_UP.as_quat())
 
 # Per-joint torque limits [N m]: DeepMimic's humanoid3d character file, as used by pybullet's
 # deep_mimic port (humanoid_stable_pd.py, ``maxForces``). Fixed joints (root, wrists) carry none.

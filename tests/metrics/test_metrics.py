@@ -32,15 +32,34 @@ def test_sync_delays_hand_computed() -> None:
     assert delays.unmatched == 0
 
 
-def test_sync_early_contact_is_zero_and_missing_is_unmatched() -> None:
+def test_sync_early_contact_is_zero_and_never_following_is_unmatched() -> None:
     times = np.arange(10) * 0.1
     operator = ["RS"] * 3 + ["DS"] * 3 + ["LS"] * 4
-    character = ["DS"] * 6 + ["RS"] * 4  # already DS before the operator; never LS
+    character = ["RS"] * 2 + ["DS"] * 7 + ["RS"]  # lands 0.1 s early; never goes to LS
     delays = sync_delays(times, operator, character, max_delay_s=0.5)
     assert delays.delays_s[0] == 0.0
     assert np.isnan(delays.delays_s[1])
     assert delays.unmatched == 1
     assert delays.max_s == 0.0
+
+
+def test_sync_a_character_that_stays_put_matches_nothing() -> None:
+    """Being in the operator's new state all along is not following the operator into it."""
+    times = np.arange(12) * 0.1
+    operator = ["DS"] * 3 + ["RS"] * 3 + ["DS"] * 3 + ["LS"] * 3
+    delays = sync_delays(times, operator, ["DS"] * 12)
+    assert delays.unmatched == 3
+
+
+def test_sync_each_character_transition_matches_one_operator_transition() -> None:
+    times = np.arange(8) * 0.1
+    operator = ["DS", "RS", "DS", "RS", "RS", "RS", "RS", "RS"]
+    character = ["DS", "DS", "DS", "DS", "RS", "RS", "RS", "RS"]
+    delays = sync_delays(times, operator, character)
+    # The character's one RS transition (0.4 s) follows the first operator RS (0.1 s) and
+    # cannot also count for the second (0.3 s); the operator's return to DS is never followed.
+    np.testing.assert_allclose(delays.delays_s[[0]], [0.3])
+    assert delays.unmatched == 2
 
 
 def test_com_lag_recovers_a_known_shift() -> None:

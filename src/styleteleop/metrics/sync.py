@@ -12,6 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# A character transition up to this long before the operator's counts as early contact (the
+# order of a human reaction time: the paper cites 200-250 ms).
+EARLY_MATCH_S = 0.25
+
 
 @dataclass(frozen=True)
 class SyncDelays:
@@ -52,26 +56,34 @@ def sync_delays(
     operator_states: Sequence[Hashable],
     character_states: Sequence[Hashable],
     max_delay_s: float = 1.0,
+    early_s: float = EARLY_MATCH_S,
 ) -> SyncDelays:
     """Sync delay of every operator stance transition, both timelines on the same time grid.
 
-    A transition of the operator to state S at time t is matched at the first sample at or
-    after t where the character is in S (0 when it already was: early contact), searched
-    until ``max_delay_s`` after t; later than that it counts as unmatched.
+    An operator transition into state S at time t is matched by the character's first own
+    transition into S within [t - ``early_s``, t + ``max_delay_s``] not already matched by an
+    earlier operator transition; the delay is its time minus t, 0 when the character was early
+    (the paper's early contact). A character that never makes the transition (it was in S all
+    along, or gets there too late) leaves it unmatched: being in S without following the
+    operator there is not synchrony.
     """
     times_s = np.asarray(times_s, dtype=float)
     if not (len(times_s) == len(operator_states) == len(character_states)):
         raise ValueError("times and both state timelines must have the same length")
-    character = np.asarray([str(state) for state in character_states])
-    transitions = state_transitions(times_s, operator_states)
-    delays = np.full(len(transitions), np.nan)
-    for index, (time_s, new_state) in enumerate(transitions):
-        window = (times_s >= time_s) & (times_s <= time_s + max_delay_s)
-        hits = np.flatnonzero(window & (character == str(new_state)))
-        if hits.size:
-            delays[index] = times_s[hits[0]] - time_s
+    operator_transitions = state_transitions(times_s, operator_states)
+    character_transitions = state_transitions(times_s, character_states)
+    used = [False] * len(character_transitions)
+    delays = np.full(len(operator_transitions), np.nan)
+    for index, (time_s, new_state) in enumerate(operator_transitions):
+        for candidate, (character_time_s, character_state) in enumerate(character_transitions):
+            if used[candidate] or character_state != new_state:
+                continue
+            if time_s - early_s <= character_time_s <= time_s + max_delay_s:
+                used[candidate] = True
+                delays[index] = max(0.0, character_time_s - time_s)
+                break
     return SyncDelays(
-        transition_times_s=np.array([time for time, _ in transitions]),
+        transition_times_s=np.array([time for time, _ in operator_transitions]),
         delays_s=delays,
         unmatched=int(np.isnan(delays).sum()),
     )

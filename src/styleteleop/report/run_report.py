@@ -43,7 +43,8 @@ METRIC_ROWS: tuple[tuple[str, str, str, str], ...] = (
         "sync delay, max",
         "{:.3f} s",
         "for each stance transition of the operator, the time until the character's actual "
-        "contact state makes the same transition (paper §7.4.1); the largest",
+        "contact state makes the same transition (paper §7.4.1; one up to 0.25 s early counts "
+        "as 0); the largest",
     ),
     ("sync_delay_mean_s", "sync delay, mean", "{:.3f} s", "the mean of those delays"),
     (

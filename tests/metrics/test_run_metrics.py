@@ -1,0 +1,107 @@
+"""The run metrics and the shared fall rule against hand-built cases."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from styleteleop.metrics.run_metrics import (
+    METRIC_KEYS,
+    MPJPE_LINKS,
+    compute_run_metrics,
+    heading_of_root_rad,
+)
+from styleteleop.sim.character import Character
+from styleteleop.sim.fall import detect_fall
+from styleteleop.sim.world import World
+from styleteleop.teleop import contact_state
+
+
+def test_heading_of_the_character_root() -> None:
+    up = Rotation.from_euler("x", 90, degrees=True)  # the standing root link: URDF Y-up turned up
+    headings = np.radians([0.0, 30.0, -120.0])
+    roots = [(Rotation.from_euler("z", h) * up).as_quat() for h in headings]
+    np.testing.assert_allclose(heading_of_root_rad(np.array(roots)), headings, atol=1e-12)
+
+
+def test_fall_rule_and_contact_state_on_the_real_character() -> None:
+    with World() as world:
+        character = Character(world)
+        for _ in range(60):  # let it settle onto its feet, no torques: still standing at 0.1 s
+            world.step()
+        state = character.read_state()
+        assert contact_state(state) == "DS"
+        assert not detect_fall(state)
+        assert detect_fall(state, min_root_height_m=2.0)  # the root-height arm of the rule
+        for _ in range(1200):  # unpowered, it collapses: a non-foot link touches the ground
+            world.step()
+        fallen = character.read_state()
+        assert detect_fall(fallen)
+        assert fallen.links_touching_ground - {"right_ankle", "left_ankle"}
+
+
+def _tick(time_s: float, operator: str, contact: str, velocity: float) -> dict:
+    links = np.zeros((15, 3))
+    links[:, 0] = np.arange(15) * 0.01
+    return {
+        "time_s": time_s,
+        "operator_stance": operator,
+        "contact": contact,
+        "com_velocity_m_per_s": [velocity, 0.0, 0.0],
+        "target_com_velocity_m_per_s": [velocity, 0.0, 0.0],
+        "link_positions_m": links.tolist(),
+        "root_orientation_xyzw": Rotation.from_euler("x", 90, degrees=True).as_quat().tolist(),
+        "target_root_orientation_xyzw": Rotation.from_euler("x", 90, degrees=True)
+        .as_quat()
+        .tolist(),
+        "target_root_position_m": [0.0, 0.0, 0.9],
+    }
+
+
+def test_compute_run_metrics_by_hand() -> None:
+    dt = 1.0 / 133.0
+    operator = ["DS"] * 40 + ["RS"] * 40 + ["DS"] * 40
+    contact = ["DS"] * 50 + ["RS"] * 40 + ["DS"] * 30  # follows 10 ticks late both times
+    velocity = np.sin(np.arange(120) * 0.1)
+    ticks = [_tick(k * dt, operator[k], contact[k], velocity[k]) for k in range(120)]
+    names = (
+        "root",
+        "chest",
+        "neck",
+        "right_hip",
+        "right_knee",
+        "right_ankle",
+        "right_shoulder",
+        "right_elbow",
+        "right_wrist",
+        "left_hip",
+        "left_knee",
+        "left_ankle",
+        "left_shoulder",
+        "left_elbow",
+        "left_wrist",
+    )
+    reference = np.array([tick["link_positions_m"] for tick in ticks])
+    reference[:, :, 2] += 0.02  # every reference link 20 mm higher
+    metrics = compute_run_metrics(
+        ticks,
+        fall_time_s=None,
+        simulated_s=120 * dt,
+        loop_wall_s=120 * dt / 2.0,
+        physics_realtime_factor=8.0,
+        control_period_s=dt,
+        reference_link_positions_m=reference,
+        link_names=names,
+    )
+    for key in METRIC_KEYS:
+        assert key in metrics
+    assert metrics["fell"] is False
+    assert metrics["sync_delay_max_s"] == pytest.approx(10 * dt)
+    assert metrics["unmatched_transitions"] == 0
+    assert metrics["com_lag_s"] == pytest.approx(0.0)
+    assert metrics["mpjpe_global_mm"] == pytest.approx(20.0)
+    assert metrics["mpjpe_local_mm"] == pytest.approx(0.0, abs=1e-9)  # root-aligned: same shape
+    assert metrics["realtime_factor"] == pytest.approx(2.0)
+    assert metrics["realtime_ratio"] == pytest.approx(0.25)
+    assert len(MPJPE_LINKS) == 13

@@ -268,10 +268,7 @@ def _cmd_bench_stand(args: argparse.Namespace) -> int:
 def _cmd_bench_fuzz(args: argparse.Namespace) -> int:
     from styleteleop.benchmarks.fuzz import format_fuzz_table, run_fuzz
 
-    seeds_dir = Path(args.seeds_dir) if args.seeds_dir else None
-    if seeds_dir is not None and not seeds_dir.is_dir():
-        raise InputError(str(seeds_dir), "", "no such folder (--seeds-dir)")
-    result = run_fuzz(cases=args.cases, seed=args.seed, seeds_dir=seeds_dir)
+    result = run_fuzz(cases=args.cases, seed=args.seed, seeds_dir=_seeds_dir(args))
     print(format_fuzz_table(result))
     _write_bench_json(args.json, result)
     return 0
@@ -289,9 +286,7 @@ def _cmd_bench_speed(args: argparse.Namespace) -> int:
 def _cmd_bench_robust(args: argparse.Namespace) -> int:
     from styleteleop.benchmarks.robust import format_robust_table, run_robust_bench
 
-    seeds_dir = Path(args.seeds_dir) if args.seeds_dir else None
-    if seeds_dir is not None and not seeds_dir.is_dir():
-        raise InputError(str(seeds_dir), "", "no such folder (--seeds-dir)")
+    seeds_dir = _seeds_dir(args)
     result = run_robust_bench(
         duration_s=args.duration,
         seed=args.seed,
@@ -313,6 +308,31 @@ def _write_bench_json(path: str | None, result: dict) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     write_json_atomic(out, result)
     print(f"wrote {out}")
+
+
+def _add_fuzz_options(parser: argparse.ArgumentParser, bench: str) -> None:
+    """The options the fuzz pass takes, alone (`bench fuzz`) or within `bench robust`."""
+    parser.add_argument("--seed", type=int, default=0, help="noise and mutation seed (default 0)")
+    parser.add_argument("--cases", type=int, default=1000, help="fuzz cases (default 1000)")
+    parser.add_argument(
+        "--seeds-dir",
+        metavar="DIR",
+        help="also mutate the .json and .bvh files under DIR (e.g. ../shared/eval/dev)",
+    )
+    parser.add_argument(
+        "--json",
+        nargs="?",
+        const=f"runs/bench/{bench}.json",
+        metavar="FILE",
+        help=f"also write the result as JSON (default runs/bench/{bench}.json)",
+    )
+
+
+def _seeds_dir(args: argparse.Namespace) -> Path | None:
+    seeds_dir = Path(args.seeds_dir) if args.seeds_dir else None
+    if seeds_dir is not None and not seeds_dir.is_dir():
+        raise InputError(str(seeds_dir), "", "no such folder (--seeds-dir)")
+    return seeds_dir
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -536,20 +556,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="seconds per run (default 10; the fault starts at 3 s)",
     )
-    robust.add_argument("--seed", type=int, default=0, help="noise and fuzz seed (default 0)")
-    robust.add_argument("--cases", type=int, default=1000, help="fuzz cases (default 1000)")
-    robust.add_argument(
-        "--seeds-dir",
-        metavar="DIR",
-        help="also fuzz the .json and .bvh files under DIR (e.g. ../shared/eval/dev)",
-    )
-    robust.add_argument(
-        "--json",
-        nargs="?",
-        const="runs/bench/robust.json",
-        metavar="FILE",
-        help="also write the result as JSON (default runs/bench/robust.json)",
-    )
+    _add_fuzz_options(robust, "robust")
     robust.set_defaults(handler=_cmd_bench_robust)
     fuzz = benches.add_parser(
         "fuzz",
@@ -559,20 +566,7 @@ def build_parser() -> argparse.ArgumentParser:
         "error other than the one-line InputError, a recording breaking its invariants, or a "
         "case over 10 s.",
     )
-    fuzz.add_argument("--cases", type=int, default=1000, help="how many cases (default 1000)")
-    fuzz.add_argument("--seed", type=int, default=0, help="the mutation seed (default 0)")
-    fuzz.add_argument(
-        "--seeds-dir",
-        metavar="DIR",
-        help="also mutate the .json and .bvh files under DIR (e.g. ../shared/eval/dev)",
-    )
-    fuzz.add_argument(
-        "--json",
-        nargs="?",
-        const="runs/bench/fuzz.json",
-        metavar="FILE",
-        help="also write the result as JSON (default runs/bench/fuzz.json)",
-    )
+    _add_fuzz_options(fuzz, "fuzz")
     fuzz.set_defaults(handler=_cmd_bench_fuzz)
     return parser
 

@@ -319,6 +319,10 @@ def _add_fuzz_options(parser: argparse.ArgumentParser, bench: str) -> None:
         metavar="DIR",
         help="also mutate the .json and .bvh files under DIR (e.g. ../shared/eval/dev)",
     )
+    _add_json_option(parser, bench)
+
+
+def _add_json_option(parser: argparse.ArgumentParser, bench: str) -> None:
     parser.add_argument(
         "--json",
         nargs="?",
@@ -504,13 +508,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="seconds of standing per controller (default 30)",
     )
-    stand.add_argument(
-        "--json",
-        nargs="?",
-        const="runs/bench/stand.json",
-        metavar="FILE",
-        help="also write the result as JSON (default runs/bench/stand.json)",
-    )
+    _add_json_option(stand, "stand")
     stand.set_defaults(handler=_cmd_bench_stand)
     speed = benches.add_parser(
         "speed",
@@ -534,13 +532,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="seconds to run (default 20; a run that falls is measured up to the fall)",
     )
-    speed.add_argument(
-        "--json",
-        nargs="?",
-        const="runs/bench/speed.json",
-        metavar="FILE",
-        help="also write the result as JSON (default runs/bench/speed.json)",
-    )
+    _add_json_option(speed, "speed")
     speed.set_defaults(handler=_cmd_bench_speed)
     robust = benches.add_parser(
         "robust",

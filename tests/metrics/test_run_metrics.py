@@ -59,29 +59,12 @@ def _tick(time_s: float, operator: str, contact: str, velocity: float) -> dict:
     }
 
 
-def test_compute_run_metrics_by_hand() -> None:
+def test_compute_run_metrics_by_hand(character_model) -> None:
     dt = 1.0 / 133.0
     operator = ["DS"] * 40 + ["RS"] * 40 + ["DS"] * 40
     contact = ["DS"] * 50 + ["RS"] * 40 + ["DS"] * 30  # follows 10 ticks late both times
     velocity = np.sin(np.arange(120) * 0.1)
     ticks = [_tick(k * dt, operator[k], contact[k], velocity[k]) for k in range(120)]
-    names = (
-        "root",
-        "chest",
-        "neck",
-        "right_hip",
-        "right_knee",
-        "right_ankle",
-        "right_shoulder",
-        "right_elbow",
-        "right_wrist",
-        "left_hip",
-        "left_knee",
-        "left_ankle",
-        "left_shoulder",
-        "left_elbow",
-        "left_wrist",
-    )
     reference = np.array([tick["link_positions_m"] for tick in ticks])
     reference[:, :, 2] += 0.02  # every reference link 20 mm higher
     metrics = compute_run_metrics(
@@ -92,7 +75,7 @@ def test_compute_run_metrics_by_hand() -> None:
         physics_realtime_factor=8.0,
         control_period_s=dt,
         reference_link_positions_m=reference,
-        link_names=names,
+        link_names=character_model.link_names,
     )
     for key in METRIC_KEYS:
         assert key in metrics

@@ -45,27 +45,17 @@ def character_model():
 
 @pytest.fixture(scope="session")
 def standing_recording():
-    """A function (stature_m, duration_s, rate_hz=16) -> the virtual body's rest pose held
-    still, as a clean 16 Hz sensor reports it, calibrated like a clip."""
-    import numpy as np
+    """A function (stature_m, duration_s, rate_hz=16) -> the virtual operator standing still
+    as a clean sensor reports it (`clip:stand` with the noise off)."""
+    from styleteleop.capture.sensor_noise import SensorNoiseConfig
+    from styleteleop.capture.standing_operator import read_standing_operator
 
-    from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
-    from styleteleop.capture.joints import JOINT_COUNT
-    from styleteleop.capture.virtual_body import VirtualHumanBody
-
-    def make(stature_m: float, duration_s: float, rate_hz: float = 16.0) -> Recording:
-        body = VirtualHumanBody(stature_m)
-        positions_m, orientations_xyzw = body.azure_joints_in_world(body.rest_link_poses())
-        confidence = np.full(JOINT_COUNT, JointConfidence.HIGH, dtype=np.uint8)
-        frames = tuple(
-            OperatorFrame(k / rate_hz, positions_m[0], confidence, orientations_xyzw[0])
-            for k in range(int(duration_s * rate_hz) + 1)
-        )
-        return Recording(
-            source="test:standing",
-            format="deepmimic-clip",
-            frames=frames,
-            metadata={"operator_height_m": stature_m},
+    def make(stature_m: float, duration_s: float, rate_hz: float = 16.0):
+        return read_standing_operator(
+            operator_height_m=stature_m,
+            capture_rate_hz=rate_hz,
+            duration_s=duration_s,
+            noise=SensorNoiseConfig.off(),
         )
 
     return make

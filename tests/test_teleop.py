@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT
 from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noise
+from styleteleop.capture.standing_operator import read_standing_operator
 from styleteleop.capture.virtual_body import VirtualHumanBody, humanoid_skeleton
 from styleteleop.control.controller import ANKLE_FLIP_BOUNDS, ControllerConfig
 from styleteleop.teleop import TeleopConfig, TeleopRun
@@ -131,3 +132,16 @@ def test_the_shared_kinect_squat_does_not_fall_over_its_length(dev_kinect_files,
         metrics = TeleopRun(TeleopConfig(source=str(path), duration_s=None), tmp_path).run()
         assert not metrics["fell"], path.name
         assert metrics["duration_s"] > 2.0
+
+
+def test_the_noisy_standing_operator_stays_up_past_its_old_fall(tmp_path) -> None:
+    """`clip:stand` (seed 0, 1.75 m, an 11 s recording) fell at 3.15 s before round 5: eq
+    13's difference term chattered at 300 Hz on the hip and chest twists (mean |hip twist
+    torque| 230 N m for a 26 N m P term) and the feet slid and spun. Fixed by the lower
+    damping cap (alone: 8 of 9 20 s stands), planted toes and no derivative kick (together:
+    9 of 9)."""
+    recording = read_standing_operator(operator_height_m=1.75, duration_s=11.0, seed=0)
+    config = TeleopConfig(source="clip:stand", duration_s=5.0, operator_height_m=1.75)
+    metrics = TeleopRun(config, tmp_path, recording=recording).run()
+    assert not metrics["fell"], metrics["fall_time_s"]
+    assert metrics["duration_s"] >= 4.99

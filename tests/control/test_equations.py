@@ -89,3 +89,19 @@ def test_eq13_integral_anti_windup():
 def test_single_stance_weights():
     ankles = {"right": np.zeros(3), "left": np.ones(3)}
     assert stance_leg_weights(Stance.LEFT, np.zeros(3), ankles) == {"right": 0.0, "left": 1.0}
+
+
+def test_a_rebased_pid_differentiates_the_joint_motion_not_the_target_step() -> None:
+    """Kp 10, Ki 0, Kd 2 at dt 0.01 s. Step 1: q_d 0, q_f 0 (e 0). Then q_d steps to 0.1
+    while q_f moves to 0.01: literal eq 13 gives 10*0.09 + (2/0.01)*(0.09 - 0) = 18.9;
+    rebased on the new q_d (previous error 0.1 - 0 = 0.1) the difference term is
+    (2/0.01)*(0.09 - 0.1) = -2 = -Kd dq_f/dt, total 0.9 - 2 = -1.1."""
+    for rebase, expected in ((False, 18.9), (True, -1.1)):
+        pid = JointPid(np.array([10.0]), np.array([0.0]), np.array([2.0]), np.array([100.0]), 0.01)
+        pid.step(np.array([0.0]))
+        if rebase:
+            pid.rebase_previous_error(np.array([0.1 - 0.0]))
+        assert pid.step(np.array([0.1 - 0.01]))[0] == pytest.approx(expected)
+    fresh = JointPid(np.array([10.0]), np.array([0.0]), np.array([2.0]), np.array([100.0]), 0.01)
+    fresh.rebase_previous_error(np.array([5.0]))  # before any step: still no difference term
+    assert fresh.step(np.array([0.1]))[0] == pytest.approx(1.0)

@@ -146,3 +146,28 @@ def test_a_squat_deeper_than_the_limit_is_held_at_the_lowest_pelvis():
     )
     assert held.pelvis_position_in_world_m[2] == pytest.approx(0.6)
     assert held.left.knee_flexion_rad < free.left.knee_flexion_rad
+
+
+def test_a_planted_foot_keeps_its_toes_whatever_the_operator_twist():
+    """In contact with planted toes, the foot (shank * ankle rotation) lies flat along them
+    for any T; without them it follows T (the toes-out operator turns the left toes left)."""
+    ankles = {Side.LEFT: np.array([0.0, 0.1, 0.07]), Side.RIGHT: np.array([0.0, -0.1, 0.07])}
+    planted = {Side.LEFT: np.array([1.0, 0.1, 0.3]), Side.RIGHT: np.array([1.0, -0.2, 0.0])}
+
+    def left_toes(twist_rad, planted_toes):
+        operator = operator_positions(twist_rad=twist_rad)
+        features = extract_style_features(operator, operator[Joint.PELVIS] - [0, 0, 0.05])
+        root = root_orientation_from_heading_xyzw(features.heading_rad)
+        pose = optimise_lower_body_pose(
+            StanceState.DOUBLE_STANCE, operator, features, OPERATOR_LEG_LENGTH_M, CHARACTER,
+            ankles, 0.0, root, planted_toes_in_world=planted_toes,
+        )  # fmt: skip
+        shank = Rotation.from_quat(leg_chain(pose, Side.LEFT).shank_orientation_in_world_xyzw)
+        foot = shank * Rotation.from_quat(pose.left.ankle_rotation_xyzw)
+        np.testing.assert_allclose(foot.apply([0.0, 0.0, 1.0]), [0.0, 0.0, 1.0], atol=1e-9)
+        return foot.apply([1.0, 0.0, 0.0])
+
+    along = np.array([1.0, 0.1, 0.0]) / np.linalg.norm([1.0, 0.1])
+    for twist_rad in (0.0, 0.4):
+        np.testing.assert_allclose(left_toes(twist_rad, planted), along, atol=1e-9)
+    assert left_toes(0.4, None)[1] > left_toes(0.0, None)[1] + 0.2

@@ -10,6 +10,7 @@ from styleteleop.motion.pose import (
     ankle_rotation_xyzw,
     character_pelvis_height_m,
     character_pelvis_horizontal_position_m,
+    flat_foot_orientation_in_world_xyzw,
     foot_orientation_in_world_xyzw,
     leg_forward_kinematics,
     pelvis_fraction_between_ankles,
@@ -181,3 +182,11 @@ def test_ankle_rotation_is_the_quaternion_difference():
         level_foot = foot_orientation_in_world_xyzw(shank.as_quat(), twist_rad, True)
         ankle = Rotation.from_quat(ankle_rotation_xyzw(shank.as_quat(), level_foot))
         assert (shank * ankle).approx_equal(Rotation.from_quat(level_foot), atol=1e-12)
+
+
+def test_a_flat_foot_lies_along_the_horizontal_toes_and_refuses_vertical_ones() -> None:
+    foot = Rotation.from_quat(flat_foot_orientation_in_world_xyzw(np.array([0.0, 2.0, -1.0])))
+    np.testing.assert_allclose(foot.apply([1.0, 0.0, 0.0]), [0.0, 1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(foot.apply([0.0, 0.0, 1.0]), [0.0, 0.0, 1.0], atol=1e-12)
+    with pytest.raises(ValueError, match="horizontal"):
+        flat_foot_orientation_in_world_xyzw(np.array([0.0, 0.0, 1.0]))

@@ -22,8 +22,8 @@ from styleteleop.motion.stage import (
     MotionConfig,
     MotionStage,
     character_lower_body_geometry,
+    held_while_planted,
     lower_body_joint_positions,
-    planted_ankles_in_world_m,
     velocity_over_window_m_per_s,
 )
 from styleteleop.motion.stance import StanceState
@@ -135,11 +135,11 @@ def test_a_planted_foot_keeps_its_ankle_and_a_swing_foot_is_read_afresh() -> Non
     planted = {Side.LEFT: np.array([0.0, 0.09, 0.05]), Side.RIGHT: np.array([0.0, -0.09, 0.05])}
     slipped = {Side.LEFT: np.array([0.02, 0.15, 0.05]), Side.RIGHT: np.array([0.3, -0.1, 0.2])}
     # Left stance: the left foot stays where it was planted, the swing right foot is current.
-    ankles = planted_ankles_in_world_m(planted, slipped, StanceState.LEFT_STANCE)
+    ankles = held_while_planted(planted, slipped, StanceState.LEFT_STANCE)
     np.testing.assert_array_equal(ankles[Side.LEFT], planted[Side.LEFT])
     np.testing.assert_array_equal(ankles[Side.RIGHT], slipped[Side.RIGHT])
     # A foot landing this tick (nothing planted yet) is planted where it is.
-    ankles = planted_ankles_in_world_m(
+    ankles = held_while_planted(
         {Side.LEFT: planted[Side.LEFT], Side.RIGHT: None}, slipped, StanceState.DOUBLE_STANCE
     )
     np.testing.assert_array_equal(ankles[Side.LEFT], planted[Side.LEFT])

@@ -97,11 +97,19 @@ class ControllerConfig:
     6.90 / 5.42 / none / none s, march in place at 3.30 / 3.07 / 6.86 / 4.61 s; clean march
     4.02 -> 5.44 s at 300; clip:walk 1.30 -> 1.45 s; `bench stand` still stands with CR-VC
     raising the survivable impulse in every direction.
+    ``pid_differentiates_target_steps``: eq 13's difference term on e = q_d - q_f also
+    differentiates the step of q_d at each control tick (True, the paper read literally);
+    False rebases the previous error on the new q_d, so the term is -Kd dq_f/dt on every
+    step (between ticks the two are identical). A desired pose that moves by dq_d in one
+    tick gives a one-step kick of (Kd / dt) dq_d: with the default sensor noise the
+    standing operator's hip-twist target moves 0.009 rad rms per tick, a ~100 N m kick
+    at 600 Hz (measured: mean |hip twist torque| 230 N m against 26 N m of P term), and
+    the feet slid, spun and spread until it fell.
     """
 
     pid_gains: Mapping[str, PidGains] = field(default_factory=lambda: dict(DEFAULT_PID_GAINS))
     pid_rate_hz: float = 600.0
-    max_damping_per_step: float = 0.5
+    max_damping_per_step: float = 0.2
     # CR-VC: §7.2's procedure (scripts/tune_stand.py, part C); Table 3 is 50, 30, 5000, 1000.
     com_kp_n_per_m: float = 1000.0
     com_kd_n_s_per_m: float = 200.0
@@ -113,6 +121,7 @@ class ControllerConfig:
     gravity_through_stance_legs: bool = True
     ipm_offset_from: str = "measured"
     ankle_flip_bound: str = "whole_body"
+    pid_differentiates_target_steps: bool = False
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -239,9 +248,12 @@ class BalanceController:
         self._joint_dofs = {spec.name: model.dof_slice(spec.name) for spec in model.actuated_joints}
         self._stance_sides: tuple[str, ...] = ()
         self._ankle_flip_limits_nm: dict[str, float] = {}
+        # The joint positions of the latest PID step (to rebase its error on a new q_d).
+        self._last_pid_positions: Mapping[str, np.ndarray] | None = None
 
     def reset(self) -> None:
         self._pid.reset()
+        self._last_pid_positions = None
 
     @property
     def pid_timestep_s(self) -> float:
@@ -274,6 +286,8 @@ class BalanceController:
         self._desired_pose = DesiredJointPose(
             targets.joint_positions, model.actuated_joints, model.dof_count
         )
+        if not config.pid_differentiates_target_steps and self._last_pid_positions is not None:
+            self._pid.rebase_previous_error(self._desired_pose.errors(self._last_pid_positions))
         if math.isfinite(config.max_damping_per_step):
             self._pid.set_derivative_gains(
                 capped_derivative_gains(
@@ -351,6 +365,7 @@ class BalanceController:
         pid = np.zeros(model.dof_count)
         if config.use_pid:
             pid = self._pid.step(self._desired_pose.errors(joint_positions))
+            self._last_pid_positions = joint_positions
         total = pid + self._held_sum
         events: list[BoundEvent] = []
         if config.use_bounds:

@@ -89,6 +89,14 @@ class JointPid:
         self._error_sum[:] = 0.0
         self._previous_error = None
 
+    def rebase_previous_error(self, previous_error: np.ndarray) -> None:
+        """Replace the previous step's error by ``previous_error`` [rad] (the previous step's
+        joint positions measured against a new desired pose), so the next difference term
+        sees only the joints' motion and not the step of the desired pose (no derivative
+        kick). No effect before the first step."""
+        if self._previous_error is not None:
+            self._previous_error = np.asarray(previous_error, dtype=float).copy()
+
     def step(self, error: np.ndarray) -> np.ndarray:
         """One PID step: the torque (dofs,) [N m] for this step's error [rad]."""
         error = np.asarray(error, dtype=float)

@@ -21,6 +21,7 @@ from styleteleop.motion.pose import (
     ankle_rotation_xyzw,
     character_pelvis_height_m,
     character_pelvis_horizontal_position_m,
+    flat_foot_orientation_in_world_xyzw,
     foot_orientation_in_world_xyzw,
     hip_position_in_world_m,
     pelvis_fraction_between_ankles,
@@ -87,6 +88,7 @@ def optimise_lower_body_pose(
     character_ground_height_m: float,
     pelvis_orientation_in_world_xyzw: np.ndarray,
     min_pelvis_height_m: float = 0.0,
+    planted_toes_in_world: dict[Side, np.ndarray] | None = None,
 ) -> LowerBodyPose:
     """Section 5.3: a lower-body pose the character can reach that keeps the operator's style.
 
@@ -108,6 +110,10 @@ def optimise_lower_body_pose(
         character_ground_height_m: the character's ground z [m].
         pelvis_orientation_in_world_xyzw: the desired root orientation (section 5.4).
         min_pelvis_height_m: the pelvis is not put lower than this over the ground [m].
+        planted_toes_in_world: per side, the toe direction [world] a foot in contact was
+            planted with; such a foot is laid flat along it instead of twisted by T (a foot
+            on the ground turns only by sliding, so the operator's T steers only a swing
+            foot, as 5.3 keeps a planted ankle where it stands).
     """
     operator = np.asarray(operator_positions_in_world_m, dtype=np.float64)
     scale = character.leg_length_m / operator_leg_length_m
@@ -176,9 +182,13 @@ def optimise_lower_body_pose(
             leg.shank_length_m,
         )
         shank = solution.chain.shank_orientation_in_world_xyzw
-        foot = foot_orientation_in_world_xyzw(
-            shank, operator_features.ankle_twist_rad(side), level_with_ground=in_contact
-        )
+        planted_toes = (planted_toes_in_world or {}).get(side)
+        if in_contact and planted_toes is not None:
+            foot = flat_foot_orientation_in_world_xyzw(planted_toes)
+        else:
+            foot = foot_orientation_in_world_xyzw(
+                shank, operator_features.ankle_twist_rad(side), level_with_ground=in_contact
+            )
         legs[side] = LegTarget(
             hip_rotation_in_pelvis_xyzw=solution.hip_rotation_in_pelvis_xyzw,
             knee_flexion_rad=solution.knee_flexion_rad,

@@ -274,6 +274,15 @@ def foot_orientation_in_world_xyzw(
     if np.linalg.norm(toes) < DEGENERATE_LENGTH:
         # Toes straight up or down: the foot's left axis still gives the heading.
         toes = np.cross(twisted.apply([0.0, 1.0, 0.0]), WORLD_UP)
+    return flat_foot_orientation_in_world_xyzw(toes)
+
+
+def flat_foot_orientation_in_world_xyzw(toes_in_world: np.ndarray) -> np.ndarray:
+    """A foot flat on the ground (+Z the world up) with its +X along the horizontal part of
+    ``toes_in_world`` (any length, not vertical)."""
+    toes = _horizontal(np.asarray(toes_in_world, dtype=np.float64))
+    if np.linalg.norm(toes) < DEGENERATE_LENGTH:
+        raise ValueError(f"toe direction {toes_in_world} has no horizontal part")
     return _frame_from_x_and_z(toes, WORLD_UP).as_quat()
 
 

@@ -73,6 +73,9 @@ class MotionConfig:
             the time they span [s]. The paper is silent; the floor-filtered COM moves in
             steps, so a one-tick difference is zero on most ticks and a spike on the rest
             (measured on the slow synthetic weight shift: 75 % of ticks zero).
+        hold_planted_toes: a foot in contact keeps the toe direction it was planted with
+            (section 5.3 keeps its ankle; the operator's ankle twist T then steers only
+            swing feet). False twists stance feet by T every tick, as the paper reads.
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
@@ -82,6 +85,7 @@ class MotionConfig:
     engage_s: float = 1.0
     min_pelvis_height_m: float = 0.7
     com_velocity_window_s: float = 0.1
+    hold_planted_toes: bool = True
 
     def __post_init__(self) -> None:
         if not self.com_velocity_window_s > 0:
@@ -146,15 +150,16 @@ def lower_body_joint_positions(lower: LowerBodyPose) -> dict[str, np.ndarray]:
     return joints
 
 
-def planted_ankles_in_world_m(
-    planted_ankles_in_world_m: dict[Side, np.ndarray | None],
-    current_ankles_in_world_m: dict[Side, np.ndarray],
+def held_while_planted(
+    planted: dict[Side, np.ndarray | None],
+    current: dict[Side, np.ndarray],
     stance: StanceState,
 ) -> dict[Side, np.ndarray]:
-    """The ankles section 5.3 keeps "fixed by the current pose" [m, world], per side.
+    """Per side, a foot quantity section 5.3 keeps "fixed by the current pose" (the ankle
+    [m, world], the toe direction [world]).
 
-    A foot the FSM puts in contact keeps the ankle it had when it was planted (the tick it
-    entered contact); a swinging foot, or one just planted, gives its current ankle. The
+    A foot the FSM puts in contact keeps the value it had when it was planted (the tick it
+    entered contact); a swinging foot, or one just planted, gives its current value. The
     paper's "current pose" read afresh every tick is a neutral equilibrium: a foot that slips
     is re-targeted where it slipped to and nothing brings it back (measured: a standing
     operator with sensor noise spread the character's feet from 0.17 m to 0.47 m apart in
@@ -162,13 +167,17 @@ def planted_ankles_in_world_m(
     """
     return {
         side: np.array(
-            planted
-            if stance.in_contact(side) and planted is not None
-            else current_ankles_in_world_m[side],
+            value if stance.in_contact(side) and value is not None else current[side],
             dtype=np.float64,
         )
-        for side, planted in planted_ankles_in_world_m.items()
+        for side, value in planted.items()
     }
+
+
+def toes_in_world(foot_orientation_in_world_xyzw: np.ndarray) -> np.ndarray:
+    """The toe direction of a character foot link [world]: its +X (the URDF foot frame is
+    x forward, y up, z sideways; PyBullet gives the link orientation in our Z-up world)."""
+    return Rotation.from_quat(foot_orientation_in_world_xyzw).apply([1.0, 0.0, 0.0])
 
 
 def velocity_over_window_m_per_s(times_s: np.ndarray, positions_m: np.ndarray) -> np.ndarray:
@@ -265,6 +274,12 @@ class MotionStage:
         # it swings. Both feet stand at the start.
         self._planted_ankles: dict[Side, np.ndarray | None] = {
             side: np.array(rest_state.link_frame_positions_in_world_m[model.link_index(names[2])])
+            for side, names in LEG_JOINT_NAMES.items()
+        }
+        self._planted_toes: dict[Side, np.ndarray | None] = {
+            side: toes_in_world(
+                rest_state.link_orientations_in_world_xyzw[model.link_index(names[2])]
+            )
             for side, names in LEG_JOINT_NAMES.items()
         }
 
@@ -433,16 +448,30 @@ class MotionStage:
         positions: np.ndarray,
         root_in_world_basis: Rotation,
     ) -> dict[str, np.ndarray]:
-        ankles = planted_ankles_in_world_m(
+        foot_links = {
+            side: self.model.link_index(names[2]) for side, names in LEG_JOINT_NAMES.items()
+        }
+        ankles = held_while_planted(
             self._planted_ankles,
             {
-                side: state.link_frame_positions_in_world_m[self.model.link_index(names[2])]
-                for side, names in LEG_JOINT_NAMES.items()
+                side: state.link_frame_positions_in_world_m[link]
+                for side, link in foot_links.items()
+            },
+            stance,
+        )
+        toes = held_while_planted(
+            self._planted_toes,
+            {
+                side: toes_in_world(state.link_orientations_in_world_xyzw[link])
+                for side, link in foot_links.items()
             },
             stance,
         )
         self._planted_ankles = {
             side: ankles[side] if stance.in_contact(side) else None for side in Side
+        }
+        self._planted_toes = {
+            side: toes[side] if stance.in_contact(side) else None for side in Side
         }
         lower = optimise_lower_body_pose(
             stance,
@@ -454,6 +483,7 @@ class MotionStage:
             character_ground_height_m=0.0,
             pelvis_orientation_in_world_xyzw=root_in_world_basis.as_quat(),
             min_pelvis_height_m=self.config.min_pelvis_height_m,
+            planted_toes_in_world=toes if self.config.hold_planted_toes else None,
         )
         return lower_body_joint_positions(lower)
 

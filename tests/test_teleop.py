@@ -20,20 +20,12 @@ SHIFT_SETTLE_S, SHIFT_PERIOD_S, SHIFT_AMPLITUDE_M = 1.5, 4.0, 0.06
 
 
 def standing_recording(stature_m: float, duration_s: float, rate_hz: float = 16.0) -> Recording:
-    """The virtual body's rest pose held still, as a 16 Hz sensor reports it (no noise)."""
-    body = VirtualHumanBody(stature_m)
-    positions_m, orientations_xyzw = body.azure_joints_in_world(body.rest_link_poses())
-    confidence = np.full(JOINT_COUNT, JointConfidence.HIGH, dtype=np.uint8)
-    frames = tuple(
-        OperatorFrame(k / rate_hz, positions_m[0], confidence, orientations_xyzw[0])
-        for k in range(int(duration_s * rate_hz) + 1)
-    )
-    # The clip format: calibrated on the virtual body's exact neutral pose, like a clip.
-    return Recording(
-        source="test:standing",
-        format="deepmimic-clip",
-        frames=frames,
-        metadata={"operator_height_m": stature_m},
+    """The virtual body's rest pose held still, as a clean 16 Hz sensor reports it."""
+    return read_standing_operator(
+        operator_height_m=stature_m,
+        capture_rate_hz=rate_hz,
+        duration_s=duration_s,
+        noise=SensorNoiseConfig.off(),
     )
 
 

@@ -88,3 +88,41 @@ def test_compute_run_metrics_by_hand(character_model) -> None:
     assert metrics["realtime_factor"] == pytest.approx(2.0)
     assert metrics["realtime_ratio"] == pytest.approx(0.25)
     assert len(MPJPE_LINKS) == 13
+
+
+def test_style_fidelity_is_one_when_the_character_moves_as_the_operator(character_model) -> None:
+    from styleteleop.metrics.style_fidelity import character_leg_plane_normals, style_fidelity
+
+    names = character_model.link_names
+    index = {name: names.index(name) for name in names}
+    ticks, headings = [], []
+    for k in range(60):
+        links = np.zeros((len(names), 3))
+        for side, y in (("left", 0.085), ("right", -0.085)):
+            bend = 0.3 + 0.25 * np.sin(0.2 * k + (0.0 if side == "left" else 1.0))
+            splay = 0.1 * np.cos(0.15 * k)
+            links[index[f"{side}_hip"]] = [0.0, y, 0.9]
+            links[index[f"{side}_knee"]] = [
+                0.4 * np.sin(bend),
+                y + 0.4 * splay,
+                0.9 - 0.4 * np.cos(bend),
+            ]
+            links[index[f"{side}_ankle"]] = links[index[f"{side}_knee"]] + [0.0, 0.0, -0.4]
+        heading = 0.3 * np.sin(0.1 * k)
+        headings.append(heading)
+        ticks.append({"link_positions_m": links.tolist()})
+    normals = character_leg_plane_normals(np.array([t["link_positions_m"] for t in ticks]), names)
+    for k, tick in enumerate(ticks):
+        tick["features"] = {
+            "heading_rad": headings[k],
+            "leg_plane_normal_left": normals["left"][k].tolist(),
+            "leg_plane_normal_right": normals["right"][k].tolist(),
+        }
+    fidelity = style_fidelity(ticks, names, np.array(headings))
+    assert set(fidelity) == {"N_l_x", "N_l_y", "N_r_x", "N_r_y", "H"}
+    for feature in ("N_l_x", "N_r_x", "H"):
+        assert fidelity[feature]["correlation"] == pytest.approx(1.0)
+        assert fidelity[feature]["amplitude_ratio"] == pytest.approx(1.0)
+    # A character that holds still while the operator sways: its heading has no amplitude.
+    still = style_fidelity(ticks, names, np.zeros(len(ticks)))
+    assert still["H"]["amplitude_ratio"] == pytest.approx(0.0)

@@ -14,6 +14,7 @@ from scipy.spatial.transform import Rotation
 
 from styleteleop.metrics.com_lag import com_lag_s
 from styleteleop.metrics.mpjpe import mpjpe_global_mm, mpjpe_local_mm
+from styleteleop.metrics.style_fidelity import style_fidelity
 from styleteleop.metrics.sync import sync_delays
 
 # The 13 body origins of MPJPE: every link with a joint that moves, not the fixed wrists.
@@ -108,6 +109,11 @@ def compute_run_metrics(
             operator_transitions=0,
             com_lag_s=float("nan"),
         )
+    if link_names is not None and ticks:
+        character_heading = heading_of_root_rad(
+            np.array([tick["root_orientation_xyzw"] for tick in ticks])
+        )
+        metrics["style_fidelity"] = style_fidelity(ticks, link_names, character_heading)
     metrics["mpjpe_local_mm"] = float("nan")
     metrics["mpjpe_global_mm"] = float("nan")
     if reference_link_positions_m is not None and link_names is not None and len(ticks):

@@ -1,4 +1,5 @@
-"""Physics honesty through the real loop (DESIGN.md): once a teleoperation run steps, the
+"""Physics honesty through the real loop (DESIGN.md): once a teleoperation run with no
+deliberate push or ball steps, the
 character is moved only by torque commands, gravity and contacts.
 
 Every PyBullet call that could move a body otherwise is recorded when it is made on a world

@@ -1,6 +1,6 @@
-"""Physics honesty through the real loop (DESIGN.md): once a teleoperation run with no
-deliberate push or ball steps, the
-character is moved only by torque commands, gravity and contacts.
+"""Physics honesty through the real loop (DESIGN.md): once a teleoperation run (with no
+deliberate push or ball) steps, the character is moved only by torque commands, gravity and
+contacts.
 
 Every PyBullet call that could move a body otherwise is recorded when it is made on a world
 that has started stepping (client ids are reused after a disconnect, so a new connection

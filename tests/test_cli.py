@@ -12,7 +12,7 @@ import pytest
 from styleteleop.cli import EXIT_BAD_INPUT, build_parser, main
 
 COMMANDS = ("inspect", "record", "run", "scenario", "report", "bench")
-BENCHES = ("stand", "speed", "robust", "fuzz")
+BENCHES = ("stand", "speed", "falls", "robust", "fuzz")
 
 
 @pytest.mark.parametrize("command", COMMANDS)

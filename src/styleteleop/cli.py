@@ -283,6 +283,22 @@ def _cmd_bench_speed(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_falls(args: argparse.Namespace) -> int:
+    from styleteleop.benchmarks.falls import format_falls_table, run_falls_bench
+
+    recordings = Path(args.recordings) if args.recordings else None
+    if recordings is not None and not recordings.is_dir():
+        raise InputError(str(recordings), "", "no such folder (--recordings)")
+    result = run_falls_bench(
+        clip_duration_s=args.duration,
+        recordings_dir=recordings,
+        progress=lambda message: print(message, file=sys.stderr),
+    )
+    print(format_falls_table(result))
+    _write_bench_json(args.json, result)
+    return 0
+
+
 def _cmd_bench_robust(args: argparse.Namespace) -> int:
     from styleteleop.benchmarks.robust import format_robust_table, run_robust_bench
 
@@ -534,6 +550,28 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_json_option(speed, "speed")
     speed.set_defaults(handler=_cmd_bench_speed)
+    falls = benches.add_parser(
+        "falls",
+        help="issue 5's targets: the clips at three operator heights, recordings, walk sync delay",
+        description="Runs clip:walk, kick, punch, jump and dance_a for --duration at 1.55, "
+        "1.75 and 1.95 m (default noise), every .bvh and .json under --recordings over its "
+        "whole length, and the 1.75 m walk without compensation; prints fell?, fall time, "
+        "max sync delay and MPJPE per run.",
+    )
+    falls.add_argument(
+        "--duration",
+        type=_positive_float,
+        default=20.0,
+        metavar="S",
+        help="seconds per clip run (default 20)",
+    )
+    falls.add_argument(
+        "--recordings",
+        metavar="DIR",
+        help="also run every .bvh and .json under DIR (e.g. ../shared/eval/dev)",
+    )
+    _add_json_option(falls, "falls")
+    falls.set_defaults(handler=_cmd_bench_falls)
     robust = benches.add_parser(
         "robust",
         help="sensor faults on the walk and the standing operator (falls, MPJPE) and the fuzz pass",

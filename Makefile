@@ -14,8 +14,8 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/styleteleop record clip:walk --duration 20 --out runs/demo/walk.k4a.json
-	$(BIN)/styleteleop inspect runs/demo/walk.k4a.json
+	$(BIN)/styleteleop run --out runs/demo
+	$(BIN)/styleteleop report runs/demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -5,6 +5,11 @@ character's pelvis is placed on its own ankles by the same proportions (eq 9, 10
 leg is solved by a 2-D IK in the plane of the operator's leg normal N, and the feet are set
 level (in contact) and twisted by the operator's ankle twist T.
 
+Rotations are computed on Python-float quaternion tuples (`processing.quaternion`), which
+repeat scipy's `Rotation` arithmetic to the bit at a fraction of its per-call cost; every
+``Rotation.from_quat`` the maths implies is kept as a `quaternion.normalized` call, so the
+results are those of the scipy formulation. Public functions still take and return arrays.
+
 Joint conventions (see `motion.geometry` for the pelvis frame and rest pose):
 - hip rotation: thigh frame relative to the pelvis frame, quaternion [x, y, z, w]; in the rest
   pose (identity) the thigh points along -Z and the knee axis is +Y.
@@ -23,11 +28,15 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from styleteleop.motion.geometry import LegGeometry
+from styleteleop.processing import quaternion
+from styleteleop.processing.quaternion import Quaternion
 
 WORLD_UP = np.array([0.0, 0.0, 1.0])
+_DOWN = np.array([0.0, 0.0, -1.0])
+_FOOT_TOES = np.array([1.0, 0.0, 0.0])  # the foot frame's +X
+_FOOT_LEFT = np.array([0.0, 1.0, 0.0])  # the foot frame's +Y
 # Below this length a direction is not defined (1 µm, or a sine of 1e-6 for unit vectors).
 DEGENERATE_LENGTH = 1e-6
 
@@ -47,11 +56,17 @@ def _horizontal(vector: np.ndarray) -> np.ndarray:
     return np.array([vector[0], vector[1], 0.0])
 
 
-def _frame_from_x_and_z(x_axis: np.ndarray, z_axis: np.ndarray) -> Rotation:
+def _from_quat(q: np.ndarray) -> Quaternion:
+    """``Rotation.from_quat(q)`` as a float tuple (it normalises)."""
+    return quaternion.normalized(tuple(q.tolist()))
+
+
+def _frame_from_x_and_z(x_axis: np.ndarray, z_axis: np.ndarray) -> Quaternion:
     """Right-handed frame with the given +Z and +X re-orthogonalised against it."""
     z_axis = _unit(z_axis)
     x_axis = _unit(x_axis - np.dot(x_axis, z_axis) * z_axis)
-    return Rotation.from_matrix(np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis]))
+    # Orthonormal columns by construction: scipy's orthogonality repair would not fire.
+    return quaternion.from_matrix(np.column_stack([x_axis, np.cross(z_axis, x_axis), z_axis]))
 
 
 def character_pelvis_height_m(
@@ -156,16 +171,16 @@ def leg_forward_kinematics(
     shank_length_m: float,
 ) -> LegChain:
     """Knee and ankle positions and the thigh and shank orientations (module conventions)."""
-    thigh = Rotation.from_quat(pelvis_orientation_in_world_xyzw) * Rotation.from_quat(
-        hip_rotation_in_pelvis_xyzw
+    thigh = quaternion.compose(
+        _from_quat(np.asarray(pelvis_orientation_in_world_xyzw, dtype=np.float64)),
+        _from_quat(np.asarray(hip_rotation_in_pelvis_xyzw, dtype=np.float64)),
     )
-    shank = thigh * Rotation.from_rotvec([0.0, knee_flexion_rad, 0.0])
-    down = np.array([0.0, 0.0, -1.0])
-    knee = np.asarray(hip_position_in_world_m, dtype=np.float64) + thigh_length_m * thigh.apply(
-        down
-    )
-    ankle = knee + shank_length_m * shank.apply(down)
-    return LegChain(knee, ankle, thigh.as_quat(), shank.as_quat())
+    shank = quaternion.compose(thigh, quaternion.from_rotvec((0.0, knee_flexion_rad, 0.0)))
+    knee = np.asarray(
+        hip_position_in_world_m, dtype=np.float64
+    ) + thigh_length_m * quaternion.apply(thigh, _DOWN)
+    ankle = knee + shank_length_m * quaternion.apply(shank, _DOWN)
+    return LegChain(knee, ankle, np.array(thigh), np.array(shank))
 
 
 @dataclass(frozen=True)
@@ -212,13 +227,15 @@ def solve_leg_ik(
     Raises:
         ValueError: N is parallel to the hip-to-ankle line (no plane is defined).
     """
-    pelvis = Rotation.from_quat(pelvis_orientation_in_world_xyzw)
+    pelvis = _from_quat(np.asarray(pelvis_orientation_in_world_xyzw, dtype=np.float64))
     hip = np.asarray(hip_position_in_world_m, dtype=np.float64)
     to_target = np.asarray(target_ankle_in_world_m, dtype=np.float64) - hip
     distance_m = float(np.linalg.norm(to_target))
     # A target on the hip centre has no direction: reach straight down the pelvis.
     direction = (
-        to_target / distance_m if distance_m > DEGENERATE_LENGTH else pelvis.apply(-WORLD_UP)
+        to_target / distance_m
+        if distance_m > DEGENERATE_LENGTH
+        else quaternion.apply(pelvis, -WORLD_UP)
     )
     normal = np.asarray(plane_normal_in_world, dtype=np.float64)
     normal = normal - np.dot(normal, direction) * direction
@@ -228,8 +245,8 @@ def solve_leg_ik(
 
     longest_m = thigh_length_m + shank_length_m
     shortest_m = abs(thigh_length_m - shank_length_m)
-    reach_m = float(np.clip(distance_m, shortest_m, longest_m))
-    reached = bool(np.isclose(reach_m, distance_m, rtol=0.0, atol=1e-12))
+    reach_m = min(max(distance_m, shortest_m), longest_m)
+    reached = abs(reach_m - distance_m) <= 1e-12
 
     # Law of cosines: interior knee angle, and the thigh's angle off the hip-to-ankle line.
     cos_interior = (thigh_length_m**2 + shank_length_m**2 - reach_m**2) / (
@@ -245,12 +262,13 @@ def solve_leg_ik(
         thigh_angle_rad = np.pi / 2.0
     knee_forward = np.cross(direction, normal)
     thigh_direction = np.cos(thigh_angle_rad) * direction + np.sin(thigh_angle_rad) * knee_forward
-    thigh = Rotation.from_matrix(
+    # Orthonormal columns (normal is a unit vector normal to the unit thigh direction).
+    thigh = quaternion.from_matrix(
         np.column_stack([np.cross(normal, -thigh_direction), normal, -thigh_direction])
     )
-    hip_rotation = (pelvis.inv() * thigh).as_quat()
+    hip_rotation = np.array(quaternion.compose(quaternion.inverse(pelvis), thigh))
     chain = leg_forward_kinematics(
-        hip, pelvis.as_quat(), hip_rotation, knee_flexion_rad, thigh_length_m, shank_length_m
+        hip, np.array(pelvis), hip_rotation, knee_flexion_rad, thigh_length_m, shank_length_m
     )
     return LegIkSolution(hip_rotation, knee_flexion_rad, reached, normal, chain)
 
@@ -265,15 +283,16 @@ def foot_orientation_in_world_xyzw(
     `features.ankle_twist_rad`). In contact the foot is then laid flat: its +Z is the world
     up and its +X the twisted toe direction projected on the ground.
     """
-    twisted = Rotation.from_quat(shank_orientation_in_world_xyzw) * Rotation.from_rotvec(
-        [0.0, 0.0, ankle_twist_rad]
+    twisted = quaternion.compose(
+        _from_quat(np.asarray(shank_orientation_in_world_xyzw, dtype=np.float64)),
+        quaternion.from_rotvec((0.0, 0.0, ankle_twist_rad)),
     )
     if not level_with_ground:
-        return twisted.as_quat()
-    toes = _horizontal(twisted.apply([1.0, 0.0, 0.0]))
+        return np.array(twisted)
+    toes = _horizontal(quaternion.apply(twisted, _FOOT_TOES))
     if np.linalg.norm(toes) < DEGENERATE_LENGTH:
         # Toes straight up or down: the foot's left axis still gives the heading.
-        toes = np.cross(twisted.apply([0.0, 1.0, 0.0]), WORLD_UP)
+        toes = np.cross(quaternion.apply(twisted, _FOOT_LEFT), WORLD_UP)
     return flat_foot_orientation_in_world_xyzw(toes)
 
 
@@ -283,15 +302,16 @@ def flat_foot_orientation_in_world_xyzw(toes_in_world: np.ndarray) -> np.ndarray
     toes = _horizontal(np.asarray(toes_in_world, dtype=np.float64))
     if np.linalg.norm(toes) < DEGENERATE_LENGTH:
         raise ValueError(f"toe direction {toes_in_world} has no horizontal part")
-    return _frame_from_x_and_z(toes, WORLD_UP).as_quat()
+    return np.array(_frame_from_x_and_z(toes, WORLD_UP))
 
 
 def ankle_rotation_xyzw(
     shank_orientation_in_world_xyzw: np.ndarray, foot_orientation_in_world_xyzw: np.ndarray
 ) -> np.ndarray:
     """Section 5.3: the ankle joint rotation, the quaternion difference shank^-1 * foot."""
-    shank = Rotation.from_quat(shank_orientation_in_world_xyzw)
-    return (shank.inv() * Rotation.from_quat(foot_orientation_in_world_xyzw)).as_quat()
+    shank = _from_quat(np.asarray(shank_orientation_in_world_xyzw, dtype=np.float64))
+    foot = _from_quat(np.asarray(foot_orientation_in_world_xyzw, dtype=np.float64))
+    return np.array(quaternion.compose(quaternion.inverse(shank), foot))
 
 
 def hip_position_in_world_m(
@@ -300,5 +320,8 @@ def hip_position_in_world_m(
     leg: LegGeometry,
 ) -> np.ndarray:
     """The hip joint centre [m, world] from the pelvis pose and the leg's hip offset."""
-    offset = Rotation.from_quat(pelvis_orientation_in_world_xyzw).apply(leg.hip_offset_in_pelvis_m)
+    offset = quaternion.apply(
+        _from_quat(np.asarray(pelvis_orientation_in_world_xyzw, dtype=np.float64)),
+        np.array(leg.hip_offset_in_pelvis_m),
+    )
     return np.asarray(pelvis_position_in_world_m, dtype=np.float64) + offset

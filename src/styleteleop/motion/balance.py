@@ -5,7 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
+
+from styleteleop.motion.interpolation import slerp
 
 
 @dataclass(frozen=True)
@@ -49,8 +51,7 @@ def stance_hip_blend_xyzw(
     """
     if not (0.0 <= stance_hip_weight_w0 <= 1.0):
         raise ValueError(f"stance_hip_weight_w0 must be in [0, 1], got {stance_hip_weight_w0}")
-    rotations = Rotation.from_quat(np.stack([current_hip_xyzw, reference_hip_xyzw]))
-    return Slerp([0.0, 1.0], rotations)(stance_hip_weight_w0).as_quat()
+    return np.array(slerp(current_hip_xyzw, reference_hip_xyzw, stance_hip_weight_w0))
 
 
 def swing_hip_angle_rad(

@@ -17,7 +17,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.joints import Joint
 from styleteleop.control.targets import ControlTargets, HumanLipm, Stance
@@ -29,6 +29,7 @@ from styleteleop.motion.balance import (
 )
 from styleteleop.motion.features import StyleFeatures, extract_style_features, heading_rad
 from styleteleop.motion.geometry import LegGeometry, LowerBodyGeometry, Side
+from styleteleop.motion.interpolation import slerp
 from styleteleop.motion.lower_body import LowerBodyPose, optimise_lower_body_pose
 from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
 from styleteleop.processing.joint_map import (
@@ -219,8 +220,7 @@ def blend_joint_positions(
         target = np.asarray(target, dtype=float)
         origin = np.asarray(start.get(name, target), dtype=float)
         if target.shape == (4,):
-            pair = Rotation.from_quat([origin, target])
-            blended[name] = Slerp([0.0, 1.0], pair)(weight).as_quat()
+            blended[name] = np.array(slerp(origin, target, weight))
         else:
             blended[name] = origin + weight * (target - origin)
     return blended

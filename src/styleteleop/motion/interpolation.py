@@ -1,0 +1,31 @@
+"""Spherical interpolation of two rotations on float quaternions, bit-identical to scipy.
+
+`scipy.spatial.transform.Slerp` costs ~200 us to build and call for one pair of rotations;
+the motion stage slerps up to ten pairs a tick (the engage blend, eq 11). For two key times
+0 and 1, scipy 1.17's Slerp is ``q0 * exp(w * log(q0^-1 q1))`` (its ``rotvecs`` are
+``(q0.inv() * q1).as_rotvec()``, its alpha is ``(w - 0) / (1 - 0)``, exactly w), which
+`slerp` repeats with `processing.quaternion`'s scipy-exact functions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from styleteleop.processing import quaternion
+from styleteleop.processing.quaternion import Quaternion
+
+
+def slerp(start: np.ndarray, end: np.ndarray, weight: float) -> Quaternion:
+    """The rotation a fraction ``weight`` in [0, 1] of the way from ``start`` to ``end``
+    (xyzw, any length: both are normalised first) along the shorter arc: weight 0 gives
+    start, 1 gives end. Equal to ``Slerp([0, 1], Rotation.from_quat([start, end]))(weight)``.
+
+    Raises:
+        ValueError: weight is outside [0, 1] (Slerp's own range check).
+    """
+    if not 0.0 <= weight <= 1.0:
+        raise ValueError(f"slerp weight must be in [0, 1], got {weight}")
+    origin = quaternion.normalized(tuple(np.asarray(start, dtype=np.float64).tolist()))
+    target = quaternion.normalized(tuple(np.asarray(end, dtype=np.float64).tolist()))
+    x, y, z = quaternion.as_rotvec(quaternion.compose(quaternion.inverse(origin), target))
+    return quaternion.compose(origin, quaternion.from_rotvec((x * weight, y * weight, z * weight)))

@@ -21,6 +21,17 @@ def test_root_is_level_with_the_heading_as_yaw():
     np.testing.assert_allclose(root.apply([1, 0, 0]), [np.cos(2.5), np.sin(2.5), 0], atol=1e-12)
 
 
+def test_root_orientation_repeats_scipys_yaw_quaternion():
+    # Written as scipy's from_euler("z") arithmetic (bit-identical with scipy 1.17).
+    for heading_rad in np.random.default_rng(5).uniform(-7.0, 7.0, 500):
+        np.testing.assert_allclose(
+            root_orientation_from_heading_xyzw(heading_rad),
+            Rotation.from_euler("z", heading_rad).as_quat(),
+            rtol=0,
+            atol=1e-15,
+        )
+
+
 def test_eq11_endpoints_and_hand_computed_midpoint():
     current = Rotation.from_rotvec([0.2, 0, 0]).as_quat()
     reference = Rotation.from_rotvec([0.8, 0, 0]).as_quat()

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from styleteleop.motion.interpolation import slerp
 
@@ -38,7 +38,10 @@ class BalanceStrategyConfig:
 
 def root_orientation_from_heading_xyzw(heading_rad: float) -> np.ndarray:
     """Section 5.4: the desired root orientation, level (roll = pitch = 0) with yaw H."""
-    return Rotation.from_euler("z", heading_rad).as_quat()
+    # scipy 1.17's Rotation.from_euler("z", H), operation for operation (its elementary
+    # quaternion: cos and sin of H / 2 from the C library, no renormalisation).
+    half_rad = heading_rad / 2
+    return np.array([0.0, 0.0, math.sin(half_rad), math.cos(half_rad)])
 
 
 def stance_hip_blend_xyzw(

@@ -32,10 +32,12 @@ from styleteleop.motion.geometry import LegGeometry, LowerBodyGeometry, Side
 from styleteleop.motion.interpolation import slerp
 from styleteleop.motion.lower_body import LowerBodyPose, optimise_lower_body_pose
 from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
+from styleteleop.processing import quaternion
 from styleteleop.processing.joint_map import (
-    character_root_orientation,
-    to_pybullet_joint_frame,
+    _character_root_quaternion,
+    _to_pybullet_joint_quaternion,
 )
+from styleteleop.processing.quaternion import Quaternion
 from styleteleop.processing.stage import ProcessedReference
 from styleteleop.sim.character import CharacterModel, CharacterState
 
@@ -44,6 +46,7 @@ LEG_JOINT_NAMES = {
     Side.LEFT: ("left_hip", "left_knee", "left_ankle"),
     Side.RIGHT: ("right_hip", "right_knee", "right_ankle"),
 }
+_FOOT_TOES = np.array([1.0, 0.0, 0.0])  # a foot link's +X
 _OPERATOR_ANKLE = {Side.LEFT: Joint.ANKLE_LEFT, Side.RIGHT: Joint.ANKLE_RIGHT}
 _TO_CONTROL_STANCE = {
     StanceState.LEFT_STANCE: Stance.LEFT,
@@ -139,16 +142,22 @@ def lower_body_joint_positions(lower: LowerBodyPose) -> dict[str, np.ndarray]:
     joints = {}
     for side, (hip, knee, ankle) in LEG_JOINT_NAMES.items():
         leg = lower.leg(side)
-        joints[hip] = to_pybullet_joint_frame(
-            Rotation.from_quat(leg.hip_rotation_in_pelvis_xyzw)
-        ).as_quat()
+        joints[hip] = _joint_frame_xyzw(leg.hip_rotation_in_pelvis_xyzw)
         # motion.pose bends the knee by +flexion about the pelvis-left axis; the URDF knee
         # axis is +z of the Y-up joint frame, which points right: the angle is -flexion.
         joints[knee] = np.atleast_1d(-leg.knee_flexion_rad)
-        joints[ankle] = to_pybullet_joint_frame(
-            Rotation.from_quat(leg.ankle_rotation_xyzw)
-        ).as_quat()
+        joints[ankle] = _joint_frame_xyzw(leg.ankle_rotation_xyzw)
     return joints
+
+
+def _from_quat(q: np.ndarray) -> Quaternion:
+    """``Rotation.from_quat(q)`` as a float tuple (it normalises)."""
+    return quaternion.normalized(tuple(np.asarray(q, dtype=np.float64).tolist()))
+
+
+def _joint_frame_xyzw(rotation_in_world_basis_xyzw: np.ndarray) -> np.ndarray:
+    """`joint_map.to_pybullet_joint_frame` of ``Rotation.from_quat(q)``, on float tuples."""
+    return np.array(_to_pybullet_joint_quaternion(_from_quat(rotation_in_world_basis_xyzw)))
 
 
 def held_while_planted(
@@ -178,7 +187,7 @@ def held_while_planted(
 def toes_in_world(foot_orientation_in_world_xyzw: np.ndarray) -> np.ndarray:
     """The toe direction of a character foot link [world]: its +X (the URDF foot frame is
     x forward, y up, z sideways; PyBullet gives the link orientation in our Z-up world)."""
-    return Rotation.from_quat(foot_orientation_in_world_xyzw).apply([1.0, 0.0, 0.0])
+    return quaternion.apply(_from_quat(foot_orientation_in_world_xyzw), _FOOT_TOES)
 
 
 def velocity_over_window_m_per_s(times_s: np.ndarray, positions_m: np.ndarray) -> np.ndarray:
@@ -337,7 +346,7 @@ class MotionStage:
             state.feet_in_contact["right"],
         )
         self._features = extract_style_features(positions, com)
-        root_in_world_basis = Rotation.from_quat(
+        root_in_world_basis = _from_quat(
             root_orientation_from_heading_xyzw(self._features.heading_rad)
         )
         joints = self._joint_targets(reference, state, stance, positions, root_in_world_basis)
@@ -365,9 +374,9 @@ class MotionStage:
             velocity = engage * velocity
         targets = ControlTargets(
             joint_positions=joints,
-            root_orientation_in_world_xyzw=character_root_orientation(
-                root_in_world_basis
-            ).as_quat(),
+            root_orientation_in_world_xyzw=np.array(
+                _character_root_quaternion(root_in_world_basis)
+            ),
             com_position_in_world_m=desired_com,
             com_velocity_in_world_m_per_s=velocity,
             stance=control_stance,
@@ -415,7 +424,7 @@ class MotionStage:
         state: CharacterState,
         stance: StanceState,
         positions: np.ndarray,
-        root_in_world_basis: Rotation,
+        root_in_world_basis: Quaternion,
     ) -> dict[str, np.ndarray]:
         pose = reference.pose
         joints: dict[str, np.ndarray] = {
@@ -446,7 +455,7 @@ class MotionStage:
         state: CharacterState,
         stance: StanceState,
         positions: np.ndarray,
-        root_in_world_basis: Rotation,
+        root_in_world_basis: Quaternion,
     ) -> dict[str, np.ndarray]:
         foot_links = {
             side: self.model.link_index(names[2]) for side, names in LEG_JOINT_NAMES.items()
@@ -481,7 +490,7 @@ class MotionStage:
             character=self.geometry,
             character_ankles_in_world_m=ankles,
             character_ground_height_m=0.0,
-            pelvis_orientation_in_world_xyzw=root_in_world_basis.as_quat(),
+            pelvis_orientation_in_world_xyzw=np.array(root_in_world_basis),
             min_pelvis_height_m=self.config.min_pelvis_height_m,
             planted_toes_in_world=toes if self.config.hold_planted_toes else None,
         )

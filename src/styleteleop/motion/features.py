@@ -30,7 +30,10 @@ import numpy as np
 from styleteleop.capture.joints import Joint
 from styleteleop.motion.geometry import Side
 from styleteleop.motion.pose import DEGENERATE_LENGTH, WORLD_UP, read_only_vector
+from styleteleop.processing.joint_map import _cross, _norm, _unit
 
+# `_cross`, `_norm`, `_unit` (joint_map's) repeat np.cross's and np.linalg.norm's arithmetic on
+# (3,) ndarrays without their per-call overhead (~15 us for one np.cross): bit-identical.
 # s0: the sine of the thigh-shank angle at which the leg's own plane and the pelvis's left
 # axis weigh the same in N. Measured on a standing operator with the default sensor noise
 # after processing (/tmp scratch, 3.3 s): the straight legs' sine has median 0.037, p90 0.065,
@@ -44,22 +47,18 @@ _LEG_JOINTS = {
 }
 
 
-def _unit(vector: np.ndarray) -> np.ndarray:
-    return vector / np.linalg.norm(vector)
-
-
 def pelvis_left_axis_in_world(positions_in_world_m: np.ndarray) -> np.ndarray:
     """Unit horizontal axis from the right hip to the left hip (the pelvis's +Y)."""
     hip_line = positions_in_world_m[Joint.HIP_LEFT] - positions_in_world_m[Joint.HIP_RIGHT]
     hip_line = np.array([hip_line[0], hip_line[1], 0.0])
-    if np.linalg.norm(hip_line) < DEGENERATE_LENGTH:
+    if _norm(hip_line) < DEGENERATE_LENGTH:
         raise ValueError("hip joints coincide in the ground plane: no pelvis axis")
     return _unit(hip_line)
 
 
 def heading_rad(positions_in_world_m: np.ndarray) -> float:
     """H: yaw of the pelvis [rad], from the hip line and the up axis (section 5.2)."""
-    forward = np.cross(pelvis_left_axis_in_world(positions_in_world_m), WORLD_UP)
+    forward = _cross(pelvis_left_axis_in_world(positions_in_world_m), WORLD_UP)
     return float(np.arctan2(forward[1], forward[0]))
 
 
@@ -83,11 +82,11 @@ def leg_plane_normal_in_world(
     thigh = np.asarray(knee_in_world_m, dtype=np.float64) - hip_in_world_m
     shank = np.asarray(ankle_in_world_m, dtype=np.float64) - knee_in_world_m
     # sin * (thigh x shank) / (|thigh| |shank|) = sin^2 n, with no division by a small sine.
-    normal_times_sine = np.cross(thigh, shank) / (np.linalg.norm(thigh) * np.linalg.norm(shank))
-    sine = np.linalg.norm(normal_times_sine)
+    normal_times_sine = _cross(thigh, shank) / (_norm(thigh) * _norm(shank))
+    sine = _norm(normal_times_sine)
     pelvis_left = _unit(np.asarray(pelvis_left_in_world, dtype=np.float64))
     pulled = sine * normal_times_sine + pull_sine**2 * pelvis_left
-    if np.linalg.norm(pulled) < DEGENERATE_LENGTH:
+    if _norm(pulled) < DEGENERATE_LENGTH:
         raise ValueError("leg plane normal vanishes: thigh x shank cancels the pelvis pull")
     return _unit(pulled)
 
@@ -103,18 +102,22 @@ def ankle_twist_rad(
     Raises:
         ValueError: the foot, or the normal, points along the shank (no twist is defined).
     """
-    down_shank = _unit(ankle_in_world_m - knee_in_world_m)
+    knee, ankle, foot, normal = (
+        np.asarray(vector, dtype=np.float64)
+        for vector in (knee_in_world_m, ankle_in_world_m, foot_in_world_m, leg_plane_normal)
+    )
+    down_shank = _unit(ankle - knee)
     up_shank = -down_shank
-    knee_forward = np.cross(down_shank, leg_plane_normal)  # normal to the shank by construction
-    if np.linalg.norm(knee_forward) < DEGENERATE_LENGTH:
+    knee_forward = _cross(down_shank, normal)  # normal to the shank by construction
+    if _norm(knee_forward) < DEGENERATE_LENGTH:
         raise ValueError("leg plane normal is parallel to the shank: ankle twist undefined")
     knee_forward = _unit(knee_forward)
-    toes = foot_in_world_m - ankle_in_world_m
+    toes = foot - ankle
     toes = toes - np.dot(toes, up_shank) * up_shank
-    if np.linalg.norm(toes) < DEGENERATE_LENGTH:
+    if _norm(toes) < DEGENERATE_LENGTH:
         raise ValueError("foot direction is parallel to the shank: ankle twist undefined")
     return float(
-        np.arctan2(np.dot(np.cross(knee_forward, toes), up_shank), np.dot(knee_forward, toes))
+        np.arctan2(np.dot(_cross(knee_forward, toes), up_shank), np.dot(knee_forward, toes))
     )
 
 

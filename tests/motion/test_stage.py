@@ -24,6 +24,7 @@ from styleteleop.motion.stage import (
     character_lower_body_geometry,
     held_while_planted,
     lower_body_joint_positions,
+    rotate_points,
     velocity_over_window_m_per_s,
 )
 from styleteleop.motion.stance import StanceState
@@ -189,3 +190,17 @@ def test_the_com_velocity_target_is_the_operator_velocity_on_uneven_ticks(rest_s
                 atol=1e-9,
             )
     assert gaps == {4, 5}
+
+
+@pytest.mark.parametrize("count", [1, 32])
+def test_rotate_points_is_scipys_apply(count):
+    # Written as scipy 1.17's apply (bit-identical with it); 1e-14 for another scipy's rounding.
+    rng = np.random.default_rng(count)
+    for rotation in Rotation.random(50, random_state=count):
+        points = rng.normal(size=(count, 3))
+        np.testing.assert_allclose(
+            rotate_points(rotation.as_matrix()[np.newaxis], points).reshape(count, 3),
+            rotation.apply(points),
+            rtol=0,
+            atol=1e-14,
+        )

@@ -202,8 +202,19 @@ def velocity_over_window_m_per_s(times_s: np.ndarray, positions_m: np.ndarray) -
     return (positions_m[-1] - positions_m[0]) / (float(times_s[-1]) - float(times_s[0]))
 
 
-def _yaw(angle_rad: float) -> Rotation:
-    return Rotation.from_rotvec([0.0, 0.0, angle_rad])
+def _yaw_matrix(angle_rad: float) -> np.ndarray:
+    """(1, 3, 3): the rotation by ``angle_rad`` about world Z, as scipy's `Rotation.apply`
+    builds its matrix (a stack of one)."""
+    return Rotation.from_rotvec([0.0, 0.0, angle_rad]).as_matrix()[np.newaxis]
+
+
+def rotate_points(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N, 3) points rotated by a (1, 3, 3) rotation matrix: scipy 1.17's `Rotation.apply`
+    for one rotation, by the same `np.matmul` calls as its Cython backend (so the same
+    rounding) without the per-call cost of building a `Rotation` and validating its input."""
+    if len(points) == 1:
+        return np.matmul(matrix, points[0])
+    return np.matmul(matrix, points, axes=[(-2, -1), (-1, -2), (-1, -2)])[0]
 
 
 def operator_foot_heights_m(positions_in_world_m: np.ndarray) -> tuple[float, float]:
@@ -264,10 +275,15 @@ class MotionStage:
         self._rest_com = np.array(rest_state.com_position_in_world_m)
         self._first_time_s: float | None = None
         self._character_start_root_z = float(rest_state.root_position_in_world_m[2])
-        self._alignment: tuple[np.ndarray, Rotation, float, float] | None = None
+        # (operator start COM x, y; operator-to-character yaw as a (1, 3, 3) matrix; operator
+        # start COM z; operator start pelvis z), set on the first tick.
+        self._alignment: tuple[np.ndarray, np.ndarray, float, float] | None = None
+        self._ankle_links = {
+            side: model.link_index(names[2]) for side, names in LEG_JOINT_NAMES.items()
+        }
         rest_ankles_z = [
-            rest_state.link_frame_positions_in_world_m[model.link_index(names[2])][2]
-            for names in LEG_JOINT_NAMES.values()
+            rest_state.link_frame_positions_in_world_m[link][2]
+            for link in self._ankle_links.values()
         ]
         self._character_com_height_m = float(self._rest_com[2] - np.mean(rest_ankles_z))
         self._com_height_ratio: float | None = None
@@ -282,14 +298,12 @@ class MotionStage:
         # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
         # it swings. Both feet stand at the start.
         self._planted_ankles: dict[Side, np.ndarray | None] = {
-            side: np.array(rest_state.link_frame_positions_in_world_m[model.link_index(names[2])])
-            for side, names in LEG_JOINT_NAMES.items()
+            side: np.array(rest_state.link_frame_positions_in_world_m[link])
+            for side, link in self._ankle_links.items()
         }
         self._planted_toes: dict[Side, np.ndarray | None] = {
-            side: toes_in_world(
-                rest_state.link_orientations_in_world_xyzw[model.link_index(names[2])]
-            )
-            for side, names in LEG_JOINT_NAMES.items()
+            side: toes_in_world(rest_state.link_orientations_in_world_xyzw[link])
+            for side, link in self._ankle_links.items()
         }
 
     def to_character_world(self, points_in_operator_world_m: np.ndarray) -> np.ndarray:
@@ -297,7 +311,7 @@ class MotionStage:
         origin, yaw, _, _ = self._alignment
         points = np.asarray(points_in_operator_world_m, dtype=float)
         shifted = points - np.array([origin[0], origin[1], 0.0])
-        moved = yaw.apply(shifted.reshape(-1, 3)).reshape(points.shape)
+        moved = rotate_points(yaw, shifted.reshape(-1, 3)).reshape(points.shape)
         moved[..., :2] += self._character_start_xy
         return moved
 
@@ -306,7 +320,7 @@ class MotionStage:
         operator_heading = heading_rad(positions)
         self._alignment = (
             np.array(reference.com_position_in_world_m[:2]),
-            _yaw(-operator_heading),
+            _yaw_matrix(-operator_heading),
             float(reference.com_position_in_world_m[2]),
             float(positions[Joint.PELVIS][2]),
         )
@@ -410,9 +424,7 @@ class MotionStage:
         }
         ankles = []
         for side in support:  # on the ground, as section 5.3 puts a foot in contact
-            ankle = state.link_frame_positions_in_world_m[
-                self.model.link_index(LEG_JOINT_NAMES[side][2])
-            ]
+            ankle = state.link_frame_positions_in_world_m[self._ankle_links[side]]
             ankles.append(np.array([ankle[0], ankle[1], self.geometry.leg(side).ankle_height_m]))
         return com_on_support_in_world_m(
             ankles, [segments[side] for side in support], self._com_height_ratio
@@ -457,14 +469,11 @@ class MotionStage:
         positions: np.ndarray,
         root_in_world_basis: Quaternion,
     ) -> dict[str, np.ndarray]:
-        foot_links = {
-            side: self.model.link_index(names[2]) for side, names in LEG_JOINT_NAMES.items()
-        }
         ankles = held_while_planted(
             self._planted_ankles,
             {
                 side: state.link_frame_positions_in_world_m[link]
-                for side, link in foot_links.items()
+                for side, link in self._ankle_links.items()
             },
             stance,
         )
@@ -472,7 +481,7 @@ class MotionStage:
             self._planted_toes,
             {
                 side: toes_in_world(state.link_orientations_in_world_xyzw[link])
-                for side, link in foot_links.items()
+                for side, link in self._ankle_links.items()
             },
             stance,
         )

@@ -1,8 +1,8 @@
 """Spherical interpolation of two rotations on float quaternions, bit-identical to scipy.
 
-`scipy.spatial.transform.Slerp` costs ~150 us to build and call for one pair of rotations (this
-function ~3 us);
-the motion stage slerps up to ten pairs a tick (the engage blend, eq 11). For two key times
+`scipy.spatial.transform.Slerp` costs ~150 us to build and call for one pair of rotations
+(`slerp` ~3 us); the motion stage slerps up to ten pairs a tick (the engage blend, eq 11).
+For two key times
 0 and 1, scipy 1.17's Slerp is ``q0 * exp(w * log(q0^-1 q1))`` (its ``rotvecs`` are
 ``(q0.inv() * q1).as_rotvec()``, its alpha is ``(w - 0) / (1 - 0)``, exactly w), which
 `slerp` repeats with `processing.quaternion`'s scipy-exact functions.

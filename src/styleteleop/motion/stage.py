@@ -17,7 +17,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.joints import Joint
 from styleteleop.control.targets import ControlTargets, HumanLipm, Stance
@@ -29,12 +29,15 @@ from styleteleop.motion.balance import (
 )
 from styleteleop.motion.features import StyleFeatures, extract_style_features, heading_rad
 from styleteleop.motion.geometry import LegGeometry, LowerBodyGeometry, Side
+from styleteleop.motion.interpolation import slerp
 from styleteleop.motion.lower_body import LowerBodyPose, optimise_lower_body_pose
 from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
+from styleteleop.processing import quaternion
 from styleteleop.processing.joint_map import (
-    character_root_orientation,
-    to_pybullet_joint_frame,
+    _character_root_quaternion,
+    _to_pybullet_joint_quaternion,
 )
+from styleteleop.processing.quaternion import Quaternion
 from styleteleop.processing.stage import ProcessedReference
 from styleteleop.sim.character import CharacterModel, CharacterState
 
@@ -43,6 +46,7 @@ LEG_JOINT_NAMES = {
     Side.LEFT: ("left_hip", "left_knee", "left_ankle"),
     Side.RIGHT: ("right_hip", "right_knee", "right_ankle"),
 }
+_FOOT_TOES = np.array([1.0, 0.0, 0.0])  # a foot link's +X
 _OPERATOR_ANKLE = {Side.LEFT: Joint.ANKLE_LEFT, Side.RIGHT: Joint.ANKLE_RIGHT}
 _TO_CONTROL_STANCE = {
     StanceState.LEFT_STANCE: Stance.LEFT,
@@ -138,16 +142,22 @@ def lower_body_joint_positions(lower: LowerBodyPose) -> dict[str, np.ndarray]:
     joints = {}
     for side, (hip, knee, ankle) in LEG_JOINT_NAMES.items():
         leg = lower.leg(side)
-        joints[hip] = to_pybullet_joint_frame(
-            Rotation.from_quat(leg.hip_rotation_in_pelvis_xyzw)
-        ).as_quat()
+        joints[hip] = _joint_frame_xyzw(leg.hip_rotation_in_pelvis_xyzw)
         # motion.pose bends the knee by +flexion about the pelvis-left axis; the URDF knee
         # axis is +z of the Y-up joint frame, which points right: the angle is -flexion.
         joints[knee] = np.atleast_1d(-leg.knee_flexion_rad)
-        joints[ankle] = to_pybullet_joint_frame(
-            Rotation.from_quat(leg.ankle_rotation_xyzw)
-        ).as_quat()
+        joints[ankle] = _joint_frame_xyzw(leg.ankle_rotation_xyzw)
     return joints
+
+
+def _from_quat(q: np.ndarray) -> Quaternion:
+    """``Rotation.from_quat(q)`` as a float tuple (it normalises)."""
+    return quaternion.normalized(tuple(np.asarray(q, dtype=np.float64).tolist()))
+
+
+def _joint_frame_xyzw(rotation_in_world_basis_xyzw: np.ndarray) -> np.ndarray:
+    """`joint_map.to_pybullet_joint_frame` of ``Rotation.from_quat(q)``, on float tuples."""
+    return np.array(_to_pybullet_joint_quaternion(_from_quat(rotation_in_world_basis_xyzw)))
 
 
 def held_while_planted(
@@ -177,7 +187,7 @@ def held_while_planted(
 def toes_in_world(foot_orientation_in_world_xyzw: np.ndarray) -> np.ndarray:
     """The toe direction of a character foot link [world]: its +X (the URDF foot frame is
     x forward, y up, z sideways; PyBullet gives the link orientation in our Z-up world)."""
-    return Rotation.from_quat(foot_orientation_in_world_xyzw).apply([1.0, 0.0, 0.0])
+    return quaternion.apply(_from_quat(foot_orientation_in_world_xyzw), _FOOT_TOES)
 
 
 def velocity_over_window_m_per_s(times_s: np.ndarray, positions_m: np.ndarray) -> np.ndarray:
@@ -192,8 +202,19 @@ def velocity_over_window_m_per_s(times_s: np.ndarray, positions_m: np.ndarray) -
     return (positions_m[-1] - positions_m[0]) / (float(times_s[-1]) - float(times_s[0]))
 
 
-def _yaw(angle_rad: float) -> Rotation:
-    return Rotation.from_rotvec([0.0, 0.0, angle_rad])
+def _yaw_matrix(angle_rad: float) -> np.ndarray:
+    """(1, 3, 3): the rotation by ``angle_rad`` about world Z, as scipy's `Rotation.apply`
+    builds its matrix (a stack of one)."""
+    return Rotation.from_rotvec([0.0, 0.0, angle_rad]).as_matrix()[np.newaxis]
+
+
+def rotate_points(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N, 3) points rotated by a (1, 3, 3) rotation matrix: scipy 1.17's `Rotation.apply`
+    for one rotation, by the same `np.matmul` calls as its Cython backend (so the same
+    rounding) without the per-call cost of building a `Rotation` and validating its input."""
+    if len(points) == 1:
+        return np.matmul(matrix, points[0])
+    return np.matmul(matrix, points, axes=[(-2, -1), (-1, -2), (-1, -2)])[0]
 
 
 def operator_foot_heights_m(positions_in_world_m: np.ndarray) -> tuple[float, float]:
@@ -219,8 +240,7 @@ def blend_joint_positions(
         target = np.asarray(target, dtype=float)
         origin = np.asarray(start.get(name, target), dtype=float)
         if target.shape == (4,):
-            pair = Rotation.from_quat([origin, target])
-            blended[name] = Slerp([0.0, 1.0], pair)(weight).as_quat()
+            blended[name] = np.array(slerp(origin, target, weight))
         else:
             blended[name] = origin + weight * (target - origin)
     return blended
@@ -255,10 +275,15 @@ class MotionStage:
         self._rest_com = np.array(rest_state.com_position_in_world_m)
         self._first_time_s: float | None = None
         self._character_start_root_z = float(rest_state.root_position_in_world_m[2])
-        self._alignment: tuple[np.ndarray, Rotation, float, float] | None = None
+        # (operator start COM x, y; operator-to-character yaw as a (1, 3, 3) matrix; operator
+        # start COM z; operator start pelvis z), set on the first tick.
+        self._alignment: tuple[np.ndarray, np.ndarray, float, float] | None = None
+        self._ankle_links = {
+            side: model.link_index(names[2]) for side, names in LEG_JOINT_NAMES.items()
+        }
         rest_ankles_z = [
-            rest_state.link_frame_positions_in_world_m[model.link_index(names[2])][2]
-            for names in LEG_JOINT_NAMES.values()
+            rest_state.link_frame_positions_in_world_m[link][2]
+            for link in self._ankle_links.values()
         ]
         self._character_com_height_m = float(self._rest_com[2] - np.mean(rest_ankles_z))
         self._com_height_ratio: float | None = None
@@ -273,14 +298,12 @@ class MotionStage:
         # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
         # it swings. Both feet stand at the start.
         self._planted_ankles: dict[Side, np.ndarray | None] = {
-            side: np.array(rest_state.link_frame_positions_in_world_m[model.link_index(names[2])])
-            for side, names in LEG_JOINT_NAMES.items()
+            side: np.array(rest_state.link_frame_positions_in_world_m[link])
+            for side, link in self._ankle_links.items()
         }
         self._planted_toes: dict[Side, np.ndarray | None] = {
-            side: toes_in_world(
-                rest_state.link_orientations_in_world_xyzw[model.link_index(names[2])]
-            )
-            for side, names in LEG_JOINT_NAMES.items()
+            side: toes_in_world(rest_state.link_orientations_in_world_xyzw[link])
+            for side, link in self._ankle_links.items()
         }
 
     def to_character_world(self, points_in_operator_world_m: np.ndarray) -> np.ndarray:
@@ -288,7 +311,7 @@ class MotionStage:
         origin, yaw, _, _ = self._alignment
         points = np.asarray(points_in_operator_world_m, dtype=float)
         shifted = points - np.array([origin[0], origin[1], 0.0])
-        moved = yaw.apply(shifted.reshape(-1, 3)).reshape(points.shape)
+        moved = rotate_points(yaw, shifted.reshape(-1, 3)).reshape(points.shape)
         moved[..., :2] += self._character_start_xy
         return moved
 
@@ -297,7 +320,7 @@ class MotionStage:
         operator_heading = heading_rad(positions)
         self._alignment = (
             np.array(reference.com_position_in_world_m[:2]),
-            _yaw(-operator_heading),
+            _yaw_matrix(-operator_heading),
             float(reference.com_position_in_world_m[2]),
             float(positions[Joint.PELVIS][2]),
         )
@@ -337,7 +360,7 @@ class MotionStage:
             state.feet_in_contact["right"],
         )
         self._features = extract_style_features(positions, com)
-        root_in_world_basis = Rotation.from_quat(
+        root_in_world_basis = _from_quat(
             root_orientation_from_heading_xyzw(self._features.heading_rad)
         )
         joints = self._joint_targets(reference, state, stance, positions, root_in_world_basis)
@@ -365,9 +388,9 @@ class MotionStage:
             velocity = engage * velocity
         targets = ControlTargets(
             joint_positions=joints,
-            root_orientation_in_world_xyzw=character_root_orientation(
-                root_in_world_basis
-            ).as_quat(),
+            root_orientation_in_world_xyzw=np.array(
+                _character_root_quaternion(root_in_world_basis)
+            ),
             com_position_in_world_m=desired_com,
             com_velocity_in_world_m_per_s=velocity,
             stance=control_stance,
@@ -401,9 +424,7 @@ class MotionStage:
         }
         ankles = []
         for side in support:  # on the ground, as section 5.3 puts a foot in contact
-            ankle = state.link_frame_positions_in_world_m[
-                self.model.link_index(LEG_JOINT_NAMES[side][2])
-            ]
+            ankle = state.link_frame_positions_in_world_m[self._ankle_links[side]]
             ankles.append(np.array([ankle[0], ankle[1], self.geometry.leg(side).ankle_height_m]))
         return com_on_support_in_world_m(
             ankles, [segments[side] for side in support], self._com_height_ratio
@@ -415,7 +436,7 @@ class MotionStage:
         state: CharacterState,
         stance: StanceState,
         positions: np.ndarray,
-        root_in_world_basis: Rotation,
+        root_in_world_basis: Quaternion,
     ) -> dict[str, np.ndarray]:
         pose = reference.pose
         joints: dict[str, np.ndarray] = {
@@ -446,16 +467,13 @@ class MotionStage:
         state: CharacterState,
         stance: StanceState,
         positions: np.ndarray,
-        root_in_world_basis: Rotation,
+        root_in_world_basis: Quaternion,
     ) -> dict[str, np.ndarray]:
-        foot_links = {
-            side: self.model.link_index(names[2]) for side, names in LEG_JOINT_NAMES.items()
-        }
         ankles = held_while_planted(
             self._planted_ankles,
             {
                 side: state.link_frame_positions_in_world_m[link]
-                for side, link in foot_links.items()
+                for side, link in self._ankle_links.items()
             },
             stance,
         )
@@ -463,7 +481,7 @@ class MotionStage:
             self._planted_toes,
             {
                 side: toes_in_world(state.link_orientations_in_world_xyzw[link])
-                for side, link in foot_links.items()
+                for side, link in self._ankle_links.items()
             },
             stance,
         )
@@ -481,7 +499,7 @@ class MotionStage:
             character=self.geometry,
             character_ankles_in_world_m=ankles,
             character_ground_height_m=0.0,
-            pelvis_orientation_in_world_xyzw=root_in_world_basis.as_quat(),
+            pelvis_orientation_in_world_xyzw=np.array(root_in_world_basis),
             min_pelvis_height_m=self.config.min_pelvis_height_m,
             planted_toes_in_world=toes if self.config.hold_planted_toes else None,
         )

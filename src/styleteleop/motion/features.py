@@ -30,9 +30,9 @@ import numpy as np
 from styleteleop.capture.joints import Joint
 from styleteleop.motion.geometry import Side
 from styleteleop.motion.pose import DEGENERATE_LENGTH, WORLD_UP, read_only_vector
-from styleteleop.processing.joint_map import _cross, _norm, _unit
+from styleteleop.processing.quaternion import cross, unit_vector, vector_norm
 
-# `_cross`, `_norm`, `_unit` (joint_map's) repeat np.cross's and np.linalg.norm's arithmetic on
+# `cross`, `vector_norm`, `unit_vector` repeat np.cross's and np.linalg.norm's arithmetic on
 # (3,) ndarrays without their per-call overhead (~15 us for one np.cross): bit-identical.
 # s0: the sine of the thigh-shank angle at which the leg's own plane and the pelvis's left
 # axis weigh the same in N. Measured on a standing operator with the default sensor noise
@@ -51,14 +51,14 @@ def pelvis_left_axis_in_world(positions_in_world_m: np.ndarray) -> np.ndarray:
     """Unit horizontal axis from the right hip to the left hip (the pelvis's +Y)."""
     hip_line = positions_in_world_m[Joint.HIP_LEFT] - positions_in_world_m[Joint.HIP_RIGHT]
     hip_line = np.array([hip_line[0], hip_line[1], 0.0])
-    if _norm(hip_line) < DEGENERATE_LENGTH:
+    if vector_norm(hip_line) < DEGENERATE_LENGTH:
         raise ValueError("hip joints coincide in the ground plane: no pelvis axis")
-    return _unit(hip_line)
+    return unit_vector(hip_line)
 
 
 def heading_rad(positions_in_world_m: np.ndarray) -> float:
     """H: yaw of the pelvis [rad], from the hip line and the up axis (section 5.2)."""
-    forward = _cross(pelvis_left_axis_in_world(positions_in_world_m), WORLD_UP)
+    forward = cross(pelvis_left_axis_in_world(positions_in_world_m), WORLD_UP)
     return float(np.arctan2(forward[1], forward[0]))
 
 
@@ -82,13 +82,13 @@ def leg_plane_normal_in_world(
     thigh = np.asarray(knee_in_world_m, dtype=np.float64) - hip_in_world_m
     shank = np.asarray(ankle_in_world_m, dtype=np.float64) - knee_in_world_m
     # sin * (thigh x shank) / (|thigh| |shank|) = sin^2 n, with no division by a small sine.
-    normal_times_sine = _cross(thigh, shank) / (_norm(thigh) * _norm(shank))
-    sine = _norm(normal_times_sine)
-    pelvis_left = _unit(np.asarray(pelvis_left_in_world, dtype=np.float64))
+    normal_times_sine = cross(thigh, shank) / (vector_norm(thigh) * vector_norm(shank))
+    sine = vector_norm(normal_times_sine)
+    pelvis_left = unit_vector(np.asarray(pelvis_left_in_world, dtype=np.float64))
     pulled = sine * normal_times_sine + pull_sine**2 * pelvis_left
-    if _norm(pulled) < DEGENERATE_LENGTH:
+    if vector_norm(pulled) < DEGENERATE_LENGTH:
         raise ValueError("leg plane normal vanishes: thigh x shank cancels the pelvis pull")
-    return _unit(pulled)
+    return unit_vector(pulled)
 
 
 def ankle_twist_rad(
@@ -106,18 +106,18 @@ def ankle_twist_rad(
         np.asarray(vector, dtype=np.float64)
         for vector in (knee_in_world_m, ankle_in_world_m, foot_in_world_m, leg_plane_normal)
     )
-    down_shank = _unit(ankle - knee)
+    down_shank = unit_vector(ankle - knee)
     up_shank = -down_shank
-    knee_forward = _cross(down_shank, normal)  # normal to the shank by construction
-    if _norm(knee_forward) < DEGENERATE_LENGTH:
+    knee_forward = cross(down_shank, normal)  # normal to the shank by construction
+    if vector_norm(knee_forward) < DEGENERATE_LENGTH:
         raise ValueError("leg plane normal is parallel to the shank: ankle twist undefined")
-    knee_forward = _unit(knee_forward)
+    knee_forward = unit_vector(knee_forward)
     toes = foot - ankle
     toes = toes - np.dot(toes, up_shank) * up_shank
-    if _norm(toes) < DEGENERATE_LENGTH:
+    if vector_norm(toes) < DEGENERATE_LENGTH:
         raise ValueError("foot direction is parallel to the shank: ankle twist undefined")
     return float(
-        np.arctan2(np.dot(_cross(knee_forward, toes), up_shank), np.dot(knee_forward, toes))
+        np.arctan2(np.dot(cross(knee_forward, toes), up_shank), np.dot(knee_forward, toes))
     )
 
 

@@ -31,10 +31,9 @@ import numpy as np
 
 from styleteleop.motion.geometry import LegGeometry
 from styleteleop.processing import quaternion
-from styleteleop.processing.joint_map import _cross, _norm, _unit
-from styleteleop.processing.quaternion import Quaternion
+from styleteleop.processing.quaternion import Quaternion, cross, unit_vector, vector_norm
 
-# `_cross`, `_norm`, `_unit` (joint_map's) repeat np.cross's and np.linalg.norm's arithmetic on
+# `cross`, `vector_norm`, `unit_vector` repeat np.cross's and np.linalg.norm's arithmetic on
 # (3,) ndarrays without their per-call overhead (~15 us for one np.cross): bit-identical.
 WORLD_UP = np.array([0.0, 0.0, 1.0])
 _DOWN = np.array([0.0, 0.0, -1.0])
@@ -62,10 +61,10 @@ def _from_quat(q: np.ndarray) -> Quaternion:
 
 def _frame_from_x_and_z(x_axis: np.ndarray, z_axis: np.ndarray) -> Quaternion:
     """Right-handed frame with the given +Z and +X re-orthogonalised against it."""
-    z_axis = _unit(z_axis)
-    x_axis = _unit(x_axis - np.dot(x_axis, z_axis) * z_axis)
+    z_axis = unit_vector(z_axis)
+    x_axis = unit_vector(x_axis - np.dot(x_axis, z_axis) * z_axis)
     # Orthonormal columns by construction: scipy's orthogonality repair would not fire.
-    return quaternion.from_matrix(np.column_stack([x_axis, _cross(z_axis, x_axis), z_axis]))
+    return quaternion.from_matrix(np.column_stack([x_axis, cross(z_axis, x_axis), z_axis]))
 
 
 def character_pelvis_height_m(
@@ -107,10 +106,10 @@ def pelvis_fraction_between_ankles(
     Lengths rather than per-axis components make it independent of the heading and finite
     when the ankles share an x or y coordinate. Both ankles under the pelvis give 0.5.
     """
-    distance_left_m = _norm(
+    distance_left_m = vector_norm(
         _horizontal(operator_pelvis_in_world_m - operator_left_ankle_in_world_m)
     )
-    distance_right_m = _norm(
+    distance_right_m = vector_norm(
         _horizontal(operator_pelvis_in_world_m - operator_right_ankle_in_world_m)
     )
     total_m = distance_left_m + distance_right_m
@@ -229,7 +228,7 @@ def solve_leg_ik(
     pelvis = _from_quat(np.asarray(pelvis_orientation_in_world_xyzw, dtype=np.float64))
     hip = np.asarray(hip_position_in_world_m, dtype=np.float64)
     to_target = np.asarray(target_ankle_in_world_m, dtype=np.float64) - hip
-    distance_m = float(_norm(to_target))
+    distance_m = float(vector_norm(to_target))
     # A target on the hip centre has no direction: reach straight down the pelvis.
     direction = (
         to_target / distance_m
@@ -238,9 +237,9 @@ def solve_leg_ik(
     )
     normal = np.asarray(plane_normal_in_world, dtype=np.float64)
     normal = normal - np.dot(normal, direction) * direction
-    if _norm(normal) < DEGENERATE_LENGTH:
+    if vector_norm(normal) < DEGENERATE_LENGTH:
         raise ValueError("leg plane normal is parallel to the hip-to-ankle line")
-    normal = _unit(normal)
+    normal = unit_vector(normal)
 
     longest_m = thigh_length_m + shank_length_m
     shortest_m = abs(thigh_length_m - shank_length_m)
@@ -259,11 +258,11 @@ def solve_leg_ik(
         thigh_angle_rad = float(np.arccos(np.clip(cos_thigh, -1.0, 1.0)))
     else:  # equal segments folded onto the hip: the thigh is perpendicular to the line
         thigh_angle_rad = np.pi / 2.0
-    knee_forward = _cross(direction, normal)
+    knee_forward = cross(direction, normal)
     thigh_direction = np.cos(thigh_angle_rad) * direction + np.sin(thigh_angle_rad) * knee_forward
     # Orthonormal columns (normal is a unit vector normal to the unit thigh direction).
     thigh = quaternion.from_matrix(
-        np.column_stack([_cross(normal, -thigh_direction), normal, -thigh_direction])
+        np.column_stack([cross(normal, -thigh_direction), normal, -thigh_direction])
     )
     hip_rotation = np.array(quaternion.compose(quaternion.inverse(pelvis), thigh))
     chain = leg_forward_kinematics(
@@ -289,9 +288,9 @@ def foot_orientation_in_world_xyzw(
     if not level_with_ground:
         return np.array(twisted)
     toes = _horizontal(quaternion.apply(twisted, _FOOT_TOES))
-    if _norm(toes) < DEGENERATE_LENGTH:
+    if vector_norm(toes) < DEGENERATE_LENGTH:
         # Toes straight up or down: the foot's left axis still gives the heading.
-        toes = _cross(quaternion.apply(twisted, _FOOT_LEFT), WORLD_UP)
+        toes = cross(quaternion.apply(twisted, _FOOT_LEFT), WORLD_UP)
     return flat_foot_orientation_in_world_xyzw(toes)
 
 
@@ -299,7 +298,7 @@ def flat_foot_orientation_in_world_xyzw(toes_in_world: np.ndarray) -> np.ndarray
     """A foot flat on the ground (+Z the world up) with its +X along the horizontal part of
     ``toes_in_world`` (any length, not vertical)."""
     toes = _horizontal(np.asarray(toes_in_world, dtype=np.float64))
-    if _norm(toes) < DEGENERATE_LENGTH:
+    if vector_norm(toes) < DEGENERATE_LENGTH:
         raise ValueError(f"toe direction {toes_in_world} has no horizontal part")
     return np.array(_frame_from_x_and_z(toes, WORLD_UP))
 

@@ -34,8 +34,8 @@ from styleteleop.motion.lower_body import LowerBodyPose, optimise_lower_body_pos
 from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
 from styleteleop.processing import quaternion
 from styleteleop.processing.joint_map import (
-    _character_root_quaternion,
-    _to_pybullet_joint_quaternion,
+    character_root_quaternion,
+    to_pybullet_joint_quaternion,
 )
 from styleteleop.processing.quaternion import Quaternion
 from styleteleop.processing.stage import ProcessedReference
@@ -157,7 +157,7 @@ def _from_quat(q: np.ndarray) -> Quaternion:
 
 def _joint_frame_xyzw(rotation_in_world_basis_xyzw: np.ndarray) -> np.ndarray:
     """`joint_map.to_pybullet_joint_frame` of ``Rotation.from_quat(q)``, on float tuples."""
-    return np.array(_to_pybullet_joint_quaternion(_from_quat(rotation_in_world_basis_xyzw)))
+    return np.array(to_pybullet_joint_quaternion(_from_quat(rotation_in_world_basis_xyzw)))
 
 
 def held_while_planted(
@@ -388,9 +388,7 @@ class MotionStage:
             velocity = engage * velocity
         targets = ControlTargets(
             joint_positions=joints,
-            root_orientation_in_world_xyzw=np.array(
-                _character_root_quaternion(root_in_world_basis)
-            ),
+            root_orientation_in_world_xyzw=np.array(character_root_quaternion(root_in_world_basis)),
             com_position_in_world_m=desired_com,
             com_velocity_in_world_m_per_s=velocity,
             stance=control_stance,

@@ -77,18 +77,20 @@ _C = _quaternion(DEEPMIMIC_TO_WORLD)
 _C_INVERSE = quaternion.inverse(_C)
 
 
-def _to_pybullet_joint_quaternion(q_world: Quaternion) -> Quaternion:
+def to_pybullet_joint_quaternion(q_world: Quaternion) -> Quaternion:
+    """`to_pybullet_joint_frame` on float quaternions: ``C^-1 q C``."""
     return quaternion.compose(quaternion.compose(_C_INVERSE, q_world), _C)
 
 
-def _character_root_quaternion(root_in_world_basis: Quaternion) -> Quaternion:
+def character_root_quaternion(root_in_world_basis: Quaternion) -> Quaternion:
+    """`character_root_orientation` on float quaternions: ``R C``."""
     return quaternion.compose(root_in_world_basis, _C)
 
 
 def to_pybullet_joint_frame(rotation_in_world_basis: Rotation) -> Rotation:
     """A joint rotation in the world basis as PyBullet's spherical joint position:
     ``C^-1 q C`` (URDF Y-up joint frame; ``C`` = `DEEPMIMIC_TO_WORLD`)."""
-    return _rotation(_to_pybullet_joint_quaternion(_quaternion(rotation_in_world_basis)))
+    return _rotation(to_pybullet_joint_quaternion(_quaternion(rotation_in_world_basis)))
 
 
 def from_pybullet_joint_frame(rotation_in_joint_frame: Rotation) -> Rotation:
@@ -99,31 +101,19 @@ def from_pybullet_joint_frame(rotation_in_joint_frame: Rotation) -> Rotation:
 def character_root_orientation(root_rotation_in_world_basis: Rotation) -> Rotation:
     """The character's root link orientation for a root link frame in the world basis:
     ``R C`` (the URDF's Y-up root frame turned up by ``C``)."""
-    return _rotation(_character_root_quaternion(_quaternion(root_rotation_in_world_basis)))
+    return _rotation(character_root_quaternion(_quaternion(root_rotation_in_world_basis)))
 
 
 # The joint map's vector helpers on (3,) arrays. `np.linalg.norm(v)` is ``sqrt(v.dot(v))``
 # and `np.cross` is the product formula below: the same arithmetic without their per-call
 # overhead (the dot product stays NumPy's, whose BLAS rounding the results carry).
-def _norm(vector: np.ndarray) -> float:
-    return math.sqrt(vector.dot(vector))
-
-
-def _unit(vector: np.ndarray) -> np.ndarray:
-    return vector / _norm(vector)
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    a0, a1, a2 = a.tolist()
-    b0, b1, b2 = b.tolist()
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
-
-
 def _frame_quaternion(primary: np.ndarray, secondary: np.ndarray) -> Quaternion:
-    x_axis = _unit(primary)
-    y_axis = _unit(secondary - secondary.dot(x_axis) * x_axis)
+    x_axis = quaternion.unit_vector(primary)
+    y_axis = quaternion.unit_vector(secondary - secondary.dot(x_axis) * x_axis)
     # Orthonormal columns by construction: scipy's orthogonality repair would not fire.
-    return quaternion.from_matrix(np.column_stack([x_axis, y_axis, _cross(x_axis, y_axis)]))
+    return quaternion.from_matrix(
+        np.column_stack([x_axis, y_axis, quaternion.cross(x_axis, y_axis)])
+    )
 
 
 def frame_from_directions(primary: np.ndarray, secondary: np.ndarray) -> Rotation:
@@ -158,16 +148,16 @@ def rotation_from_two_directions(
 
 
 def _swing_quaternion(from_direction: np.ndarray, to_direction: np.ndarray) -> Quaternion:
-    a, b = _unit(from_direction), _unit(to_direction)
-    axis = _cross(a, b)
-    sine, cosine = _norm(axis), float(a.dot(b))
+    a, b = quaternion.unit_vector(from_direction), quaternion.unit_vector(to_direction)
+    axis = quaternion.cross(a, b)
+    sine, cosine = quaternion.vector_norm(axis), float(a.dot(b))
     if sine < 1e-12:
         if cosine > 0:
             return quaternion.IDENTITY
-        perpendicular = _cross(a, np.array([1.0, 0.0, 0.0]))
-        if _norm(perpendicular) < 1e-6:
-            perpendicular = _cross(a, np.array([0.0, 1.0, 0.0]))
-        return quaternion.from_rotvec(math.pi * _unit(perpendicular))
+        perpendicular = quaternion.cross(a, np.array([1.0, 0.0, 0.0]))
+        if quaternion.vector_norm(perpendicular) < 1e-6:
+            perpendicular = quaternion.cross(a, np.array([0.0, 1.0, 0.0]))
+        return quaternion.from_rotvec(math.pi * quaternion.unit_vector(perpendicular))
     return quaternion.from_rotvec(axis / sine * math.atan2(sine, cosine))
 
 
@@ -184,10 +174,10 @@ def signed_angle_about_axis_rad(
 ) -> float:
     """The angle [rad] turning ``from_direction`` to ``to_direction`` about ``axis`` (right
     hand), both projected on the plane normal to the axis: ``atan2(n.(r x f), r.f)``."""
-    n = _unit(np.asarray(axis, float))
+    n = quaternion.unit_vector(np.asarray(axis, float))
     r = from_direction - np.dot(from_direction, n) * n
     f = to_direction - np.dot(to_direction, n) * n
-    return float(math.atan2(n.dot(_cross(r, f)), r.dot(f)))
+    return float(math.atan2(n.dot(quaternion.cross(r, f)), r.dot(f)))
 
 
 def heading_rotation(hip_right_m: np.ndarray, hip_left_m: np.ndarray) -> Rotation:
@@ -197,7 +187,7 @@ def heading_rotation(hip_right_m: np.ndarray, hip_left_m: np.ndarray) -> Rotatio
     left = np.array([left[0], left[1], 0.0])
     if not np.linalg.norm(left) > 1e-6:
         raise ValueError("the hips coincide in the ground plane: no heading")
-    left = _unit(left)
+    left = quaternion.unit_vector(left)
     forward = np.cross(left, WORLD_UP)
     return Rotation.from_matrix(np.column_stack([forward, left, WORLD_UP]))
 
@@ -382,15 +372,15 @@ def _direction(frame: OperatorFrame, pair: tuple[Joint, Joint]) -> np.ndarray:
 
 def _bend_normal(frame: OperatorFrame, spec: LinkSpec, min_sine: float) -> np.ndarray | None:
     """Unit normal of the limb's bending plane, ``bone x lower bone``, or None if too straight."""
-    upper = _unit(_direction(frame, spec.bone))
-    lower = _unit(_direction(frame, (spec.bone[1], spec.bend_child)))
-    normal = _cross(upper, lower)
-    sine = _norm(normal)
+    upper = quaternion.unit_vector(_direction(frame, spec.bone))
+    lower = quaternion.unit_vector(_direction(frame, (spec.bone[1], spec.bend_child)))
+    normal = quaternion.cross(upper, lower)
+    sine = quaternion.vector_norm(normal)
     return normal / sine if sine >= min_sine else None
 
 
 def _unit_mean(vectors: list[np.ndarray]) -> np.ndarray:
-    return _unit(np.mean(vectors, axis=0))
+    return quaternion.unit_vector(np.mean(vectors, axis=0))
 
 
 def calibrate_joint_map(
@@ -427,10 +417,14 @@ def calibrate_joint_map(
         for spec in LINK_SPECS:
             if not good[list(spec.bone)].all():
                 continue
-            bones[spec.joint].append(_unit(rest.inv().apply(_direction(frame, spec.bone))))
+            bones[spec.joint].append(
+                quaternion.unit_vector(rest.inv().apply(_direction(frame, spec.bone)))
+            )
             pair = next((p for p in spec.second_pairs if good[list(p)].all()), None)
             if pair is not None:
-                seconds[spec.joint].append(_unit(rest.inv().apply(_direction(frame, pair))))
+                seconds[spec.joint].append(
+                    quaternion.unit_vector(rest.inv().apply(_direction(frame, pair)))
+                )
             orientations = frame.orientations_in_world_xyzw
             if spec.orientation_joint is not None and orientations is not None:
                 quat = orientations[spec.orientation_joint]
@@ -452,7 +446,7 @@ def calibrate_joint_map(
             joint = revolute[child.joint]
             # bone x lower bone = bend_sign * axis for a bend within the limits.
             axis = joint.bend_sign * joint.axis_in_parent
-            second = _unit(axis - np.dot(axis, bone) * bone)
+            second = quaternion.unit_vector(axis - np.dot(axis, bone) * bone)
         elif seconds[spec.joint]:
             second = _unit_mean(seconds[spec.joint])
         offset = Rotation.concatenate(offsets[spec.joint]).mean() if offsets[spec.joint] else None
@@ -582,7 +576,7 @@ class JointMap:
     ) -> tuple[Quaternion, str]:
         """The link's world rotation (world basis) and where its twist came from."""
         calibration = self.calibration.links[spec.joint]
-        bone = _unit(_direction(frame, spec.bone))
+        bone = quaternion.unit_vector(_direction(frame, spec.bone))
         orientations = frame.orientations_in_world_xyzw
         orientation_joint = spec.orientation_joint
         if (
@@ -614,7 +608,12 @@ class JointMap:
                 pair = next((p for p in spec.second_pairs if good[list(p)].all()), None)
                 if pair is not None:
                     second = _direction(frame, pair)
-                    if _norm(_cross(_unit(second), bone)) < self.config.min_bend_sine:
+                    if (
+                        quaternion.vector_norm(
+                            quaternion.cross(quaternion.unit_vector(second), bone)
+                        )
+                        < self.config.min_bend_sine
+                    ):
                         second = None
             if second is not None and calibration.second_in_link is not None:
                 return (
@@ -676,9 +675,9 @@ class JointMap:
         return ReferencePose(
             timestamp_s=t_s,
             root_position_in_world_m=self._root_position_m,
-            root_orientation_in_world_xyzw=_character_root_quaternion(world[ROOT]),
+            root_orientation_in_world_xyzw=character_root_quaternion(world[ROOT]),
             joint_rotations_xyzw={
-                name: _to_pybullet_joint_quaternion(rotation)
+                name: to_pybullet_joint_quaternion(rotation)
                 for name, rotation in self._rotations.items()
                 if name != ROOT
             },

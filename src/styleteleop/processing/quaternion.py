@@ -130,3 +130,20 @@ def from_matrix(matrix: np.ndarray) -> Quaternion:
         q[2] = m[1][0] - m[0][1]
         q[3] = 1 + trace
     return normalized((q[0], q[1], q[2], q[3]))
+
+
+def vector_norm(vector: np.ndarray) -> float:
+    """|v| of a 3-vector as ``np.linalg.norm`` computes it (sqrt of the dot), without its
+    per-call overhead."""
+    return math.sqrt(vector.dot(vector))
+
+
+def unit_vector(vector: np.ndarray) -> np.ndarray:
+    return vector / vector_norm(vector)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors, ``np.cross``'s formula without its axis handling."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])

@@ -39,6 +39,10 @@ def test_config_rejects_bad_values():
         ControllerConfig(ipm_offset_from="guessed")
     with pytest.raises(ValueError, match="max_damping_per_step"):
         ControllerConfig(max_damping_per_step=0.0)
+    with pytest.raises(ValueError, match="unknown key 'foot.twist'"):
+        ControllerConfig(max_damping_per_step_overrides={"foot.twist": 0.2})
+    with pytest.raises(ValueError, match=r"overrides\['hip.twist'\] must be > 0"):
+        ControllerConfig(max_damping_per_step_overrides={"hip.twist": 0.0})
     with pytest.raises(ValueError, match="pid_rate_hz"):
         ControllerConfig(pid_rate_hz=-1.0)
 
@@ -51,6 +55,7 @@ def test_paper_table3_is_table3():
     # Table 3 has one root gain: yaw takes it too.
     assert (config.root_yaw_kp_nm_per_rad, config.root_yaw_kd_nm_s_per_rad) == (5000.0, 1000.0)
     assert config.max_damping_per_step == float("inf")
+    assert config.max_damping_per_step_overrides == {}
 
 
 def test_loop_runs_the_pid_every_physics_step_and_the_slow_terms_per_tick():

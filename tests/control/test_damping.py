@@ -6,8 +6,20 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from styleteleop.control.damping import capped_derivative_gains, dof_subtree_inertias_kg_m2
-from styleteleop.sim.character import SPHERICAL, Character
+from styleteleop.benchmarks.stand import standing_targets
+from styleteleop.control.controller import (
+    DEFAULT_PID_GAINS,
+    BalanceController,
+    ControllerConfig,
+    joint_kind,
+)
+from styleteleop.control.damping import (
+    TWIST_AXIS_IN_CHILD,
+    capped_derivative_gains,
+    damping_caps_per_dof,
+    dof_subtree_inertias_kg_m2,
+)
+from styleteleop.sim.character import SPHERICAL, Character, load_character_model
 from styleteleop.sim.world import World, WorldConfig
 
 
@@ -76,3 +88,64 @@ def test_kd_cap_keeps_table3_where_it_is_stable_and_caps_it_elsewhere():
     # dt = 1/600 s, cap 0.5: a DoF of 0.0036 kg m^2 carries at most 0.5 * 0.0036 * 600 = 1.08.
     capped = capped_derivative_gains(np.array([7.0, 7.0]), np.array([0.0036, 0.34]), 1 / 600, 0.5)
     np.testing.assert_allclose(capped, [1.08, 7.0])
+
+
+def test_damping_caps_name_a_kind_or_only_its_twist():
+    model = load_character_model()
+    caps = damping_caps_per_dof(
+        model.actuated_joints,
+        joint_kind,
+        0.5,
+        {"hip.twist": 0.2, "ankle": 0.3, "shoulder": 0.4, "shoulder.twist": 0.1},
+    )
+    expected = np.full(model.dof_count, 0.5)
+    for side in ("right", "left"):
+        hip, ankle = model.joint(f"{side}_hip"), model.joint(f"{side}_ankle")
+        shoulder = model.joint(f"{side}_shoulder")
+        expected[hip.dof_start + TWIST_AXIS_IN_CHILD] = 0.2
+        expected[model.dof_slice(ankle.name)] = 0.3
+        expected[model.dof_slice(shoulder.name)] = 0.4
+        expected[shoulder.dof_start + TWIST_AXIS_IN_CHILD] = 0.1  # the twist wins over its kind
+    np.testing.assert_array_equal(caps, expected)
+    with pytest.raises(ValueError, match="knee.twist: right_knee is not a spherical joint"):
+        damping_caps_per_dof(model.actuated_joints, joint_kind, 0.5, {"knee.twist": 0.2})
+
+
+def test_twist_dof_is_the_thighs_long_axis():
+    """Standing, the hip's twist DoF turns about the vertical (the thigh's long axis)."""
+    with World() as world:
+        character = Character(world)
+        state = character.read_state()
+        hip = character.model.joint("right_hip")
+        axis = state.dof_axes_in_world[hip.dof_start + TWIST_AXIS_IN_CHILD]
+    np.testing.assert_allclose(np.abs(axis), [0.0, 0.0, 1.0], atol=1e-6)
+
+
+def test_controller_caps_the_hip_twist_at_its_override_and_the_rest_at_the_default():
+    """Kd in use after one tick = min(Kd, c I / dt) with c = 0.2 on the hip twist, 0.5 else."""
+    with World() as world:
+        character = Character(world)
+        model = character.model
+        state = character.read_state()
+        controller = BalanceController(
+            model, ControllerConfig(max_damping_per_step_overrides={"hip.twist": 0.2})
+        )
+        controller.update(state, standing_targets(character, state))
+        inertias = dof_subtree_inertias_kg_m2(
+            state.link_com_positions_in_world_m,
+            state.link_orientations_in_world_xyzw,
+            model.link_inertias_in_link_kg_m2,
+            model.link_masses_kg,
+            state.dof_axes_in_world,
+            state.dof_origins_in_world_m,
+            model.link_ancestor_dofs,
+        )
+        kd_in_use = controller.derivative_gains_nm_s_per_rad
+        dt = controller.pid_timestep_s
+    hip = model.joint("right_hip")
+    twist = hip.dof_start + TWIST_AXIS_IN_CHILD
+    ankle_roll = model.joint("right_ankle").dof_start
+    assert kd_in_use[twist] == pytest.approx(0.2 * inertias[twist] / dt)
+    assert kd_in_use[twist] < DEFAULT_PID_GAINS["hip"].kd_nm_s_per_rad
+    assert kd_in_use[ankle_roll] == pytest.approx(0.5 * inertias[ankle_roll] / dt)
+    assert kd_in_use[hip.dof_start] == DEFAULT_PID_GAINS["hip"].kd_nm_s_per_rad  # not capped

@@ -38,7 +38,12 @@ from styleteleop.control.crvc import (
     root_virtual_torque_nm,
     stance_leg_weights,
 )
-from styleteleop.control.damping import capped_derivative_gains, dof_subtree_inertias_kg_m2
+from styleteleop.control.damping import (
+    TWIST_SUFFIX,
+    capped_derivative_gains,
+    damping_caps_per_dof,
+    dof_subtree_inertias_kg_m2,
+)
 from styleteleop.control.gravity import (
     gravity_compensation_torques,
     stance_leg_weight_support_torques,
@@ -61,6 +66,10 @@ TABLE3_PID_GAINS: dict[str, PidGains] = {
 # character (README, "Deviations from the paper"): with the root free, chest Kd 36 (and 30, 20,
 # 15) falls within 3.3-5.4 s under PID + gravity compensation, Kd 10 stands (part B).
 DEFAULT_PID_GAINS: dict[str, PidGains] = {**TABLE3_PID_GAINS, "chest": PidGains(2500.0, 40.0, 10.0)}
+# The hip twist (I ~ 0.02 kg m^2 about the thigh) is where eq 13's difference term buzzed on
+# the noisy standing operator: capped at 0.2 there, 0.5 on every other DoF (README,
+# "Deviations"; ControllerConfig documents the measurement).
+DEFAULT_DAMPING_CAP_OVERRIDES: dict[str, float] = {"hip.twist": 0.2}
 SLOW_TERM_NAMES = ("gravity", "crvc_force", "crvc_torque", "compensation")
 TERM_NAMES = ("pid", *SLOW_TERM_NAMES)
 IPM_OFFSET_SOURCES = ("measured", "desired")
@@ -77,7 +86,14 @@ class ControllerConfig:
     """Every gain of §6 and a switch per term.
 
     ``max_damping_per_step`` caps each DoF's Kd dt / I (control/damping.py); inf keeps
-    Table 3's Kd everywhere.
+    Table 3's Kd everywhere. ``max_damping_per_step_overrides`` sets another cap on a joint
+    kind ("ankle") or only on its twist DoF ("hip.twist", `damping.damping_caps_per_dof`).
+    Measured (tele_round6, default noise; stand: clip:stand 20 s, walk: clip:walk 5 s, each at
+    1.55/1.75/1.95 m x seeds 0/1/2): cap 0.2 everywhere stands 9/9, walk falls at mean
+    1.33 s; 0.5 everywhere stands 3/9 (falls at 4.0-5.3 s), walk 1.63 s; 0.5 with the hip
+    twist at 0.2 (the default) stands 9/9, walk 1.43 s. The cap binds at the standing pose only
+    on the hip, shoulder and neck twists and the ankles (Kd dt / I > 0.2); the chest's
+    twist (I ~ 0.29 kg m^2, Kd dt / I = 0.06) is never capped.
     ``ControllerConfig.paper_table3()`` is Table 3 as printed; the defaults differ only
     where a measurement showed Table 3 does not hold this character (README, "Deviations").
     ``gravity_through_stance_legs`` carries the body's weight from the stance foot (eq 14
@@ -109,7 +125,10 @@ class ControllerConfig:
 
     pid_gains: Mapping[str, PidGains] = field(default_factory=lambda: dict(DEFAULT_PID_GAINS))
     pid_rate_hz: float = 600.0
-    max_damping_per_step: float = 0.2
+    max_damping_per_step: float = 0.5
+    max_damping_per_step_overrides: Mapping[str, float] = field(
+        default_factory=lambda: dict(DEFAULT_DAMPING_CAP_OVERRIDES)
+    )
     # CR-VC: §7.2's procedure (scripts/tune_stand.py, part C); Table 3 is 50, 30, 5000, 1000.
     com_kp_n_per_m: float = 1000.0
     com_kd_n_s_per_m: float = 200.0
@@ -139,6 +158,18 @@ class ControllerConfig:
                 "ControllerConfig.max_damping_per_step must be > 0 (inf: no cap), "
                 f"got {self.max_damping_per_step}"
             )
+        for key, cap in self.max_damping_per_step_overrides.items():
+            if key.removesuffix(TWIST_SUFFIX) not in TABLE3_PID_GAINS:
+                raise ValueError(
+                    "ControllerConfig.max_damping_per_step_overrides: unknown key "
+                    f"{key!r} (a joint kind of {sorted(TABLE3_PID_GAINS)}, "
+                    f"optionally with {TWIST_SUFFIX!r})"
+                )
+            if not cap > 0:
+                raise ValueError(
+                    f"ControllerConfig.max_damping_per_step_overrides[{key!r}] must be > 0 "
+                    f"(inf: no cap), got {cap}"
+                )
         for name in (
             "com_kp_n_per_m",
             "com_kd_n_s_per_m",
@@ -167,6 +198,7 @@ class ControllerConfig:
         table3 = dict(
             pid_gains=dict(TABLE3_PID_GAINS),
             max_damping_per_step=math.inf,
+            max_damping_per_step_overrides={},
             com_kp_n_per_m=50.0,
             com_kd_n_s_per_m=30.0,
             root_kp_nm_per_rad=5000.0,
@@ -224,6 +256,12 @@ class BalanceController:
             gains["kd"][dofs] = joint_gains.kd_nm_s_per_rad
             limits[dofs] = spec.torque_limit_nm
         self._kd_nm_s_per_rad = gains["kd"]
+        self._damping_caps = damping_caps_per_dof(
+            model.actuated_joints,
+            joint_kind,
+            self.config.max_damping_per_step,
+            self.config.max_damping_per_step_overrides,
+        )
         self._pid = JointPid(
             gains["kp"], gains["ki"], gains["kd"], limits, 1.0 / self.config.pid_rate_hz
         )
@@ -259,6 +297,11 @@ class BalanceController:
     def pid_timestep_s(self) -> float:
         return self._pid.timestep_s
 
+    @property
+    def derivative_gains_nm_s_per_rad(self) -> np.ndarray:
+        """The Kd of every DoF in use (after the latest tick's cap), (dofs,) [N m s/rad]."""
+        return self._pid.kd_per_step * self._pid.timestep_s
+
     def update(self, state: CharacterState, targets: ControlTargets) -> SlowTerms:
         """One control tick: the slow terms of eq 14-17 and §6.3, held until the next tick."""
         model, config = self.model, self.config
@@ -288,7 +331,7 @@ class BalanceController:
         )
         if not config.pid_differentiates_target_steps and self._last_pid_positions is not None:
             self._pid.rebase_previous_error(self._desired_pose.errors(self._last_pid_positions))
-        if math.isfinite(config.max_damping_per_step):
+        if np.isfinite(self._damping_caps).any():
             self._pid.set_derivative_gains(
                 capped_derivative_gains(
                     self._kd_nm_s_per_rad,
@@ -302,7 +345,7 @@ class BalanceController:
                         model.link_ancestor_dofs,
                     ),
                     self._pid.timestep_s,
-                    config.max_damping_per_step,
+                    self._damping_caps,
                 )
             )
 

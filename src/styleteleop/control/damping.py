@@ -6,15 +6,23 @@ Table 3's Kd read as continuous gains gives 1.7 on the hip twist, 2.3 on the ank
 3.3 on the shoulder twist (the limbs' long axes, I ~ 0.001-0.02 kg m^2): those DoFs blow up
 with the root fixed (scripts/tune_stand.py). Each DoF's Kd is therefore capped at
 ``max_damping_per_step * I_d / dt``, I_d the inertia of the DoF's child subtree about the
-DoF axis at the current pose; every other DoF keeps Table 3's value.
+DoF axis at the current pose; every other DoF keeps Table 3's value. The cap ``c`` may
+differ per DoF (``damping_caps_per_dof``): a joint kind's every DoF, or only its twist DoF.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from styleteleop.control.jacobian import cross_3d
+
+# A spherical joint's twist DoF: child-frame axis 1, the URDF's Y (authored Y up), which is a
+# limb's long axis, the spine's for the chest and the foot's vertical for an ankle.
+TWIST_AXIS_IN_CHILD = 1
+TWIST_SUFFIX = ".twist"
 
 
 def dof_subtree_inertias_kg_m2(
@@ -44,7 +52,35 @@ def capped_derivative_gains(
     kd_nm_s_per_rad: np.ndarray,
     dof_inertias_kg_m2: np.ndarray,
     timestep_s: float,
-    max_damping_per_step: float,
+    max_damping_per_step: float | np.ndarray,
 ) -> np.ndarray:
-    """min(Kd, c I / dt) per DoF [N m s/rad]: explicit damping kept at Kd dt / I <= c."""
+    """min(Kd, c I / dt) per DoF [N m s/rad]: explicit damping kept at Kd dt / I <= c (c one
+    value or one per DoF)."""
     return np.minimum(kd_nm_s_per_rad, max_damping_per_step * dof_inertias_kg_m2 / timestep_s)
+
+
+def damping_caps_per_dof(
+    joints: Sequence,
+    kind_of: Callable[[str], str],
+    default_cap: float,
+    overrides: Mapping[str, float],
+) -> np.ndarray:
+    """The cap c of every DoF (dofs,): ``default_cap`` except where ``overrides`` names it.
+
+    An override key is a joint kind ("ankle": every DoF of both ankles) or a kind's twist
+    ("hip.twist": axis ``TWIST_AXIS_IN_CHILD`` of both hips; spherical joints only). A twist
+    override wins over its kind's. ``joints`` are the actuated JointSpecs (``dof_start``,
+    ``dof_count``, ``name``) covering DoFs 0..dof_count-1; ``kind_of`` maps a joint name to
+    its kind.
+    """
+    caps = np.full(sum(joint.dof_count for joint in joints), float(default_cap))
+    for joint in joints:
+        kind = kind_of(joint.name)
+        dofs = slice(joint.dof_start, joint.dof_start + joint.dof_count)
+        if kind in overrides:
+            caps[dofs] = overrides[kind]
+        if kind + TWIST_SUFFIX in overrides:
+            if joint.dof_count != 3:
+                raise ValueError(f"{kind}{TWIST_SUFFIX}: {joint.name} is not a spherical joint")
+            caps[joint.dof_start + TWIST_AXIS_IN_CHILD] = overrides[kind + TWIST_SUFFIX]
+    return caps

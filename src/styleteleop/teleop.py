@@ -286,6 +286,9 @@ def _tick_record(
                 "operator_stance": motion.operator_stance.value,
                 "stance": motion.stance.value,
                 "holding_reference": motion.holding_reference,
+                "shifting_weight_to": (
+                    None if motion.shifting_weight_to is None else motion.shifting_weight_to.value
+                ),
                 "target_com_position_m": targets.com_position_in_world_m,
                 "target_root_position_m": motion.reference_root_position_in_world_m,
                 "target_com_velocity_m_per_s": targets.com_velocity_in_world_m_per_s,

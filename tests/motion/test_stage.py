@@ -22,9 +22,11 @@ from styleteleop.motion.stage import (
     MotionConfig,
     MotionStage,
     character_lower_body_geometry,
+    com_over_ankle_in_world_m,
     held_while_planted,
     lower_body_joint_positions,
     rotate_points,
+    smoothstep,
     velocity_over_window_m_per_s,
 )
 from styleteleop.motion.stance import StanceState
@@ -204,3 +206,55 @@ def test_rotate_points_is_scipys_apply(count):
             rtol=0,
             atol=1e-14,
         )
+
+
+def test_the_weight_shift_target_is_over_the_ankle_at_the_target_height() -> None:
+    np.testing.assert_array_equal(
+        com_over_ankle_in_world_m(np.array([0.1, 0.2, 0.9]), np.array([0.3, -0.08, 0.05])),
+        [0.3, -0.08, 0.9],
+    )
+
+
+def test_motion_config_rejects_a_negative_weight_shift_ramp() -> None:
+    with pytest.raises(ValueError, match="weight_shift_ramp_s"):
+        MotionConfig(weight_shift_ramp_s=-0.1)
+
+
+def test_a_lifted_operator_foot_first_ramps_the_com_target_onto_the_stance_ankle(
+    rest_state,
+) -> None:
+    """The operator lifts the left foot; the character (standing, COM between its feet) stays
+    in DS and its COM target slides by smoothstep(t / ramp) onto the right ankle."""
+    model, state = rest_state
+    frame = virtual_operator_neutral_frame(VirtualHumanBody(1.75))
+    recording = Recording(
+        "test:neutral", "deepmimic-clip", (frame,), metadata={"operator_height_m": 1.75}
+    )
+    processing = stage_for_recording(recording, model)
+    processing.push(frame)
+    reference = processing.sample(0.0)
+    positions = np.array(reference.joint_positions_in_world_m)
+    positions[Joint.ANKLE_LEFT, 2] += 0.2
+    period_s = 1.0 / 133.0
+    config = MotionConfig(engage_s=0.0, weight_shift_ramp_s=0.1)
+    stage = MotionStage(model, state, 1.75, 0.85, period_s, config)
+    right_ankle = state.link_frame_positions_in_world_m[model.link_index("right_ankle")]
+    start = None
+    for tick in range(20):
+        lifted = dataclasses.replace(
+            reference, time_s=tick * period_s, joint_positions_in_world_m=positions
+        )
+        output = stage.update(lifted, state)
+        assert output.stance is StanceState.DOUBLE_STANCE
+        assert output.operator_stance is StanceState.RIGHT_STANCE
+        assert output.shifting_weight_to is StanceState.RIGHT_STANCE
+        target = output.targets.com_position_in_world_m
+        ramp = smoothstep((tick + 1) * period_s / 0.1)  # the shift's first tick counts
+        if start is None:  # target = start + ramp (ankle - start), solved for start
+            start = (target - ramp * right_ankle) / (1 - ramp)
+            assert abs(start[1] - right_ankle[1]) > 0.05  # it starts between the feet
+        np.testing.assert_allclose(
+            target[:2], start[:2] + ramp * (right_ankle[:2] - start[:2]), atol=1e-12
+        )
+        np.testing.assert_array_equal(output.targets.com_velocity_in_world_m_per_s, 0.0)
+    np.testing.assert_allclose(target[:2], right_ankle[:2], atol=1e-12)

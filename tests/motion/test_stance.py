@@ -148,3 +148,64 @@ def test_hysteresis_stops_chatter_when_the_difference_hovers_at_the_threshold():
     changes, hold_starts, state = flickers(StanceConfig(height_threshold_m=0.05, hysteresis_m=0.0))
     assert changes > 10 and hold_starts > 5 and state is RS
     assert flickers(CONFIG) == (1, 0, RS)
+
+
+FAR, OVER_RIGHT, OVER_LEFT = (0.09, 0.09), (0.17, 0.02), (0.02, 0.17)  # COM to (left, right) ankles
+SHIFT = StanceConfig(
+    height_threshold_m=0.05,
+    hysteresis_m=0.01,
+    max_reference_hold_s=0.1,
+    weight_shift_tolerance_m=0.03,
+    max_weight_shift_s=10 * DT_S,
+)
+
+
+def shift_run(machine, operator, contacts, com_to_ankles):
+    return machine.update(*OPERATOR[operator], *contacts, com_to_ankles)
+
+
+def test_lift_off_waits_until_the_com_is_over_the_stance_ankle():
+    machine = StanceStateMachine(SHIFT, DT_S)
+    for _ in range(3):
+        assert shift_run(machine, RS, BOTH_DOWN, FAR) is DS
+        assert machine.shifting_to is RS
+    assert machine.weight_shift_s == pytest.approx(3 * DT_S)
+    assert shift_run(machine, RS, BOTH_DOWN, OVER_LEFT) is DS  # over the wrong ankle
+    assert shift_run(machine, RS, BOTH_DOWN, OVER_RIGHT) is RS
+    assert machine.shifting_to is None and not machine.weight_shift_timed_out
+
+
+def test_a_weight_shift_gives_up_after_its_maximum():
+    machine = StanceStateMachine(SHIFT, DT_S)
+    states = [shift_run(machine, LS, BOTH_DOWN, FAR) for _ in range(11)]
+    assert states[:10] == [DS] * 10  # 10 ticks = max_weight_shift_s
+    assert states[10] is LS and machine.weight_shift_timed_out
+
+
+def test_a_shift_ends_when_the_operator_returns_to_double_stance():
+    machine = StanceStateMachine(SHIFT, DT_S)
+    shift_run(machine, RS, BOTH_DOWN, FAR)
+    assert shift_run(machine, DS, BOTH_DOWN, FAR) is DS
+    assert machine.shifting_to is None and machine.weight_shift_s == 0
+    assert shift_run(machine, LS, BOTH_DOWN, FAR) is DS and machine.shifting_to is LS
+    assert machine.weight_shift_s == pytest.approx(DT_S)  # a new shift counts from zero
+
+
+def test_no_weight_shift_lifts_at_once_as_the_paper():
+    paper = StanceConfig(height_threshold_m=0.05, hysteresis_m=0.01, max_weight_shift_s=0.0)
+    machine = StanceStateMachine(paper, DT_S)
+    assert shift_run(machine, RS, BOTH_DOWN, FAR) is RS
+    assert machine.shifting_to is None
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("weight_shift_tolerance_m", 0.0),
+        ("weight_shift_tolerance_m", np.nan),
+        ("max_weight_shift_s", -0.1),
+    ],
+)
+def test_weight_shift_settings_are_validated(field, value):
+    with pytest.raises(ValueError, match=field):
+        StanceConfig(**{field: value})

@@ -80,6 +80,11 @@ class MotionConfig:
         hold_planted_toes: a foot in contact keeps the toe direction it was planted with
             (section 5.3 keeps its ankle; the operator's ankle twist T then steers only
             swing feet). False twists stance feet by T every tick, as the paper reads.
+        weight_shift_ramp_s: during a weight shift (`StanceConfig.max_weight_shift_s`) the COM
+            target moves from where it was onto the coming stance ankle over this long [s]
+            (smoothstep). The paper has no weight shift; a step of the target (0 s) kicks the
+            feet from under the character (measured on the walk clip's start: both feet slid
+            0.06 m and left the ground within 0.05 s).
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
@@ -90,8 +95,11 @@ class MotionConfig:
     min_pelvis_height_m: float = 0.7
     com_velocity_window_s: float = 0.1
     hold_planted_toes: bool = True
+    weight_shift_ramp_s: float = 0.25
 
     def __post_init__(self) -> None:
+        if not self.weight_shift_ramp_s >= 0:
+            raise ValueError(f"weight_shift_ramp_s must be >= 0, got {self.weight_shift_ramp_s}")
         if not self.com_velocity_window_s > 0:
             raise ValueError(
                 f"com_velocity_window_s must be positive, got {self.com_velocity_window_s}"
@@ -114,6 +122,7 @@ class MotionOutput:
     stance: StanceState
     operator_stance: StanceState
     holding_reference: bool
+    shifting_weight_to: StanceState | None  # section 5.1's FSM, see `StanceStateMachine`
     features: StyleFeatures
     operator_com_in_character_world_m: np.ndarray  # scaled to the character
     reference_root_position_in_world_m: np.ndarray  # the operator's pelvis, scaled likewise
@@ -225,6 +234,14 @@ def operator_foot_heights_m(positions_in_world_m: np.ndarray) -> tuple[float, fl
     )
 
 
+def com_over_ankle_in_world_m(
+    com_target_in_world_m: np.ndarray, ankle_in_world_m: np.ndarray
+) -> np.ndarray:
+    """The weight-shift COM target [m, world]: over the coming stance ankle horizontally, at
+    ``com_target_in_world_m``'s height (the paper is silent: section 5.1 lifts the foot at once)."""
+    return np.array([ankle_in_world_m[0], ankle_in_world_m[1], com_target_in_world_m[2]])
+
+
 def smoothstep(x: float) -> float:
     """0 below 0, 1 above 1, C1-smooth in between."""
     x = min(max(x, 0.0), 1.0)
@@ -294,6 +311,8 @@ class MotionStage:
         # The operator's recent COM samples (time [s], position [m]) for its velocity.
         self._com_history: deque[tuple[float, np.ndarray]] = deque()
         self._features: StyleFeatures | None = None
+        # The COM target [m, world] when the current weight shift began (None when not shifting).
+        self._shift_start_com: np.ndarray | None = None
         self._held_legs: dict[str, np.ndarray] | None = None
         # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
         # it swings. Both feet stand at the start.
@@ -358,6 +377,7 @@ class MotionStage:
             right_height,
             state.feet_in_contact["left"],
             state.feet_in_contact["right"],
+            self._com_to_ankles_horizontal_m(state),
         )
         self._features = extract_style_features(positions, com)
         root_in_world_basis = _from_quat(
@@ -386,6 +406,23 @@ class MotionStage:
             joints = blend_joint_positions(self._rest_joints, joints, engage)
             desired_com = self._rest_com + engage * (desired_com - self._rest_com)
             velocity = engage * velocity
+        shifting_to = self.fsm.shifting_to
+        if shifting_to is None:
+            self._shift_start_com = None
+        else:
+            if self._shift_start_com is None:
+                self._shift_start_com = desired_com
+            # Not scaled by the engage ramp: a lift-off waits for this shift, even at the start.
+            over_ankle = com_over_ankle_in_world_m(
+                desired_com, self._ankle(state, shifting_to.swing_side.other)
+            )
+            ramp = (
+                1.0
+                if self.config.weight_shift_ramp_s == 0
+                else smoothstep(self.fsm.weight_shift_s / self.config.weight_shift_ramp_s)
+            )
+            desired_com = self._shift_start_com + ramp * (over_ankle - self._shift_start_com)
+            velocity = np.zeros(3)
         targets = ControlTargets(
             joint_positions=joints,
             root_orientation_in_world_xyzw=np.array(character_root_quaternion(root_in_world_basis)),
@@ -399,9 +436,21 @@ class MotionStage:
             stance=stance,
             operator_stance=self.fsm.operator_state,
             holding_reference=self.fsm.holding_reference,
+            shifting_weight_to=shifting_to,
             features=self._features,
             operator_com_in_character_world_m=desired_com,
             reference_root_position_in_world_m=reference_root,
+        )
+
+    def _ankle(self, state: CharacterState, side: Side) -> np.ndarray:
+        return state.link_frame_positions_in_world_m[self._ankle_links[side]]
+
+    def _com_to_ankles_horizontal_m(self, state: CharacterState) -> tuple[float, float]:
+        """(left, right) horizontal distances [m] from the character's COM to its ankles."""
+        com_xy = state.com_position_in_world_m[:2]
+        return tuple(
+            float(np.hypot(*(self._ankle(state, side)[:2] - com_xy)))
+            for side in (Side.LEFT, Side.RIGHT)
         )
 
     def _operator_com_velocity(self, time_s: float, com_m: np.ndarray) -> np.ndarray:

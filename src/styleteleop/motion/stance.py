@@ -21,6 +21,14 @@ Where the paper is silent (stated here and in the README):
   difference hovering at the threshold does not chatter.
 - One transition per update: from a held single stance to the other one passes through DS
   for one control tick.
+- Weight shift before lift-off: from DS the character enters the operator's single stance
+  only once its own COM is within `weight_shift_tolerance_m` (horizontally) of the coming
+  stance ankle, or after `max_weight_shift_s`. Until then it stays in DS (both feet carry it)
+  and `shifting_to` names the coming stance, so the motion stage can move the COM target onto
+  that ankle. The paper lifts the swing foot at once; a human shifts their weight first, and
+  a character lifted off a foot with its COM between the feet falls sideways (measured: the
+  walk clip starts in right stance with the COM 0.085 m from the right ankle; the left foot
+  lifts, the right one slides 0.19 m in 0.42 s).
 """
 
 from __future__ import annotations
@@ -71,11 +79,18 @@ class StanceConfig:
             0.02 m it chatters on the proud walk: 40 changes for 13 swings, 30 with 0.01 m).
         max_reference_hold_s: the longest a late contact keeps the reference pose [s] before
             the FSM goes to DS anyway; 0.5 s is longer than a walking swing phase (~0.4 s).
+        weight_shift_tolerance_m: the horizontal distance [m] from the character's COM to
+            the coming stance ankle under which the weight shift is done and the swing foot
+            may lift.
+        max_weight_shift_s: the longest a weight shift may delay a lift-off [s]; 0 lifts
+            the swing foot at once (the paper).
     """
 
     height_threshold_m: float = 0.03
     hysteresis_m: float = 0.01
     max_reference_hold_s: float = 0.5
+    weight_shift_tolerance_m: float = 0.03
+    max_weight_shift_s: float = 0.4
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.height_threshold_m) and self.height_threshold_m > 0):
@@ -89,6 +104,12 @@ class StanceConfig:
             raise ValueError(
                 f"max_reference_hold_s must be positive, got {self.max_reference_hold_s}"
             )
+        if not (np.isfinite(self.weight_shift_tolerance_m) and self.weight_shift_tolerance_m > 0):
+            raise ValueError(
+                f"weight_shift_tolerance_m must be positive, got {self.weight_shift_tolerance_m}"
+            )
+        if not (np.isfinite(self.max_weight_shift_s) and self.max_weight_shift_s >= 0):
+            raise ValueError(f"max_weight_shift_s must be >= 0, got {self.max_weight_shift_s}")
 
 
 def operator_stance_state(
@@ -137,6 +158,10 @@ class StanceStateMachine:
         reference_hold_s: how long the current hold has lasted [s] (0 when not holding).
         released_by_timeout: this update ended a hold because it reached
             `max_reference_hold_s` (not because the character's foot landed).
+        shifting_to: the single stance the character, still in DS, is shifting its weight
+            towards (None when not shifting).
+        weight_shift_timed_out: this update ended a weight shift because it reached
+            `max_weight_shift_s` (not because the COM got over the stance ankle).
     """
 
     def __init__(
@@ -157,10 +182,18 @@ class StanceStateMachine:
         # An operator single stance not yet followed (it began while the character was busy).
         self._pending: StanceState | None = None
         self._swing_foot_lifted = False
+        self.shifting_to: StanceState | None = None
+        self.weight_shift_timed_out = False
+        self._shift_ticks = 0
 
     @property
     def reference_hold_s(self) -> float:
         return self._hold_ticks * self._control_period_s
+
+    @property
+    def weight_shift_s(self) -> float:
+        """How long the current weight shift has lasted [s] (0 when not shifting)."""
+        return self._shift_ticks * self._control_period_s
 
     def update(
         self,
@@ -168,8 +201,13 @@ class StanceStateMachine:
         operator_right_foot_height_m: float,
         character_left_contact: bool,
         character_right_contact: bool,
+        com_to_ankles_horizontal_m: tuple[float, float] | None = None,
     ) -> StanceState:
-        """Advance one control tick; returns the character's state."""
+        """Advance one control tick; returns the character's state.
+
+        ``com_to_ankles_horizontal_m``: the horizontal distances [m] from the character's COM
+        to its (left, right) ankles, for the weight shift; None skips the shift.
+        """
         operator_state = operator_stance_state_with_hysteresis(
             operator_left_foot_height_m,
             operator_right_foot_height_m,
@@ -181,10 +219,13 @@ class StanceStateMachine:
             self._pending = operator_state if is_single else None
             self.operator_state = operator_state
         self.released_by_timeout = False
+        self.weight_shift_timed_out = False
 
         swing_side = self.state.swing_side
         if swing_side is None:
-            if self._pending is not None:
+            if self._pending is None:
+                self._end_weight_shift()
+            elif self._weight_shifted(self._pending, com_to_ankles_horizontal_m):
                 self._enter_single_stance(self._pending)
             return self.state
 
@@ -209,10 +250,33 @@ class StanceStateMachine:
                 self.released_by_timeout = True
         return self.state
 
+    def _weight_shifted(
+        self, coming: StanceState, com_to_ankles_horizontal_m: tuple[float, float] | None
+    ) -> bool:
+        """Whether the character may lift off into ``coming`` now; counts the shift's ticks."""
+        if self._config.max_weight_shift_s == 0 or com_to_ankles_horizontal_m is None:
+            return True
+        if self.shifting_to is not coming:  # a new shift (or towards the other foot)
+            self.shifting_to, self._shift_ticks = coming, 0
+        left_m, right_m = com_to_ankles_horizontal_m
+        stance_distance_m = left_m if coming is StanceState.LEFT_STANCE else right_m
+        if stance_distance_m <= self._config.weight_shift_tolerance_m:
+            return True
+        self._shift_ticks += 1
+        if self.weight_shift_s > self._config.max_weight_shift_s:
+            self.weight_shift_timed_out = True
+            return True
+        return False
+
+    def _end_weight_shift(self) -> None:
+        self.shifting_to = None
+        self._shift_ticks = 0
+
     def _enter_single_stance(self, state: StanceState) -> None:
         self.state = state
         self._pending = None
         self._swing_foot_lifted = False
+        self._end_weight_shift()
 
     def _enter_double_stance(self) -> None:
         self.state = StanceState.DOUBLE_STANCE

@@ -264,3 +264,15 @@ def test_metric_formatting() -> None:
     assert format_metric(None, "{:.3f} s") == "–"
     assert format_metric(float("nan"), "{:.1f} mm") == "–"
     assert format_metric(True, "{}") == "yes"
+
+
+def test_style_fidelity_of_the_run_is_tabled(report, run_dir) -> None:
+    import json
+
+    path, _ = report
+    fidelity = json.loads((run_dir / "metrics.json").read_text())["style_fidelity"]
+    assert fidelity, "a driven run has style fidelity"
+    page = path.read_text()
+    assert "Style fidelity" in page
+    for feature in fidelity:
+        assert f"<th>{feature}</th>" in page

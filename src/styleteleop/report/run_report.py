@@ -153,6 +153,8 @@ def _metrics_section(run: RunData) -> str:
             f'<td class="value">{_escape(format_metric(run.metrics[key], pattern))}</td>'
             f'<td class="definition">{_escape(definition)}</td></tr>'
         )
+    fidelity = run.metrics.get("style_fidelity") or {}
+    known.add("style_fidelity")
     for key in sorted(set(run.metrics) - known):
         rows.append(
             f"<tr><th>{_escape(key)}</th>"
@@ -162,6 +164,25 @@ def _metrics_section(run: RunData) -> str:
         "<table><tr><th>metric</th><th>value</th><th>definition</th></tr>"
         + "".join(rows)
         + "</table>"
+        + _style_fidelity_table(fidelity)
+    )
+
+
+def _style_fidelity_table(fidelity: dict[str, Any]) -> str:
+    """Style fidelity per feature: how the character's series follows the operator's."""
+    if not fidelity:
+        return ""
+    rows = "".join(
+        f"<tr><th>{_escape(feature)}</th>"
+        f'<td class="value">{_escape(format_metric(values.get("correlation"), "{:.2f}"))}</td>'
+        f'<td class="value">{_escape(format_metric(values.get("amplitude_ratio"), "{:.2f}"))}</td></tr>'
+        for feature, values in fidelity.items()
+    )
+    return (
+        "<h3>Style fidelity</h3><p>Correlation and amplitude ratio (character / operator) of "
+        "each style feature's series: N_l, N_r the leg-plane normals' horizontal components, "
+        "H the heading.</p><table><tr><th>feature</th><th>correlation</th>"
+        "<th>amplitude ratio</th></tr>" + rows + "</table>"
     )
 
 

@@ -16,8 +16,8 @@ from styleteleop.control.controller import (
 from styleteleop.control.damping import (
     TWIST_AXIS_IN_CHILD,
     capped_derivative_gains,
+    character_dof_subtree_inertias_kg_m2,
     damping_caps_per_dof,
-    dof_subtree_inertias_kg_m2,
 )
 from styleteleop.sim.character import SPHERICAL, Character, load_character_model
 from styleteleop.sim.world import World, WorldConfig
@@ -61,15 +61,7 @@ def test_subtree_inertia_is_twice_the_kinetic_energy_of_a_unit_joint_speed(joint
         }
         character.set_pose(pose)
         state = character.read_state()
-        inertias = dof_subtree_inertias_kg_m2(
-            state.link_com_positions_in_world_m,
-            state.link_orientations_in_world_xyzw,
-            model.link_inertias_in_link_kg_m2,
-            model.link_masses_kg,
-            state.dof_axes_in_world,
-            state.dof_origins_in_world_m,
-            model.link_ancestor_dofs,
-        )
+        inertias = character_dof_subtree_inertias_kg_m2(state, model)
         spec = model.joint(joint)
         speed = np.zeros(spec.dof_count)
         speed[component] = 1.0
@@ -131,15 +123,7 @@ def test_controller_caps_the_hip_twist_at_its_override_and_the_rest_at_the_defau
             model, ControllerConfig(max_damping_per_step_overrides={"hip.twist": 0.2})
         )
         controller.update(state, standing_targets(character, state))
-        inertias = dof_subtree_inertias_kg_m2(
-            state.link_com_positions_in_world_m,
-            state.link_orientations_in_world_xyzw,
-            model.link_inertias_in_link_kg_m2,
-            model.link_masses_kg,
-            state.dof_axes_in_world,
-            state.dof_origins_in_world_m,
-            model.link_ancestor_dofs,
-        )
+        inertias = character_dof_subtree_inertias_kg_m2(state, model)
         kd_in_use = controller.derivative_gains_nm_s_per_rad
         dt = controller.pid_timestep_s
     hip = model.joint("right_hip")

@@ -41,8 +41,8 @@ from styleteleop.control.crvc import (
 from styleteleop.control.damping import (
     TWIST_SUFFIX,
     capped_derivative_gains,
+    character_dof_subtree_inertias_kg_m2,
     damping_caps_per_dof,
-    dof_subtree_inertias_kg_m2,
 )
 from styleteleop.control.gravity import (
     gravity_compensation_torques,
@@ -335,15 +335,7 @@ class BalanceController:
             self._pid.set_derivative_gains(
                 capped_derivative_gains(
                     self._kd_nm_s_per_rad,
-                    dof_subtree_inertias_kg_m2(
-                        state.link_com_positions_in_world_m,
-                        state.link_orientations_in_world_xyzw,
-                        model.link_inertias_in_link_kg_m2,
-                        model.link_masses_kg,
-                        state.dof_axes_in_world,
-                        state.dof_origins_in_world_m,
-                        model.link_ancestor_dofs,
-                    ),
+                    character_dof_subtree_inertias_kg_m2(state, model),
                     self._pid.timestep_s,
                     self._damping_caps,
                 )

@@ -18,6 +18,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from styleteleop.control.jacobian import cross_3d
+from styleteleop.sim.character import CharacterModel, CharacterState
 
 # A spherical joint's twist DoF: child-frame axis 1, the URDF's Y (authored Y up), which is a
 # limb's long axis, the spine's for the chest and the foot's vertical for an ankle.
@@ -46,6 +47,21 @@ def dof_subtree_inertias_kg_m2(
     offsets = cross_3d(dof_axes_in_world[:, None, :], levers)
     point_masses = link_masses_kg[None, :] * np.einsum("dlj,dlj->dl", offsets, offsets)
     return ((about_axis + point_masses) * link_ancestor_dofs.T).sum(axis=1)
+
+
+def character_dof_subtree_inertias_kg_m2(
+    state: CharacterState, model: CharacterModel
+) -> np.ndarray:
+    """`dof_subtree_inertias_kg_m2` of the character in ``state`` (its links and DoF axes)."""
+    return dof_subtree_inertias_kg_m2(
+        state.link_com_positions_in_world_m,
+        state.link_orientations_in_world_xyzw,
+        model.link_inertias_in_link_kg_m2,
+        model.link_masses_kg,
+        state.dof_axes_in_world,
+        state.dof_origins_in_world_m,
+        model.link_ancestor_dofs,
+    )
 
 
 def capped_derivative_gains(

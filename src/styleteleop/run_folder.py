@@ -17,21 +17,26 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from enum import Enum
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 
 
-def _to_jsonable(value: Any) -> Any:
+def to_jsonable(value: Any) -> Any:
+    """Plain JSON types for arrays, NumPy scalars, enums (their value) and non-finite floats
+    (null: JSON has no NaN), recursively through dicts, lists and tuples."""
+    if isinstance(value, Enum):
+        return value.value
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, dict):
-        return {str(key): _to_jsonable(item) for key, item in value.items()}
+        return {str(key): to_jsonable(item) for key, item in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_to_jsonable(item) for item in value]
+        return [to_jsonable(item) for item in value]
     if isinstance(value, float) and not np.isfinite(value):
         return None  # JSON has no NaN/inf; null means "not available"
     return value
@@ -49,7 +54,7 @@ def write_json_atomic(path: Path, payload: Any) -> None:
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            json.dump(_to_jsonable(payload), stream, indent=2, allow_nan=False)
+            json.dump(to_jsonable(payload), stream, indent=2, allow_nan=False)
             stream.write("\n")
         os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it 0600; files follow the umask
         os.replace(temporary, path)
@@ -68,7 +73,7 @@ class JsonLines:
         self._pending = 0
 
     def append(self, record: dict[str, Any]) -> None:
-        self._stream.write(json.dumps(_to_jsonable(record), allow_nan=False) + "\n")
+        self._stream.write(json.dumps(to_jsonable(record), allow_nan=False) + "\n")
         self._pending += 1
         if self._pending >= self._flush_every:
             self.flush()

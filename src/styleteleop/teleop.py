@@ -29,7 +29,7 @@ from styleteleop.control.loop import ControlLoop, StageTimer
 from styleteleop.control.targets import ControlTargets
 from styleteleop.motion.stage import MotionConfig, MotionOutput, MotionStage
 from styleteleop.processing.stage import ProcessingConfig, stage_for_recording
-from styleteleop.run_folder import RunFolder
+from styleteleop.run_folder import RunFolder, to_jsonable
 from styleteleop.sim.character import Character, CharacterState
 from styleteleop.sim.clock import RateClock
 from styleteleop.sim.fall import detect_fall
@@ -59,21 +59,13 @@ class TeleopConfig:
     def __post_init__(self) -> None:
         if self.duration_s is not None and not self.duration_s > 0:
             raise ValueError(f"duration_s must be positive, got {self.duration_s}")
+        if not self.control_rate_hz > 0:
+            raise ValueError(f"control_rate_hz must be positive, got {self.control_rate_hz}")
+        if self.operator_height_m is not None and not self.operator_height_m > 0:
+            raise ValueError(f"operator_height_m must be positive, got {self.operator_height_m}")
 
     def to_dict(self) -> dict[str, Any]:
-        return _jsonable(dataclasses.asdict(self))
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(key): _jsonable(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(item) for item in value]
-    if hasattr(value, "value") and not isinstance(value, (int, float, str, bool)):
-        return value.value  # enums
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return value
+        return to_jsonable(dataclasses.asdict(self))
 
 
 def contact_state(state: CharacterState) -> str:
@@ -145,9 +137,13 @@ class TeleopRun:
             controller = BalanceController(model, config.controller)
             loop = ControlLoop(world, character, controller, clock, timer)
             processing = stage_for_recording(self.recording, model, config.processing)
-            operator_height_m = config.operator_height_m or operator_stature(self.recording)[0]
+            operator_height_m = (
+                config.operator_height_m
+                if config.operator_height_m is not None
+                else operator_stature(self.recording)[0]
+            )
             motion: MotionStage | None = None
-            standing = _standing_targets(rest, model)
+            standing = _standing_targets(rest)
             next_frame = 0
             last: dict[str, Any] = {}
 
@@ -160,7 +156,6 @@ class TeleopRun:
                 reference = processing.sample(now_s)
                 if timer is not None:
                     timer.lap("capture_processing")
-                last["reference"] = reference
                 if reference is None:  # still calibrating: stand still
                     last["motion"] = None
                     return standing
@@ -254,7 +249,8 @@ def operator_leg_length_m(body: BodyMeasurement) -> float:
     return 0.5 * sum(lengths[f"{side}_hip"] + lengths[f"{side}_knee"] for side in ("left", "right"))
 
 
-def _standing_targets(rest: CharacterState, model) -> ControlTargets:
+def _standing_targets(rest: CharacterState) -> ControlTargets:
+    """Before the operator's first reference: hold the pose the character starts in."""
     from styleteleop.control.targets import Stance
 
     return ControlTargets(

@@ -116,3 +116,14 @@ def test_sigterm_closes_the_run_folder_with_what_it_had(tmp_path: Path, standing
     assert 0 < metrics["duration_s"] < 30
     assert len(read_json_lines(out / "trajectory.jsonl")) == metrics["control_ticks"]
     assert (out / "operator.k4a.json").is_file()
+
+
+def test_events_name_their_kind_and_time(run_dir: Path) -> None:
+    events = read_json_lines(run_dir / "events.jsonl")
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    for event in events:
+        assert event["kind"] in {"ipm_tilt", "ankle_flip", "fall"}, event
+        assert 0 <= event["time_s"] <= metrics["duration_s"] + 1e-9
+    # The ankle flip bound (eq 26-27) acts in the PID path: its events reach the folder too.
+    kinds = {event["kind"] for event in events}
+    assert "ankle_flip" in kinds

@@ -309,9 +309,11 @@ def _tick_record(
 
 
 def _bound_events(loop: ControlLoop) -> list[dict[str, Any]]:
-    slow = loop.last_slow
-    if slow is None:
-        return []
+    """The §6.4 bound events of this tick: the slow terms' (eq 24) and those of the PID step
+    the tick fell on (the ankle flip bound, eq 26-27, is applied every PID step; sampling it
+    at the tick keeps one record per tick while it binds)."""
+    events = [*(loop.last_slow.events if loop.last_slow else ())]
+    events += [*(loop.last_output.events if loop.last_output else ())]
     return [
         {
             "time_s": e.time_s,
@@ -320,7 +322,7 @@ def _bound_events(loop: ControlLoop) -> list[dict[str, Any]]:
             "requested": e.requested,
             "limit": e.limit,
         }
-        for e in slow.events
+        for e in events
     ]
 
 

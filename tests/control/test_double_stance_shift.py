@@ -55,6 +55,9 @@ def com_after_lateral_shift_in_world_m(config: ControllerConfig) -> tuple[np.nda
         pytest.param(
             ControllerConfig(gravity_through_stance_legs=False), id="eq14_root_chains_only"
         ),
+        pytest.param(
+            ControllerConfig(stance_weight_support_at="feet"), id="weight_support_at_the_feet"
+        ),
     ],
 )
 def test_double_stance_com_reaches_a_target_6cm_to_the_side_within_1s(config):

@@ -45,6 +45,7 @@ from styleteleop.control.damping import (
     damping_caps_per_dof,
 )
 from styleteleop.control.gravity import (
+    double_stance_support_points_in_world_m,
     gravity_compensation_torques,
     stance_leg_weight_support_torques,
 )
@@ -74,6 +75,7 @@ SLOW_TERM_NAMES = ("gravity", "crvc_force", "crvc_torque", "compensation")
 TERM_NAMES = ("pid", *SLOW_TERM_NAMES)
 IPM_OFFSET_SOURCES = ("measured", "desired")
 ANKLE_FLIP_BOUNDS = ("whole_body", "load_share")
+WEIGHT_SUPPORT_POINTS = ("com", "feet")
 
 
 def joint_kind(joint_name: str) -> str:
@@ -97,7 +99,11 @@ class ControllerConfig:
     ``ControllerConfig.paper_table3()`` is Table 3 as printed; the defaults differ only
     where a measurement showed Table 3 does not hold this character (README, "Deviations").
     ``gravity_through_stance_legs`` carries the body's weight from the stance foot (eq 14
-    after GENBICON) instead of eq 14's root chains alone; ``ipm_offset_from`` says whether
+    after GENBICON) instead of eq 14's root chains alone; ``stance_weight_support_at`` says
+    where each stance leg's share of the weight is taken: "com" (the whole share at the
+    body COM) or "feet" (at its own foot, `gravity.double_stance_support_points_in_world_m`;
+    identical in single stance, in double stance it drops the ~19 N m opposite hip moments
+    that drove the COM away from a sideways target, issue 5); ``ipm_offset_from`` says whether
     eq 20's d_C is the measured or the desired COM's horizontal offset from the support.
     ``ankle_flip_bound``: "whole_body" is eq 27 (m_C g d_f on every stance ankle);
     "load_share" bounds each stance ankle by the torque that tips it under its share of the
@@ -138,6 +144,7 @@ class ControllerConfig:
     root_yaw_kd_nm_s_per_rad: float = 20.0
     gravity_m_per_s2: float = 9.8
     gravity_through_stance_legs: bool = True
+    stance_weight_support_at: str = "com"
     ipm_offset_from: str = "measured"
     ankle_flip_bound: str = "whole_body"
     pid_differentiates_target_steps: bool = False
@@ -185,6 +192,11 @@ class ControllerConfig:
             raise ValueError(
                 f"ControllerConfig.ankle_flip_bound must be one of {ANKLE_FLIP_BOUNDS}, "
                 f"got {self.ankle_flip_bound!r}"
+            )
+        if self.stance_weight_support_at not in WEIGHT_SUPPORT_POINTS:
+            raise ValueError(
+                f"ControllerConfig.stance_weight_support_at must be one of "
+                f"{WEIGHT_SUPPORT_POINTS}, got {self.stance_weight_support_at!r}"
             )
         if self.ipm_offset_from not in IPM_OFFSET_SOURCES:
             raise ValueError(
@@ -351,9 +363,16 @@ class BalanceController:
                 model.link_ancestor_dofs,
             )
             if config.gravity_through_stance_legs:
+                support_points = (
+                    double_stance_support_points_in_world_m(
+                        state.com_position_in_world_m, ankles, weights
+                    )
+                    if config.stance_weight_support_at == "feet"
+                    else dict.fromkeys(weights, state.com_position_in_world_m)
+                )
                 for side, weight in weights.items():
                     terms["gravity"] += weight * stance_leg_weight_support_torques(
-                        state.com_position_in_world_m,
+                        support_points[side],
                         model.total_mass_kg,
                         self._gravity,
                         state.dof_axes_in_world,

@@ -103,7 +103,10 @@ class ControllerConfig:
     where each stance leg's share of the weight is taken: "com" (the whole share at the
     body COM) or "feet" (at its own foot, `gravity.double_stance_support_points_in_world_m`;
     identical in single stance, in double stance it drops the ~19 N m opposite hip moments
-    that drove the COM away from a sideways target, issue 5); ``ipm_offset_from`` says whether
+    that drove the COM away from a sideways target, issue 5). Measured (tele_round10,
+    default noise): the 6 cm sideways target is reached (-0.050 m at 1 s, "com": +0.044 m),
+    clip:stand 20 s stands 9/9, but clip:walk 5 s falls at mean 2.04 s against 2.12 s:
+    opt-in until the walk gains too. ``ipm_offset_from`` says whether
     eq 20's d_C is the measured or the desired COM's horizontal offset from the support.
     ``ankle_flip_bound``: "whole_body" is eq 27 (m_C g d_f on every stance ankle);
     "load_share" bounds each stance ankle by the torque that tips it under its share of the

@@ -251,14 +251,14 @@ def operator_leg_length_m(body: BodyMeasurement) -> float:
 
 def _standing_targets(rest: CharacterState) -> ControlTargets:
     """Before the operator's first reference: hold the pose the character starts in."""
-    from styleteleop.control.targets import Stance
+    from styleteleop.motion.stance import StanceState
 
     return ControlTargets(
         joint_positions=dict(rest.joint_positions),
         root_orientation_in_world_xyzw=np.array(rest.root_orientation_in_world_xyzw),
         com_position_in_world_m=np.array(rest.com_position_in_world_m),
         com_velocity_in_world_m_per_s=np.zeros(3),
-        stance=Stance.DOUBLE,
+        stance=StanceState.DOUBLE_STANCE,
     )
 
 

@@ -16,7 +16,7 @@ from styleteleop.control.crvc import (
     stance_leg_weights,
 )
 from styleteleop.control.pid import JointPid, joint_errors
-from styleteleop.control.targets import Stance
+from styleteleop.motion.stance import StanceState
 from styleteleop.sim.character import FOOT_LINKS, LEG_JOINTS, Character
 from styleteleop.sim.world import World, WorldConfig
 
@@ -152,9 +152,12 @@ def test_root_torque_on_hip_is_opposite_and_in_thigh_frame():
 
 def test_double_stance_split_is_the_lever_rule():
     ankles = {"right": np.array([0.0, -0.1, 0.05]), "left": np.array([0.0, 0.1, 0.05])}
-    weights = stance_leg_weights(Stance.DOUBLE, np.array([0.0, 0.05, 0.9]), ankles)
+    weights = stance_leg_weights(StanceState.DOUBLE_STANCE, np.array([0.0, 0.05, 0.9]), ankles)
     assert weights == {"right": 0.25, "left": 0.75}
-    assert stance_leg_weights(Stance.RIGHT, np.zeros(3), ankles) == {"right": 1.0, "left": 0.0}
+    assert stance_leg_weights(StanceState.RIGHT_STANCE, np.zeros(3), ankles) == {
+        "right": 1.0,
+        "left": 0.0,
+    }
 
 
 def test_root_torque_takes_the_yaw_gain_about_world_z_only():

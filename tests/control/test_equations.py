@@ -19,7 +19,7 @@ from styleteleop.control.compensation import (
 )
 from styleteleop.control.crvc import stance_leg_weights
 from styleteleop.control.pid import JointPid
-from styleteleop.control.targets import Stance
+from styleteleop.motion.stance import StanceState
 
 
 def test_eq20_ipm_ankle_torque():
@@ -88,7 +88,10 @@ def test_eq13_integral_anti_windup():
 
 def test_single_stance_weights():
     ankles = {"right": np.zeros(3), "left": np.ones(3)}
-    assert stance_leg_weights(Stance.LEFT, np.zeros(3), ankles) == {"right": 0.0, "left": 1.0}
+    assert stance_leg_weights(StanceState.LEFT_STANCE, np.zeros(3), ankles) == {
+        "right": 0.0,
+        "left": 1.0,
+    }
 
 
 def test_a_rebased_pid_differentiates_the_joint_motion_not_the_target_step() -> None:

@@ -11,7 +11,7 @@ from styleteleop.control.gravity import (
     double_stance_support_points_in_world_m,
     stance_leg_weight_support_torques,
 )
-from styleteleop.control.targets import Stance
+from styleteleop.motion.stance import StanceState
 
 GRAVITY_IN_WORLD_M_PER_S2 = np.array([0.0, 0.0, -9.8])
 ANKLES_IN_WORLD_M = {"right": np.array([0.0, -0.085, 0.05]), "left": np.array([0.0, 0.085, 0.05])}
@@ -21,7 +21,7 @@ def test_double_stance_points_are_the_ankles_shifted_by_the_fore_aft_residual():
     """COM (0.03, 0.017): lever rule w_left = (0.017 + 0.085) / 0.17 = 0.6, s = (0, 0.017),
     so c - s = (0.03, 0) and each point is its ankle moved 0.03 m forward."""
     com = np.array([0.03, 0.017, 0.9])
-    weights = stance_leg_weights(Stance.DOUBLE, com, ANKLES_IN_WORLD_M)
+    weights = stance_leg_weights(StanceState.DOUBLE_STANCE, com, ANKLES_IN_WORLD_M)
     assert weights["left"] == pytest.approx(0.6)
     points = double_stance_support_points_in_world_m(com, ANKLES_IN_WORLD_M, weights)
     np.testing.assert_allclose(points["right"], [0.03, -0.085, 0.05], atol=1e-12)
@@ -34,7 +34,7 @@ def test_double_stance_points_are_the_ankles_shifted_by_the_fore_aft_residual():
 def test_single_stance_point_is_below_the_com():
     """w = 1 on one leg: p = c horizontally, so the support equals the COM-point support."""
     com = np.array([0.04, -0.05, 0.9])
-    weights = stance_leg_weights(Stance.RIGHT, com, ANKLES_IN_WORLD_M)
+    weights = stance_leg_weights(StanceState.RIGHT_STANCE, com, ANKLES_IN_WORLD_M)
     points = double_stance_support_points_in_world_m(com, ANKLES_IN_WORLD_M, weights)
     np.testing.assert_allclose(points["right"], [0.04, -0.05, 0.05], atol=1e-12)
     axes = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
@@ -57,7 +57,7 @@ def test_hip_above_its_ankle_carries_no_roll_moment_in_double_stance():
     foot the lever is zero, so is the torque.
     """
     com = np.array([0.0, 0.0, 0.9])
-    weights = stance_leg_weights(Stance.DOUBLE, com, ANKLES_IN_WORLD_M)
+    weights = stance_leg_weights(StanceState.DOUBLE_STANCE, com, ANKLES_IN_WORLD_M)
     points = double_stance_support_points_in_world_m(com, ANKLES_IN_WORLD_M, weights)
     axes, origins, mask = np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, -0.085, 0.9]]), [True]
     at_com = weights["right"] * stance_leg_weight_support_torques(

@@ -15,7 +15,8 @@ import numpy as np
 
 from styleteleop.control.controller import TERM_NAMES, BalanceController, ControllerConfig
 from styleteleop.control.loop import ControlLoop
-from styleteleop.control.targets import ControlTargets, Stance
+from styleteleop.control.targets import ControlTargets
+from styleteleop.motion.stance import StanceState
 from styleteleop.sim.character import FOOT_LINKS, Character, CharacterState
 from styleteleop.sim.clock import RateClock
 from styleteleop.sim.fall import detect_fall
@@ -59,7 +60,7 @@ def standing_targets(character: Character, state: CharacterState) -> ControlTarg
         root_orientation_in_world_xyzw=np.array(state.root_orientation_in_world_xyzw),
         com_position_in_world_m=com,
         com_velocity_in_world_m_per_s=np.zeros(3),
-        stance=Stance.DOUBLE,
+        stance=StanceState.DOUBLE_STANCE,
     )
 
 

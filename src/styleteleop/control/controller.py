@@ -50,7 +50,8 @@ from styleteleop.control.gravity import (
     stance_leg_weight_support_torques,
 )
 from styleteleop.control.pid import DesiredJointPose, JointPid, PidGains
-from styleteleop.control.targets import ControlTargets, Stance
+from styleteleop.control.targets import ControlTargets
+from styleteleop.motion.stance import StanceState
 from styleteleop.sim.character import FOOT_LINKS, LEG_JOINTS, CharacterModel, CharacterState
 
 # Table 3 of the paper, per joint kind (both sides share a kind's gains): Kp, Ki, Kd.
@@ -493,8 +494,8 @@ class BalanceController:
                 state.link_orientations_in_world_xyzw[model.link_index(foot)]
             ).inv()
             torque[self._ankle_slices[side]] += weight * to_foot.apply(ankle_torque_in_world)
-        if targets.human is not None and targets.stance is not Stance.DOUBLE:
-            side = "right" if targets.stance is Stance.RIGHT else "left"
+        if targets.human is not None and targets.stance is not StanceState.DOUBLE_STANCE:
+            side = "right" if targets.stance is StanceState.RIGHT_STANCE else "left"
             com_minus_cop = state.com_position_in_world_m - ankles[side]
             sync = lipm_sync_force_n(
                 model.total_mass_kg,

@@ -6,7 +6,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from styleteleop.control.jacobian import jacobian_transpose_torques
-from styleteleop.control.targets import Stance
+from styleteleop.motion.stance import StanceState
 
 
 def com_virtual_force_n(
@@ -52,7 +52,7 @@ def root_gains_per_world_axis(roll_pitch_gain: float, yaw_gain: float) -> np.nda
 
 
 def stance_leg_weights(
-    stance: Stance, com_in_world_m: np.ndarray, ankles_in_world_m: dict[str, np.ndarray]
+    stance: StanceState, com_in_world_m: np.ndarray, ankles_in_world_m: dict[str, np.ndarray]
 ) -> dict[str, float]:
     """Share of the virtual force/torque each stance leg carries.
 
@@ -60,9 +60,9 @@ def stance_leg_weights(
     rule on the horizontal plane, the leg whose ankle is nearer the COM carries more,
     w_right = d_left / (d_left + d_right), clamped to [0, 1].
     """
-    if stance is Stance.RIGHT:
+    if stance is StanceState.RIGHT_STANCE:
         return {"right": 1.0, "left": 0.0}
-    if stance is Stance.LEFT:
+    if stance is StanceState.LEFT_STANCE:
         return {"right": 0.0, "left": 1.0}
     right, left = ankles_in_world_m["right"][:2], ankles_in_world_m["left"][:2]
     foot_axis = left - right

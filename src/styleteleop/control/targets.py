@@ -4,17 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from enum import Enum
 
 import numpy as np
 
-
-class Stance(Enum):
-    """Support state of §5.1: left stance, right stance, double stance."""
-
-    LEFT = "LS"
-    RIGHT = "RS"
-    DOUBLE = "DS"
+from styleteleop.motion.stance import StanceState
 
 
 @dataclass(frozen=True)
@@ -47,5 +40,5 @@ class ControlTargets:
     root_orientation_in_world_xyzw: np.ndarray
     com_position_in_world_m: np.ndarray
     com_velocity_in_world_m_per_s: np.ndarray
-    stance: Stance
+    stance: StanceState
     human: HumanLipm | None = None

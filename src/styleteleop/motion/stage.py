@@ -20,7 +20,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.joints import Joint
-from styleteleop.control.targets import ControlTargets, HumanLipm, Stance
+from styleteleop.control.targets import ControlTargets, HumanLipm
 from styleteleop.motion.balance import (
     BalanceStrategyConfig,
     com_on_support_in_world_m,
@@ -48,11 +48,6 @@ LEG_JOINT_NAMES = {
 }
 _FOOT_TOES = np.array([1.0, 0.0, 0.0])  # a foot link's +X
 _OPERATOR_ANKLE = {Side.LEFT: Joint.ANKLE_LEFT, Side.RIGHT: Joint.ANKLE_RIGHT}
-_TO_CONTROL_STANCE = {
-    StanceState.LEFT_STANCE: Stance.LEFT,
-    StanceState.RIGHT_STANCE: Stance.RIGHT,
-    StanceState.DOUBLE_STANCE: Stance.DOUBLE,
-}
 
 
 @dataclass(frozen=True)
@@ -401,7 +396,7 @@ class MotionStage:
             if self.config.engage_s == 0
             else smoothstep((reference.time_s - self._first_time_s) / self.config.engage_s)
         )
-        control_stance, human = _TO_CONTROL_STANCE[stance], self._human_lipm(stance, positions, com)
+        control_stance, human = stance, self._human_lipm(stance, positions, com)
         if engage < 1.0:
             joints = blend_joint_positions(self._rest_joints, joints, engage)
             desired_com = self._rest_com + engage * (desired_com - self._rest_com)

@@ -71,8 +71,12 @@ def test_config_and_operator_frames_replay(run_dir: Path) -> None:
     assert operator.metadata["operator_height_m"] == 1.75
 
 
-def test_sigterm_closes_the_run_folder_with_what_it_had(tmp_path: Path, standing_recording) -> None:
-    """A run stopped by SIGTERM exits 130 and leaves a complete metrics.json and trajectory."""
+@pytest.mark.parametrize("signal_name", ["SIGTERM", "SIGINT"])
+def test_a_stopped_run_closes_its_folder_with_what_it_had(
+    tmp_path: Path, standing_recording, signal_name: str
+) -> None:
+    """A run stopped by SIGTERM or Ctrl-C (SIGINT) exits 130 and leaves a complete
+    metrics.json and a trajectory with exactly the ticks the metrics counted."""
     import signal
     import subprocess
     import sys
@@ -107,7 +111,7 @@ def test_sigterm_closes_the_run_folder_with_what_it_had(tmp_path: Path, standing
         assert process.poll() is None, process.communicate()
         assert time.monotonic() < deadline
         time.sleep(0.2)
-    process.send_signal(signal.SIGTERM)
+    process.send_signal(getattr(signal, signal_name))
     stdout, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
     assert "Traceback" not in stderr

@@ -10,7 +10,6 @@ import argparse
 import dataclasses
 import json
 import os
-import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -181,12 +180,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     out = Path(args.out) if args.out else _default_run_dir(args.source)
     run = TeleopRun(config, out)
-    # SIGTERM ends the run like Ctrl-C: the loop stops and the run folder is closed whole.
-    previous = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
-    try:
-        metrics = run.run(progress=_progress_printer() if sys.stderr.isatty() else None)
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    # Ctrl-C and SIGTERM stop the loop at the next step; the run folder is closed whole.
+    metrics = run.run(progress=_progress_printer() if sys.stderr.isatty() else None)
     print(format_run_summary(metrics))
     print(f"run folder: {out}")
     if metrics.get("interrupted"):
@@ -195,10 +190,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
         return EXIT_INTERRUPTED
     return 0
-
-
-def _raise_keyboard_interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
 
 
 def _default_run_dir(source: str) -> Path:

@@ -71,9 +71,11 @@ class JsonLines:
         self._stream: IO[str] = self.path.open("w", encoding="utf-8")
         self._flush_every = flush_every
         self._pending = 0
+        self.count = 0  # records appended
 
     def append(self, record: dict[str, Any]) -> None:
         self._stream.write(json.dumps(to_jsonable(record), allow_nan=False) + "\n")
+        self.count += 1
         self._pending += 1
         if self._pending >= self._flush_every:
             self.flush()

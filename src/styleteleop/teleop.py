@@ -13,8 +13,11 @@ timing it reports): a paced run and a headless run give the same results.
 from __future__ import annotations
 
 import dataclasses
+import signal
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -174,35 +177,41 @@ class TeleopRun:
 
             steps = int(round(duration_s * clock.physics_hz))
             try:
-                for _ in range(steps):
-                    state = loop.step(targets_for)
-                    if state is None:
-                        continue
-                    record = _tick_record(state, last.get("motion"), loop)
-                    ticks.append(record)
-                    folder.trajectory.append(record)
-                    for event in _bound_events(loop):
-                        events.append(event)
-                        folder.events.append(event)
-                    if detect_fall(state):
-                        fall_time_s = state.time_s
-                        event = {
-                            "time_s": fall_time_s,
-                            "kind": "fall",
-                            "links": sorted(state.links_touching_ground),
-                        }
-                        events.append(event)
-                        folder.events.append(event)
-                        if config.stop_at_fall:
+                with _stop_requests() as stop:
+                    for _ in range(steps):
+                        if stop.requested:  # Ctrl-C or SIGTERM: end between physics steps
+                            interrupted = True
                             break
-                    if timer is not None:
-                        timer.lap("recording")
-                    if config.realtime:
-                        _pace(wall_start, state.time_s)
-                    if progress is not None and len(ticks) % 133 == 0:
-                        progress(state.time_s, duration_s)
-            except KeyboardInterrupt:
+                        state = loop.step(targets_for)
+                        if state is None:
+                            continue
+                        record = _tick_record(state, last.get("motion"), loop)
+                        ticks.append(record)
+                        folder.trajectory.append(record)
+                        for event in _bound_events(loop):
+                            events.append(event)
+                            folder.events.append(event)
+                        if detect_fall(state):
+                            fall_time_s = state.time_s
+                            event = {
+                                "time_s": fall_time_s,
+                                "kind": "fall",
+                                "links": sorted(state.links_touching_ground),
+                            }
+                            events.append(event)
+                            folder.events.append(event)
+                            if config.stop_at_fall:
+                                break
+                        if timer is not None:
+                            timer.lap("recording")
+                        if config.realtime:
+                            _pace(wall_start, state.time_s)
+                        if progress is not None and len(ticks) % 133 == 0:
+                            progress(state.time_s, duration_s)
+            except KeyboardInterrupt:  # a signal outside the main thread's handlers
                 interrupted = True
+            # An interruption between the two appends must not leave a tick unrecorded.
+            del ticks[folder.trajectory.count :]
             simulated_s = world.time_s
         wall_s = time.perf_counter() - wall_start
         reference_links, link_names = _reference_link_positions(ticks)
@@ -247,6 +256,31 @@ def operator_leg_length_m(body: BodyMeasurement) -> float:
     """H_H of eq 9: thigh + shank [m] (eq 1's lengths), the mean of the two legs."""
     lengths = body.link_lengths_m
     return 0.5 * sum(lengths[f"{side}_hip"] + lengths[f"{side}_knee"] for side in ("left", "right"))
+
+
+class _StopRequest:
+    requested = False
+
+
+@contextmanager
+def _stop_requests() -> Iterator[_StopRequest]:
+    """SIGINT and SIGTERM ask the loop to stop at the next physics step instead of raising
+    wherever it is, so the run folder closes with every tick it recorded (main thread only:
+    elsewhere the default KeyboardInterrupt still ends the run)."""
+    stop = _StopRequest()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+
+    def request(signum: int, frame: object) -> None:
+        stop.requested = True
+
+    previous = {sig: signal.signal(sig, request) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _standing_targets(rest: CharacterState) -> ControlTargets:

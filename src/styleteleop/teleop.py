@@ -322,6 +322,7 @@ def _tick_record(
                 "target_com_position_m": targets.com_position_in_world_m,
                 "target_root_position_m": motion.reference_root_position_in_world_m,
                 "target_com_velocity_m_per_s": targets.com_velocity_in_world_m_per_s,
+                "operator_com_velocity_m_per_s": motion.operator_com_velocity_in_world_m_per_s,
                 "target_root_orientation_xyzw": targets.root_orientation_in_world_xyzw,
                 "target_joint_positions": {
                     name: np.atleast_1d(q) for name, q in targets.joint_positions.items()

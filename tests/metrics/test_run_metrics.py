@@ -126,3 +126,25 @@ def test_style_fidelity_is_one_when_the_character_moves_as_the_operator(characte
     # A character that holds still while the operator sways: its heading has no amplitude.
     still = style_fidelity(ticks, names, np.zeros(len(ticks)))
     assert still["H"]["amplitude_ratio"] == pytest.approx(0.0)
+
+
+def test_com_lag_uses_the_operator_velocity_not_the_target(character_model) -> None:
+    """DESIGN.md: the lag of the character's COM velocity behind the operator's (scaled); the
+    controller's target (blended, clamped) must not stand in for it when both are recorded."""
+    dt = 1.0 / 133.0
+    velocity = np.sin(np.arange(200) * 0.08)
+    lead = 12  # the operator moves 12 ticks before the character
+    ticks = []
+    for k in range(200):
+        tick = _tick(k * dt, "DS", "DS", velocity[k])
+        tick["operator_com_velocity_m_per_s"] = [velocity[min(k + lead, 199)], 0.0, 0.0]
+        ticks.append(tick)
+    metrics = compute_run_metrics(
+        ticks,
+        fall_time_s=None,
+        simulated_s=200 * dt,
+        loop_wall_s=1.0,
+        physics_realtime_factor=8.0,
+        control_period_s=dt,
+    )
+    assert metrics["com_lag_s"] == pytest.approx(lead * dt)

@@ -98,7 +98,13 @@ def compute_run_metrics(
             unmatched_transitions=delays.unmatched,
             operator_transitions=int(len(delays.delays_s)),
         )
-        operator_velocity = np.array([tick["target_com_velocity_m_per_s"] for tick in driven])
+        # DESIGN.md: the operator's scaled COM velocity (older runs recorded only the target).
+        operator_key = (
+            "operator_com_velocity_m_per_s"
+            if all("operator_com_velocity_m_per_s" in tick for tick in driven)
+            else "target_com_velocity_m_per_s"
+        )
+        operator_velocity = np.array([tick[operator_key] for tick in driven])
         character_velocity = np.array([tick["com_velocity_m_per_s"] for tick in driven])
         metrics["com_lag_s"] = com_lag_s(operator_velocity, character_velocity, control_period_s)
     else:

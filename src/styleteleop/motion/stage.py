@@ -119,7 +119,9 @@ class MotionOutput:
     holding_reference: bool
     shifting_weight_to: StanceState | None  # section 5.1's FSM, see `StanceStateMachine`
     features: StyleFeatures
-    operator_com_in_character_world_m: np.ndarray  # scaled to the character
+    # The operator's COM velocity [m/s] scaled to the character (eq 19's p_CC rate), before
+    # the depth limit, the engage blend and the weight shift shape the controller's target.
+    operator_com_velocity_in_world_m_per_s: np.ndarray
     reference_root_position_in_world_m: np.ndarray  # the operator's pelvis, scaled likewise
 
 
@@ -384,6 +386,7 @@ class MotionStage:
         desired_com = self._com_on_support(stance, state)
         # The operator's COM velocity mapped like its position (the ankles are still).
         velocity = self._com_height_ratio * self._operator_com_velocity(reference.time_s, com)
+        operator_velocity = velocity.copy()
         if desired_com[2] < self._min_com_height_m:  # held at the depth limit: no sinking
             desired_com[2], velocity[2] = self._min_com_height_m, 0.0
         reference_root = self._scaled(
@@ -433,7 +436,7 @@ class MotionStage:
             holding_reference=self.fsm.holding_reference,
             shifting_weight_to=shifting_to,
             features=self._features,
-            operator_com_in_character_world_m=desired_com,
+            operator_com_velocity_in_world_m_per_s=operator_velocity,
             reference_root_position_in_world_m=reference_root,
         )
 

@@ -19,20 +19,21 @@ def dev_data_dir() -> Path:
     return DEV_DATA_DIR
 
 
+def _dev_files(folder: Path, pattern: str, what: str) -> list[Path]:
+    files = sorted(folder.glob(pattern))
+    if not files:
+        pytest.skip(f"no {what} files in {folder}")
+    return files
+
+
 @pytest.fixture(scope="session")
 def dev_bvh_files(dev_data_dir: Path) -> list[Path]:
-    files = sorted((dev_data_dir / "bvh").glob("*.bvh"))
-    if not files:
-        pytest.skip(f"no BVH files in {dev_data_dir / 'bvh'}")
-    return files
+    return _dev_files(dev_data_dir / "bvh", "*.bvh", "BVH")
 
 
 @pytest.fixture(scope="session")
 def dev_kinect_files(dev_data_dir: Path) -> list[Path]:
-    files = sorted((dev_data_dir / "kinect").glob("*.json"))
-    if not files:
-        pytest.skip(f"no Kinect JSON files in {dev_data_dir / 'kinect'}")
-    return files
+    return _dev_files(dev_data_dir / "kinect", "*.json", "Kinect JSON")
 
 
 @pytest.fixture(scope="session")

@@ -156,18 +156,23 @@ def test_velocity_over_window_uses_the_actual_sample_times() -> None:
     np.testing.assert_array_equal(velocity_over_window_m_per_s(times[:1], positions[:1]), 0.0)
 
 
-def test_the_com_velocity_target_is_the_operator_velocity_on_uneven_ticks(rest_state) -> None:
-    """A COM moving at a constant 0.3 m/s, sampled on the loop's real tick times (4 or 5
-    physics steps apart), gives a constant target h_C/h_H * 0.3 m/s on every tick once the
-    window is full (a fixed 1/133 s period gave 0.3 * 600/133/4 or /5: 13 % high or 10 % low)."""
-    model, state = rest_state
+def neutral_reference(model):
+    """The processed reference of the 1.75 m virtual operator standing in its neutral pose."""
     frame = virtual_operator_neutral_frame(VirtualHumanBody(1.75))
     recording = Recording(
         "test:neutral", "deepmimic-clip", (frame,), metadata={"operator_height_m": 1.75}
     )
     processing = stage_for_recording(recording, model)
     processing.push(frame)
-    reference = processing.sample(0.0)
+    return processing.sample(0.0)
+
+
+def test_the_com_velocity_target_is_the_operator_velocity_on_uneven_ticks(rest_state) -> None:
+    """A COM moving at a constant 0.3 m/s, sampled on the loop's real tick times (4 or 5
+    physics steps apart), gives a constant target h_C/h_H * 0.3 m/s on every tick once the
+    window is full (a fixed 1/133 s period gave 0.3 * 600/133/4 or /5: 13 % high or 10 % low)."""
+    model, state = rest_state
+    reference = neutral_reference(model)
     config = MotionConfig(engage_s=0.0)
     stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
     clock = RateClock(physics_hz=600, control_hz=133.0)
@@ -226,13 +231,7 @@ def test_a_lifted_operator_foot_first_ramps_the_com_target_onto_the_stance_ankle
     """The operator lifts the left foot; the character (standing, COM between its feet) stays
     in DS and its COM target slides by smoothstep(t / ramp) onto the right ankle."""
     model, state = rest_state
-    frame = virtual_operator_neutral_frame(VirtualHumanBody(1.75))
-    recording = Recording(
-        "test:neutral", "deepmimic-clip", (frame,), metadata={"operator_height_m": 1.75}
-    )
-    processing = stage_for_recording(recording, model)
-    processing.push(frame)
-    reference = processing.sample(0.0)
+    reference = neutral_reference(model)
     positions = np.array(reference.joint_positions_in_world_m)
     positions[Joint.ANKLE_LEFT, 2] += 0.2
     period_s = 1.0 / 133.0

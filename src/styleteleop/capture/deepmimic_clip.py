@@ -234,6 +234,25 @@ def floor_offset_for(body: VirtualHumanBody, clip: DeepMimicClip) -> float:
     return float(-lowest_m.min())
 
 
+def virtual_operator_sampling(
+    source: str, operator_height_m: float, capture_rate_hz: float, duration_s: float
+) -> tuple[VirtualHumanBody, int]:
+    """The virtual body and the frame count of a virtual-operator recording, its options
+    checked (an InputError names the bad one)."""
+    try:
+        body = VirtualHumanBody(operator_height_m)
+    except ValueError as error:
+        raise InputError(source, "operator_height_m", str(error)) from error
+    if not (math.isfinite(capture_rate_hz) and capture_rate_hz > 0):
+        raise InputError(
+            source, "capture_rate_hz", f"must be a positive rate, got {capture_rate_hz}"
+        )
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise InputError(source, "duration_s", f"must be a positive duration, got {duration_s}")
+    # Tolerance so that a duration that is a whole number of frames keeps its last frame.
+    return body, int(math.floor(duration_s * capture_rate_hz + 1e-9)) + 1
+
+
 def read_deepmimic_clip(
     name: str,
     *,
@@ -260,21 +279,11 @@ def read_deepmimic_clip(
     """
     source = f"clip:{name}"
     clip = load_deepmimic_clip(name)
-    try:
-        body = VirtualHumanBody(operator_height_m)
-    except ValueError as error:
-        raise InputError(source, "operator_height_m", str(error)) from error
-    if not (math.isfinite(capture_rate_hz) and capture_rate_hz > 0):
-        raise InputError(
-            source, "capture_rate_hz", f"must be a positive rate, got {capture_rate_hz}"
-        )
     if duration_s is None:
         duration_s = clip.cycle_duration_s
-    if not (math.isfinite(duration_s) and duration_s > 0):
-        raise InputError(source, "duration_s", f"must be a positive duration, got {duration_s}")
-
-    # Tolerance so that a duration that is a whole number of frames keeps its last frame.
-    frame_count = int(math.floor(duration_s * capture_rate_hz + 1e-9)) + 1
+    body, frame_count = virtual_operator_sampling(
+        source, operator_height_m, capture_rate_hz, duration_s
+    )
     times_s = np.arange(frame_count) / capture_rate_hz
     pose = clip_pose_at(clip, times_s)
     floor_offset_m = floor_offset_for(body, clip)

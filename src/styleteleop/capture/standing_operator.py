@@ -7,16 +7,12 @@ its rest pose, sampled at the capture rate and passed through the same sensor mo
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from styleteleop.capture.deepmimic_clip import CLIP_FORMAT
+from styleteleop.capture.deepmimic_clip import CLIP_FORMAT, virtual_operator_sampling
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT
 from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noise
-from styleteleop.capture.virtual_body import VirtualHumanBody
-from styleteleop.errors import InputError
 
 STAND_CLIP_NAME = "stand"
 DEFAULT_STAND_DURATION_S = 20.0
@@ -32,18 +28,12 @@ def read_standing_operator(
 ) -> Recording:
     """The standing virtual operator for ``duration_s`` (default 20 s), as `clip:stand`."""
     source = f"clip:{STAND_CLIP_NAME}"
-    try:
-        body = VirtualHumanBody(operator_height_m)
-    except ValueError as error:
-        raise InputError(source, "operator_height_m", str(error)) from None
-    if not (math.isfinite(capture_rate_hz) and capture_rate_hz > 0):
-        raise InputError(source, "capture_rate_hz", f"must be positive, got {capture_rate_hz}")
     duration_s = DEFAULT_STAND_DURATION_S if duration_s is None else duration_s
-    if not (math.isfinite(duration_s) and duration_s > 0):
-        raise InputError(source, "duration_s", f"must be a positive duration, got {duration_s}")
+    body, frame_count = virtual_operator_sampling(
+        source, operator_height_m, capture_rate_hz, duration_s
+    )
     positions_m, orientations_xyzw = body.azure_joints_in_world(body.rest_link_poses())
     high = np.full(JOINT_COUNT, JointConfidence.HIGH, dtype=np.uint8)
-    frame_count = int(math.floor(duration_s * capture_rate_hz + 1e-9)) + 1
     clean = tuple(
         OperatorFrame(k / capture_rate_hz, positions_m[0], high, orientations_xyzw[0])
         for k in range(frame_count)

@@ -109,3 +109,22 @@ def test_com_on_support_stays_over_feet_that_have_not_stepped():
         character_ankles, [ankle - operator_com for ankle in operator_ankles], 0.93
     )
     assert abs(com[0] - 0.93 * 0.02) < 1e-12
+
+
+def test_eq12_swing_ankle_offset_steps_towards_where_the_com_runs():
+    """COM 0.04 m further ahead of the stance ankle than desired and 0.2 m/s faster sideways:
+    with c_d = 0.5 rad/m and c_v = 0.25 rad s/m, eq 12 turns the swing hip by
+    0.5 (0 - 0.04) = -0.02 rad (x) and 0.25 (0 - 0.2) = -0.05 rad (y); on a 0.8 m leg the
+    ankle moves +0.016 m ahead and +0.04 m sideways (theta positive backward)."""
+    from styleteleop.motion.balance import swing_ankle_offset_m
+
+    offset = swing_ankle_offset_m(
+        0.8,
+        np.array([0.10, 0.0, 0.9]),
+        np.array([0.14, 0.0, 0.9]),
+        np.array([1.0, 0.0, 0.0]),
+        np.array([1.0, 0.2, 0.0]),
+        0.5,
+        0.25,
+    )
+    np.testing.assert_allclose(offset, [0.016, 0.04])

@@ -171,3 +171,69 @@ def test_a_planted_foot_keeps_its_toes_whatever_the_operator_twist():
     for twist_rad in (0.0, 0.4):
         np.testing.assert_allclose(left_toes(twist_rad, planted), along, atol=1e-9)
     assert left_toes(0.4, None)[1] > left_toes(0.0, None)[1] + 0.2
+
+
+def test_double_stance_pelvis_stands_on_the_operators_lowest_ankle():
+    """The character still in DS while the operator lifts the left ankle 12 cm (a weight
+    shift): eq 9 measures the operator's hip line over the right (lowest) ankle, so the
+    pelvis does not sink by half the lift as the mean of the two ankles would make it."""
+    ankles = {Side.LEFT: np.array([0.0, 0.15, 0.07]), Side.RIGHT: np.array([0.0, -0.15, 0.07])}
+    pose, _ = optimise(
+        StanceState.DOUBLE_STANCE, operator_positions(left_ankle_raise_m=0.12), ankles
+    )
+    assert pose.pelvis_position_in_world_m[2] == pytest.approx(
+        0.07 + LEG_SCALE * (0.9 - 0.08) + 0.05
+    )
+
+
+def test_planted_feet_out_of_reach_lower_the_pelvis_until_both_reach():
+    """Feet 0.9 m apart along x: eq 9's pelvis height leaves the hips further than the legs
+    reach; with max_leg_extension the pelvis comes down until each hip is 0.98 x 0.75 m from
+    its ankle, and both IK solutions reach."""
+    ankles = {Side.LEFT: np.array([0.45, 0.15, 0.07]), Side.RIGHT: np.array([-0.45, -0.15, 0.07])}
+    operator = operator_positions()
+    features = extract_style_features(operator, operator[Joint.PELVIS] - [0, 0, 0.05])
+    root = root_orientation_from_heading_xyzw(features.heading_rad)
+    args = (StanceState.DOUBLE_STANCE, operator, features, OPERATOR_LEG_LENGTH_M, CHARACTER)
+    free = optimise_lower_body_pose(*args, ankles, 0.0, root)
+    assert not free.left.reached and not free.right.reached
+    pose = optimise_lower_body_pose(*args, ankles, 0.0, root, max_leg_extension=0.98)
+    assert pose.pelvis_position_in_world_m[2] < free.pelvis_position_in_world_m[2]
+    reach = [
+        np.linalg.norm(
+            hip_position_in_world_m(pose.pelvis_position_in_world_m, root, CHARACTER.leg(side))
+            - ankles[side]
+        )
+        for side in Side
+    ]
+    assert max(reach) == pytest.approx(0.98 * 0.75)
+    assert pose.left.reached and pose.right.reached
+
+
+def test_pelvis_and_swing_ankle_shifts_move_their_targets():
+    ankles = {Side.LEFT: np.array([0.0, 0.15, 0.2]), Side.RIGHT: np.array([0.0, -0.13, 0.07])}
+    operator = operator_positions(left_ankle_raise_m=0.12)
+    features = extract_style_features(operator, operator[Joint.PELVIS] - [0, 0, 0.05])
+    root = root_orientation_from_heading_xyzw(features.heading_rad)
+    args = (StanceState.RIGHT_STANCE, operator, features, OPERATOR_LEG_LENGTH_M, CHARACTER)
+    plain = optimise_lower_body_pose(*args, ankles, 0.0, root)
+    shifted = optimise_lower_body_pose(
+        *args,
+        ankles,
+        0.0,
+        root,
+        pelvis_shift_in_world_m=np.array([0.02, -0.01]),
+        swing_ankle_shift_in_world_m=np.array([0.05, 0.03]),
+    )
+    np.testing.assert_allclose(
+        shifted.pelvis_position_in_world_m - plain.pelvis_position_in_world_m,
+        [0.02, -0.01, 0.0],
+        atol=1e-12,
+    )
+    # The swing ankle follows the pelvis and then gets its own shift.
+    np.testing.assert_allclose(
+        shifted.left.ankle_target_in_world_m - plain.left.ankle_target_in_world_m,
+        [0.07, 0.02, 0.0],
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(shifted.right.ankle_target_in_world_m, ankles[Side.RIGHT])

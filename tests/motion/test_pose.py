@@ -190,3 +190,24 @@ def test_a_flat_foot_lies_along_the_horizontal_toes_and_refuses_vertical_ones() 
     np.testing.assert_allclose(foot.apply([0.0, 0.0, 1.0]), [0.0, 0.0, 1.0], atol=1e-12)
     with pytest.raises(ValueError, match="horizontal"):
         flat_foot_orientation_in_world_xyzw(np.array([0.0, 0.0, 1.0]))
+
+
+def test_pelvis_height_reaching_ankles_hand_computed():
+    """A hip 0.1 m left of the pelvis point and 0.05 m below it, leg 0.8 m, extension 0.9:
+    an ankle 0.4 m ahead on the ground (z 0.07) allows the hip at 0.07 + sqrt(0.72^2 - 0.4^2),
+    the pelvis 0.05 m higher; an ankle out of reach horizontally bounds nothing."""
+    from styleteleop.motion.geometry import LegGeometry
+    from styleteleop.motion.pose import pelvis_height_reaching_ankles_m
+
+    leg = LegGeometry((0.0, 0.1, -0.05), 0.4, 0.4, 0.07)
+    level = np.array([0.0, 0.0, 0.0, 1.0])
+    ankle = np.array([0.4, 0.1, 0.07])
+    expected = 0.07 + np.sqrt(0.72**2 - 0.4**2) + 0.05
+    assert pelvis_height_reaching_ankles_m(
+        np.zeros(2), level, [(leg, ankle)], 0.9
+    ) == pytest.approx(expected)
+    far = np.array([1.0, 0.1, 0.07])
+    assert pelvis_height_reaching_ankles_m(
+        np.zeros(2), level, [(leg, ankle), (leg, far)], 0.9
+    ) == pytest.approx(expected)
+    assert pelvis_height_reaching_ankles_m(np.zeros(2), level, [(leg, far)], 0.9) == np.inf

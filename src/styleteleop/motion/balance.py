@@ -81,6 +81,34 @@ def swing_hip_angle_rad(
     )
 
 
+def swing_ankle_offset_m(
+    leg_length_m: float,
+    desired_com_from_stance_ankle_m: np.ndarray,
+    com_from_stance_ankle_m: np.ndarray,
+    desired_com_velocity_m_per_s: np.ndarray,
+    com_velocity_m_per_s: np.ndarray,
+    swing_position_gain_cd: float,
+    swing_velocity_gain_cv: float,
+) -> np.ndarray:
+    """Eq 12 realised through the leg IK: the swing ankle's horizontal shift [m, world].
+
+    Eq 12's change of the swing hip angle, theta_d - theta_r = c_d (d_d - d_f) + c_v (v_d -
+    v_f) per horizontal world axis, with theta positive when the swing leg turns backward
+    (so that positive gains step towards where the COM runs: SIMBICON's foot placement), moves
+    the ankle by -leg_length * (theta_d - theta_r) for a small angle.
+    """
+    angle_rad = swing_hip_angle_rad(
+        0.0,
+        np.asarray(desired_com_from_stance_ankle_m)[:2],
+        np.asarray(com_from_stance_ankle_m)[:2],
+        np.asarray(desired_com_velocity_m_per_s)[:2],
+        np.asarray(com_velocity_m_per_s)[:2],
+        swing_position_gain_cd,
+        swing_velocity_gain_cv,
+    )
+    return -leg_length_m * angle_rad
+
+
 def com_on_support_in_world_m(
     character_support_ankles_in_world_m: list[np.ndarray],
     operator_com_to_support_ankles_m: list[np.ndarray],

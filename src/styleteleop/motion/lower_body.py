@@ -25,6 +25,7 @@ from styleteleop.motion.pose import (
     foot_orientation_in_world_xyzw,
     hip_position_in_world_m,
     pelvis_fraction_between_ankles,
+    pelvis_height_reaching_ankles_m,
     read_only_vector,
     single_stance_pelvis_horizontal_position_m,
     solve_leg_ik,
@@ -89,6 +90,9 @@ def optimise_lower_body_pose(
     pelvis_orientation_in_world_xyzw: np.ndarray,
     min_pelvis_height_m: float = 0.0,
     planted_toes_in_world: dict[Side, np.ndarray] | None = None,
+    pelvis_shift_in_world_m: np.ndarray | None = None,
+    swing_ankle_shift_in_world_m: np.ndarray | None = None,
+    max_leg_extension: float | None = None,
 ) -> LowerBodyPose:
     """Section 5.3: a lower-body pose the character can reach that keeps the operator's style.
 
@@ -119,7 +123,14 @@ def optimise_lower_body_pose(
     scale = character.leg_length_m / operator_leg_length_m
     operator_pelvis = operator[Joint.PELVIS]
     support = [stance.swing_side.other] if stance.swing_side is not None else list(Side)
-    operator_support_z = np.mean([operator[_ANKLE[side], 2] for side in support])
+    # The operator's lower body stands on their lowest ankle: in DS both ankles are down (the
+    # mean of the two, the paper's), but while the character still has both feet down during
+    # a weight shift the operator may already lift one, which must not sink the pelvis.
+    operator_support_z = (
+        min(operator[_ANKLE[side], 2] for side in support)
+        if stance is StanceState.DOUBLE_STANCE
+        else operator[_ANKLE[support[0]], 2]
+    )
     # A foot in contact belongs on the ground: its ankle keeps its x, y (the paper's "fixed by
     # the current pose") at the height of a flat foot, so a foot the FSM puts down but that
     # hovers is brought down rather than held in the air.
@@ -162,6 +173,16 @@ def optimise_lower_body_pose(
             operator[_ANKLE[stance_side]],
             scale,
         )
+    if pelvis_shift_in_world_m is not None:
+        pelvis_xy = np.asarray(pelvis_xy) + np.asarray(pelvis_shift_in_world_m)[:2]
+    if max_leg_extension is not None:
+        planted = [
+            (character.leg(side), grounded[side]) for side in Side if stance.in_contact(side)
+        ]
+        reachable_z = pelvis_height_reaching_ankles_m(
+            pelvis_xy, pelvis_orientation_in_world_xyzw, planted, max_leg_extension
+        )
+        pelvis_z = max(min(pelvis_z, reachable_z), character_ground_height_m + min_pelvis_height_m)
     pelvis_position = np.array([pelvis_xy[0], pelvis_xy[1], pelvis_z])
 
     legs = {}
@@ -172,6 +193,8 @@ def optimise_lower_body_pose(
             ankle_target = grounded[side]
         else:
             ankle_target = pelvis_position + scale * (operator[_ANKLE[side]] - operator_pelvis)
+            if swing_ankle_shift_in_world_m is not None:
+                ankle_target[:2] += np.asarray(swing_ankle_shift_in_world_m)[:2]
             ankle_target[2] = max(ankle_target[2], character_ground_height_m + leg.ankle_height_m)
         solution = solve_leg_ik(
             hip_position_in_world_m(pelvis_position, pelvis_orientation_in_world_xyzw, leg),

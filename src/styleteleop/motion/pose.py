@@ -24,6 +24,7 @@ Joint conventions (see `motion.geometry` for the pelvis frame and rest pose):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -310,6 +311,36 @@ def ankle_rotation_xyzw(
     shank = _from_quat(np.asarray(shank_orientation_in_world_xyzw, dtype=np.float64))
     foot = _from_quat(np.asarray(foot_orientation_in_world_xyzw, dtype=np.float64))
     return np.array(quaternion.compose(quaternion.inverse(shank), foot))
+
+
+def pelvis_height_reaching_ankles_m(
+    pelvis_xy_in_world_m: np.ndarray,
+    pelvis_orientation_in_world_xyzw: np.ndarray,
+    legs_and_ankles: list[tuple[LegGeometry, np.ndarray]],
+    max_extension: float,
+) -> float:
+    """The highest pelvis z [m, world] at which every given planted ankle is within reach.
+
+    Section 5.3 asks for a pose the character can reach: a planted foot whose hip is further
+    than the leg's length cannot be reached, its knee is locked straight and the foot hangs
+    off the ground. Each leg may stretch to ``max_extension`` x (thigh + shank); the hip is
+    the pelvis pose's (`hip_position_in_world_m`). A leg whose ankle is further than that
+    horizontally bounds nothing (-inf would bury the pelvis): the caller's minimum applies.
+    """
+    highest = math.inf
+    for leg, ankle in legs_and_ankles:
+        hip_at_zero = hip_position_in_world_m(
+            np.array([pelvis_xy_in_world_m[0], pelvis_xy_in_world_m[1], 0.0]),
+            pelvis_orientation_in_world_xyzw,
+            leg,
+        )
+        reach = max_extension * (leg.thigh_length_m + leg.shank_length_m)
+        horizontal = math.hypot(ankle[0] - hip_at_zero[0], ankle[1] - hip_at_zero[1])
+        if horizontal < reach:
+            highest = min(
+                highest, float(ankle[2]) + math.sqrt(reach**2 - horizontal**2) - hip_at_zero[2]
+            )
+    return highest
 
 
 def hip_position_in_world_m(

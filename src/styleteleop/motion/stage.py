@@ -26,6 +26,7 @@ from styleteleop.motion.balance import (
     com_on_support_in_world_m,
     root_orientation_from_heading_xyzw,
     stance_hip_blend_xyzw,
+    swing_ankle_offset_m,
 )
 from styleteleop.motion.features import StyleFeatures, extract_style_features, heading_rad
 from styleteleop.motion.geometry import LegGeometry, LowerBodyGeometry, Side
@@ -47,6 +48,7 @@ LEG_JOINT_NAMES = {
     Side.RIGHT: ("right_hip", "right_knee", "right_ankle"),
 }
 _FOOT_TOES = np.array([1.0, 0.0, 0.0])  # a foot link's +X
+LATE_CONTACT_POLICIES = ("land", "hold")
 _OPERATOR_ANKLE = {Side.LEFT: Joint.ANKLE_LEFT, Side.RIGHT: Joint.ANKLE_RIGHT}
 
 
@@ -91,8 +93,14 @@ class MotionConfig:
     com_velocity_window_s: float = 0.1
     hold_planted_toes: bool = True
     weight_shift_ramp_s: float = 0.25
+    late_contact: str = "land"
+    max_leg_extension: float | None = 0.98
 
     def __post_init__(self) -> None:
+        if self.late_contact not in LATE_CONTACT_POLICIES:
+            raise ValueError(
+                f"late_contact must be one of {LATE_CONTACT_POLICIES}, got {self.late_contact!r}"
+            )
         if not self.weight_shift_ramp_s >= 0:
             raise ValueError(f"weight_shift_ramp_s must be >= 0, got {self.weight_shift_ramp_s}")
         if not self.com_velocity_window_s > 0:
@@ -311,6 +319,7 @@ class MotionStage:
         # The COM target [m, world] when the current weight shift began (None when not shifting).
         self._shift_start_com: np.ndarray | None = None
         self._held_legs: dict[str, np.ndarray] | None = None
+        self._was_landing = False
         # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
         # it swings. Both feet stand at the start.
         self._planted_ankles: dict[Side, np.ndarray | None] = {
@@ -380,8 +389,6 @@ class MotionStage:
         root_in_world_basis = _from_quat(
             root_orientation_from_heading_xyzw(self._features.heading_rad)
         )
-        joints = self._joint_targets(reference, state, stance, positions, root_in_world_basis)
-
         _, _, _, operator_start_pelvis_z = self._alignment
         desired_com = self._com_on_support(stance, state)
         # The operator's COM velocity mapped like its position (the ankles are still).
@@ -401,10 +408,10 @@ class MotionStage:
         )
         control_stance, human = stance, self._human_lipm(stance, positions, com)
         if engage < 1.0:
-            joints = blend_joint_positions(self._rest_joints, joints, engage)
             desired_com = self._rest_com + engage * (desired_com - self._rest_com)
             velocity = engage * velocity
         shifting_to = self.fsm.shifting_to
+        pelvis_shift = None
         if shifting_to is None:
             self._shift_start_com = None
         else:
@@ -419,8 +426,16 @@ class MotionStage:
                 if self.config.weight_shift_ramp_s == 0
                 else smoothstep(self.fsm.weight_shift_s / self.config.weight_shift_ramp_s)
             )
-            desired_com = self._shift_start_com + ramp * (over_ankle - self._shift_start_com)
+            shifted_com = self._shift_start_com + ramp * (over_ankle - self._shift_start_com)
+            pelvis_shift = (shifted_com - desired_com)[:2]
+            desired_com = shifted_com
             velocity = np.zeros(3)
+        swing_shift = self._swing_ankle_shift(stance, state, desired_com, velocity)
+        joints = self._joint_targets(
+            reference, state, stance, positions, root_in_world_basis, pelvis_shift, swing_shift
+        )
+        if engage < 1.0:
+            joints = blend_joint_positions(self._rest_joints, joints, engage)
         targets = ControlTargets(
             joint_positions=joints,
             root_orientation_in_world_xyzw=np.array(character_root_quaternion(root_in_world_basis)),
@@ -438,6 +453,30 @@ class MotionStage:
             features=self._features,
             operator_com_velocity_in_world_m_per_s=operator_velocity,
             reference_root_position_in_world_m=reference_root,
+        )
+
+    def _swing_ankle_shift(
+        self,
+        stance: StanceState,
+        state: CharacterState,
+        desired_com_m: np.ndarray,
+        desired_velocity_m_per_s: np.ndarray,
+    ) -> np.ndarray | None:
+        """Eq 12's swing-foot feedback in single stance (None in DS or with zero gains)."""
+        balance = self.config.balance
+        if stance.swing_side is None or (
+            balance.swing_position_gain_cd == 0 and balance.swing_velocity_gain_cv == 0
+        ):
+            return None
+        ankle = self._ankle(state, stance.swing_side.other)
+        return swing_ankle_offset_m(
+            self.geometry.leg_length_m,
+            desired_com_m - ankle,
+            state.com_position_in_world_m - ankle,
+            desired_velocity_m_per_s,
+            state.com_velocity_in_world_m_per_s,
+            balance.swing_position_gain_cd,
+            balance.swing_velocity_gain_cv,
         )
 
     def _ankle(self, state: CharacterState, side: Side) -> np.ndarray:
@@ -482,16 +521,39 @@ class MotionStage:
         stance: StanceState,
         positions: np.ndarray,
         root_in_world_basis: Quaternion,
+        pelvis_shift_in_world_m: np.ndarray | None,
+        swing_ankle_shift_in_world_m: np.ndarray | None,
     ) -> dict[str, np.ndarray]:
         pose = reference.pose
         joints: dict[str, np.ndarray] = {
             name: np.asarray(q) for name, q in pose.joint_rotations_xyzw.items()
         }
         joints.update({name: np.asarray(a) for name, a in pose.joint_angles_rad.items()})
+        landing = (
+            self.fsm.holding_reference
+            and self.config.late_contact == "land"
+            and self.config.optimise_lower_body
+        )
         if self.config.optimise_lower_body:
-            joints.update(self._optimised_legs(state, stance, positions, root_in_world_basis))
+            # Landing a late swing foot: the legs of a double stance with the swing foot put
+            # down where it hovers (it is planted there until it touches the ground).
+            joints.update(
+                self._optimised_legs(
+                    state,
+                    StanceState.DOUBLE_STANCE if landing else stance,
+                    positions,
+                    root_in_world_basis,
+                    pelvis_shift_in_world_m,
+                    swing_ankle_shift_in_world_m,
+                )
+            )
+        if self._was_landing and not landing and stance.swing_side is None:
+            # Landed: both feet are planted where they are now, not where the landing aimed.
+            self._planted_ankles = dict.fromkeys(Side)
+            self._planted_toes = dict.fromkeys(Side)
+        self._was_landing = landing
         leg_names = [name for names in LEG_JOINT_NAMES.values() for name in names]
-        if self.fsm.holding_reference and self._held_legs is not None:
+        if self.fsm.holding_reference and not landing and self._held_legs is not None:
             # Late contact (5.1): keep the legs' reference until the swing foot lands.
             joints.update(self._held_legs)
         else:
@@ -513,6 +575,8 @@ class MotionStage:
         stance: StanceState,
         positions: np.ndarray,
         root_in_world_basis: Quaternion,
+        pelvis_shift_in_world_m: np.ndarray | None,
+        swing_ankle_shift_in_world_m: np.ndarray | None,
     ) -> dict[str, np.ndarray]:
         ankles = held_while_planted(
             self._planted_ankles,
@@ -547,6 +611,9 @@ class MotionStage:
             pelvis_orientation_in_world_xyzw=np.array(root_in_world_basis),
             min_pelvis_height_m=self.config.min_pelvis_height_m,
             planted_toes_in_world=toes if self.config.hold_planted_toes else None,
+            pelvis_shift_in_world_m=pelvis_shift_in_world_m,
+            swing_ankle_shift_in_world_m=swing_ankle_shift_in_world_m,
+            max_leg_extension=self.config.max_leg_extension,
         )
         return lower_body_joint_positions(lower)
 

@@ -173,6 +173,10 @@ class TeleopRun:
                     )
                 output = motion.update(reference, state)
                 last["motion"] = output
+                # The features' frame (character world, operator scale), for style fidelity.
+                last["operator_com_m"] = motion.to_character_world(
+                    reference.com_position_in_world_m
+                )
                 return output.targets
 
             steps = int(round(duration_s * clock.physics_hz))
@@ -185,7 +189,9 @@ class TeleopRun:
                         state = loop.step(targets_for)
                         if state is None:
                             continue
-                        record = _tick_record(state, last.get("motion"), loop)
+                        record = _tick_record(
+                            state, last.get("motion"), loop, last.get("operator_com_m")
+                        )
                         ticks.append(record)
                         folder.trajectory.append(record)
                         for event in _bound_events(loop):
@@ -224,6 +230,7 @@ class TeleopRun:
             control_period_s=1.0 / config.control_rate_hz,
             reference_link_positions_m=reference_links,
             link_names=link_names,
+            operator_to_character_scale=config.motion.character_height_m / operator_height_m,
         )
         metrics["interrupted"] = interrupted
         metrics["source"] = self.recording.source
@@ -297,8 +304,14 @@ def _standing_targets(rest: CharacterState) -> ControlTargets:
 
 
 def _tick_record(
-    state: CharacterState, motion: MotionOutput | None, loop: ControlLoop
+    state: CharacterState,
+    motion: MotionOutput | None,
+    loop: ControlLoop,
+    operator_com_m: np.ndarray | None = None,
 ) -> dict[str, Any]:
+    """One trajectory.jsonl line. ``operator_com_m``: the operator's COM in the character's
+    world at the operator's scale (the frame of ``features``)."""
+    model = loop.character.model
     record: dict[str, Any] = {
         "time_s": state.time_s,
         "root_position_m": state.root_position_in_world_m,
@@ -307,6 +320,11 @@ def _tick_record(
         "com_velocity_m_per_s": state.com_velocity_in_world_m_per_s,
         "link_positions_m": state.link_frame_positions_in_world_m,
         "contact": contact_state(state),
+        # The feet's orientations (the other links' are not needed): the ankle twist T.
+        "foot_orientations_xyzw": {
+            side: state.link_orientations_in_world_xyzw[model.link_index(f"{side}_ankle")]
+            for side in ("left", "right")
+        },
         "joint_positions": {name: np.atleast_1d(q) for name, q in state.joint_positions.items()},
     }
     if motion is not None:
@@ -333,7 +351,10 @@ def _tick_record(
                     "leg_plane_normal_right": motion.features.leg_plane_normal_right,
                     "ankle_twist_left_rad": motion.features.ankle_twist_left_rad,
                     "ankle_twist_right_rad": motion.features.ankle_twist_right_rad,
+                    "com_to_left_ankle_m": motion.features.com_to_left_ankle_m,
+                    "com_to_right_ankle_m": motion.features.com_to_right_ankle_m,
                 },
+                "operator_com_position_m": operator_com_m,
             }
         )
     if loop.last_output is not None:

@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from styleteleop.metrics.com_lag import com_lag_s
 from styleteleop.metrics.mpjpe import mpjpe_global_mm, mpjpe_local_mm
-from styleteleop.metrics.style import amplitude_ratio, correlation
+from styleteleop.metrics.style import amplitude_ratio, correlation, separation
 from styleteleop.metrics.sync import state_transitions, sync_delays
 
 
@@ -97,3 +97,15 @@ def test_style_fidelity_correlation_and_amplitude() -> None:
     with_gaps = x.copy()
     with_gaps[::7] = np.nan
     assert correlation(with_gaps, x) == pytest.approx(1.0)
+
+
+def test_separation_of_two_series_by_hand() -> None:
+    # means 1 and 5, variances 1 and 1: |5 - 1| / sqrt((1 + 1) / 2) = 4.
+    assert separation(np.array([0.0, 2.0]), np.array([4.0, 6.0])) == pytest.approx(4.0)
+    # variances 1 and 9 pool to sqrt(5).
+    assert separation([0.0, 2.0], [2.0, 8.0]) == pytest.approx(4.0 / np.sqrt(5.0))
+    x = np.sin(np.linspace(0, 6 * np.pi, 400))
+    assert separation(x, x) == pytest.approx(0.0)
+    assert separation(x, x + 1.0) == pytest.approx(1.0 / x.std())
+    assert separation([1.0, np.nan, 1.0], [2.0, 2.0]) == float("inf")
+    assert np.isnan(separation([np.nan], [1.0]))

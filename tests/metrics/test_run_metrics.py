@@ -90,42 +90,98 @@ def test_compute_run_metrics_by_hand(character_model) -> None:
     assert len(MPJPE_LINKS) == 13
 
 
+def _walking_character_ticks(names: tuple[str, ...], count: int = 80) -> list[dict]:
+    """Ticks of a character whose legs swing, feet twist, COM sways and heading turns (only
+    the links the style features read are placed)."""
+    index = {name: names.index(name) for name in names}
+    up = Rotation.from_euler("x", 90, degrees=True)  # a foot link standing: URDF Y-up turned up
+    ticks = []
+    for k in range(count):
+        heading = 0.3 * np.sin(0.1 * k)
+        turn = Rotation.from_euler("z", heading)
+        links = np.zeros((len(names), 3))
+        feet = {}
+        for side, y, phase in (("left", 0.085, 0.0), ("right", -0.085, 1.0)):
+            bend = 0.3 + 0.25 * np.sin(0.2 * k + phase)
+            splay = 0.1 * np.cos(0.15 * k + phase)
+            hip = np.array([0.01 * k, y, 0.9])
+            knee = hip + [0.4 * np.sin(bend), 0.4 * splay, -0.4 * np.cos(bend)]
+            ankle = knee + [0.0, 0.0, -0.4 + 0.05 * np.sin(0.2 * k + phase)]
+            centre = np.array([0.01 * k, 0.0, 0.0])
+            links[index[f"{side}_hip"]] = centre + turn.apply(hip - centre)
+            links[index[f"{side}_knee"]] = centre + turn.apply(knee - centre)
+            links[index[f"{side}_ankle"]] = centre + turn.apply(ankle - centre)
+            twist = Rotation.from_euler("z", heading + 0.2 * np.sin(0.12 * k + phase))
+            feet[side] = (twist * up).as_quat().tolist()
+        ticks.append(
+            {
+                "time_s": k / 133.0,
+                "link_positions_m": links.tolist(),
+                "foot_orientations_xyzw": feet,
+                "com_position_m": [0.01 * k, 0.04 * np.sin(0.2 * k), 0.85 + 0.01 * np.cos(0.3 * k)],
+            }
+        )
+    return ticks
+
+
+def _operator_as(
+    ticks: list[dict], names: tuple[str, ...], scale: float, com_shift_m: np.ndarray
+) -> None:
+    """Give each tick the operator features of the character's own pose at operator size
+    (lengths / ``scale``, the COM shifted by ``com_shift_m``): what a perfect follower sees."""
+    from styleteleop.metrics.style_fidelity import character_style_series
+
+    series = character_style_series([{**tick, "features": {}} for tick in ticks], names)
+    for k, tick in enumerate(ticks):
+        com = np.asarray(tick["com_position_m"]) / scale + com_shift_m
+        tick["features"] = {
+            "heading_rad": series["H"][k],
+            "ankle_twist_left_rad": series["T_l"][k],
+            "ankle_twist_right_rad": series["T_r"][k],
+            "leg_plane_normal_left": [series["N_l_x"][k], series["N_l_y"][k], 0.0],
+            "leg_plane_normal_right": [series["N_r_x"][k], series["N_r_y"][k], 0.0],
+            "com_to_left_ankle_m": [series[f"P_cl_{a}"][k] / scale for a in "xyz"],
+            "com_to_right_ankle_m": [series[f"P_cr_{a}"][k] / scale for a in "xyz"],
+        }
+        tick["operator_com_position_m"] = com.tolist()
+
+
 def test_style_fidelity_is_one_when_the_character_moves_as_the_operator(character_model) -> None:
-    from styleteleop.metrics.style_fidelity import character_leg_plane_normals, style_fidelity
+    """Every feature of section 5.2 and the ankles: a character that is the operator scaled by
+    H_C / H_H (and shifted) has correlation 1 and amplitude ratio 1 on each."""
+    from styleteleop.metrics.style_fidelity import FEATURE_NAMES, style_fidelity
 
     names = character_model.link_names
-    index = {name: names.index(name) for name in names}
-    ticks, headings = [], []
-    for k in range(60):
-        links = np.zeros((len(names), 3))
-        for side, y in (("left", 0.085), ("right", -0.085)):
-            bend = 0.3 + 0.25 * np.sin(0.2 * k + (0.0 if side == "left" else 1.0))
-            splay = 0.1 * np.cos(0.15 * k)
-            links[index[f"{side}_hip"]] = [0.0, y, 0.9]
-            links[index[f"{side}_knee"]] = [
-                0.4 * np.sin(bend),
-                y + 0.4 * splay,
-                0.9 - 0.4 * np.cos(bend),
-            ]
-            links[index[f"{side}_ankle"]] = links[index[f"{side}_knee"]] + [0.0, 0.0, -0.4]
-        heading = 0.3 * np.sin(0.1 * k)
-        headings.append(heading)
-        ticks.append({"link_positions_m": links.tolist()})
-    normals = character_leg_plane_normals(np.array([t["link_positions_m"] for t in ticks]), names)
-    for k, tick in enumerate(ticks):
-        tick["features"] = {
-            "heading_rad": headings[k],
-            "leg_plane_normal_left": normals["left"][k].tolist(),
-            "leg_plane_normal_right": normals["right"][k].tolist(),
-        }
-    fidelity = style_fidelity(ticks, names, np.array(headings))
-    assert set(fidelity) == {"N_l_x", "N_l_y", "N_r_x", "N_r_y", "H"}
-    for feature in ("N_l_x", "N_r_x", "H"):
-        assert fidelity[feature]["correlation"] == pytest.approx(1.0)
-        assert fidelity[feature]["amplitude_ratio"] == pytest.approx(1.0)
-    # A character that holds still while the operator sways: its heading has no amplitude.
-    still = style_fidelity(ticks, names, np.zeros(len(ticks)))
-    assert still["H"]["amplitude_ratio"] == pytest.approx(0.0)
+    scale = 0.9
+    ticks = _walking_character_ticks(names)
+    _operator_as(ticks, names, scale, com_shift_m=np.array([3.0, -1.0, 0.2]))
+    fidelity = style_fidelity(ticks, names, scale)
+    assert set(fidelity) == set(FEATURE_NAMES)
+    assert len(FEATURE_NAMES) == 17
+    for feature, values in fidelity.items():
+        assert values["correlation"] == pytest.approx(1.0), feature
+        assert values["amplitude_ratio"] == pytest.approx(1.0), feature
+    # Scaled by the wrong factor, the lengths' amplitudes are off by exactly its ratio.
+    wrong = style_fidelity(ticks, names, 2 * scale)
+    assert wrong["P_cl_x"]["amplitude_ratio"] == pytest.approx(0.5)
+    assert wrong["ankle_speed_r"]["amplitude_ratio"] == pytest.approx(0.5)
+    assert wrong["N_r_y"]["amplitude_ratio"] == pytest.approx(1.0)  # unitless: not scaled
+
+
+def test_style_fidelity_of_a_character_that_holds_still(character_model) -> None:
+    """The operator sways while the character keeps its first pose: no amplitude."""
+    from styleteleop.metrics.style_fidelity import style_fidelity
+
+    names = character_model.link_names
+    ticks = _walking_character_ticks(names)
+    _operator_as(ticks, names, 1.0, com_shift_m=np.zeros(3))
+    still = [
+        {**tick, **{key: ticks[0][key] for key in ("link_positions_m", "foot_orientations_xyzw")}}
+        for tick in ticks
+    ]
+    fidelity = style_fidelity(still, names, 1.0)
+    for feature in ("N_l_x", "T_r", "H", "ankle_height_l", "ankle_speed_r"):
+        assert fidelity[feature]["amplitude_ratio"] == pytest.approx(0.0, abs=1e-9), feature
 
 
 def test_com_lag_uses_the_operator_velocity_not_the_target(character_model) -> None:

@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.joints import JOINT_COUNT, Joint
 from styleteleop.motion.features import (
     ankle_twist_rad,
+    character_joint_positions_in_world_m,
+    character_style_features,
     extract_style_features,
     heading_rad,
     leg_plane_normal_in_world,
 )
+from styleteleop.motion.geometry import Side
 
 UP = np.array([0.0, 0.0, 1.0])
 
@@ -113,3 +117,60 @@ def test_untracked_leg_joint_is_named():
     positions[Joint.KNEE_RIGHT] = np.nan
     with pytest.raises(ValueError, match="KNEE_RIGHT"):
         extract_style_features(positions, np.zeros(3))
+
+
+def character_legs(yaw_rad: float) -> dict[Side, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Hand-built character legs, then turned by ``yaw_rad`` about world z: hips at y = +-0.1,
+    z 0.9; knees 0.1 m forward at z 0.5 (thigh (0.1, 0, -0.4)); shanks vertical to z 0.1."""
+    turn = Rotation.from_euler("z", yaw_rad)
+    legs = {}
+    for side, y in ((Side.LEFT, 0.1), (Side.RIGHT, -0.1)):
+        points = np.array([[0.0, y, 0.9], [0.1, y, 0.5], [0.1, y, 0.1]])
+        legs[side] = tuple(turn.apply(points))
+    return legs
+
+
+@pytest.mark.parametrize("yaw_deg", [0.0, 35.0, -150.0])
+def test_character_features_of_a_hand_built_pose(yaw_deg: float) -> None:
+    """By hand at yaw 0: thigh x shank = (0.1, 0, -0.4) x (0, 0, -0.4) = (0, 0.04, 0), so
+    N = +y on both legs (the pull toward L = +y only lengthens it); the shank is vertical and
+    the knee's forward axis (shank x N) is +x, so toes at yaw +20 deg (left) and -10 deg give
+    T_l = +20 deg, T_r = -10 deg; P = ankle - COM; H = 0 (forward = L x up = +x). Turning
+    the whole pose by a yaw turns N and P with it and adds the yaw to H only."""
+    yaw = np.radians(yaw_deg)
+    turn = Rotation.from_euler("z", yaw)
+    toes = {
+        Side.LEFT: turn.apply([np.cos(np.radians(20)), np.sin(np.radians(20)), 0.0]),
+        Side.RIGHT: turn.apply([np.cos(np.radians(-10)), np.sin(np.radians(-10)), 0.0]),
+    }
+    com = turn.apply([0.03, 0.0, 0.8])
+    legs = character_legs(yaw)
+    features = character_style_features(legs, toes, com)
+    left_axis = turn.apply([0.0, 1.0, 0.0])
+    np.testing.assert_allclose(features.leg_plane_normal_left, left_axis, atol=1e-12)
+    np.testing.assert_allclose(features.leg_plane_normal_right, left_axis, atol=1e-12)
+    assert features.ankle_twist_left_rad == pytest.approx(np.radians(20))
+    assert features.ankle_twist_right_rad == pytest.approx(np.radians(-10))
+    np.testing.assert_allclose(features.com_to_left_ankle_m, legs[Side.LEFT][2] - com, atol=1e-12)
+    np.testing.assert_allclose(features.com_to_right_ankle_m, legs[Side.RIGHT][2] - com, atol=1e-12)
+    assert features.heading_rad == pytest.approx(yaw)
+
+
+def test_character_joints_fill_only_the_leg_joints_and_the_foot_direction() -> None:
+    legs = character_legs(0.0)
+    toes = {Side.LEFT: np.array([2.0, 0.0, 0.0]), Side.RIGHT: np.array([0.0, -0.5, 0.0])}
+    positions = character_joint_positions_in_world_m(legs, toes)
+    np.testing.assert_allclose(positions[Joint.KNEE_LEFT], [0.1, 0.1, 0.5])
+    np.testing.assert_allclose(positions[Joint.FOOT_LEFT], [1.1, 0.1, 0.1])  # a unit step
+    np.testing.assert_allclose(positions[Joint.FOOT_RIGHT], [0.1, -1.1, 0.1])
+    filled = {Joint.HIP_LEFT, Joint.KNEE_LEFT, Joint.ANKLE_LEFT, Joint.FOOT_LEFT}
+    filled |= {Joint.HIP_RIGHT, Joint.KNEE_RIGHT, Joint.ANKLE_RIGHT, Joint.FOOT_RIGHT}
+    others = [joint for joint in Joint if joint not in filled]
+    assert np.isnan(positions[others]).all()
+
+
+def test_character_foot_along_its_shank_is_refused() -> None:
+    legs = character_legs(0.0)
+    toes = {Side.LEFT: np.array([0.0, 0.0, -1.0]), Side.RIGHT: np.array([1.0, 0.0, 0.0])}
+    with pytest.raises(ValueError, match="foot direction"):
+        character_style_features(legs, toes, np.array([0.0, 0.0, 0.8]))

@@ -68,12 +68,14 @@ def compute_run_metrics(
     control_period_s: float,
     reference_link_positions_m: np.ndarray | None = None,
     link_names: Sequence[str] | None = None,
+    operator_to_character_scale: float | None = None,
 ) -> dict[str, Any]:
     """The run's metrics dict (keys `METRIC_KEYS` and a few more), SI units.
 
     ``reference_link_positions_m`` (T, links, 3) are the retargeted reference pose's link
     origins at each tick (from `reference_link_positions`), in ``link_names`` order; without
-    them MPJPE is NaN.
+    them MPJPE is NaN. ``operator_to_character_scale`` is the motion stage's H_C / H_H; with it
+    and ``link_names``, ``style_fidelity`` (`metrics.style_fidelity`) is filled in.
     """
     driven = [tick for tick in ticks if "operator_stance" in tick]
     metrics: dict[str, Any] = {
@@ -115,11 +117,9 @@ def compute_run_metrics(
             operator_transitions=0,
             com_lag_s=float("nan"),
         )
-    if link_names is not None and ticks:
-        character_heading = heading_of_root_rad(
-            np.array([tick["root_orientation_xyzw"] for tick in ticks])
-        )
-        metrics["style_fidelity"] = style_fidelity(ticks, link_names, character_heading)
+    if link_names is not None and operator_to_character_scale is not None:
+        metrics["operator_to_character_scale"] = float(operator_to_character_scale)
+        metrics["style_fidelity"] = style_fidelity(ticks, link_names, operator_to_character_scale)
     metrics["mpjpe_local_mm"] = float("nan")
     metrics["mpjpe_global_mm"] = float("nan")
     if reference_link_positions_m is not None and link_names is not None and len(ticks):

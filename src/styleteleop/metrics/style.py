@@ -20,3 +20,20 @@ def amplitude_ratio(operator_series: np.ndarray, character_series: np.ndarray) -
     keep = np.isfinite(a) & np.isfinite(b)
     operator_std = a[keep].std()
     return float(b[keep].std() / operator_std) if operator_std > 0 else float("nan")
+
+
+def separation(samples_a: np.ndarray, samples_b: np.ndarray) -> float:
+    """|mean_a - mean_b| / sqrt((var_a + var_b) / 2): the difference of two series' means in
+    units of their pooled within-series standard deviation (Cohen's d; NaN samples dropped).
+
+    Infinite when the means differ and neither series varies; NaN when either is empty.
+    """
+    a, b = (np.asarray(s, float) for s in (samples_a, samples_b))
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if a.size == 0 or b.size == 0:
+        return float("nan")
+    difference = abs(a.mean() - b.mean())
+    spread = np.sqrt(0.5 * (a.var() + b.var()))
+    if spread == 0:
+        return 0.0 if difference == 0 else float("inf")
+    return float(difference / spread)

@@ -1,76 +1,181 @@
 """Style fidelity of a run (DESIGN.md, "Metrics"): does the character keep the operator's style?
 
-For each style feature the run records on both sides, the correlation and amplitude ratio
-(`metrics.style`) of the operator's series (in the character's world, as the motion stage
-computed it) and the character's (computed the same way from its links): the leg-plane
-normals N_l, N_r (their horizontal components, the ones Figure 14a shows) and the heading H.
-The ankle twist T and the COM-to-ankle vectors P are not in the trajectory yet (T needs the
-feet's orientations): they are left out, not guessed.
+For every style feature of section 5.2 and the ankles' heights and vertical speeds, the
+correlation and amplitude ratio (`metrics.style`) of the operator's series and the character's,
+over the ticks the operator drove (up to the fall, where the loop stops), at zero lag:
+
+- operator: the features the motion stage computed per tick (in the character's world, at the
+  operator's scale), as trajectory.jsonl records them; lengths (P, ankle heights and speeds)
+  scaled by H_C / H_H, the stage's displacement scale (``operator_to_character_scale``); the
+  ankles are the operator's COM plus P_c.
+- character: the same functions (`motion.features.character_style_features`) on its link
+  poses: the hip, knee and ankle joint origins, the feet's toe directions, its COM.
+
+Series (`FEATURE_NAMES`): N_l, N_r horizontal components (x, y; Figure 14a), T_l, T_r [rad],
+P_cl, P_cr (x, y, z) [m], H [rad], ankle heights [m] and ankle vertical speeds [m/s] (Figure
+14b: the Z components of the ankle positions and velocities). Angles are unwrapped.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
 from styleteleop.metrics.style import amplitude_ratio, correlation
-from styleteleop.motion.features import leg_plane_normal_in_world
+from styleteleop.motion.features import CHARACTER_LEG_LINKS, StyleFeatures, character_style_features
+from styleteleop.motion.geometry import Side
+from styleteleop.motion.stage import toes_in_world
 
-_LEGS = {
-    "left": ("left_hip", "left_knee", "left_ankle"),
-    "right": ("right_hip", "right_knee", "right_ankle"),
-}
+_LETTER = {Side.LEFT: "l", Side.RIGHT: "r"}
+FEATURE_NAMES = (
+    *(f"N_{_LETTER[s]}_{axis}" for s in Side for axis in "xy"),
+    *(f"T_{_LETTER[s]}" for s in Side),
+    *(f"P_c{_LETTER[s]}_{axis}" for s in Side for axis in "xyz"),
+    "H",
+    *(f"ankle_height_{_LETTER[s]}" for s in Side),
+    *(f"ankle_speed_{_LETTER[s]}" for s in Side),
+)
+_ANGLES = ("T_l", "T_r", "H")
 
 
-def character_leg_plane_normals(
-    link_positions_m: np.ndarray, link_names: Sequence[str]
+def _unwrapped(angles_rad: np.ndarray) -> np.ndarray:
+    """np.unwrap over the finite samples only (np.unwrap spreads one NaN to every later one)."""
+    angles = np.array(angles_rad, dtype=float)
+    finite = np.isfinite(angles)
+    angles[finite] = np.unwrap(angles[finite])
+    return angles
+
+
+def feature_series(
+    times_s: np.ndarray,
+    features: Sequence[StyleFeatures | None],
+    ankle_heights_m: dict[Side, np.ndarray],
+    length_scale: float = 1.0,
 ) -> dict[str, np.ndarray]:
-    """(T, 3) N_l and N_r of the character from its link origins (T, links, 3)."""
-    index = {name: list(link_names).index(name) for names in _LEGS.values() for name in names}
-    normals: dict[str, np.ndarray] = {}
-    for side, (hip, knee, ankle) in _LEGS.items():
-        rows = []
-        for frame in link_positions_m:
-            hip_line = frame[index["left_hip"]] - frame[index["right_hip"]]
-            left = np.array([hip_line[0], hip_line[1], 0.0])
-            left /= np.linalg.norm(left)
-            rows.append(
-                leg_plane_normal_in_world(
-                    frame[index[hip]], frame[index[knee]], frame[index[ankle]], left
-                )
+    """``{name: (T,) series}`` of `FEATURE_NAMES` from per-tick features (None: undefined at
+    that tick, NaN) and ankle heights [m], lengths multiplied by ``length_scale``. Ankle
+    speeds are d(height)/dt by central differences (one-sided at the ends)."""
+
+    def column(value: Callable[[StyleFeatures], Any], width: int) -> np.ndarray:
+        rows = [np.full(width, np.nan) if f is None else np.atleast_1d(value(f)) for f in features]
+        return np.array(rows, dtype=float).reshape(len(features), width)
+
+    series: dict[str, np.ndarray] = {}
+    for side in Side:
+        letter = _LETTER[side]
+        normal = column(lambda f, s=side: f.leg_plane_normal(s), 3)
+        series[f"N_{letter}_x"], series[f"N_{letter}_y"] = normal[:, 0], normal[:, 1]
+        series[f"T_{letter}"] = column(lambda f, s=side: f.ankle_twist_rad(s), 1)[:, 0]
+        to_ankle = length_scale * column(
+            lambda f, s=side: f.com_to_left_ankle_m if s is Side.LEFT else f.com_to_right_ankle_m,
+            3,
+        )
+        for k, axis in enumerate("xyz"):
+            series[f"P_c{letter}_{axis}"] = to_ankle[:, k]
+    series["H"] = column(lambda f: f.heading_rad, 1)[:, 0]
+    for name in _ANGLES:
+        series[name] = _unwrapped(series[name])
+    for side in Side:
+        height = length_scale * np.asarray(ankle_heights_m[side], dtype=float)
+        series[f"ankle_height_{_LETTER[side]}"] = height
+        series[f"ankle_speed_{_LETTER[side]}"] = (
+            np.gradient(height, times_s) if len(times_s) > 1 else np.full(len(height), np.nan)
+        )
+    return {name: series[name] for name in FEATURE_NAMES}
+
+
+def recorded_operator_features(record: dict[str, Any]) -> StyleFeatures:
+    """The operator's F as a tick's ``features`` record holds it (teleop `_tick_record`)."""
+    return StyleFeatures(
+        ankle_twist_left_rad=float(record["ankle_twist_left_rad"]),
+        ankle_twist_right_rad=float(record["ankle_twist_right_rad"]),
+        leg_plane_normal_left=np.asarray(record["leg_plane_normal_left"], dtype=float),
+        leg_plane_normal_right=np.asarray(record["leg_plane_normal_right"], dtype=float),
+        com_to_left_ankle_m=np.asarray(record["com_to_left_ankle_m"], dtype=float),
+        com_to_right_ankle_m=np.asarray(record["com_to_right_ankle_m"], dtype=float),
+        heading_rad=float(record["heading_rad"]),
+    )
+
+
+def driven_ticks(ticks: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The ticks the operator drove (the motion stage ran and recorded its features)."""
+    return [tick for tick in ticks if "features" in tick]
+
+
+def operator_style_series(
+    ticks: Sequence[dict[str, Any]], operator_to_character_scale: float
+) -> dict[str, np.ndarray]:
+    """The operator's `FEATURE_NAMES` series over the driven ticks, lengths scaled by H_C/H_H."""
+    driven = driven_ticks(ticks)
+    features = [recorded_operator_features(tick["features"]) for tick in driven]
+    com_z = np.array([tick["operator_com_position_m"][2] for tick in driven], dtype=float)
+    heights = {
+        Side.LEFT: com_z + np.array([f.com_to_left_ankle_m[2] for f in features]),
+        Side.RIGHT: com_z + np.array([f.com_to_right_ankle_m[2] for f in features]),
+    }
+    times_s = np.array([tick["time_s"] for tick in driven], dtype=float)
+    return feature_series(times_s, features, heights, operator_to_character_scale)
+
+
+def character_style_series(
+    ticks: Sequence[dict[str, Any]], link_names: Sequence[str]
+) -> dict[str, np.ndarray]:
+    """The character's `FEATURE_NAMES` series over the driven ticks, from its link poses
+    (``link_positions_m`` in ``link_names`` order, ``foot_orientations_xyzw``,
+    ``com_position_m``); a tick whose leg or foot is degenerate gives NaN there."""
+    names = list(link_names)
+    index = {
+        side: [names.index(link) for link in links] for side, links in CHARACTER_LEG_LINKS.items()
+    }
+    driven = driven_ticks(ticks)
+    features: list[StyleFeatures | None] = []
+    heights: dict[Side, list[float]] = {side: [] for side in Side}
+    for tick in driven:
+        links = np.asarray(tick["link_positions_m"], dtype=float)
+        legs = {side: tuple(links[k] for k in index[side]) for side in Side}
+        toes = {
+            side: toes_in_world(np.asarray(tick["foot_orientations_xyzw"][side.value], dtype=float))
+            for side in Side
+        }
+        try:
+            features.append(
+                character_style_features(legs, toes, np.asarray(tick["com_position_m"], float))
             )
-        normals[side] = np.array(rows)
-    return normals
+        except ValueError:  # a straight-and-cancelling leg or a foot along its shank
+            features.append(None)
+        for side in Side:
+            heights[side].append(float(links[index[side][2], 2]))
+    times_s = np.array([tick["time_s"] for tick in driven], dtype=float)
+    return feature_series(
+        times_s, features, {side: np.array(values) for side, values in heights.items()}
+    )
 
 
-def _fidelity(operator: np.ndarray, character: np.ndarray) -> dict[str, float]:
+def fidelity_of_series(
+    operator: dict[str, np.ndarray], character: dict[str, np.ndarray]
+) -> dict[str, dict[str, float]]:
+    """``{feature: {"correlation", "amplitude_ratio"}}`` of two `feature_series` results."""
     return {
-        "correlation": correlation(operator, character),
-        "amplitude_ratio": amplitude_ratio(operator, character),
+        name: {
+            "correlation": correlation(operator[name], character[name]),
+            "amplitude_ratio": amplitude_ratio(operator[name], character[name]),
+        }
+        for name in FEATURE_NAMES
     }
 
 
 def style_fidelity(
     ticks: Sequence[dict[str, Any]],
     link_names: Sequence[str],
-    character_heading_rad: np.ndarray,
+    operator_to_character_scale: float,
 ) -> dict[str, dict[str, float]]:
-    """``{feature: {"correlation", "amplitude_ratio"}}`` over the ticks the operator drove."""
-    driven = [k for k, tick in enumerate(ticks) if "features" in tick]
-    if len(driven) < 3:
+    """``{feature: {"correlation", "amplitude_ratio"}}`` over the ticks the operator drove
+    (empty with fewer than 3)."""
+    if len(driven_ticks(ticks)) < 3:
         return {}
-    features = [ticks[k]["features"] for k in driven]
-    links = np.array([ticks[k]["link_positions_m"] for k in driven])
-    character_normals = character_leg_plane_normals(links, link_names)
-    result: dict[str, dict[str, float]] = {}
-    for side in ("left", "right"):
-        operator = np.array([f[f"leg_plane_normal_{side}"] for f in features])
-        for axis, component in (("x", 0), ("y", 1)):
-            result[f"N_{side[0]}_{axis}"] = _fidelity(
-                operator[:, component], character_normals[side][:, component]
-            )
-    operator_heading = np.unwrap([f["heading_rad"] for f in features])
-    result["H"] = _fidelity(operator_heading, np.unwrap(character_heading_rad[driven]))
-    return result
+    return fidelity_of_series(
+        operator_style_series(ticks, operator_to_character_scale),
+        character_style_series(ticks, link_names),
+    )

@@ -197,3 +197,49 @@ def extract_style_features(
         com_to_right_ankle_m=com_to_ankle_in_world_m(com_in_world_m, positions[Joint.ANKLE_RIGHT]),
         heading_rad=heading_rad(positions),
     )
+
+
+# The character's links that stand for the Azure joints the style features read: its hip,
+# knee and ankle joint origins (the link frames of the URDF's hip, knee and ankle links).
+CHARACTER_LEG_LINKS = {
+    Side.LEFT: ("left_hip", "left_knee", "left_ankle"),
+    Side.RIGHT: ("right_hip", "right_knee", "right_ankle"),
+}
+
+
+def character_joint_positions_in_world_m(
+    leg_link_positions_in_world_m: dict[Side, tuple[np.ndarray, np.ndarray, np.ndarray]],
+    toes_in_world: dict[Side, np.ndarray],
+) -> np.ndarray:
+    """(32, 3) Azure Kinect joint positions [m, world] placed on the character, for
+    `extract_style_features`: HIP, KNEE, ANKLE on each leg's (hip, knee, ankle) joint origins,
+    FOOT one metre along the foot's toe direction from the ankle (the twist reads only the
+    ANKLE->FOOT direction); every other joint untracked (NaN).
+    """
+    positions = np.full((len(Joint), 3), np.nan)
+    for side, (hip, knee, ankle, foot) in _LEG_JOINTS.items():
+        hip_m, knee_m, ankle_m = (
+            np.asarray(point, dtype=np.float64) for point in leg_link_positions_in_world_m[side]
+        )
+        positions[hip], positions[knee], positions[ankle] = hip_m, knee_m, ankle_m
+        positions[foot] = ankle_m + unit_vector(np.asarray(toes_in_world[side], dtype=np.float64))
+    return positions
+
+
+def character_style_features(
+    leg_link_positions_in_world_m: dict[Side, tuple[np.ndarray, np.ndarray, np.ndarray]],
+    toes_in_world: dict[Side, np.ndarray],
+    com_in_world_m: np.ndarray,
+) -> StyleFeatures:
+    """F (section 5.2) of the character from its link poses, by the operator's own functions
+    (`extract_style_features`): ``leg_link_positions_in_world_m`` the (hip, knee, ankle) joint
+    origins per side [m], ``toes_in_world`` each foot link's toe direction, ``com_in_world_m``
+    the character's COM [m]. The heading comes from the hip line, as the operator's does.
+
+    Raises:
+        ValueError: a degenerate leg or foot (as `leg_plane_normal_in_world`, `ankle_twist_rad`).
+    """
+    return extract_style_features(
+        character_joint_positions_in_world_m(leg_link_positions_in_world_m, toes_in_world),
+        com_in_world_m,
+    )

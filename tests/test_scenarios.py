@@ -50,3 +50,25 @@ def test_quick_scenario_writes_its_folder_and_report(
 def test_unknown_scenario_lists_the_known_ones(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="sync"):
         run_scenario("moonwalk", tmp_path)
+
+
+def test_quick_styles_scenario_measures_every_style(tmp_path: Path, dev_bvh_files) -> None:
+    """The three shared styled walks, each a short run: a check per curve and per style, every
+    style feature's fidelity in each run's metrics, and Figures 13, 14 and the table drawn."""
+    from styleteleop.metrics.style_fidelity import FEATURE_NAMES
+    from styleteleop.scenarios.styles import DEFAULT_WALKS
+
+    walks = [path for path in dev_bvh_files if path.name in DEFAULT_WALKS]
+    assert len(walks) == 3
+    result = run_scenario("styles", tmp_path, quick=True, bvh_files=walks)
+    assert set(result["runs"]) == {"normal", "sneaky", "swagger"}
+    assert len(result["checks"]) == 2 + 2 + 3  # distinguishable, ordered, fidelity per style
+    for run, metrics in result["runs"].items():
+        assert set(metrics["style_fidelity"]) == set(FEATURE_NAMES), run
+        assert (tmp_path / run / "report.html").is_file()
+    assert json.loads((tmp_path / "scenario.json").read_text())["scenario"] == "styles"
+    page = (tmp_path / "report.html").read_text()
+    images = embedded_images(page)
+    assert len(images) == 3
+    for image in images:
+        assert image.std() > 5, "a blank image"

@@ -227,6 +227,10 @@ def _cmd_scenario(args: argparse.Namespace) -> int:
         if args.name != "operators":
             raise InputError("--squat", "", "only the operators scenario takes a squat recording")
         options["squat_file"] = Path(args.squat)
+    if args.bvh:
+        if args.name != "styles":
+            raise InputError("--bvh", "", "only the styles scenario takes walks")
+        options["bvh_files"] = [Path(path) for path in args.bvh]
     out = Path(args.out) if args.out else Path("runs") / "scenarios" / args.name
     result = run_scenario(
         args.name,
@@ -466,7 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
         "folder (and report) per run, scenario.json and a report.html comparing each target "
         "with the measurement and the paper's figure.",
     )
-    scenario.add_argument("name", choices=("sync", "operators"), help="the scenario")
+    scenario.add_argument("name", choices=("sync", "operators", "styles"), help="the scenario")
     scenario.add_argument(
         "--out", metavar="DIR", help="the scenario folder (default runs/scenarios/NAME)"
     )
@@ -480,6 +484,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="operators: a squat recording to rescale to each height "
         "(e.g. ../shared/eval/dev/kinect/uiprmd_m01_deep_squat.k4a.json)",
+    )
+    scenario.add_argument(
+        "--bvh",
+        metavar="FILE",
+        nargs="+",
+        help="styles: the walks, each file's style from its name (normal/neutral, sneaky/"
+        "not-confident, swagger/proud; else its own name; default: ../shared/eval/dev/bvh's "
+        "three Bandai walks)",
     )
     scenario.set_defaults(handler=_cmd_scenario)
 

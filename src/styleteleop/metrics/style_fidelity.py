@@ -19,6 +19,7 @@ P_cl, P_cr (x, y, z) [m], H [rad], ankle heights [m] and ankle vertical speeds [
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -37,7 +38,7 @@ FEATURE_NAMES = (
     *(f"ankle_height_{_LETTER[s]}" for s in Side),
     *(f"ankle_speed_{_LETTER[s]}" for s in Side),
 )
-_ANGLES = ("T_l", "T_r", "H")
+_ANGLES = ("H",)
 
 
 def _unwrapped(angles_rad: np.ndarray) -> np.ndarray:
@@ -166,6 +167,30 @@ def fidelity_of_series(
     }
 
 
+@dataclass(frozen=True)
+class StyleSeries:
+    """A run's `FEATURE_NAMES` series over its driven ticks (``times_s`` [s]), the operator's
+    (lengths scaled by H_C / H_H) and the character's."""
+
+    times_s: np.ndarray
+    operator: dict[str, np.ndarray]
+    character: dict[str, np.ndarray]
+
+
+def run_style_series(
+    ticks: Sequence[dict[str, Any]],
+    link_names: Sequence[str],
+    operator_to_character_scale: float,
+) -> StyleSeries:
+    """Both sides' style series of a run's ticks (`operator_style_series`,
+    `character_style_series`)."""
+    return StyleSeries(
+        times_s=np.array([tick["time_s"] for tick in driven_ticks(ticks)], dtype=float),
+        operator=operator_style_series(ticks, operator_to_character_scale),
+        character=character_style_series(ticks, link_names),
+    )
+
+
 def style_fidelity(
     ticks: Sequence[dict[str, Any]],
     link_names: Sequence[str],
@@ -175,7 +200,5 @@ def style_fidelity(
     (empty with fewer than 3)."""
     if len(driven_ticks(ticks)) < 3:
         return {}
-    return fidelity_of_series(
-        operator_style_series(ticks, operator_to_character_scale),
-        character_style_series(ticks, link_names),
-    )
+    series = run_style_series(ticks, link_names, operator_to_character_scale)
+    return fidelity_of_series(series.operator, series.character)

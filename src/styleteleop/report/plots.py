@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from styleteleop.capture.joints import Joint  # noqa: E402
+from styleteleop.metrics.style_fidelity import StyleSeries  # noqa: E402
 from styleteleop.motion.features import leg_plane_normal_in_world  # noqa: E402
 from styleteleop.report.run_data import RunData, Series  # noqa: E402
 
@@ -179,29 +180,34 @@ def draw_com_top_view(run: RunData, notes: list[str]) -> Figure:
             ls="--",
             label="target COM",
         )
-    links = _link_series(run)
-    times_s, contacts = run.labels("contact")
-    if links is None or len(contacts) != len(links.lines):
-        notes.append("footsteps: need contact and link_positions_m on every tick")
-    else:
-        ankles = {side: links.values[:, _link_index(f"{side}_ankle")] for side in SIDE_COLOURS}
-        min_down_ticks = max(1, round(FOOTSTEP_MIN_DOWN_S / _tick_period_s(times_s)))
-        for side, steps in footsteps_in_world_m(contacts, ankles, min_down_ticks).items():
-            axis.plot(
-                steps[:, 0],
-                steps[:, 1],
-                "s",
-                ms=9,
-                mfc="none",
-                mew=2,
-                color=SIDE_COLOURS[side],
-                label=f"{side} footstep ({len(steps)})",
-            )
+    _draw_footsteps(axis, run, notes)
     axis.set(xlabel="world X [m]", ylabel="world Y [m]")
     axis.set_aspect("equal", adjustable="datalim")
     axis.grid(alpha=0.3)
     axis.legend(loc="best", fontsize=8)
     return figure
+
+
+def _draw_footsteps(axis: plt.Axes, run: RunData, notes: list[str]) -> None:
+    """The ankle positions where each foot was planted for at least `FOOTSTEP_MIN_DOWN_S`."""
+    links = _link_series(run)
+    times_s, contacts = run.labels("contact")
+    if links is None or len(contacts) != len(links.lines):
+        notes.append("footsteps: need contact and link_positions_m on every tick")
+        return
+    ankles = {side: links.values[:, _link_index(f"{side}_ankle")] for side in SIDE_COLOURS}
+    min_down_ticks = max(1, round(FOOTSTEP_MIN_DOWN_S / _tick_period_s(times_s)))
+    for side, steps in footsteps_in_world_m(contacts, ankles, min_down_ticks).items():
+        axis.plot(
+            steps[:, 0],
+            steps[:, 1],
+            "s",
+            ms=9,
+            mfc="none",
+            mew=2,
+            color=SIDE_COLOURS[side],
+            label=f"{side} footstep ({len(steps)})",
+        )
 
 
 def _horizontal_speed_m_per_s(velocity: np.ndarray) -> np.ndarray:
@@ -365,6 +371,110 @@ def draw_style_features(run: RunData, notes: list[str]) -> Figure:
         axis.grid(alpha=0.3)
         axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     _mark_fall(run, [top, middle, bottom])
+    return figure
+
+
+def draw_style_com_trajectories(runs: dict[str, RunData], notes: list[str]) -> Figure:
+    """Figure 13 (b, d, f): per style, the character's COM seen from above (world X, Y) with
+    its footsteps, up to the end of the run (its fall, if it fell)."""
+    if not runs:
+        raise PlotSkipped("no style runs")
+    figure, axes = plt.subplots(
+        len(runs), 1, figsize=(8.0, 2.6 * len(runs)), layout="constrained", squeeze=False
+    )
+    for axis, (style, run) in zip(axes[:, 0], runs.items(), strict=True):
+        com = run.series("com_position_m", shape=(3,))
+        if com is None:
+            notes.append(f"{style}: no com_position_m recorded")
+            continue
+        axis.plot(com.values[:, 0], com.values[:, 1], color="black", lw=1.6, label="COM")
+        axis.plot(*com.values[0, :2], "k^", ms=7, label="start")
+        style_notes: list[str] = []
+        _draw_footsteps(axis, run, style_notes)
+        notes.extend(f"{style}: {note}" for note in style_notes)
+        fall = "" if run.fall_time_s is None else f", falls at {run.fall_time_s:.2f} s"
+        axis.set_title(f"{style}{fall}", fontsize=9)
+        axis.set(xlabel="world X [m]", ylabel="world Y [m]")
+        axis.set_aspect("equal", adjustable="datalim")
+        axis.grid(alpha=0.3)
+        axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    return figure
+
+
+# Figure 14's curves: (series name, axis label, panel title).
+STYLE_CURVES = (
+    ("N_r_y", "N_r Y component", "(a) right leg-plane normal, Y component (world)"),
+    ("ankle_height_r", "ankle height [m]", "(b) right ankle height (world Z)"),
+    ("ankle_speed_r", "ankle vertical speed [m/s]", "(c) right ankle vertical speed"),
+)
+
+
+def draw_style_curves(
+    styles: dict[str, StyleSeries], fall_times_s: dict[str, float | None]
+) -> Figure:
+    """Figure 14: per style (one colour each), the Y component of N_r, the right ankle's
+    height and vertical speed, operator (dashed, lengths scaled by H_C / H_H) and character
+    (solid), on the time axis of each run; a dotted line marks each run's fall."""
+    if not styles:
+        raise PlotSkipped("no style runs")
+    figure, axes = plt.subplots(
+        len(STYLE_CURVES), 1, figsize=(9.0, 8.0), sharex=True, layout="constrained"
+    )
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, (style, series) in enumerate(styles.items()):
+        colour = colours[k % len(colours)]
+        for axis, (name, _, _) in zip(axes, STYLE_CURVES, strict=True):
+            axis.plot(series.times_s, series.operator[name], color=colour, ls="--", lw=1.0)
+            axis.plot(series.times_s, series.character[name], color=colour, lw=1.4, label=style)
+            if fall_times_s.get(style) is not None:
+                axis.axvline(fall_times_s[style], color=colour, ls=":", lw=1.0)
+    for axis, (_, ylabel, title) in zip(axes, STYLE_CURVES, strict=True):
+        axis.set_ylabel(ylabel)
+        axis.set_title(title + "; dashed: operator, solid: character", fontsize=9)
+        axis.grid(alpha=0.3)
+    axes[0].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, title="style")
+    axes[-1].set_xlabel("time [s]")
+    return figure
+
+
+def draw_style_fidelity_table(
+    fidelity: dict[str, dict[str, dict[str, float]]], min_correlation: float
+) -> Figure:
+    """The style-fidelity table as a figure: one row per feature, one column per style; each
+    cell the correlation and amplitude ratio (character / operator), coloured by the
+    correlation, outlined in red below ``min_correlation``."""
+    styles = list(fidelity)
+    features = list(dict.fromkeys(name for table in fidelity.values() for name in table))
+    if not features:
+        raise PlotSkipped("no style fidelity computed")
+    correlations = np.array(
+        [[fidelity[s].get(f, {}).get("correlation", np.nan) for s in styles] for f in features],
+        dtype=float,
+    )
+    figure, axis = plt.subplots(
+        figsize=(2.0 + 2.2 * len(styles), 0.8 + 0.32 * len(features)), layout="constrained"
+    )
+    image = axis.imshow(
+        np.ma.masked_invalid(correlations), cmap="RdYlGn", vmin=-1.0, vmax=1.0, aspect="auto"
+    )
+    for row, feature in enumerate(features):
+        for column, style in enumerate(styles):
+            values = fidelity[style].get(feature, {})
+            corr, ratio = values.get("correlation", np.nan), values.get("amplitude_ratio", np.nan)
+            axis.text(
+                column, row, f"{corr:.2f} / {ratio:.2f}", ha="center", va="center", fontsize=7
+            )
+            if not corr >= min_correlation:  # NaN counts as below
+                axis.add_patch(
+                    plt.Rectangle(
+                        (column - 0.5, row - 0.5), 1, 1, fill=False, edgecolor="red", lw=1.2
+                    )
+                )
+    axis.set_xticks(range(len(styles)), styles)
+    axis.set_yticks(range(len(features)), features, fontsize=8)
+    axis.xaxis.tick_top()
+    figure.colorbar(image, ax=axis, label="correlation", shrink=0.6)
+    axis.set_title("correlation / amplitude ratio", fontsize=9)
     return figure
 
 

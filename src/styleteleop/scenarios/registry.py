@@ -8,9 +8,10 @@ from typing import Any
 from styleteleop.errors import InputError
 from styleteleop.scenarios.base import Progress, write_scenario
 from styleteleop.scenarios.operators import run_operators
+from styleteleop.scenarios.styles import run_styles
 from styleteleop.scenarios.sync import run_sync
 
-SCENARIOS = {"sync": run_sync, "operators": run_operators}
+SCENARIOS = {"sync": run_sync, "operators": run_operators, "styles": run_styles}
 
 
 def run_scenario(

@@ -204,3 +204,49 @@ def test_com_lag_uses_the_operator_velocity_not_the_target(character_model) -> N
         control_period_s=dt,
     )
     assert metrics["com_lag_s"] == pytest.approx(lead * dt)
+
+
+def test_character_features_of_the_real_standing_character() -> None:
+    """On the URDF's rest pose (straight vertical legs, feet forward, facing +x), turned by a
+    yaw of 40 deg about the world origin, the left foot turned 25 deg further (toes left):
+    N = the turned left axis on both legs, T_l = +25 deg, T_r = 0, H = 40 deg, P = ankle - COM,
+    the same yaw the root's orientation gives."""
+    from styleteleop.metrics.style_fidelity import character_style_series
+
+    with World() as world:
+        character = Character(world)
+        state = character.read_state()
+    model = character.model
+    turn = Rotation.from_euler("z", 40, degrees=True)
+    feet = {
+        side: turn
+        * Rotation.from_quat(
+            state.link_orientations_in_world_xyzw[model.link_index(f"{side}_ankle")]
+        )
+        for side in ("left", "right")
+    }
+    feet["left"] = Rotation.from_euler("z", 25, degrees=True) * feet["left"]
+    tick = {
+        "time_s": 0.0,
+        "features": {},
+        "link_positions_m": turn.apply(np.array(state.link_frame_positions_in_world_m)),
+        "com_position_m": turn.apply(np.array(state.com_position_in_world_m)),
+        "foot_orientations_xyzw": {side: rotation.as_quat() for side, rotation in feet.items()},
+    }
+    series = {
+        name: values[0] for name, values in character_style_series([tick], model.link_names).items()
+    }
+    left_axis = turn.apply([0.0, 1.0, 0.0])
+    for letter in "lr":
+        assert [series[f"N_{letter}_x"], series[f"N_{letter}_y"]] == pytest.approx(left_axis[:2])
+    assert series["T_l"] == pytest.approx(np.radians(25.0))
+    assert series["T_r"] == pytest.approx(0.0, abs=1e-9)
+    assert series["H"] == pytest.approx(np.radians(40.0))
+    root = (turn * Rotation.from_quat(np.array(state.root_orientation_in_world_xyzw))).as_quat()
+    assert heading_of_root_rad(np.array([root]))[0] == pytest.approx(series["H"])
+    ankle = turn.apply(
+        np.array(state.link_frame_positions_in_world_m[model.link_index("right_ankle")])
+    )
+    com = turn.apply(np.array(state.com_position_in_world_m))
+    assert [series[f"P_cr_{axis}"] for axis in "xyz"] == pytest.approx(ankle - com)
+    assert series["ankle_height_r"] == pytest.approx(ankle[2])

@@ -212,7 +212,7 @@ def run_styles(
         if metrics["fell"]:
             result.notes.append(
                 f"{style}: the character falls at {metrics['fall_time_s']:.2f} s; its curves, "
-                "separations and fidelity are over the run up to the fall"
+                "separations and fidelity are over the run up to the fall, its toppling included"
             )
     fidelity = {style: result.runs[style].get("style_fidelity", {}) for style in walks}
     _check_distinguishable(result, series)

@@ -58,3 +58,22 @@ def test_order_as_in_figure_14() -> None:
     assert ordered_as_paper({"sneaky": 0.1, "normal": 0.2, "swagger": 0.3})
     assert not ordered_as_paper({"sneaky": 0.1, "normal": 0.4, "swagger": 0.3})
     assert not ordered_as_paper({"sneaky": float("nan"), "normal": 0.2, "swagger": 0.3})
+
+
+@pytest.mark.parametrize(
+    ("argv", "named"),
+    [
+        (["scenario", "sync", "--bvh", "walk.bvh"], "--bvh"),  # only styles takes walks
+        (["scenario", "styles", "--bvh", "no_such_walk.bvh"], "no_such_walk.bvh"),
+    ],
+)
+def test_bad_walk_options_are_one_line_and_exit_2(
+    argv: list[str], named: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from styleteleop.cli import EXIT_BAD_INPUT, main
+
+    assert main([*argv, "--out", str(tmp_path / "out")]) == EXIT_BAD_INPUT
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1, error
+    assert named in error
+    assert "Traceback" not in error

@@ -28,6 +28,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from styleteleop.capture.source import load_recording
 from styleteleop.errors import InputError
 from styleteleop.metrics.style import separation
 from styleteleop.metrics.style_fidelity import StyleSeries, run_style_series
@@ -202,9 +203,13 @@ def run_styles(
     )
     runs: dict[str, RunData] = {}
     series: dict[str, StyleSeries] = {}
+    # Every walk read before the first run: a bad file fails at once, not after the others ran.
+    recordings = {style: load_recording(str(path)) for style, path in walks.items()}
     for style, path in walks.items():
         config = TeleopConfig(source=str(path), duration_s=duration_s)
-        metrics = run_one(result, out_dir, style, config, video=not quick, progress=progress)
+        metrics = run_one(
+            result, out_dir, style, config, recordings[style], video=not quick, progress=progress
+        )
         runs[style] = read_run_folder(out_dir / style)
         series[style] = run_style_series(
             runs[style].ticks, character_link_names(), metrics["operator_to_character_scale"]

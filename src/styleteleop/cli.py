@@ -70,9 +70,10 @@ def _add_source_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--operator-height",
         type=_positive_float,
-        default=1.75,
+        default=None,
         metavar="M",
-        help="clip: the virtual operator's height [m] (presets 1.55, 1.75, 1.95; default 1.75)",
+        help="the operator's height [m]: a clip's virtual operator (presets 1.55, 1.75, 1.95; "
+        "default 1.75); for a file it replaces the height estimated from the recording",
     )
     group.add_argument(
         "--rate",

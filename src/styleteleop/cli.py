@@ -176,6 +176,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             TeleopConfig().controller, use_compensation=not args.no_compensation
         ),
         realtime=args.realtime or args.gui,
+        reset_on_fall=args.reset_on_fall,
         operator_height_m=args.operator_height,
     )
     out = Path(args.out) if args.out else _default_run_dir(args.source)
@@ -450,6 +451,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--realtime",
         action="store_true",
         help="pace the loop to real time (results are the same as headless)",
+    )
+    run.add_argument(
+        "--reset-on-fall",
+        action="store_true",
+        help="after a fall, put the character back standing where it is and run on "
+        "(a 'reset' event; metrics count every fall); default: stop at the first fall",
     )
     run.add_argument(
         "--no-compensation",

@@ -30,12 +30,26 @@ from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.control.controller import BalanceController, ControllerConfig
 from styleteleop.control.loop import ControlLoop, StageTimer
 from styleteleop.control.targets import ControlTargets
-from styleteleop.motion.stage import MotionConfig, MotionOutput, MotionStage
+from styleteleop.motion.input_watch import (
+    InputStatus,
+    InputWatch,
+    InputWatchConfig,
+    StandingReference,
+    blend_targets,
+    standing_fallback_targets,
+)
+from styleteleop.motion.stage import (
+    MotionConfig,
+    MotionOutput,
+    MotionStage,
+    character_lower_body_geometry,
+)
 from styleteleop.processing.stage import ProcessingConfig, stage_for_recording
 from styleteleop.run_folder import RunFolder, to_jsonable
 from styleteleop.sim.character import Character, CharacterState
 from styleteleop.sim.clock import RateClock
 from styleteleop.sim.fall import detect_fall
+from styleteleop.sim.reset import StandingReset
 from styleteleop.sim.world import World, WorldConfig
 
 DEFAULT_SOURCE = "clip:walk"
@@ -54,9 +68,11 @@ class TeleopConfig:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     processing: ProcessingConfig = field(default_factory=ProcessingConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
+    input_watch: InputWatchConfig = field(default_factory=InputWatchConfig)
     control_rate_hz: float = 133.0
     realtime: bool = False
-    stop_at_fall: bool = True
+    stop_at_fall: bool = True  # without reset_on_fall: stop at the first fall or run on fallen
+    reset_on_fall: bool = False  # after each fall: a reset to standing, then on (`sim.reset`)
     operator_height_m: float | None = None  # None: the source's (clips) or the estimate
 
     def __post_init__(self) -> None:
@@ -108,7 +124,8 @@ class TeleopRun:
         progress: Callable[[float, float], None] | None = None,
         timer: StageTimer | None = None,
     ) -> dict[str, Any]:
-        """Run to the end (or the first fall), write the folder, return the metrics.
+        """Run to the end (or the first fall, unless ``reset_on_fall``), write the folder,
+        return the metrics.
 
         ``timer`` (the speed bench's) gets each tick's stage laps: capture_processing,
         motion, control, physics (ControlLoop), and recording (records, events, fall check).
@@ -127,13 +144,15 @@ class TeleopRun:
         )
         ticks: list[dict[str, Any]] = []
         events: list[dict[str, Any]] = []
-        fall_time_s: float | None = None
+        fall_times_s: list[float] = []
+        down = False  # the fall condition held at the previous tick
         interrupted = False
         wall_start = time.perf_counter()
         with World(config.world) as world:
             character = Character(world)
             model = character.model
             rest = character.read_state()
+            start_pose = StandingReset.capture(character)
             clock = RateClock(
                 physics_hz=round(1.0 / config.world.timestep_s), control_hz=config.control_rate_hz
             )
@@ -147,11 +166,16 @@ class TeleopRun:
             )
             motion: MotionStage | None = None
             standing = _standing_targets(rest)
+            standing_reference = StandingReference.from_rest(
+                rest, model, character_lower_body_geometry(rest, model)
+            )
+            watch = InputWatch(config.input_watch)
+            fallback: ControlTargets | None = None  # while the input watch blends toward it
             next_frame = 0
             last: dict[str, Any] = {}
 
             def targets_for(state: CharacterState) -> ControlTargets:
-                nonlocal next_frame, motion
+                nonlocal next_frame, motion, fallback
                 now_s = start_s + state.time_s
                 while next_frame < len(frames) and frames[next_frame].timestamp_s <= now_s + 1e-9:
                     processing.push(frames[next_frame])
@@ -160,7 +184,7 @@ class TeleopRun:
                 if timer is not None:
                     timer.lap("capture_processing")
                 if reference is None:  # still calibrating: stand still
-                    last["motion"] = None
+                    last["motion"] = last["input"] = None
                     return standing
                 if motion is None:  # the body is measured from the first frame on (4.2)
                     motion = MotionStage(
@@ -171,9 +195,16 @@ class TeleopRun:
                         1.0 / config.control_rate_hz,
                         config.motion,
                     )
+                # Fed through an outage too (a frozen reference): its FSM and alignment go on.
                 output = motion.update(reference, state)
                 last["motion"] = output
-                return output.targets
+                status = last["input"] = watch.update(state.time_s, reference.frame_age_s)
+                if status.fallback_weight == 0.0:
+                    fallback = None
+                    return output.targets
+                if fallback is None:  # on the feet where they are when the blend begins
+                    fallback = standing_fallback_targets(state, model, standing_reference)
+                return blend_targets(output.targets, fallback, status.fallback_weight)
 
             steps = int(round(duration_s * clock.physics_hz))
             try:
@@ -185,23 +216,42 @@ class TeleopRun:
                         state = loop.step(targets_for)
                         if state is None:
                             continue
-                        record = _tick_record(state, last.get("motion"), loop)
+                        status = last.get("input")
+                        record = _tick_record(state, last.get("motion"), loop, status)
                         ticks.append(record)
                         folder.trajectory.append(record)
-                        for event in _bound_events(loop):
+                        tick_events = _bound_events(loop)
+                        if status is not None and status.event is not None:
+                            tick_events.append(status.event)
+                        is_down = detect_fall(state)
+                        fell_now, down = is_down and not down, is_down
+                        if fell_now:
+                            fall_times_s.append(state.time_s)
+                            tick_events.append(
+                                {
+                                    "time_s": state.time_s,
+                                    "kind": "fall",
+                                    "links": sorted(state.links_touching_ground),
+                                }
+                            )
+                        if fell_now and config.reset_on_fall:
+                            # DESIGN.md's one allowed state reset: right after a fall event.
+                            start_pose.apply(character, state.root_position_in_world_m)
+                            rest = character.read_state()
+                            _restart_controller(controller, character, _standing_targets(rest))
+                            motion, fallback, down = None, None, False  # re-aligns next tick
+                            tick_events.append(
+                                {
+                                    "time_s": world.time_s,
+                                    "kind": "reset",
+                                    "root_position_m": rest.root_position_in_world_m,
+                                }
+                            )
+                        for event in tick_events:
                             events.append(event)
                             folder.events.append(event)
-                        if detect_fall(state):
-                            fall_time_s = state.time_s
-                            event = {
-                                "time_s": fall_time_s,
-                                "kind": "fall",
-                                "links": sorted(state.links_touching_ground),
-                            }
-                            events.append(event)
-                            folder.events.append(event)
-                            if config.stop_at_fall:
-                                break
+                        if fell_now and config.stop_at_fall and not config.reset_on_fall:
+                            break
                         if timer is not None:
                             timer.lap("recording")
                         if config.realtime:
@@ -217,7 +267,7 @@ class TeleopRun:
         reference_links, link_names = _reference_link_positions(ticks)
         metrics = compute_run_metrics(
             ticks,
-            fall_time_s=fall_time_s,
+            fall_times_s=fall_times_s,
             simulated_s=simulated_s,
             loop_wall_s=wall_s,
             physics_realtime_factor=physics_rtf,
@@ -283,6 +333,18 @@ def _stop_requests() -> Iterator[_StopRequest]:
             signal.signal(sig, handler)
 
 
+def _restart_controller(
+    controller: BalanceController, character: Character, targets: ControlTargets
+) -> None:
+    """After a reset: the PID's sums and errors cleared, the slow terms and the held torques
+    recomputed on the reset pose (the fallen tick's would act until the next control tick)."""
+    controller.reset()
+    state = character.read_state()
+    controller.update(state, targets)
+    output = controller.torques(character.read_joint_positions(), state.time_s)
+    character.command_torques(output.torques_by_joint)
+
+
 def _standing_targets(rest: CharacterState) -> ControlTargets:
     """Before the operator's first reference: hold the pose the character starts in."""
     from styleteleop.motion.stance import StanceState
@@ -297,7 +359,10 @@ def _standing_targets(rest: CharacterState) -> ControlTargets:
 
 
 def _tick_record(
-    state: CharacterState, motion: MotionOutput | None, loop: ControlLoop
+    state: CharacterState,
+    motion: MotionOutput | None,
+    loop: ControlLoop,
+    input_status: InputStatus | None = None,
 ) -> dict[str, Any]:
     record: dict[str, Any] = {
         "time_s": state.time_s,
@@ -336,6 +401,9 @@ def _tick_record(
                 },
             }
         )
+    if input_status is not None and input_status.fallback_weight > 0:
+        # Absent on the operator (weight 0), so runs that never lose input are unchanged.
+        record["input_fallback_weight"] = input_status.fallback_weight
     if loop.last_output is not None:
         record["torque_terms_norm_nm"] = {
             name: float(np.linalg.norm(term)) for name, term in loop.last_output.terms.items()
@@ -380,6 +448,7 @@ def _write_operator_frames(recording: Recording, out_dir: Path, until_s: float) 
 SUMMARY_ROWS = (
     ("fell", "fell", "{}"),
     ("fall_time_s", "fall time", "{:.2f} s"),
+    ("fall_count", "falls", "{}"),
     ("sync_delay_max_s", "sync delay max", "{:.3f} s"),
     ("sync_delay_mean_s", "sync delay mean", "{:.3f} s"),
     ("unmatched_transitions", "unmatched transitions", "{}"),

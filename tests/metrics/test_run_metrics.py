@@ -69,7 +69,7 @@ def test_compute_run_metrics_by_hand(character_model) -> None:
     reference[:, :, 2] += 0.02  # every reference link 20 mm higher
     metrics = compute_run_metrics(
         ticks,
-        fall_time_s=None,
+        fall_times_s=(),
         simulated_s=120 * dt,
         loop_wall_s=120 * dt / 2.0,
         physics_realtime_factor=8.0,
@@ -80,6 +80,8 @@ def test_compute_run_metrics_by_hand(character_model) -> None:
     for key in METRIC_KEYS:
         assert key in metrics
     assert metrics["fell"] is False
+    assert metrics["fall_time_s"] is None
+    assert metrics["fall_count"] == 0 and metrics["fall_times_s"] == []
     assert metrics["sync_delay_max_s"] == pytest.approx(10 * dt)
     assert metrics["unmatched_transitions"] == 0
     assert metrics["com_lag_s"] == pytest.approx(0.0)
@@ -141,10 +143,28 @@ def test_com_lag_uses_the_operator_velocity_not_the_target(character_model) -> N
         ticks.append(tick)
     metrics = compute_run_metrics(
         ticks,
-        fall_time_s=None,
+        fall_times_s=(),
         simulated_s=200 * dt,
         loop_wall_s=1.0,
         physics_realtime_factor=8.0,
         control_period_s=dt,
     )
     assert metrics["com_lag_s"] == pytest.approx(lead * dt)
+
+
+def test_fall_counts_of_a_run_that_reset_after_each_fall() -> None:
+    """`fell` is any fall, `fall_time_s` the first, and every one is counted and listed."""
+    dt = 1.0 / 133.0
+    ticks = [{"time_s": k * dt, "contact": "DS"} for k in range(10)]
+    metrics = compute_run_metrics(
+        ticks,
+        fall_times_s=[1.25, 3.5],
+        simulated_s=5.0,
+        loop_wall_s=1.0,
+        physics_realtime_factor=8.0,
+        control_period_s=dt,
+    )
+    assert metrics["fell"] is True
+    assert metrics["fall_time_s"] == 1.25
+    assert metrics["fall_count"] == 2
+    assert metrics["fall_times_s"] == [1.25, 3.5]

@@ -36,6 +36,8 @@ MPJPE_LINKS = (
 METRIC_KEYS = (
     "fell",
     "fall_time_s",
+    "fall_count",
+    "fall_times_s",
     "sync_delay_max_s",
     "sync_delay_mean_s",
     "unmatched_transitions",
@@ -61,7 +63,7 @@ def heading_of_root_rad(root_orientation_xyzw: np.ndarray) -> np.ndarray:
 def compute_run_metrics(
     ticks: Sequence[dict[str, Any]],
     *,
-    fall_time_s: float | None,
+    fall_times_s: Sequence[float],
     simulated_s: float,
     loop_wall_s: float,
     physics_realtime_factor: float,
@@ -71,14 +73,19 @@ def compute_run_metrics(
 ) -> dict[str, Any]:
     """The run's metrics dict (keys `METRIC_KEYS` and a few more), SI units.
 
+    ``fall_times_s`` are the times [s] the fall condition began (one, or more when the run
+    resets after each fall); ``fell`` is whether there was any, ``fall_time_s`` the first.
+
     ``reference_link_positions_m`` (T, links, 3) are the retargeted reference pose's link
     origins at each tick (from `reference_link_positions`), in ``link_names`` order; without
     them MPJPE is NaN.
     """
     driven = [tick for tick in ticks if "operator_stance" in tick]
     metrics: dict[str, Any] = {
-        "fell": fall_time_s is not None,
-        "fall_time_s": fall_time_s,
+        "fell": bool(fall_times_s),
+        "fall_time_s": float(fall_times_s[0]) if fall_times_s else None,
+        "fall_count": len(fall_times_s),
+        "fall_times_s": [float(t) for t in fall_times_s],
         "duration_s": float(simulated_s),
         "realtime_factor": simulated_s / loop_wall_s if loop_wall_s > 0 else float("nan"),
         "physics_realtime_factor": float(physics_realtime_factor),

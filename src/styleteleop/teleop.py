@@ -184,7 +184,7 @@ class TeleopRun:
                 if timer is not None:
                     timer.lap("capture_processing")
                 if reference is None:  # still calibrating: stand still
-                    last["motion"] = last["input"] = None
+                    last["motion"] = last["input"] = last["targets"] = None
                     return standing
                 if motion is None:  # the body is measured from the first frame on (4.2)
                     motion = MotionStage(
@@ -201,10 +201,14 @@ class TeleopRun:
                 status = last["input"] = watch.update(state.time_s, reference.frame_age_s)
                 if status.fallback_weight == 0.0:
                     fallback = None
-                    return output.targets
-                if fallback is None:  # on the feet where they are when the blend begins
-                    fallback = standing_fallback_targets(state, model, standing_reference)
-                return blend_targets(output.targets, fallback, status.fallback_weight)
+                    last["targets"] = output.targets
+                else:
+                    if fallback is None:  # on the feet where they are when the blend begins
+                        fallback = standing_fallback_targets(state, model, standing_reference)
+                    last["targets"] = blend_targets(
+                        output.targets, fallback, status.fallback_weight
+                    )
+                return last["targets"]
 
             steps = int(round(duration_s * clock.physics_hz))
             try:
@@ -217,7 +221,9 @@ class TeleopRun:
                         if state is None:
                             continue
                         status = last.get("input")
-                        record = _tick_record(state, last.get("motion"), loop, status)
+                        record = _tick_record(
+                            state, last.get("motion"), loop, status, last.get("targets")
+                        )
                         ticks.append(record)
                         folder.trajectory.append(record)
                         tick_events = _bound_events(loop)
@@ -363,7 +369,11 @@ def _tick_record(
     motion: MotionOutput | None,
     loop: ControlLoop,
     input_status: InputStatus | None = None,
+    targets: ControlTargets | None = None,
 ) -> dict[str, Any]:
+    """One trajectory.jsonl line. The ``target_*`` fields are what the controller was given
+    (``targets``: the motion stage's, blended toward the input watch's fallback while it is
+    on), except ``target_root_position_m``, the operator's scaled pelvis."""
     record: dict[str, Any] = {
         "time_s": state.time_s,
         "root_position_m": state.root_position_in_world_m,
@@ -375,7 +385,7 @@ def _tick_record(
         "joint_positions": {name: np.atleast_1d(q) for name, q in state.joint_positions.items()},
     }
     if motion is not None:
-        targets = motion.targets
+        targets = targets if targets is not None else motion.targets
         record.update(
             {
                 "operator_stance": motion.operator_stance.value,

@@ -46,7 +46,8 @@ from styleteleop.processing.joint_map import character_root_quaternion
 from styleteleop.sim.character import CharacterModel, CharacterState
 
 # A leg asked to reach further than this fraction of thigh + shank lowers the pelvis instead:
-# a fully straight knee is a singular target the PID holds poorly.
+# a straight knee is a singular target (no knee torque raises the pelvis). 0.995 bends the
+# knees 0.2 rad at the rest height less 4 mm; the operator-driven stand asks for 0.29 rad.
 MAX_LEG_REACH_FRACTION = 0.995
 
 
@@ -146,10 +147,17 @@ def root_heading_rad(root_orientation_in_world_xyzw: np.ndarray) -> float:
     return float(math.atan2(forward[1], forward[0]))
 
 
-def _feet_middle_xy(state: CharacterState, model: CharacterModel) -> np.ndarray:
-    """The horizontal midpoint of the two foot links' centres of mass [m, world]."""
-    coms = state.link_com_positions_in_world_m
-    return 0.5 * sum(coms[model.link_index(names[2])][:2] for names in LEG_JOINT_NAMES.values())
+def feet_middle_xy(state: CharacterState, model: CharacterModel) -> np.ndarray:
+    """The middle of the feet [m, world, horizontal]: the midpoint of the two ankles.
+
+    The ankles, not the foot boxes' centres: those lie 4.5 cm ahead of the rest pose's COM,
+    and a COM target there leaned the standing character 4.4 cm forward against its rest-pose
+    legs during a 1 s dropout (measured); the motion stage's COM targets are on the ankles too.
+    """
+    positions = state.link_frame_positions_in_world_m
+    return 0.5 * sum(
+        positions[model.link_index(names[2])][:2] for names in LEG_JOINT_NAMES.values()
+    )
 
 
 @dataclass(frozen=True)
@@ -176,7 +184,7 @@ class StandingReference:
         cls, rest: CharacterState, model: CharacterModel, geometry: LowerBodyGeometry
     ) -> StandingReference:
         """From the character standing in its start pose (heading +x, on the ground)."""
-        offset = rest.root_position_in_world_m[:2] - _feet_middle_xy(rest, model)
+        offset = rest.root_position_in_world_m[:2] - feet_middle_xy(rest, model)
         heading = root_heading_rad(rest.root_orientation_in_world_xyzw)
         c, s = math.cos(heading), math.sin(heading)
         return cls(
@@ -228,7 +236,7 @@ def standing_fallback_targets(
     pelvis_in_world_basis = root_orientation_from_heading_xyzw(heading)
     c, s = math.cos(heading), math.sin(heading)
     offset = standing.root_from_feet_middle_m
-    pelvis_xy = _feet_middle_xy(state, model) + np.array(
+    pelvis_xy = feet_middle_xy(state, model) + np.array(
         [c * offset[0] - s * offset[1], s * offset[0] + c * offset[1]]
     )
     geometry = standing.geometry
@@ -269,7 +277,7 @@ def standing_fallback_targets(
     joints = dict(standing.joint_positions)
     joints.update(lower_body_joint_positions(lower))
     com_z = standing.com_height_m - (standing.root_height_m - pelvis_z)
-    feet_middle = _feet_middle_xy(state, model)
+    feet_middle = feet_middle_xy(state, model)
     return ControlTargets(
         joint_positions=joints,
         root_orientation_in_world_xyzw=np.array(

@@ -220,17 +220,15 @@ def reachable_pelvis_height_m(
     return min(heights)
 
 
-def standing_fallback_targets(
+def fallback_lower_body_pose(
     state: CharacterState, model: CharacterModel, standing: StandingReference
-) -> ControlTargets:
-    """The safe standing reference on the character as it is now.
+) -> LowerBodyPose:
+    """The fallback's legs on the character as it is now (section 5.3's IK, no operator).
 
-    Double stance with each foot laid flat where it is (ankle x, y kept, at its flat-foot
-    height; toes kept), the root at the character's current heading and at its standing height
-    over the middle of the feet (lowered if the legs cannot reach that), the legs by section
-    5.3's IK in the plane normal to the pelvis's left axis (knees forward), the rest pose's
-    upper body, and the COM target over the middle of the feet at standing height (lowered
-    with the pelvis), at rest.
+    Each foot laid flat where it is (ankle x, y kept, at its flat-foot height; toes kept); the
+    pelvis at the character's current heading, at the rest pose's offset from the middle of
+    the feet and at its standing height (lowered where a leg could not reach); each leg in the
+    plane normal to the pelvis's left axis (knees forward).
     """
     heading = root_heading_rad(state.root_orientation_in_world_xyzw)
     pelvis_in_world_basis = root_orientation_from_heading_xyzw(heading)
@@ -263,25 +261,38 @@ def standing_fallback_targets(
             leg.shank_length_m,
         )
         toes = toes_in_world(state.link_orientations_in_world_xyzw[model.link_index(names[2])])
-        foot = flat_foot_orientation_in_world_xyzw(toes)
         legs[side] = LegTarget(
             hip_rotation_in_pelvis_xyzw=solution.hip_rotation_in_pelvis_xyzw,
             knee_flexion_rad=solution.knee_flexion_rad,
             ankle_rotation_xyzw=ankle_rotation_xyzw(
-                solution.chain.shank_orientation_in_world_xyzw, foot
+                solution.chain.shank_orientation_in_world_xyzw,
+                flat_foot_orientation_in_world_xyzw(toes),
             ),
             ankle_target_in_world_m=ankles[side],
             reached=solution.reached,
         )
-    lower = LowerBodyPose(pelvis, pelvis_in_world_basis, legs[Side.LEFT], legs[Side.RIGHT])
+    return LowerBodyPose(pelvis, pelvis_in_world_basis, legs[Side.LEFT], legs[Side.RIGHT])
+
+
+def standing_fallback_targets(
+    state: CharacterState, model: CharacterModel, standing: StandingReference
+) -> ControlTargets:
+    """The safe standing reference on the character as it is now: double stance on the legs
+    of `fallback_lower_body_pose`, the rest pose's upper body, the root level at the current
+    heading, and the COM target at rest over the middle of the feet at its standing height
+    (lowered as far as the pelvis was)."""
+    lower = fallback_lower_body_pose(state, model, standing)
     joints = dict(standing.joint_positions)
     joints.update(lower_body_joint_positions(lower))
+    pelvis_z = float(lower.pelvis_position_in_world_m[2])
     com_z = standing.com_height_m - (standing.root_height_m - pelvis_z)
     feet_middle = feet_middle_xy(state, model)
     return ControlTargets(
         joint_positions=joints,
         root_orientation_in_world_xyzw=np.array(
-            character_root_quaternion(tuple(float(v) for v in pelvis_in_world_basis))
+            character_root_quaternion(
+                tuple(float(v) for v in lower.pelvis_orientation_in_world_xyzw)
+            )
         ),
         com_position_in_world_m=np.array([feet_middle[0], feet_middle[1], com_z]),
         com_velocity_in_world_m_per_s=np.zeros(3),

@@ -30,20 +30,8 @@ from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.control.controller import BalanceController, ControllerConfig
 from styleteleop.control.loop import ControlLoop, StageTimer
 from styleteleop.control.targets import ControlTargets
-from styleteleop.motion.input_watch import (
-    InputStatus,
-    InputWatch,
-    InputWatchConfig,
-    StandingReference,
-    blend_targets,
-    standing_fallback_targets,
-)
-from styleteleop.motion.stage import (
-    MotionConfig,
-    MotionOutput,
-    MotionStage,
-    character_lower_body_geometry,
-)
+from styleteleop.motion.input_watch import InputFallback, InputStatus, InputWatchConfig
+from styleteleop.motion.stage import MotionConfig, MotionOutput, MotionStage
 from styleteleop.processing.stage import ProcessingConfig, stage_for_recording
 from styleteleop.run_folder import RunFolder, to_jsonable
 from styleteleop.sim.character import Character, CharacterState
@@ -166,16 +154,12 @@ class TeleopRun:
             )
             motion: MotionStage | None = None
             standing = _standing_targets(rest)
-            standing_reference = StandingReference.from_rest(
-                rest, model, character_lower_body_geometry(rest, model)
-            )
-            watch = InputWatch(config.input_watch)
-            fallback: ControlTargets | None = None  # while the input watch blends toward it
+            input_fallback = InputFallback(model, rest, config.input_watch)
             next_frame = 0
             last: dict[str, Any] = {}
 
             def targets_for(state: CharacterState) -> ControlTargets:
-                nonlocal next_frame, motion, fallback
+                nonlocal next_frame, motion
                 now_s = start_s + state.time_s
                 while next_frame < len(frames) and frames[next_frame].timestamp_s <= now_s + 1e-9:
                     processing.push(frames[next_frame])
@@ -198,16 +182,9 @@ class TeleopRun:
                 # Fed through an outage too (a frozen reference): its FSM and alignment go on.
                 output = motion.update(reference, state)
                 last["motion"] = output
-                status = last["input"] = watch.update(state.time_s, reference.frame_age_s)
-                if status.fallback_weight == 0.0:
-                    fallback = None
-                    last["targets"] = output.targets
-                else:
-                    if fallback is None:  # on the feet where they are when the blend begins
-                        fallback = standing_fallback_targets(state, model, standing_reference)
-                    last["targets"] = blend_targets(
-                        output.targets, fallback, status.fallback_weight
-                    )
+                last["targets"], last["input"] = input_fallback.targets(
+                    state, output.targets, reference.frame_age_s
+                )
                 return last["targets"]
 
             steps = int(round(duration_s * clock.physics_hz))
@@ -245,7 +222,8 @@ class TeleopRun:
                             start_pose.apply(character, state.root_position_in_world_m)
                             rest = character.read_state()
                             _restart_controller(controller, character, _standing_targets(rest))
-                            motion, fallback, down = None, None, False  # re-aligns next tick
+                            motion, down = None, False  # a new stage re-aligns next tick
+                            input_fallback.forget_pose()
                             tick_events.append(
                                 {
                                     "time_s": world.time_s,

@@ -37,6 +37,7 @@ from styleteleop.motion.pose import (
 from styleteleop.motion.stage import (
     LEG_JOINT_NAMES,
     blend_joint_positions,
+    character_lower_body_geometry,
     lower_body_joint_positions,
     smoothstep,
     toes_in_world,
@@ -330,3 +331,34 @@ def blend_targets(
         stance=fallback.stance if on_fallback else operator.stance,
         human=fallback.human if on_fallback else operator.human,
     )
+
+
+class InputFallback:
+    """One run's missing-input policy: the watch, and the fallback it blends toward (placed on
+    the feet where they are when a blend toward it begins, kept until the weight is 0 again)."""
+
+    def __init__(
+        self, model: CharacterModel, rest: CharacterState, config: InputWatchConfig | None = None
+    ) -> None:
+        self.model = model
+        self.standing = StandingReference.from_rest(
+            rest, model, character_lower_body_geometry(rest, model)
+        )
+        self.watch = InputWatch(config)
+        self._fallback: ControlTargets | None = None
+
+    def targets(
+        self, state: CharacterState, operator: ControlTargets, frame_age_s: float
+    ) -> tuple[ControlTargets, InputStatus]:
+        """The controller's targets at this tick and the watch's status."""
+        status = self.watch.update(state.time_s, frame_age_s)
+        if status.fallback_weight == 0.0:
+            self._fallback = None
+            return operator, status
+        if self._fallback is None:
+            self._fallback = standing_fallback_targets(state, self.model, self.standing)
+        return blend_targets(operator, self._fallback, status.fallback_weight), status
+
+    def forget_pose(self) -> None:
+        """The character was moved (a reset): place the fallback afresh at the next tick."""
+        self._fallback = None

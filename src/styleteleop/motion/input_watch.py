@@ -13,6 +13,7 @@ The motion stage keeps being fed through the loss (the frozen reference): its st
 planted feet and its operator-to-character alignment stay continuous, so on return its targets
 are the operator's at once and only the weight moves. Re-engaging it instead would re-align the
 operator's new position onto the character's, losing the walk's accumulated offset.
+`InputFallback` is the whole policy for one run, as `teleop.TeleopRun` wires it.
 """
 
 from __future__ import annotations

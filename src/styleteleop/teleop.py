@@ -30,12 +30,14 @@ from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.control.controller import BalanceController, ControllerConfig
 from styleteleop.control.loop import ControlLoop, StageTimer
 from styleteleop.control.targets import ControlTargets
+from styleteleop.motion.input_watch import InputFallback, InputStatus, InputWatchConfig
 from styleteleop.motion.stage import MotionConfig, MotionOutput, MotionStage
 from styleteleop.processing.stage import ProcessingConfig, stage_for_recording
 from styleteleop.run_folder import RunFolder, to_jsonable
 from styleteleop.sim.character import Character, CharacterState
 from styleteleop.sim.clock import RateClock
 from styleteleop.sim.fall import detect_fall
+from styleteleop.sim.reset import StandingReset
 from styleteleop.sim.world import World, WorldConfig
 
 DEFAULT_SOURCE = "clip:walk"
@@ -54,9 +56,11 @@ class TeleopConfig:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     processing: ProcessingConfig = field(default_factory=ProcessingConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
+    input_watch: InputWatchConfig = field(default_factory=InputWatchConfig)
     control_rate_hz: float = 133.0
     realtime: bool = False
-    stop_at_fall: bool = True
+    stop_at_fall: bool = True  # without reset_on_fall: stop at the first fall or run on fallen
+    reset_on_fall: bool = False  # after each fall: a reset to standing, then on (`sim.reset`)
     operator_height_m: float | None = None  # None: the source's (clips) or the estimate
 
     def __post_init__(self) -> None:
@@ -108,7 +112,8 @@ class TeleopRun:
         progress: Callable[[float, float], None] | None = None,
         timer: StageTimer | None = None,
     ) -> dict[str, Any]:
-        """Run to the end (or the first fall), write the folder, return the metrics.
+        """Run to the end (or the first fall, unless ``reset_on_fall``), write the folder,
+        return the metrics.
 
         ``timer`` (the speed bench's) gets each tick's stage laps: capture_processing,
         motion, control, physics (ControlLoop), and recording (records, events, fall check).
@@ -127,13 +132,15 @@ class TeleopRun:
         )
         ticks: list[dict[str, Any]] = []
         events: list[dict[str, Any]] = []
-        fall_time_s: float | None = None
+        fall_times_s: list[float] = []
+        down = False  # the fall condition held at the previous tick
         interrupted = False
         wall_start = time.perf_counter()
         with World(config.world) as world:
             character = Character(world)
             model = character.model
             rest = character.read_state()
+            start_pose = StandingReset.capture(character)
             clock = RateClock(
                 physics_hz=round(1.0 / config.world.timestep_s), control_hz=config.control_rate_hz
             )
@@ -147,6 +154,7 @@ class TeleopRun:
             )
             motion: MotionStage | None = None
             standing = _standing_targets(rest)
+            input_fallback = InputFallback(model, rest, config.input_watch)
             next_frame = 0
             last: dict[str, Any] = {}
 
@@ -160,7 +168,7 @@ class TeleopRun:
                 if timer is not None:
                     timer.lap("capture_processing")
                 if reference is None:  # still calibrating: stand still
-                    last["motion"] = None
+                    last["motion"] = last["input"] = last["targets"] = None
                     return standing
                 if motion is None:  # the body is measured from the first frame on (4.2)
                     motion = MotionStage(
@@ -171,13 +179,17 @@ class TeleopRun:
                         1.0 / config.control_rate_hz,
                         config.motion,
                     )
+                # Fed through an outage too (a frozen reference): its FSM and alignment go on.
                 output = motion.update(reference, state)
                 last["motion"] = output
                 # The features' frame (character world, operator scale), for style fidelity.
                 last["operator_com_m"] = motion.to_character_world(
                     reference.com_position_in_world_m
                 )
-                return output.targets
+                last["targets"], last["input"] = input_fallback.targets(
+                    state, output.targets, reference.frame_age_s
+                )
+                return last["targets"]
 
             steps = int(round(duration_s * clock.physics_hz))
             try:
@@ -189,25 +201,50 @@ class TeleopRun:
                         state = loop.step(targets_for)
                         if state is None:
                             continue
+                        status = last.get("input")
                         record = _tick_record(
-                            state, last.get("motion"), loop, last.get("operator_com_m")
+                            state,
+                            last.get("motion"),
+                            loop,
+                            status,
+                            last.get("targets"),
+                            last.get("operator_com_m"),
                         )
                         ticks.append(record)
                         folder.trajectory.append(record)
-                        for event in _bound_events(loop):
+                        tick_events = _bound_events(loop)
+                        if status is not None and status.event is not None:
+                            tick_events.append(status.event)
+                        is_down = detect_fall(state)
+                        fell_now, down = is_down and not down, is_down
+                        if fell_now:
+                            fall_times_s.append(state.time_s)
+                            tick_events.append(
+                                {
+                                    "time_s": state.time_s,
+                                    "kind": "fall",
+                                    "links": sorted(state.links_touching_ground),
+                                }
+                            )
+                        if fell_now and config.reset_on_fall:
+                            # DESIGN.md's one allowed state reset: right after a fall event.
+                            start_pose.apply(character, state.root_position_in_world_m)
+                            rest = character.read_state()
+                            _restart_controller(controller, character, _standing_targets(rest))
+                            motion, down = None, False  # a new stage re-aligns next tick
+                            input_fallback.forget_pose()
+                            tick_events.append(
+                                {
+                                    "time_s": world.time_s,
+                                    "kind": "reset",
+                                    "root_position_m": rest.root_position_in_world_m,
+                                }
+                            )
+                        for event in tick_events:
                             events.append(event)
                             folder.events.append(event)
-                        if detect_fall(state):
-                            fall_time_s = state.time_s
-                            event = {
-                                "time_s": fall_time_s,
-                                "kind": "fall",
-                                "links": sorted(state.links_touching_ground),
-                            }
-                            events.append(event)
-                            folder.events.append(event)
-                            if config.stop_at_fall:
-                                break
+                        if fell_now and config.stop_at_fall and not config.reset_on_fall:
+                            break
                         if timer is not None:
                             timer.lap("recording")
                         if config.realtime:
@@ -223,7 +260,7 @@ class TeleopRun:
         reference_links, link_names = _reference_link_positions(ticks)
         metrics = compute_run_metrics(
             ticks,
-            fall_time_s=fall_time_s,
+            fall_times_s=fall_times_s,
             simulated_s=simulated_s,
             loop_wall_s=wall_s,
             physics_realtime_factor=physics_rtf,
@@ -290,6 +327,18 @@ def _stop_requests() -> Iterator[_StopRequest]:
             signal.signal(sig, handler)
 
 
+def _restart_controller(
+    controller: BalanceController, character: Character, targets: ControlTargets
+) -> None:
+    """After a reset: the PID's sums and errors cleared, the slow terms and the held torques
+    recomputed on the reset pose (the fallen tick's would act until the next control tick)."""
+    controller.reset()
+    state = character.read_state()
+    controller.update(state, targets)
+    output = controller.torques(character.read_joint_positions(), state.time_s)
+    character.command_torques(output.torques_by_joint)
+
+
 def _standing_targets(rest: CharacterState) -> ControlTargets:
     """Before the operator's first reference: hold the pose the character starts in."""
     from styleteleop.motion.stance import StanceState
@@ -307,10 +356,15 @@ def _tick_record(
     state: CharacterState,
     motion: MotionOutput | None,
     loop: ControlLoop,
+    input_status: InputStatus | None = None,
+    targets: ControlTargets | None = None,
     operator_com_m: np.ndarray | None = None,
 ) -> dict[str, Any]:
-    """One trajectory.jsonl line. ``operator_com_m``: the operator's COM in the character's
-    world at the operator's scale (the frame of ``features``)."""
+    """One trajectory.jsonl line. The ``target_*`` fields are what the controller was given
+    (``targets``: the motion stage's, blended toward the input watch's fallback while it is
+    on), except ``target_root_position_m``, the operator's scaled pelvis. ``operator_com_m``:
+    the operator's COM in the character's world at the operator's scale (the frame of
+    ``features``)."""
     model = loop.character.model
     record: dict[str, Any] = {
         "time_s": state.time_s,
@@ -328,7 +382,7 @@ def _tick_record(
         "joint_positions": {name: np.atleast_1d(q) for name, q in state.joint_positions.items()},
     }
     if motion is not None:
-        targets = motion.targets
+        targets = targets if targets is not None else motion.targets
         record.update(
             {
                 "operator_stance": motion.operator_stance.value,
@@ -357,6 +411,9 @@ def _tick_record(
                 "operator_com_position_m": operator_com_m,
             }
         )
+    if input_status is not None and input_status.fallback_weight > 0:
+        # Absent on the operator (weight 0), so runs that never lose input are unchanged.
+        record["input_fallback_weight"] = input_status.fallback_weight
     if loop.last_output is not None:
         record["torque_terms_norm_nm"] = {
             name: float(np.linalg.norm(term)) for name, term in loop.last_output.terms.items()
@@ -401,6 +458,7 @@ def _write_operator_frames(recording: Recording, out_dir: Path, until_s: float) 
 SUMMARY_ROWS = (
     ("fell", "fell", "{}"),
     ("fall_time_s", "fall time", "{:.2f} s"),
+    ("fall_count", "falls", "{}"),
     ("sync_delay_max_s", "sync delay max", "{:.3f} s"),
     ("sync_delay_mean_s", "sync delay mean", "{:.3f} s"),
     ("unmatched_transitions", "unmatched transitions", "{}"),

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from styleteleop.processing import quaternion
+
 
 @dataclass(frozen=True)
 class PidGains:
@@ -113,43 +115,42 @@ class JointPid:
 class DesiredJointPose:
     """Eq 13's q_d laid out once per control tick, so each PID step only reads q_f.
 
-    The spherical targets are one scipy Rotation built here; ``errors`` then costs one
-    Rotation of the actual pose per step. Joints without a target have zero error.
+    The spherical targets are normalised once here (as `Rotation.from_quat` does); each
+    PID step then composes them with the actual pose in Python floats
+    (`processing.quaternion`, scipy's arithmetic to the bit: the same errors as
+    `spherical_joint_errors_in_child` without scipy's ~35 us of per-call overhead at 600 Hz).
+    Joints without a target have zero error.
     """
 
     def __init__(self, desired: Mapping[str, np.ndarray], joints: tuple, dof_count: int) -> None:
         spherical = [spec for spec in joints if spec.dof_count == 3 and spec.name in desired]
         revolute = [spec for spec in joints if spec.dof_count == 1 and spec.name in desired]
         self.dof_count = dof_count
-        self._spherical_names = [spec.name for spec in spherical]
-        self._spherical_dofs = np.array(
-            [spec.dof_start + axis for spec in spherical for axis in range(3)], dtype=int
-        )
-        self._desired_rotation = (
-            Rotation.from_quat(np.array([desired[spec.name] for spec in spherical], dtype=float))
-            if spherical
-            else None
-        )
-        self._revolute_names = [spec.name for spec in revolute]
-        self._revolute_dofs = np.array([spec.dof_start for spec in revolute], dtype=int)
-        self._revolute_desired_rad = np.array(
-            [float(np.asarray(desired[spec.name]).ravel()[0]) for spec in revolute], dtype=float
-        )
+        self._spherical = [
+            (spec.name, spec.dof_start, quaternion.normalized(_floats(desired[spec.name])))
+            for spec in spherical
+        ]
+        self._revolute = [
+            (spec.name, spec.dof_start, float(np.asarray(desired[spec.name]).ravel()[0]))
+            for spec in revolute
+        ]
 
     def errors(self, actual: Mapping[str, np.ndarray]) -> np.ndarray:
         """q_d - q_f over the DoF vector [rad]: spherical joints as child-frame rotation
         vectors (``spherical_joint_errors_in_child``), revolute joints as angle differences."""
-        error = np.zeros(self.dof_count)
-        if self._desired_rotation is not None:
-            actual_xyzw = np.array([actual[name] for name in self._spherical_names], dtype=float)
-            rotvecs = _rotvecs_to_desired(actual_xyzw, self._desired_rotation)
-            error[self._spherical_dofs] = rotvecs.ravel()
-        if self._revolute_names:
-            actual_rad = np.array(
-                [float(np.asarray(actual[name]).ravel()[0]) for name in self._revolute_names]
+        error = [0.0] * self.dof_count
+        for name, start, desired_unit in self._spherical:
+            actual_unit = quaternion.normalized(_floats(actual[name]))
+            error[start : start + 3] = quaternion.as_rotvec(
+                quaternion.compose(quaternion.inverse(actual_unit), desired_unit)
             )
-            error[self._revolute_dofs] = self._revolute_desired_rad - actual_rad
-        return error
+        for name, start, desired_rad in self._revolute:
+            error[start] = desired_rad - float(np.asarray(actual[name]).ravel()[0])
+        return np.array(error)
+
+
+def _floats(values: np.ndarray) -> tuple[float, ...]:
+    return tuple(np.asarray(values, dtype=float).ravel().tolist())
 
 
 def joint_errors(

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from styleteleop.processing import quaternion
+
 UP_IN_WORLD = np.array([0.0, 0.0, 1.0])
 
 
@@ -23,7 +25,7 @@ def ipm_ankle_torque_in_world(
     gravity moment r x (-m g z) about the ankle; its norm is eq 20's m_C g d_C.
     """
     horizontal = np.array([com_minus_ankle_in_world_m[0], com_minus_ankle_in_world_m[1], 0.0])
-    return total_mass_kg * gravity_m_per_s2 * np.cross(UP_IN_WORLD, horizontal)
+    return total_mass_kg * gravity_m_per_s2 * quaternion.cross(UP_IN_WORLD, horizontal)
 
 
 def lipm_cop(

@@ -20,7 +20,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from styleteleop.control.bounds import (
     clamp_norm,
@@ -52,6 +51,7 @@ from styleteleop.control.gravity import (
 from styleteleop.control.pid import DesiredJointPose, JointPid, PidGains
 from styleteleop.control.targets import ControlTargets
 from styleteleop.motion.stance import StanceState
+from styleteleop.processing import quaternion
 from styleteleop.sim.character import FOOT_LINKS, LEG_JOINTS, CharacterModel, CharacterState
 
 # Table 3 of the paper, per joint kind (both sides share a kind's gains): Kp, Ki, Kd.
@@ -489,11 +489,10 @@ class BalanceController:
             model.total_mass_kg, config.gravity_m_per_s2, offset
         )
         for side, weight in weights.items():
-            foot = FOOT_LINKS[side]
-            to_foot = Rotation.from_quat(
-                state.link_orientations_in_world_xyzw[model.link_index(foot)]
-            ).inv()
-            torque[self._ankle_slices[side]] += weight * to_foot.apply(ankle_torque_in_world)
+            foot = state.link_orientations_in_world_xyzw[model.link_index(FOOT_LINKS[side])]
+            torque[self._ankle_slices[side]] += weight * quaternion.apply_inverse(
+                foot, ankle_torque_in_world
+            )
         if targets.human is not None and targets.stance is not StanceState.DOUBLE_STANCE:
             side = "right" if targets.stance is StanceState.RIGHT_STANCE else "left"
             com_minus_cop = state.com_position_in_world_m - ankles[side]

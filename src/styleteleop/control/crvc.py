@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from styleteleop.control.jacobian import jacobian_transpose_torques
 from styleteleop.motion.stance import StanceState
+from styleteleop.processing import quaternion
 
 
 def com_virtual_force_n(
@@ -20,8 +20,15 @@ def com_virtual_force_n(
 
 
 def orientation_error_in_world(desired_xyzw: np.ndarray, actual_xyzw: np.ndarray) -> np.ndarray:
-    """Rotation vector [rad] of q_d * q_a^-1: the world-frame rotation from actual to desired."""
-    return (Rotation.from_quat(desired_xyzw) * Rotation.from_quat(actual_xyzw).inv()).as_rotvec()
+    """Rotation vector [rad] of q_d * q_a^-1: the world-frame rotation from actual to desired.
+
+    In Python-float quaternions, scipy's ``(Rotation(q_d) * Rotation(q_a).inv()).as_rotvec()``
+    to the bit (`processing.quaternion`) without its per-call overhead (45 -> ~4 us)."""
+    error = quaternion.compose(
+        quaternion.normalized(quaternion.floats(desired_xyzw)),
+        quaternion.inverse(quaternion.normalized(quaternion.floats(actual_xyzw))),
+    )
+    return np.array(quaternion.as_rotvec(error))
 
 
 def root_virtual_torque_nm(
@@ -100,4 +107,4 @@ def root_torque_as_hip_torque_in_child(
     A joint torque acts +tau on its child (thigh) and -tau on its parent (pelvis): the hip
     torque is -tau_r, expressed in the thigh frame where PyBullet applies it.
     """
-    return Rotation.from_quat(thigh_orientation_in_world_xyzw).inv().apply(-root_torque_in_world_nm)
+    return quaternion.apply_inverse(thigh_orientation_in_world_xyzw, -root_torque_in_world_nm)

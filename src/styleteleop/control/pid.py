@@ -127,7 +127,11 @@ class DesiredJointPose:
         revolute = [spec for spec in joints if spec.dof_count == 1 and spec.name in desired]
         self.dof_count = dof_count
         self._spherical = [
-            (spec.name, spec.dof_start, quaternion.normalized(_floats(desired[spec.name])))
+            (
+                spec.name,
+                spec.dof_start,
+                quaternion.normalized(quaternion.floats(desired[spec.name])),
+            )
             for spec in spherical
         ]
         self._revolute = [
@@ -140,17 +144,13 @@ class DesiredJointPose:
         vectors (``spherical_joint_errors_in_child``), revolute joints as angle differences."""
         error = [0.0] * self.dof_count
         for name, start, desired_unit in self._spherical:
-            actual_unit = quaternion.normalized(_floats(actual[name]))
+            actual_unit = quaternion.normalized(quaternion.floats(actual[name]))
             error[start : start + 3] = quaternion.as_rotvec(
                 quaternion.compose(quaternion.inverse(actual_unit), desired_unit)
             )
         for name, start, desired_rad in self._revolute:
             error[start] = desired_rad - float(np.asarray(actual[name]).ravel()[0])
         return np.array(error)
-
-
-def _floats(values: np.ndarray) -> tuple[float, ...]:
-    return tuple(np.asarray(values, dtype=float).ravel().tolist())
 
 
 def joint_errors(

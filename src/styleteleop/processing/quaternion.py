@@ -132,6 +132,17 @@ def from_matrix(matrix: np.ndarray) -> Quaternion:
     return normalized((q[0], q[1], q[2], q[3]))
 
 
+def apply_inverse(q_xyzw: np.ndarray | Sequence[float], vector: np.ndarray) -> np.ndarray:
+    """The (3,) vector rotated by the inverse of q (any norm): scipy's
+    ``Rotation.from_quat(q).inv().apply(vector)``, which normalises q first."""
+    return apply(inverse(normalized(floats(q_xyzw))), vector)
+
+
+def floats(values: np.ndarray | Sequence[float]) -> tuple[float, ...]:
+    """The components of a quaternion (or any flat array) as a tuple of Python floats."""
+    return tuple(np.asarray(values, dtype=float).ravel().tolist())
+
+
 def vector_norm(vector: np.ndarray) -> float:
     """|v| of a 3-vector as ``np.linalg.norm`` computes it (sqrt of the dot), without its
     per-call overhead."""

@@ -139,18 +139,24 @@ class DesiredJointPose:
             for spec in revolute
         ]
 
-    def errors(self, actual: Mapping[str, np.ndarray]) -> np.ndarray:
+    def errors(self, actual: Mapping[str, np.ndarray | tuple[float, ...]]) -> np.ndarray:
         """q_d - q_f over the DoF vector [rad]: spherical joints as child-frame rotation
         vectors (``spherical_joint_errors_in_child``), revolute joints as angle differences."""
         error = [0.0] * self.dof_count
         for name, start, desired_unit in self._spherical:
-            actual_unit = quaternion.normalized(quaternion.floats(actual[name]))
+            actual_unit = quaternion.normalized(_as_floats(actual[name]))
             error[start : start + 3] = quaternion.as_rotvec(
                 quaternion.compose(quaternion.inverse(actual_unit), desired_unit)
             )
         for name, start, desired_rad in self._revolute:
-            error[start] = desired_rad - float(np.asarray(actual[name]).ravel()[0])
+            error[start] = desired_rad - _as_floats(actual[name])[0]
         return np.array(error)
+
+
+def _as_floats(value: np.ndarray | tuple[float, ...]) -> tuple[float, ...]:
+    """A joint position as Python floats: `Character.read_joint_positions`' tuples as they
+    are, arrays (CharacterState's) converted."""
+    return value if type(value) is tuple else quaternion.floats(value)
 
 
 def joint_errors(

@@ -169,6 +169,7 @@ class Character:
         self.model = self._build_model()
         self._actuated = self.model.actuated_joints
         self._actuated_names = frozenset(j.name for j in self._actuated)
+        self._actuated_names_in_order = tuple(j.name for j in self._actuated)
         self._disable_default_motors()
         if root_position_in_world_m is None:
             self._place_on_ground()
@@ -322,18 +323,20 @@ class Character:
 
     # --- state -----------------------------------------------------------------------------
 
-    def read_joint_positions(self) -> dict[str, np.ndarray]:
-        """The joint positions alone, as in CharacterState: the PID's feedback every physics step.
+    def read_joint_positions(self) -> dict[str, tuple[float, ...]]:
+        """The joint positions alone, the PID's feedback every physics step: per actuated
+        joint the values of CharacterState.joint_positions (a quaternion xyzw or an angle
+        [rad]), as PyBullet's tuples of floats.
 
         One PyBullet call, so the 600 Hz PID does not pay for the full state (link poses,
-        contacts) that the 133 Hz control tick reads.
+        contacts) that the 133 Hz control tick reads; tuples, not arrays, because the PID
+        reads them as Python floats (12 array constructions cost half of this call).
         """
         joint_states = self._p.getJointStatesMultiDof(
             self.body_id, self._actuated_link_indices, physicsClientId=self._cid
         )
         return {
-            spec.name: np.asarray(s[0], dtype=float)
-            for spec, s in zip(self._actuated, joint_states, strict=True)
+            name: s[0] for name, s in zip(self._actuated_names_in_order, joint_states, strict=True)
         }
 
     def read_state(self) -> CharacterState:

@@ -15,6 +15,7 @@ the line files survive any interruption up to their last flushed line.
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from enum import Enum
@@ -27,6 +28,15 @@ import numpy as np
 def to_jsonable(value: Any) -> Any:
     """Plain JSON types for arrays, NumPy scalars, enums (their value) and non-finite floats
     (null: JSON has no NaN), recursively through dicts, lists and tuples."""
+    # The types a trajectory record is made of, tested first by exact type: this runs on
+    # every control tick (the general checks below cost ~1 us per value).
+    kind = type(value)
+    if kind is float:
+        return value if math.isfinite(value) else None  # JSON has no NaN/inf: "not available"
+    if kind is np.ndarray:
+        return value.tolist()
+    if kind is str or kind is bool or kind is int or value is None:
+        return value
     if isinstance(value, Enum):
         return value.value
     if isinstance(value, np.ndarray):
@@ -37,8 +47,8 @@ def to_jsonable(value: Any) -> Any:
         return {str(key): to_jsonable(item) for key, item in value.items()}
     if isinstance(value, (list, tuple)):
         return [to_jsonable(item) for item in value]
-    if isinstance(value, float) and not np.isfinite(value):
-        return None  # JSON has no NaN/inf; null means "not available"
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     return value
 
 
@@ -63,6 +73,10 @@ def write_json_atomic(path: Path, payload: Any) -> None:
         raise
 
 
+# json.dumps(record, allow_nan=False) builds this encoder on every call; one serves every line.
+_LINE_ENCODER = json.JSONEncoder(allow_nan=False)
+
+
 class JsonLines:
     """A JSON-lines file written from the start, flushed every ``flush_every`` records."""
 
@@ -74,7 +88,7 @@ class JsonLines:
         self.count = 0  # records appended
 
     def append(self, record: dict[str, Any]) -> None:
-        self._stream.write(json.dumps(to_jsonable(record), allow_nan=False) + "\n")
+        self._stream.write(_LINE_ENCODER.encode(to_jsonable(record)) + "\n")
         self.count += 1
         self._pending += 1
         if self._pending >= self._flush_every:

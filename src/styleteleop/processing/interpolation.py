@@ -195,23 +195,26 @@ class StreamingRotationInterpolator(_ArrivalInterpolator):
     is a missing rotation. Output signs are kept continuous with the segment start.
     """
 
+    def __init__(self, config: InterpolationConfig | None = None) -> None:
+        super().__init__(config)
+        # Per segment (start and target change only on a push): the rows present, each row's
+        # unit start and its arc to the target; the 4-5 samples of a segment reuse them.
+        self._segments: tuple[np.ndarray, list[tuple[tuple, tuple]]] | None = None
+
+    def push(self, frame_time_s: float, value: np.ndarray) -> None:
+        super().push(frame_time_s, value)
+        self._segments = None
+
     def _prepare(self, value: np.ndarray) -> np.ndarray:
         quats = np.array(value, dtype=np.float64).reshape(-1, 4)
         present = self._rows_present(quats)
         quats[present] /= np.linalg.norm(quats[present], axis=1)[:, None]
         return quats
 
-    def _blend(self, start: np.ndarray, target: np.ndarray, fraction: np.ndarray) -> np.ndarray:
-        output = np.full_like(start, np.nan)
-        rows = self._rows_present(target)
-        if not rows.any():
-            return output
-        # Row by row in Python floats: faster than array arithmetic for ~10 rows (see
-        # processing.quaternion), with scipy Rotation's arithmetic.
-        blended = []
-        for start_q, target_q, fraction_of_arc in zip(
-            start[rows].tolist(), target[rows].tolist(), fraction[rows].tolist(), strict=True
-        ):
+    def _arcs(self, start: np.ndarray, target: np.ndarray) -> list[tuple[tuple, tuple]]:
+        """Per present row: the unit start and the rotation vector from start to target."""
+        arcs = []
+        for start_q, target_q in zip(start.tolist(), target.tolist(), strict=True):
             start_rotation = quaternion.normalized(start_q)
             # as_rotvec is the shortest rotation from start to target, whatever their signs.
             arc_rotvec = quaternion.as_rotvec(
@@ -219,8 +222,29 @@ class StreamingRotationInterpolator(_ArrivalInterpolator):
                     quaternion.inverse(start_rotation), quaternion.normalized(target_q)
                 )
             )
-            partial = quaternion.from_rotvec([fraction_of_arc * v for v in arc_rotvec])
-            blended.append(quaternion.compose(start_rotation, partial))
+            arcs.append((start_rotation, arc_rotvec))
+        return arcs
+
+    def _blend(self, start: np.ndarray, target: np.ndarray, fraction: np.ndarray) -> np.ndarray:
+        output = np.full_like(start, np.nan)
+        # start and target are this interpolator's segment (`sample` passes them), which only
+        # a push changes: its arcs are computed once per segment.
+        if self._segments is None:
+            rows = self._rows_present(target)
+            self._segments = (rows, self._arcs(start[rows], target[rows]))
+        rows, arcs = self._segments
+        if not rows.any():
+            return output
+        # Row by row in Python floats: faster than array arithmetic for ~10 rows (see
+        # processing.quaternion), with scipy Rotation's arithmetic.
+        blended = [
+            quaternion.compose(
+                start_rotation, quaternion.from_rotvec([fraction_of_arc * v for v in arc_rotvec])
+            )
+            for (start_rotation, arc_rotvec), fraction_of_arc in zip(
+                arcs, fraction[rows].tolist(), strict=True
+            )
+        ]
         quats = np.array(blended)
         quats *= np.where(np.sum(quats * start[rows], axis=1) < 0, -1.0, 1.0)[:, None]
         output[rows] = quats

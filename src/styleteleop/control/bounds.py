@@ -56,8 +56,11 @@ def lipm_walking_distance_bound_m(
 
 
 def clamp_norm(vector: np.ndarray, limit: float) -> tuple[np.ndarray, bool]:
-    """The vector scaled down to norm ``limit`` if longer, and whether it was."""
-    norm = float(np.linalg.norm(vector))
+    """The (n,) vector scaled down to norm ``limit`` if longer, and whether it was."""
+    vector = np.asarray(vector, dtype=float)
+    # np.linalg.norm's own arithmetic for a 1-D vector, sqrt(v . v), without its overhead
+    # (this runs on every stance ankle at 600 Hz).
+    norm = math.sqrt(vector.dot(vector))
     if norm <= limit:
-        return np.asarray(vector, dtype=float), False
-    return np.asarray(vector, dtype=float) * (limit / norm), True
+        return vector, False
+    return vector * (limit / norm), True

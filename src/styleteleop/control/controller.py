@@ -430,12 +430,13 @@ class BalanceController:
             for side in self._stance_sides:
                 dofs = self._ankle_slices[side]
                 limit = self._ankle_flip_limits_nm[side]
-                requested = float(np.linalg.norm(total[dofs]))
-                total[dofs], clamped = clamp_norm(total[dofs], limit)
+                bounded, clamped = clamp_norm(total[dofs], limit)
                 if clamped:
+                    requested = float(np.linalg.norm(total[dofs]))
                     events.append(
                         BoundEvent(time_s, "ankle_flip", f"{side}_ankle", requested, limit)
                     )
+                    total[dofs] = bounded
         torques = {name: total[dofs] for name, dofs in self._joint_dofs.items()}
         return ControlOutput(torques, {"pid": pid, **self._held}, total, tuple(events))
 

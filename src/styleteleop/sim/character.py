@@ -324,9 +324,8 @@ class Character:
             )
         held: dict[str, np.ndarray] = {}
         for position, spec in enumerate(self._actuated):
-            torque = np.asarray(
-                torques_by_joint.get(spec.name, np.zeros(spec.dof_count)), dtype=float
-            )
+            torque = torques_by_joint.get(spec.name)
+            torque = np.zeros(spec.dof_count) if torque is None else np.asarray(torque, dtype=float)
             if torque.shape != (spec.dof_count,):
                 raise ValueError(
                     f"torque for {spec.name} has shape {torque.shape}, expected ({spec.dof_count},)"

@@ -9,6 +9,7 @@ from styleteleop.benchmarks.speed import (
     NON_PHYSICS,
     STAGES,
     format_speed_table,
+    ratio_without_stages,
     run_speed_bench,
     stage_percentiles_ms,
 )
@@ -48,7 +49,7 @@ def test_timer_charges_each_lap_to_its_stage_in_the_running_tick(monkeypatch):
 
 def test_percentiles_by_hand():
     ticks = [
-        {"physics": 0.001, "control": 0.002, "motion": 0.001},
+        {"physics": 0.001, "control_pid": 0.002, "motion": 0.001},
         {"physics": 0.003},  # every other stage took 0 s in this tick
     ]
     stages = stage_percentiles_ms(ticks)
@@ -74,7 +75,10 @@ def test_a_timed_loop_steps_exactly_as_an_untimed_one():
     untimed = trajectory(None)
     assert len(timed) == len(untimed) == len(timer.ticks) == 9  # ticks on steps 0, 5, ..., 37
     assert all(np.array_equal(a, b) for a, b in zip(timed, untimed, strict=True))
-    assert all({"state_read", "control", "physics"} <= set(tick) for tick in timer.ticks)
+    assert all(
+        {"state_read", "control_slow", "control_pid", "physics"} <= set(tick)
+        for tick in timer.ticks
+    )
 
 
 def test_bench_schema_on_a_short_walk(tmp_path):
@@ -94,9 +98,26 @@ def test_bench_schema_on_a_short_walk(tmp_path):
     # The clip drives the character from its first tick: every stage ran.
     assert all(result["stages"][stage]["mean_ms"] > 0 for stage in STAGES)
     assert (tmp_path / "run" / "trajectory.jsonl").exists()
+    assert set(result["ratio_without"]) == {*STAGES, NON_PHYSICS} - {"physics"}
+    # Removing any stage's time can only raise the ratio, removing all of them the most.
+    assert all(value > result["ratio"] for value in result["ratio_without"].values())
+    assert result["ratio_without"][NON_PHYSICS] == max(result["ratio_without"].values())
     table = format_speed_table(result)
     assert all(name in table for name in result["stages"])
     assert "fell" not in table
+
+
+def test_ratio_without_a_stage_by_hand():
+    # 1 s simulated in 4 s of wall time (loop factor 0.25) beside physics at 2: ratio 0.125.
+    ticks = [{"motion": 1.0, "physics": 0.5, "recording": 0.25}, {"motion": 0.5, "physics": 0.5}]
+    without = ratio_without_stages(
+        ticks, simulated_s=1.0, loop_realtime_factor=0.25, physics_realtime_factor=2.0
+    )
+    assert without["motion"] == pytest.approx(1.0 / (4.0 - 1.5) / 2.0)
+    assert without["recording"] == pytest.approx(1.0 / (4.0 - 0.25) / 2.0)
+    assert without["control_pid"] == pytest.approx(0.125)  # a stage that took no time
+    assert without[NON_PHYSICS] == pytest.approx(1.0 / (4.0 - 1.75) / 2.0)
+    assert "physics" not in without
 
 
 def test_table_says_when_the_run_fell():

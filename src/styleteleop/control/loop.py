@@ -110,6 +110,8 @@ class ControlLoop:
             if timer is not None:
                 timer.lap("motion")  # a callable's own laps take its earlier stages
             self.last_slow = self.controller.update(state, tick_targets)
+            if timer is not None:
+                timer.lap("control_slow")
         if self._pid_every_step or state is not None:
             self.last_output = self.controller.torques(
                 self.character.read_joint_positions(), self.world.time_s
@@ -117,7 +119,7 @@ class ControlLoop:
             self.character.command_torques(self.last_output.torques_by_joint)
         self.character.send_held_torques()
         if timer is not None:
-            timer.lap("control")
+            timer.lap("control_pid")
         self.world.step()
         if timer is not None:
             timer.lap("physics")

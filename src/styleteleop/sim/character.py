@@ -143,17 +143,6 @@ def _read_only(array: np.ndarray) -> np.ndarray:
     return array
 
 
-# Columns of read_state's per-link array: COM, frame origin, orientation xyzw, COM velocity,
-# angular velocity (getLinkStates' fields 0, 4, 5, 6, 7).
-_LINK_STATE_COLUMNS = (slice(0, 3), slice(3, 6), slice(6, 10), slice(10, 13), slice(13, 16))
-
-
-def _offsets(sizes: list[int]) -> list[tuple[int, int]]:
-    """(start, stop) of consecutive blocks of these sizes."""
-    stops = np.cumsum(sizes).tolist()
-    return [(stop - size, stop) for size, stop in zip(sizes, stops, strict=True)]
-
-
 class Character:
     """The humanoid in a World: loads it, reads its state, applies its joint torques."""
 
@@ -187,22 +176,6 @@ class Character:
         self._held_torques: list[list[float]] = [[0.0] * j.dof_count for j in self._actuated]
         self._link_indices = list(range(len(self.model.link_names)))
         self._actuated_link_indices = [j.link_index for j in self._actuated]
-        # The layout read_state fills: where each joint's values start in the flat position
-        # (4 per spherical, 1 per revolute) and velocity (3, 1) vectors, which DoF rows take a
-        # link's frame axes, and the link of every DoF.
-        self._position_offsets = _offsets([4 if j.kind == SPHERICAL else 1 for j in self._actuated])
-        self._velocity_offsets = _offsets([j.dof_count for j in self._actuated])
-        spherical = [j for j in self._actuated if j.kind == SPHERICAL]
-        self._spherical_dofs = np.array([j.dof_start + k for j in spherical for k in range(3)])
-        self._spherical_links = np.array([j.link_index for j in spherical])
-        self._revolute_axes = [
-            (j.dof_start, j.link_index, np.asarray(j.axis_in_child))
-            for j in self._actuated
-            if j.kind == REVOLUTE
-        ]
-        self._dof_links = np.array(
-            [j.link_index for j in self._actuated for _ in range(j.dof_count)]
-        )
 
     # --- model -----------------------------------------------------------------------------
 
@@ -365,16 +338,6 @@ class Character:
             name: s[0] for name, s in zip(self._actuated_names_in_order, joint_states, strict=True)
         }
 
-    def _joint_values(
-        self, per_joint: list[tuple[float, ...]], offsets: list[tuple[int, int]]
-    ) -> dict[str, np.ndarray]:
-        """Per actuated joint, its values as a read-only view of one flat array."""
-        flat = _read_only([value for values in per_joint for value in values])
-        return {
-            name: flat[start:stop]
-            for name, (start, stop) in zip(self._actuated_names_in_order, offsets, strict=True)
-        }
-
     def read_state(self) -> CharacterState:
         """The character's state now (one call per control tick)."""
         p, cid, body, model = self._p, self._cid, self.body_id, self.model
@@ -385,28 +348,32 @@ class Character:
             computeForwardKinematics=1,
             physicsClientId=cid,
         )
-        # One array for the five fields per link (COM, frame origin, orientation, COM
-        # velocity, angular velocity), each then copied out contiguous and read-only.
-        fields = np.array([s[0] + s[4] + s[5] + s[6] + s[7] for s in links])
-        com, frame_pos, orientation, com_velocity, angular_velocity = (
-            _read_only(fields[:, columns]) for columns in _LINK_STATE_COLUMNS
-        )
+        com = np.array([s[0] for s in links])
+        frame_pos = np.array([s[4] for s in links])
+        orientation = np.array([s[5] for s in links])
+        com_velocity = np.array([s[6] for s in links])
+        angular_velocity = np.array([s[7] for s in links])
         joint_states = p.getJointStatesMultiDof(
             body, self._actuated_link_indices, physicsClientId=cid
         )
-        positions = self._joint_values([s[0] for s in joint_states], self._position_offsets)
-        velocities = self._joint_values([s[1] for s in joint_states], self._velocity_offsets)
+        positions = {
+            j.name: _read_only(s[0]) for j, s in zip(self._actuated, joint_states, strict=True)
+        }
+        velocities = {
+            j.name: _read_only(s[1]) for j, s in zip(self._actuated, joint_states, strict=True)
+        }
 
-        rotations = Rotation.from_quat(orientation).as_matrix()
         axes = np.zeros((model.dof_count, 3))
-        # Spherical DoFs turn about the child frame's axes (the rows of R_c^T); a revolute one
-        # about R_c * axis.
-        axes[self._spherical_dofs] = (
-            rotations[self._spherical_links].transpose(0, 2, 1).reshape(-1, 3)
-        )
-        for dof, link, axis in self._revolute_axes:
-            axes[dof] = rotations[link] @ axis
-        origins = frame_pos[self._dof_links]
+        origins = np.zeros((model.dof_count, 3))
+        rotations = Rotation.from_quat(orientation).as_matrix()
+        for spec in self._actuated:
+            dofs = slice(spec.dof_start, spec.dof_start + spec.dof_count)
+            rotation = rotations[spec.link_index]
+            # Spherical DoFs turn about the child frame's axes; a revolute one about R_c * axis.
+            axes[dofs] = (
+                rotation.T if spec.kind == SPHERICAL else rotation @ np.asarray(spec.axis_in_child)
+            )
+            origins[dofs] = frame_pos[spec.link_index]
 
         masses = model.link_masses_kg
         total = masses.sum()
@@ -422,10 +389,10 @@ class Character:
             root_orientation_in_world_xyzw=_read_only(orientation[root]),
             root_linear_velocity_in_world_m_per_s=_read_only(com_velocity[root]),
             root_angular_velocity_in_world_rad_per_s=_read_only(angular_velocity[root]),
-            link_com_positions_in_world_m=com,
-            link_frame_positions_in_world_m=frame_pos,
-            link_orientations_in_world_xyzw=orientation,
-            link_com_velocities_in_world_m_per_s=com_velocity,
+            link_com_positions_in_world_m=_read_only(com),
+            link_frame_positions_in_world_m=_read_only(frame_pos),
+            link_orientations_in_world_xyzw=_read_only(orientation),
+            link_com_velocities_in_world_m_per_s=_read_only(com_velocity),
             joint_positions=positions,
             joint_velocities_in_child_rad_per_s=velocities,
             dof_axes_in_world=_read_only(axes),

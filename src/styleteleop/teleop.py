@@ -111,7 +111,8 @@ class TeleopRun:
         """Run to the end (or the first fall), write the folder, return the metrics.
 
         ``timer`` (the speed bench's) gets each tick's stage laps: capture_processing,
-        motion, control, physics (ControlLoop), and recording (records, events, fall check).
+        motion, state_read, control_slow, control_pid, physics (ControlLoop), and recording
+        (records, events, fall check).
         """
         from styleteleop.capture.summary import operator_stature
         from styleteleop.metrics.run_metrics import compute_run_metrics

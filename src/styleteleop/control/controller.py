@@ -415,7 +415,9 @@ class BalanceController:
         self._held_sum = sum(terms.values())
         return SlowTerms(terms, tuple(events))
 
-    def torques(self, joint_positions: Mapping[str, np.ndarray], time_s: float) -> ControlOutput:
+    def torques(
+        self, joint_positions: Mapping[str, np.ndarray | tuple[float, ...]], time_s: float
+    ) -> ControlOutput:
         """One PID step (eq 13) on the latest desired pose, plus the held terms, within §6.4."""
         if self._desired is None:
             raise RuntimeError("BalanceController.torques before the first update")

@@ -43,13 +43,9 @@ def spherical_joint_errors_in_child(
     """Rotation vectors [rad] of q_f^-1 * q_d, (n, 3): actual to desired, in each child frame.
 
     Equal to R_f^T rotvec(q_d * q_f^-1); the child frame is where PyBullet applies spherical
-    joint torques. Vectorised over joints: one scipy call for all of them.
+    joint torques. The scipy reference of `DesiredJointPose.errors`, which the PID uses.
     """
-    return _rotvecs_to_desired(actual_xyzw, Rotation.from_quat(desired_xyzw))
-
-
-def _rotvecs_to_desired(actual_xyzw: np.ndarray, desired: Rotation) -> np.ndarray:
-    return (Rotation.from_quat(actual_xyzw).inv() * desired).as_rotvec()
+    return (Rotation.from_quat(actual_xyzw).inv() * Rotation.from_quat(desired_xyzw)).as_rotvec()
 
 
 class JointPid:

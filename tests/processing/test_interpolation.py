@@ -173,3 +173,16 @@ def test_frame_times_must_increase_and_config_is_validated() -> None:
         InterpolationConfig(initial_capture_rate_hz=0.0)
     with pytest.raises(RuntimeError):
         StreamingInterpolator().sample(0.0)
+
+
+def test_capture_period_is_the_median_of_the_recent_intervals():
+    # Jittered frame times: the period must equal np.median of the last 9 intervals exactly,
+    # for every count of intervals (odd and even) while the window fills and after.
+    rng = np.random.default_rng(21)
+    times_s = np.cumsum(rng.uniform(0.02, 0.05, size=15))
+    interpolator = StreamingInterpolator(InterpolationConfig(rate_window_frames=9))
+    for count, t_s in enumerate(times_s):
+        interpolator.push(float(t_s), np.zeros(2))
+        intervals = np.diff(times_s[: count + 1])[-9:]
+        expected = float(np.median(intervals)) if len(intervals) else 1.0 / 30.0
+        assert interpolator.capture_period_s == expected

@@ -115,7 +115,15 @@ class _CapturePeriod:
 
     @property
     def period_s(self) -> float:
-        return float(np.median(self._intervals_s)) if self._intervals_s else self._initial_s
+        if not self._intervals_s:
+            return self._initial_s
+        # np.median's value, without its ~20 us of array handling on <= 9 floats: the middle
+        # interval, or the mean (a + b) / 2 of the two middle ones.
+        ordered = sorted(self._intervals_s)
+        middle = len(ordered) // 2
+        if len(ordered) % 2:
+            return ordered[middle]
+        return (ordered[middle - 1] + ordered[middle]) / 2
 
 
 class _ArrivalInterpolator:

@@ -20,7 +20,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from styleteleop.control.bounds import (
     clamp_norm,
@@ -52,6 +51,7 @@ from styleteleop.control.gravity import (
 from styleteleop.control.pid import DesiredJointPose, JointPid, PidGains
 from styleteleop.control.targets import ControlTargets
 from styleteleop.motion.stance import StanceState
+from styleteleop.processing import quaternion
 from styleteleop.sim.character import FOOT_LINKS, LEG_JOINTS, CharacterModel, CharacterState
 
 # Table 3 of the paper, per joint kind (both sides share a kind's gains): Kp, Ki, Kd.
@@ -415,7 +415,9 @@ class BalanceController:
         self._held_sum = sum(terms.values())
         return SlowTerms(terms, tuple(events))
 
-    def torques(self, joint_positions: Mapping[str, np.ndarray], time_s: float) -> ControlOutput:
+    def torques(
+        self, joint_positions: Mapping[str, np.ndarray | tuple[float, ...]], time_s: float
+    ) -> ControlOutput:
         """One PID step (eq 13) on the latest desired pose, plus the held terms, within §6.4."""
         if self._desired is None:
             raise RuntimeError("BalanceController.torques before the first update")
@@ -430,12 +432,13 @@ class BalanceController:
             for side in self._stance_sides:
                 dofs = self._ankle_slices[side]
                 limit = self._ankle_flip_limits_nm[side]
-                requested = float(np.linalg.norm(total[dofs]))
-                total[dofs], clamped = clamp_norm(total[dofs], limit)
+                bounded, clamped = clamp_norm(total[dofs], limit)
                 if clamped:
+                    requested = float(np.linalg.norm(total[dofs]))
                     events.append(
                         BoundEvent(time_s, "ankle_flip", f"{side}_ankle", requested, limit)
                     )
+                    total[dofs] = bounded
         torques = {name: total[dofs] for name, dofs in self._joint_dofs.items()}
         return ControlOutput(torques, {"pid": pid, **self._held}, total, tuple(events))
 
@@ -489,11 +492,10 @@ class BalanceController:
             model.total_mass_kg, config.gravity_m_per_s2, offset
         )
         for side, weight in weights.items():
-            foot = FOOT_LINKS[side]
-            to_foot = Rotation.from_quat(
-                state.link_orientations_in_world_xyzw[model.link_index(foot)]
-            ).inv()
-            torque[self._ankle_slices[side]] += weight * to_foot.apply(ankle_torque_in_world)
+            foot = state.link_orientations_in_world_xyzw[model.link_index(FOOT_LINKS[side])]
+            torque[self._ankle_slices[side]] += weight * quaternion.apply_inverse(
+                foot, ankle_torque_in_world
+            )
         if targets.human is not None and targets.stance is not StanceState.DOUBLE_STANCE:
             side = "right" if targets.stance is StanceState.RIGHT_STANCE else "left"
             com_minus_cop = state.com_position_in_world_m - ankles[side]

@@ -237,3 +237,23 @@ def test_pelvis_and_swing_ankle_shifts_move_their_targets():
         atol=1e-12,
     )
     np.testing.assert_allclose(shifted.right.ankle_target_in_world_m, ankles[Side.RIGHT])
+
+
+def test_a_foot_in_contact_can_take_its_ankle_from_the_current_shank():
+    """With the character's shank tilted 10 deg forward now, the contact foot's ankle is
+    shank_now^-1 * flat foot (the foot stays flat whatever the leg does); the swing foot
+    keeps the IK's shank."""
+    ankles = {Side.LEFT: np.array([0.0, 0.15, 0.2]), Side.RIGHT: np.array([0.0, -0.13, 0.07])}
+    operator = operator_positions(left_ankle_raise_m=0.12)
+    features = extract_style_features(operator, operator[Joint.PELVIS] - [0, 0, 0.05])
+    root = root_orientation_from_heading_xyzw(features.heading_rad)
+    args = (StanceState.RIGHT_STANCE, operator, features, OPERATOR_LEG_LENGTH_M, CHARACTER)
+    tilted = Rotation.from_euler("y", 10, degrees=True)
+    shanks = {side: tilted.as_quat() for side in Side}
+    plain = optimise_lower_body_pose(*args, ankles, 0.0, root)
+    pose = optimise_lower_body_pose(
+        *args, ankles, 0.0, root, current_shank_orientations_in_world_xyzw=shanks
+    )
+    foot = tilted * Rotation.from_quat(pose.right.ankle_rotation_xyzw)
+    np.testing.assert_allclose(foot.apply([0, 0, 1]), [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(pose.left.ankle_rotation_xyzw, plain.left.ankle_rotation_xyzw)

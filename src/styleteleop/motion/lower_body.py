@@ -93,6 +93,7 @@ def optimise_lower_body_pose(
     pelvis_shift_in_world_m: np.ndarray | None = None,
     swing_ankle_shift_in_world_m: np.ndarray | None = None,
     max_leg_extension: float | None = None,
+    current_shank_orientations_in_world_xyzw: dict[Side, np.ndarray] | None = None,
 ) -> LowerBodyPose:
     """Section 5.3: a lower-body pose the character can reach that keeps the operator's style.
 
@@ -212,6 +213,8 @@ def optimise_lower_body_pose(
             foot = foot_orientation_in_world_xyzw(
                 shank, operator_features.ankle_twist_rad(side), level_with_ground=in_contact
             )
+        if in_contact and current_shank_orientations_in_world_xyzw is not None:
+            shank = current_shank_orientations_in_world_xyzw[side]
         legs[side] = LegTarget(
             hip_rotation_in_pelvis_xyzw=solution.hip_rotation_in_pelvis_xyzw,
             knee_flexion_rad=solution.knee_flexion_rad,

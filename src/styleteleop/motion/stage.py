@@ -40,7 +40,7 @@ from styleteleop.processing.joint_map import (
 )
 from styleteleop.processing.quaternion import Quaternion
 from styleteleop.processing.stage import ProcessedReference
-from styleteleop.sim.character import CharacterModel, CharacterState
+from styleteleop.sim.character import URDF_TO_WORLD_XYZW, CharacterModel, CharacterState
 
 CHARACTER_HEIGHT_M = 1.62  # DeepMimic's humanoid (DESIGN.md), H_C of eq 9
 LEG_JOINT_NAMES = {
@@ -49,6 +49,8 @@ LEG_JOINT_NAMES = {
 }
 _FOOT_TOES = np.array([1.0, 0.0, 0.0])  # a foot link's +X
 LATE_CONTACT_POLICIES = ("land", "hold")
+# A link orientation (Y-up URDF axes -> world) times this is the link in motion.pose's frames.
+_URDF_AXES_TO_MOTION = quaternion.inverse(quaternion.normalized(tuple(URDF_TO_WORLD_XYZW)))
 _OPERATOR_ANKLE = {Side.LEFT: Joint.ANKLE_LEFT, Side.RIGHT: Joint.ANKLE_RIGHT}
 
 
@@ -93,6 +95,7 @@ class MotionConfig:
     com_velocity_window_s: float = 0.1
     hold_planted_toes: bool = True
     weight_shift_ramp_s: float = 0.25
+    flat_stance_feet: bool = False
     late_contact: str = "land"
     max_leg_extension: float | None = 0.98
 
@@ -303,6 +306,9 @@ class MotionStage:
         self._ankle_links = {
             side: model.link_index(names[2]) for side, names in LEG_JOINT_NAMES.items()
         }
+        self._knee_links = {
+            side: model.link_index(names[1]) for side, names in LEG_JOINT_NAMES.items()
+        }
         rest_ankles_z = [
             rest_state.link_frame_positions_in_world_m[link][2]
             for link in self._ankle_links.values()
@@ -479,6 +485,13 @@ class MotionStage:
             balance.swing_velocity_gain_cv,
         )
 
+    def _shank_in_motion_frames(self, state: CharacterState, side: Side) -> np.ndarray:
+        """The character's shank orientation now in `motion.pose`'s frames: a PyBullet link
+        orientation maps the Y-up URDF axes to the world, motion's frames are those axes
+        turned back to Z up (identity on the rest pose)."""
+        link = state.link_orientations_in_world_xyzw[self._knee_links[side]]
+        return np.array(quaternion.compose(_from_quat(link), _URDF_AXES_TO_MOTION))
+
     def _ankle(self, state: CharacterState, side: Side) -> np.ndarray:
         return state.link_frame_positions_in_world_m[self._ankle_links[side]]
 
@@ -614,6 +627,11 @@ class MotionStage:
             pelvis_shift_in_world_m=pelvis_shift_in_world_m,
             swing_ankle_shift_in_world_m=swing_ankle_shift_in_world_m,
             max_leg_extension=self.config.max_leg_extension,
+            current_shank_orientations_in_world_xyzw=(
+                {side: self._shank_in_motion_frames(state, side) for side in Side}
+                if self.config.flat_stance_feet
+                else None
+            ),
         )
         return lower_body_joint_positions(lower)
 

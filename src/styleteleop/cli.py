@@ -230,8 +230,8 @@ def _cmd_scenario(args: argparse.Namespace) -> int:
             raise InputError("--squat", "", "only the operators scenario takes a squat recording")
         options["squat_file"] = Path(args.squat)
     if args.bvh:
-        if args.name != "styles":
-            raise InputError("--bvh", "", "only the styles scenario takes walks")
+        if args.name not in ("styles", "kick-ball"):
+            raise InputError("--bvh", "", "only the styles and kick-ball scenarios take walks")
         options["bvh_files"] = [Path(path) for path in args.bvh]
     out = Path(args.out) if args.out else Path("runs") / "scenarios" / args.name
     result = run_scenario(
@@ -478,7 +478,9 @@ def build_parser() -> argparse.ArgumentParser:
         "folder (and report) per run, scenario.json and a report.html comparing each target "
         "with the measurement and the paper's figure.",
     )
-    scenario.add_argument("name", choices=("sync", "operators", "styles"), help="the scenario")
+    scenario.add_argument(
+        "name", choices=("sync", "operators", "styles", "kick-ball"), help="the scenario"
+    )
     scenario.add_argument(
         "--out", metavar="DIR", help="the scenario folder (default runs/scenarios/NAME)"
     )
@@ -497,9 +499,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--bvh",
         metavar="FILE",
         nargs="+",
-        help="styles: the walks, each file's style from its name (normal/neutral, sneaky/"
-        "not-confident, swagger/proud; else its own name; default: ../shared/eval/dev/bvh's "
-        "three Bandai walks)",
+        help="styles, kick-ball: the walks, each file's style from its name (normal/neutral, "
+        "sneaky/not-confident, swagger/proud; else its own name; default: ../shared/eval/dev/"
+        "bvh's three Bandai walks; kick-ball falls back to clip:walk without them)",
     )
     scenario.set_defaults(handler=_cmd_scenario)
 

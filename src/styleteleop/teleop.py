@@ -62,6 +62,8 @@ class TeleopConfig:
     stop_at_fall: bool = True  # without reset_on_fall: stop at the first fall or run on fallen
     reset_on_fall: bool = False  # after each fall: a reset to standing, then on (`sim.reset`)
     operator_height_m: float | None = None  # None: the source's (clips) or the estimate
+    # A ball resting on the ground from the start (its centre [m, world]), recorded per tick.
+    ball_position_in_world_m: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.duration_s is not None and not self.duration_s > 0:
@@ -70,6 +72,9 @@ class TeleopConfig:
             raise ValueError(f"control_rate_hz must be positive, got {self.control_rate_hz}")
         if self.operator_height_m is not None and not self.operator_height_m > 0:
             raise ValueError(f"operator_height_m must be positive, got {self.operator_height_m}")
+        ball = self.ball_position_in_world_m
+        if ball is not None and not (len(ball) == 3 and np.isfinite(ball).all()):
+            raise ValueError(f"ball_position_in_world_m must be 3 finite numbers, got {ball}")
 
     def to_dict(self) -> dict[str, Any]:
         return to_jsonable(dataclasses.asdict(self))
@@ -141,6 +146,11 @@ class TeleopRun:
             model = character.model
             rest = character.read_state()
             start_pose = StandingReset.capture(character)
+            ball = (
+                None
+                if config.ball_position_in_world_m is None
+                else world.place_ball(np.array(config.ball_position_in_world_m))
+            )
             clock = RateClock(
                 physics_hz=round(1.0 / config.world.timestep_s), control_hz=config.control_rate_hz
             )
@@ -210,6 +220,8 @@ class TeleopRun:
                             last.get("targets"),
                             last.get("operator_com_m"),
                         )
+                        if ball is not None:
+                            record["ball_position_m"] = world.body_position_in_world_m(ball)
                         ticks.append(record)
                         folder.trajectory.append(record)
                         tick_events = _bound_events(loop)

@@ -509,3 +509,78 @@ PLOTS: tuple[PlotSpec, ...] = (
         draw_style_features,
     ),
 )
+
+
+@dataclass(frozen=True)
+class KickTrack:
+    """One kick-ball run, for Figure 15's plots: the character's COM, its kicking foot (ankle
+    link) and the ball at every tick ``times_s`` [s] (n, 3) [m, world]; the operator's kicking
+    toe the character was asked to follow (m, 3) [m, character world]; the predicted strike
+    (time [s], toe point [m]); the first fall [s] or None."""
+
+    kicking_side: str
+    times_s: np.ndarray
+    com_in_world_m: np.ndarray
+    kicking_foot_in_world_m: np.ndarray
+    ball_in_world_m: np.ndarray
+    predicted_toe_in_world_m: np.ndarray
+    strike_time_s: float
+    strike_in_world_m: np.ndarray
+    fall_time_s: float | None
+
+
+def draw_kick_paths(tracks: dict[str, KickTrack], ball_radius_m: float) -> Figure:
+    """Figure 15 (b): per run, seen from above (world X, Y): the character's COM and kicking
+    ankle, the operator's scaled kicking toe, the ball where it was placed and its path, the
+    predicted strike (x) and the character's COM at its fall (if it fell)."""
+    if not tracks:
+        raise PlotSkipped("no kick runs")
+    figure, axes = plt.subplots(
+        len(tracks), 1, figsize=(8.0, 3.0 * len(tracks)), layout="constrained", squeeze=False
+    )
+    for axis, (name, track) in zip(axes[:, 0], tracks.items(), strict=True):
+        com, ball = track.com_in_world_m, track.ball_in_world_m
+        toe = track.predicted_toe_in_world_m
+        axis.plot(toe[:, 0], toe[:, 1], color="0.6", lw=1.0, ls="--", label="operator toe (scaled)")
+        axis.plot(com[:, 0], com[:, 1], color="black", lw=1.6, label="character COM")
+        foot = track.kicking_foot_in_world_m
+        axis.plot(foot[:, 0], foot[:, 1], color="tab:blue", lw=1.0, label="kicking ankle")
+        axis.add_patch(
+            plt.Circle(ball[0, :2], ball_radius_m, color="tab:red", alpha=0.3, label="ball")
+        )
+        axis.plot(ball[:, 0], ball[:, 1], color="tab:red", lw=2.0, label="ball path")
+        axis.plot(*track.strike_in_world_m[:2], "x", color="tab:red", ms=9, label="strike")
+        if track.fall_time_s is not None:
+            axis.plot(*com[-1, :2], "kv", ms=7, label=f"fall {track.fall_time_s:.2f} s")
+        axis.set_title(f"{name}: kicks with the {track.kicking_side} foot", fontsize=9)
+        axis.set(xlabel="world X [m]", ylabel="world Y [m]")
+        axis.set_aspect("equal", adjustable="datalim")
+        axis.grid(alpha=0.3)
+        axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    return figure
+
+
+def draw_ball_distance(tracks: dict[str, KickTrack], min_travel_m: float) -> Figure:
+    """The ball's horizontal distance from where it was placed over time, per run, with the
+    success distance, each run's predicted strike (dashed) and fall (triangle)."""
+    if not tracks:
+        raise PlotSkipped("no kick runs")
+    figure, axis = plt.subplots(figsize=(8.0, 3.2), layout="constrained")
+    for index, (name, track) in enumerate(tracks.items()):
+        colour = f"C{index}"
+        ball = track.ball_in_world_m
+        distance = np.linalg.norm(ball[:, :2] - ball[0, :2], axis=1)
+        axis.plot(track.times_s, distance, color=colour, lw=1.6, label=name)
+        axis.axvline(track.strike_time_s, color=colour, ls="--", lw=1.0)
+        if track.fall_time_s is not None:
+            axis.plot(track.fall_time_s, distance[-1], "v", color=colour, ms=7)
+    axis.axhline(min_travel_m, color="tab:green", lw=1.0, label=f"success {min_travel_m:.1f} m")
+    axis.set(
+        xlabel="time [s]", ylabel="ball distance [m]", ylim=(-0.05, max(1.2, axis.get_ylim()[1]))
+    )
+    axis.set_title(
+        "ball distance; dashed: predicted strike; triangle: the character falls", fontsize=9
+    )
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8)
+    return figure

@@ -7,11 +7,17 @@ from typing import Any
 
 from styleteleop.errors import InputError
 from styleteleop.scenarios.base import Progress, write_scenario
+from styleteleop.scenarios.kick_ball import run_kick_ball
 from styleteleop.scenarios.operators import run_operators
 from styleteleop.scenarios.styles import run_styles
 from styleteleop.scenarios.sync import run_sync
 
-SCENARIOS = {"sync": run_sync, "operators": run_operators, "styles": run_styles}
+SCENARIOS = {
+    "sync": run_sync,
+    "operators": run_operators,
+    "styles": run_styles,
+    "kick-ball": run_kick_ball,
+}
 
 
 def run_scenario(

@@ -24,6 +24,7 @@ SOCCER_BALL_URDF = "soccerball.urdf"
 # pybullet_data's soccer ball is a 0.5 m sphere; 0.22 scales it to a real ball (0.11 m).
 SOCCER_BALL_SCALE = 0.22
 SOCCER_BALL_RADIUS_M = 0.5 * SOCCER_BALL_SCALE
+SOCCER_BALL_MASS_KG = 0.43  # a size-5 football: 410-450 g (IFAB Law 2)
 
 
 @dataclass(frozen=True)
@@ -51,7 +52,8 @@ class WorldConfig:
 
 @dataclass(frozen=True)
 class WorldEvent:
-    """A disturbance put into the world: ``kind`` is ``ball`` or ``push``."""
+    """Something put into the world: ``kind`` is ``ball`` (thrown), ``ball_placed`` (resting,
+    a target) or ``push``."""
 
     time_s: float
     kind: str
@@ -137,16 +139,10 @@ class World:
         flight_time_s = start_distance_m / speed_m_per_s
         velocity = direction * speed_m_per_s
         velocity[2] += 0.5 * self.config.gravity_m_per_s2 * flight_time_s
-        cid = self.client_id
-        ball = self.bullet.loadURDF(
-            SOCCER_BALL_URDF, start.tolist(), globalScaling=SOCCER_BALL_SCALE, physicsClientId=cid
+        ball = self._load_ball(start, mass_kg)
+        self.bullet.resetBaseVelocity(
+            ball, velocity.tolist(), [0.0, 0.0, 0.0], physicsClientId=self.client_id
         )
-        inertia = 2.0 / 3.0 * mass_kg * SOCCER_BALL_RADIUS_M**2  # thin spherical shell
-        self.bullet.changeDynamics(
-            ball, -1, mass=mass_kg, localInertiaDiagonal=[inertia] * 3, physicsClientId=cid
-        )
-        self.bullet.resetBaseVelocity(ball, velocity.tolist(), [0.0, 0.0, 0.0], physicsClientId=cid)
-        self.ball_ids.append(ball)
         self.events.append(
             WorldEvent(
                 self.time_s,
@@ -161,6 +157,31 @@ class World:
             )
         )
         return ball
+
+    def place_ball(
+        self, position_in_world_m: np.ndarray, mass_kg: float = SOCCER_BALL_MASS_KG
+    ) -> int:
+        """Put pybullet_data's soccer ball at rest with its centre at ``position_in_world_m``
+        (on the ground: z = `SOCCER_BALL_RADIUS_M`); its body id. Records a ``ball_placed``
+        event. The ball is an outside body: it moves only by gravity and its contacts."""
+        if not mass_kg > 0:
+            raise ValueError(f"ball mass must be > 0, got {mass_kg} kg")
+        position = np.asarray(position_in_world_m, dtype=float)
+        if position.shape != (3,) or not np.isfinite(position).all():
+            raise ValueError(f"ball position must be 3 finite numbers, got {position_in_world_m}")
+        ball = self._load_ball(position, mass_kg)
+        self.events.append(
+            WorldEvent(
+                self.time_s,
+                "ball_placed",
+                {"mass_kg": mass_kg, "position_in_world_m": position.tolist()},
+            )
+        )
+        return ball
+
+    def body_position_in_world_m(self, body_id: int) -> np.ndarray:
+        """A body's base position (a ball's centre) [m, world]."""
+        return self._link_com_in_world_m(body_id, -1)
 
     def push(self, body_id: int, link_index: int, impulse_in_world_n_s: np.ndarray) -> None:
         """A deliberate push: the impulse [N s] delivered at the link's COM over the next step.
@@ -195,6 +216,21 @@ class World:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+    def _load_ball(self, position_in_world_m: np.ndarray, mass_kg: float) -> int:
+        cid = self.client_id
+        ball = self.bullet.loadURDF(
+            SOCCER_BALL_URDF,
+            position_in_world_m.tolist(),
+            globalScaling=SOCCER_BALL_SCALE,
+            physicsClientId=cid,
+        )
+        inertia = 2.0 / 3.0 * mass_kg * SOCCER_BALL_RADIUS_M**2  # thin spherical shell
+        self.bullet.changeDynamics(
+            ball, -1, mass=mass_kg, localInertiaDiagonal=[inertia] * 3, physicsClientId=cid
+        )
+        self.ball_ids.append(ball)
+        return ball
 
     def _link_com_in_world_m(self, body_id: int, link_index: int) -> np.ndarray:
         if link_index < 0:

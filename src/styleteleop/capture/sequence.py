@@ -1,7 +1,10 @@
 """Chaining operator recordings: one motion, then another, as one operator would do them.
 
 `chain_recordings` puts the second recording where the first ends: turned about the vertical
-so its start heading matches the first's end heading, moved so its start pelvis stands on the
+so its start facing (the pelvis heading H of section 5.2) points where the first was going at
+its end (`travel_heading_rad`: a walk's hips sway by up to ~8 degrees within a stride on the
+shared Bandai walks, so the pelvis's path over the last second says better where the operator
+was heading), moved so its start pelvis stands on the
 first's last pelvis (horizontally; both readers put the floor at z = 0), and started one of
 its own frame periods after the first's last frame. Over its first ``blend_s`` its positions
 are blended from the first's last pose (held) to its own, with a smoothstep weight, and so
@@ -25,6 +28,9 @@ from styleteleop.capture.joints import Joint
 from styleteleop.motion.features import heading_rad
 from styleteleop.motion.stage import smoothstep
 
+HEADING_WINDOW_S = 1.0  # about one stride of the shared walks
+MIN_TRAVEL_M = 0.1
+
 
 def mean_heading_rad(frames: tuple[OperatorFrame, ...] | list[OperatorFrame]) -> float:
     """The circular mean of the frames' pelvis headings H (section 5.2's yaw) [rad], over the
@@ -38,6 +44,17 @@ def mean_heading_rad(frames: tuple[OperatorFrame, ...] | list[OperatorFrame]) ->
     if headings.size == 0:
         raise ValueError("no frame has a pelvis heading (hips untracked)")
     return float(np.arctan2(np.sin(headings).mean(), np.cos(headings).mean()))
+
+
+def travel_heading_rad(
+    frames: tuple[OperatorFrame, ...] | list[OperatorFrame], min_travel_m: float = MIN_TRAVEL_M
+) -> float:
+    """The yaw [rad] of the pelvis's horizontal displacement from the first frame to the last;
+    the frames' `mean_heading_rad` when it moved less than ``min_travel_m`` (standing)."""
+    displacement = frames[-1].position(Joint.PELVIS)[:2] - frames[0].position(Joint.PELVIS)[:2]
+    if not np.linalg.norm(displacement) >= min_travel_m:  # NaN (untracked) counts as short
+        return mean_heading_rad(frames)
+    return float(np.arctan2(displacement[1], displacement[0]))
 
 
 def frames_within(
@@ -102,11 +119,13 @@ def blended_frame(held: OperatorFrame, moving: OperatorFrame, weight: float) -> 
     return OperatorFrame(moving.timestamp_s, positions, confidence, orientations)
 
 
-def chain_recordings(first: Recording, second: Recording, blend_s: float) -> Recording:
+def chain_recordings(
+    first: Recording, second: Recording, blend_s: float, heading_window_s: float = HEADING_WINDOW_S
+) -> Recording:
     """``first`` then ``second``, placed and blended as the module says.
 
-    The headings matched are the circular means over the first's last ``blend_s`` and the
-    second's first ``blend_s`` (at least one frame each). The chain keeps the first's format,
+    The headings matched: the first's `travel_heading_rad` over its last ``heading_window_s``
+    and the second's `mean_heading_rad` over its first ``blend_s`` (at least one frame each). The chain keeps the first's format,
     body and metadata (its body is measured and calibrated on the first's frames) and adds
     ``metadata["chain"]``: where the second starts [s], the yaw [rad] and the blend [s].
 
@@ -115,12 +134,14 @@ def chain_recordings(first: Recording, second: Recording, blend_s: float) -> Rec
     """
     if not blend_s >= 0:
         raise ValueError(f"blend_s must be >= 0, got {blend_s}")
+    if not heading_window_s >= 0:
+        raise ValueError(f"heading_window_s must be >= 0, got {heading_window_s}")
     if not first.frames or not second.frames:
         raise ValueError("both recordings need frames to be chained")
     last = first.frames[-1]
     end_s = last.timestamp_s
     start_s = second.frames[0].timestamp_s
-    first_heading = mean_heading_rad(frames_within(first.frames, end_s - blend_s, end_s))
+    first_heading = travel_heading_rad(frames_within(first.frames, end_s - heading_window_s, end_s))
     second_heading = mean_heading_rad(frames_within(second.frames, start_s, start_s + blend_s))
     yaw_rad = float(np.angle(np.exp(1j * (first_heading - second_heading))))
     yaw = Rotation.from_euler("z", yaw_rad)

@@ -161,10 +161,11 @@ def kick_recording(walk: str, walk_s: float, still_after_s: float) -> tuple[Reco
     return hold_last_frame(chained, still_after_s), kick_of(kick)
 
 
-def predicted_toe_path(recording: Recording, side: str) -> tuple[np.ndarray, np.ndarray]:
-    """The kicking toe the character is asked to follow: (times [s of the run], (n, 3)
-    positions [m, character world]) -- the recording through the processing stage, mapped as
-    the motion stage maps it, scaled by H_C / H_H from the character's start."""
+def predicted_joint_path(recording: Recording, joint: Joint) -> tuple[np.ndarray, np.ndarray]:
+    """An operator joint as the character is asked to follow it: (times [s of the run], (n, 3)
+    positions [m, character world]) -- the recording through the processing stage as a run
+    plays it, mapped as the motion stage maps it (`MotionStage.to_character_world`), then
+    scaled by H_C / H_H: horizontally from the character's start, vertically from the floor."""
     from styleteleop.motion.stage import MotionStage
     from styleteleop.processing.stage import process_recording
     from styleteleop.sim.character import Character
@@ -184,12 +185,12 @@ def predicted_toe_path(recording: Recording, side: str) -> tuple[np.ndarray, np.
         1.0 / processed.control_rate_hz,
     )
     stage.update(samples[0], rest)  # aligns the operator's start to the character's
-    toes = stage.to_character_world(
-        np.stack([s.joint_positions_in_world_m[FOOT_JOINTS[side]] for s in samples])
+    points = stage.to_character_world(
+        np.stack([s.joint_positions_in_world_m[joint] for s in samples])
     )
     start_xy = np.asarray(rest.com_position_in_world_m[:2])
     scaled = np.column_stack(
-        [start_xy + stage.scale * (toes[:, :2] - start_xy), stage.scale * toes[:, 2]]
+        [start_xy + stage.scale * (points[:, :2] - start_xy), stage.scale * points[:, 2]]
     )
     times = np.array([s.time_s for s in samples]) - recording.frames[0].timestamp_s
     return times, scaled
@@ -198,7 +199,7 @@ def predicted_toe_path(recording: Recording, side: str) -> tuple[np.ndarray, np.
 def predicted_strike(recording: Recording, kick: Kick) -> tuple[Strike, np.ndarray, np.ndarray]:
     """The strike on the predicted toe path near the clip's peak (`PEAK_SEARCH_S`), with the
     path (times [s], positions [m])."""
-    times, toes = predicted_toe_path(recording, kick.side)
+    times, toes = predicted_joint_path(recording, FOOT_JOINTS[kick.side])
     clip_peak_s = recording.metadata["chain"]["second_start_s"] + kick.peak_time_s
     window = np.flatnonzero(np.abs(times - clip_peak_s) <= PEAK_SEARCH_S)
     if window.size == 0:

@@ -1,0 +1,150 @@
+"""The kick-ball scenario: which foot kicks, where the ball goes, and the quick form's run."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
+from styleteleop.capture.joints import JOINT_COUNT, Joint
+from styleteleop.scenarios import kick_ball
+from styleteleop.scenarios.kick_ball import (
+    Strike,
+    ball_centre_for_strike,
+    horizontal_displacements_m,
+    kick_of,
+    strike_on_path,
+    walk_specs,
+)
+
+
+def feet_recording(left_x: np.ndarray, right_x: np.ndarray, period_s: float) -> Recording:
+    frames = []
+    for k, (lx, rx) in enumerate(zip(left_x, right_x, strict=True)):
+        positions = np.zeros((JOINT_COUNT, 3))
+        positions[Joint.FOOT_LEFT] = [lx, 0.1, 0.0]
+        positions[Joint.FOOT_RIGHT] = [rx, -0.1, 0.0]
+        confidence = np.full(JOINT_COUNT, JointConfidence.HIGH)
+        frames.append(OperatorFrame(k * period_s, positions, confidence))
+    return Recording("test", "bvh", tuple(frames))
+
+
+def test_the_faster_foot_kicks_at_its_peak_speed() -> None:
+    times = np.arange(11) * 0.1
+    left = 1.0 * times  # 1 m/s throughout
+    right = np.cumsum([0, 0, 0, 0, 0.1, 0.5, 0.2, 0, 0, 0, 0])  # 0.1, 0.6, 0.8 m at 0.4-0.6 s
+    kick = kick_of(feet_recording(left, right, 0.1))
+    assert kick.side == "right"
+    assert kick.peak_time_s == pytest.approx(0.5)
+    assert kick.peak_speed_m_per_s == pytest.approx(3.5)  # central difference (0.8 - 0.1) / 0.2
+
+
+def test_deepmimics_kick_clip_kicks_with_the_right_foot() -> None:
+    from styleteleop.capture.source import SourceOptions, load_recording
+
+    kick = kick_of(load_recording("clip:kick", SourceOptions(noise="none", capture_rate_hz=30)))
+    assert kick.side == "right"
+    assert 0.5 < kick.peak_time_s < 0.8  # the clip is 1.53 s; the strike is in its middle
+    assert kick.peak_speed_m_per_s > 5.0
+
+
+def test_the_strike_is_where_the_rising_toe_crosses_the_balls_centre_height() -> None:
+    times = np.array([0.0, 0.1, 0.2, 0.3, 0.4])
+    toe = np.array([[0.0, 0, 0], [0.1, 0, 0], [0.2, 0, 0.05], [0.3, 0, 0.15], [0.4, 0, 0.3]])
+    strike = strike_on_path(times, toe, peak_index=4, ball_radius_m=0.11)
+    # Between samples 2 and 3: (0.11 - 0.05) / (0.15 - 0.05) = 0.6 of the way.
+    assert strike.time_s == pytest.approx(0.26)
+    np.testing.assert_allclose(strike.toe_in_world_m, [0.26, 0.0, 0.11])
+    np.testing.assert_allclose(strike.direction_in_world_xy, [1.0, 0.0])
+    np.testing.assert_allclose(ball_centre_for_strike(strike, 0.11), [0.37, 0.0, 0.11])
+    with pytest.raises(ValueError, match="never below"):
+        strike_on_path(times, toe + [0, 0, 0.2], peak_index=4, ball_radius_m=0.11)
+
+
+def test_the_ball_goes_one_radius_ahead_along_the_toes_motion() -> None:
+    strike = Strike(1.0, np.array([1.0, 2.0, 0.11]), np.array([0.6, -0.8]))
+    np.testing.assert_allclose(ball_centre_for_strike(strike, 0.5), [1.3, 1.6, 0.5])
+
+
+def test_horizontal_displacement_ignores_height() -> None:
+    track = np.array([[1.0, 1.0, 0.11], [4.0, 5.0, 0.11], [1.0, 1.0, 2.0]])
+    np.testing.assert_allclose(horizontal_displacements_m(track), [0.0, 5.0, 0.0])
+
+
+def test_walks_default_to_the_shared_ones_else_clip_walk(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    given = walk_specs([Path("x/dataset-1_walk_proud_001.bvh")])
+    assert given == {"swagger": str(Path("x/dataset-1_walk_proud_001.bvh"))}
+    monkeypatch.setattr(kick_ball, "DEFAULT_WALKS_DIR", tmp_path)  # no shared walks there
+    assert walk_specs(None) == {"clip-walk": "clip:walk"}
+
+
+@pytest.fixture(scope="module")
+def quick_kick(tmp_path_factory: pytest.TempPathFactory, dev_bvh_files: list[Path]):
+    from styleteleop.scenarios.registry import run_scenario
+
+    out = tmp_path_factory.mktemp("kick")
+    walk = next(path for path in dev_bvh_files if "walk_normal" in path.name)
+    return run_scenario("kick-ball", out, quick=True, bvh_files=[walk]), out, walk
+
+
+def test_quick_kick_ball_report(quick_kick) -> None:
+    import base64
+    import io
+    import re
+
+    from PIL import Image
+
+    result, out, _ = quick_kick
+    assert [c["description"] for c in result["checks"]] == [
+        "normal: the character reaches the ball standing",
+        "normal: the kick moves the ball",
+    ]
+    assert json.loads((out / "scenario.json").read_text())["scenario"] == "kick-ball"
+    page = (out / "report.html").read_text()
+    assert "http" not in page.replace("http-equiv", "")
+    sources = re.findall(r"""<img[^>]*\bsrc=['"]([^'"]+)['"]""", page)
+    assert len(sources) == 2
+    for source in sources:
+        assert source.startswith("data:image/png;base64,")
+        image = Image.open(io.BytesIO(base64.b64decode(source.split(",", 1)[1])))
+        assert np.asarray(image.convert("L"), dtype=float).std() > 5, "a blank image"
+    assert (out / "normal" / "report.html").is_file()
+
+
+def test_the_ball_is_recorded_every_tick_from_where_it_was_placed(quick_kick) -> None:
+    result, out, _ = quick_kick
+    ticks = [json.loads(line) for line in (out / "normal" / "trajectory.jsonl").open()]
+    assert all("ball_position_m" in tick for tick in ticks)
+    placed = result["parameters"]["normal_ball_in_world_m"]
+    np.testing.assert_allclose(ticks[0]["ball_position_m"], placed, atol=2e-3)
+    config = json.loads((out / "normal" / "config.json").read_text())
+    assert config["teleop"]["ball_position_in_world_m"] == pytest.approx(placed)
+
+
+def test_the_prediction_maps_the_operator_as_the_run_did(quick_kick) -> None:
+    """The predicted path's mapping is the motion stage's: the operator's scaled pelvis it
+    predicts is the run's recorded ``target_root_position_m`` (horizontally; ticks fall on
+    physics steps, so the times differ by under one step)."""
+    from styleteleop.scenarios.kick_ball import (
+        QUICK_STILL_AFTER_S,
+        QUICK_WALK_S,
+        kick_recording,
+        predicted_joint_path,
+    )
+
+    _, out, walk = quick_kick
+    recording, _ = kick_recording(str(walk), QUICK_WALK_S, QUICK_STILL_AFTER_S)
+    times, pelvis = predicted_joint_path(recording, Joint.PELVIS)
+    ticks = [json.loads(line) for line in (out / "normal" / "trajectory.jsonl").open()]
+    driven = [tick for tick in ticks if "target_root_position_m" in tick]
+    assert len(driven) > 100
+    run_times = np.array([tick["time_s"] for tick in driven])
+    run_xy = np.array([tick["target_root_position_m"][:2] for tick in driven])
+    predicted_xy = np.column_stack([np.interp(run_times, times, pelvis[:, k]) for k in (0, 1)])
+    assert np.abs(predicted_xy - run_xy).max() < 0.01
+    assert np.ptp(run_xy[:, 0]) > 0.1  # the pelvis moved: the comparison means something

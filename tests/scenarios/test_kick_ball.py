@@ -148,3 +148,15 @@ def test_the_prediction_maps_the_operator_as_the_run_did(quick_kick) -> None:
     predicted_xy = np.column_stack([np.interp(run_times, times, pelvis[:, k]) for k in (0, 1)])
     assert np.abs(predicted_xy - run_xy).max() < 0.01
     assert np.ptp(run_xy[:, 0]) > 0.1  # the pelvis moved: the comparison means something
+
+
+def test_a_missing_walk_is_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from styleteleop.cli import EXIT_BAD_INPUT, main
+
+    argv = ["scenario", "kick-ball", "--bvh", "no_such_walk.bvh", "--out", str(tmp_path)]
+    assert main(argv) == EXIT_BAD_INPUT
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1, error
+    assert "no_such_walk.bvh" in error and "Traceback" not in error

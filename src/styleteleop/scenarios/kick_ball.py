@@ -17,6 +17,10 @@ towards its peak speed, crosses the ball's centre height (`strike_on_path`); the
 the ground one radius beyond that point along the toe's horizontal motion
 (`ball_centre_for_strike`), so the toe meets the back of the ball at its equator.
 
+The ball is pybullet_data's soccer ball at 0.11 m and 0.43 kg, with its URDF's rolling and
+spinning friction (0.03): rolling from 2 m/s it stops after 1.1 m, from 3 m/s after 2.1 m
+(measured, PyBullet 3.2.7), so the 1 m target asks for a kick that sends it off at ~2 m/s.
+
 Targets (issue 6): the ball moves at least `MIN_BALL_TRAVEL_M` horizontally by the run's end,
 for every style; and (Figure 15b's "reaches the feasible kicking area") the character is still
 standing at the predicted strike. A run stops at its first fall, so a fall before the strike

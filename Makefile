@@ -38,3 +38,5 @@ clean-venv:
 scenarios: $(STAMP)
 	$(BIN)/styleteleop scenario sync
 	$(BIN)/styleteleop scenario operators --squat ../shared/eval/dev/kinect/uiprmd_m01_deep_squat.k4a.json
+	$(BIN)/styleteleop scenario styles
+	$(BIN)/styleteleop scenario kick-ball

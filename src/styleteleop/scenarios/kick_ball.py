@@ -3,7 +3,7 @@
 The paper's operator walked to a football in each of the three walking styles and kicked it.
 Here each operator is a recorded walk (the styled BVH walks, style from the file name as in
 `scenarios.styles`, or ``clip:walk``) cut to its first `WALK_S` seconds (a few steps), then
-DeepMimic's ``clip:kick``, chained into one recording (`capture.sequence.chain_recordings`:
+DeepMimic's ``clip:kick``, chained into one recording (`scenarios.recording_chain.chain_recordings`:
 the kick placed where the walk ends, heading aligned, a `BLEND_S` blend), then the operator
 standing still for `STILL_AFTER_S` so the ball can be watched. The kick clip is read at the
 walk's stature and frame rate. Which leg kicks and when is read from the clip (`kick_of`).
@@ -38,7 +38,7 @@ import numpy as np
 
 from styleteleop.capture.frame import Recording
 from styleteleop.capture.joints import Joint
-from styleteleop.capture.sequence import chain_recordings, hold_last_frame
+from styleteleop.scenarios.recording_chain import chain_recordings, hold_last_frame
 from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.capture.summary import operator_stature
 from styleteleop.report.plots import (

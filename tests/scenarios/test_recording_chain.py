@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT, Joint
-from styleteleop.capture.sequence import (
+from styleteleop.scenarios.recording_chain import (
     chain_recordings,
     frames_within,
     hold_last_frame,

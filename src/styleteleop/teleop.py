@@ -26,6 +26,7 @@ import numpy as np
 
 from styleteleop.body.measurement import BodyMeasurement
 from styleteleop.capture.frame import Recording
+from styleteleop.capture.online import OperatorSource, RecordingSource
 from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.control.controller import BalanceController, ControllerConfig
 from styleteleop.control.loop import ControlLoop, StageTimer
@@ -36,6 +37,7 @@ from styleteleop.run_folder import RunFolder, to_jsonable
 from styleteleop.sim.character import Character, CharacterState
 from styleteleop.sim.clock import RateClock
 from styleteleop.sim.fall import detect_fall
+from styleteleop.sim.pushes import BallHit, BallSchedule, launch_ball
 from styleteleop.sim.world import World, WorldConfig
 
 DEFAULT_SOURCE = "clip:walk"
@@ -58,6 +60,7 @@ class TeleopConfig:
     realtime: bool = False
     stop_at_fall: bool = True
     operator_height_m: float | None = None  # None: the source's (clips) or the estimate
+    balls: tuple[BallHit, ...] = ()  # balls thrown at the character during the run
 
     def __post_init__(self) -> None:
         if self.duration_s is not None and not self.duration_s > 0:
@@ -91,17 +94,33 @@ def measure_raw_physics_realtime_factor(
 
 
 class TeleopRun:
-    """One run: builds the stages, steps them, records into a run folder."""
+    """One run: builds the stages, steps them, records into a run folder.
 
-    def __init__(self, config: TeleopConfig, out_dir: Path, recording: Recording | None = None):
+    The operator is ``config.source`` loaded as a recording, or the given recording, or an
+    online source (`capture.online.OperatorSource`) whose frames may depend on the character.
+    """
+
+    def __init__(
+        self,
+        config: TeleopConfig,
+        out_dir: Path,
+        recording: Recording | OperatorSource | None = None,
+    ):
         self.config = config
         options = config.source_options
         if recording is None:
             if config.source.startswith("clip:"):
                 options = dataclasses.replace(options, duration_s=config.duration_s)
             recording = load_recording(config.source, options)
-        self.recording = recording
+        self.source = RecordingSource(recording) if isinstance(recording, Recording) else recording
+        if self.source.end_time_s is None and config.duration_s is None:
+            raise ValueError("an open-ended operator source needs TeleopConfig.duration_s")
         self.out_dir = Path(out_dir)
+
+    @property
+    def recording(self) -> Recording:
+        """The operator's frames so far (all of them for a recording)."""
+        return self.source.recording
 
     def run(
         self,
@@ -118,10 +137,10 @@ class TeleopRun:
 
         config = self.config
         physics_rtf = measure_raw_physics_realtime_factor(config.world)
-        frames = self.recording.frames
-        start_s = frames[0].timestamp_s
-        end_s = frames[-1].timestamp_s - start_s
-        duration_s = end_s if config.duration_s is None else min(config.duration_s, end_s)
+        source = self.source
+        start_s = source.recording.frames[0].timestamp_s
+        end_s = None if source.end_time_s is None else source.end_time_s - start_s
+        duration_s = min(d for d in (config.duration_s, end_s) if d is not None)
         folder = RunFolder(
             self.out_dir, {"teleop": config.to_dict(), "source": self.recording.source}
         )
@@ -147,15 +166,14 @@ class TeleopRun:
             )
             motion: MotionStage | None = None
             standing = _standing_targets(rest)
-            next_frame = 0
+            balls = BallSchedule(config.balls)
             last: dict[str, Any] = {}
 
             def targets_for(state: CharacterState) -> ControlTargets:
-                nonlocal next_frame, motion
+                nonlocal motion
                 now_s = start_s + state.time_s
-                while next_frame < len(frames) and frames[next_frame].timestamp_s <= now_s + 1e-9:
-                    processing.push(frames[next_frame])
-                    next_frame += 1
+                for frame in source.frames_until(now_s, state):
+                    processing.push(frame)
                 reference = processing.sample(now_s)
                 if timer is not None:
                     timer.lap("capture_processing")
@@ -182,6 +200,10 @@ class TeleopRun:
                         if stop.requested:  # Ctrl-C or SIGTERM: end between physics steps
                             interrupted = True
                             break
+                        for hit in balls.due(world.time_s, config.world.timestep_s):
+                            event = launch_ball(world, hit, character)
+                            events.append(event)
+                            folder.events.append(event)
                         state = loop.step(targets_for)
                         if state is None:
                             continue

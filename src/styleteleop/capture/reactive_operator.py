@@ -79,7 +79,7 @@ class ReactiveOperatorConfig:
     capture_rate_hz: float = 16.0
     reaction_time_s: float = 0.22
     watch_from_s: float = 2.0
-    com_speed_threshold_m_per_s: float = 0.2
+    com_speed_threshold_m_per_s: float = 0.18
     tilt_threshold_deg: float = 5.0
     preferred_leg: str = "right"
     step_length_m: float = 0.30

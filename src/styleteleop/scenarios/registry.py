@@ -8,9 +8,15 @@ from typing import Any
 from styleteleop.errors import InputError
 from styleteleop.scenarios.base import Progress, write_scenario
 from styleteleop.scenarios.operators import run_operators
+from styleteleop.scenarios.push import run_push_step, run_push_wave
 from styleteleop.scenarios.sync import run_sync
 
-SCENARIOS = {"sync": run_sync, "operators": run_operators}
+SCENARIOS = {
+    "sync": run_sync,
+    "operators": run_operators,
+    "push-step": run_push_step,
+    "push-wave": run_push_wave,
+}
 
 
 def run_scenario(

@@ -1,0 +1,300 @@
+"""`push-step` and `push-wave` (paper §7.4.2, Figure 12): a ball hits the standing character
+and the operator recovers it, by a step or by waving the arms.
+
+The operator is the reactive virtual operator (`capture.reactive_operator`): it watches the
+character, reacts after a human reaction time and moves its own body; its frames go through
+the sensor model and the whole pipeline. Each scenario runs it twice with the same ball: the
+reacting operator, and the same operator standing still (``strategy="none"``), which says
+whether this hit needs a recovery at all.
+
+Success (the paper's): no fall in the 5 s after the hit. The paper gives no impulse; the balls
+here are chosen near the standing loop's limit (`bench robust`, pushes): the paper's step is
+a sideways hit (its operator steps with the left leg, then the right), its wave a hit from the
+front (the character "tends to fall back").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+
+from styleteleop.capture.reactive_operator import ReactiveOperator, ReactiveOperatorConfig
+from styleteleop.report.plots import (
+    FEET_ON_GROUND,
+    STATE_COLOURS,
+    character_link_names,
+    footsteps_in_world_m,
+    state_intervals,
+)
+from styleteleop.report.run_data import RunData, read_run_folder
+from styleteleop.report.run_report import figure_png
+from styleteleop.run_folder import write_json_atomic
+from styleteleop.scenarios.base import Check, Progress, ScenarioResult, run_one
+from styleteleop.sim.character import FOOT_LINKS
+from styleteleop.sim.pushes import BallHit
+from styleteleop.teleop import TeleopConfig
+
+OBSERVE_AFTER_HIT_S = 5.0  # the paper's success window
+QUICK_OBSERVE_AFTER_HIT_S = 1.5
+HIT_TIME_S = 3.0  # after the 1 s engage blend and the operator's watch start (2 s)
+# How soon after the hit the operator must be moving: its reaction time plus what seeing
+# takes (the COM speed crossing the threshold: a few control ticks after contact).
+SEEING_ALLOWANCE_S = 0.15
+WAVE_SHOULDER_MIN_DEG = 90.0  # the character's arm swung at least this far from hanging
+
+
+@dataclass(frozen=True)
+class PushScenario:
+    """One push scenario: the operator's strategy and the ball that hits the character."""
+
+    name: str
+    strategy: str
+    comes_from: str
+    impulse_n_s: float
+    paper: str
+
+
+SCENARIOS = {
+    "push-step": PushScenario(
+        "push-step",
+        "step",
+        "right",
+        16.0,
+        "recovers by a left step, then a right one (Fig. 12a,b)",
+    ),
+    "push-wave": PushScenario(
+        "push-wave",
+        "wave",
+        "front",
+        5.0,
+        "recovers by waving the hands (Fig. 12c,d)",
+    ),
+}
+
+
+def run_push_scenario(
+    scenario: PushScenario,
+    out_dir: Path,
+    quick: bool = False,
+    progress: Progress | None = None,
+    operator: ReactiveOperatorConfig | None = None,
+) -> ScenarioResult:
+    """Run the reacting and the standing-still operator under the same ball; check them."""
+    hit_s = HIT_TIME_S
+    observe_s = QUICK_OBSERVE_AFTER_HIT_S if quick else OBSERVE_AFTER_HIT_S
+    operator_config = dataclasses.replace(
+        operator or ReactiveOperatorConfig(), strategy=scenario.strategy
+    )
+    ball = BallHit.from_named(hit_s, scenario.comes_from, scenario.impulse_n_s)
+    result = ScenarioResult(
+        scenario.name,
+        parameters={
+            "ball": dataclasses.asdict(ball),
+            "observe_after_hit_s": observe_s,
+            "operator": dataclasses.asdict(operator_config),
+        },
+    )
+    operators = {
+        scenario.strategy: ReactiveOperator(operator_config),
+        "standing_still": ReactiveOperator(dataclasses.replace(operator_config, strategy="none")),
+    }
+    for run_name, source in operators.items():
+        config = TeleopConfig(
+            source=f"reactive:{source.config.strategy}",
+            duration_s=hit_s + observe_s,
+            balls=(ball,),
+        )
+        run_one(result, out_dir, run_name, config, source, video=not quick, progress=progress)
+        write_json_atomic(
+            out_dir / run_name / "reactive_operator.json",
+            {
+                "reactions": [reaction.as_dict for reaction in source.reactions],
+                "timeline": source.timeline,
+            },
+        )
+    reacting = operators[scenario.strategy]
+    run = read_run_folder(out_dir / scenario.strategy)
+    figure = draw_push_recovery(run, reacting, ball)
+    result.figures.append((f"Figure 12 style: {scenario.name}", figure_png(figure)))
+    plt.close(figure)
+    result.checks.extend(
+        push_checks(scenario, result.runs, reacting, run, ball, observe_s, operator_config)
+    )
+    if quick:
+        result.notes.append(
+            f"quick form: {observe_s:g} s observed after the hit (the paper's window is "
+            f"{OBSERVE_AFTER_HIT_S:g} s)"
+        )
+    return result
+
+
+def push_checks(
+    scenario: PushScenario,
+    runs: dict[str, dict[str, Any]],
+    reacting: ReactiveOperator,
+    run: RunData,
+    ball: BallHit,
+    observe_s: float,
+    operator: ReactiveOperatorConfig,
+) -> list[Check]:
+    """The scenario's checks: recovered, reacted in time, performed the pattern, and whether
+    the hit needed a recovery at all (the standing-still run)."""
+    reacted, still = runs[scenario.strategy], runs["standing_still"]
+
+    def outcome(metrics: dict[str, Any]) -> str:
+        return "no fall" if not metrics["fell"] else f"falls at {metrics['fall_time_s']:.2f} s"
+
+    first = reacting.reactions[0] if reacting.reactions else None
+    latest_start_s = ball.hit_time_s + operator.reaction_time_s + SEEING_ALLOWANCE_S
+    in_time = first is not None and first.starts_at_s <= latest_start_s
+    checks = [
+        Check(
+            f"{scenario.strategy}: no fall after the hit",
+            f"no fall in the {observe_s:g} s after the hit",
+            outcome(reacted),
+            not reacted["fell"],
+            scenario.paper,
+        ),
+        Check(
+            "the operator sees the fall and starts moving in time",
+            f"moving by {latest_start_s - ball.hit_time_s:.2f} s after the hit "
+            f"(reaction time {operator.reaction_time_s:g} s)",
+            "never reacted"
+            if first is None
+            else f"moving {first.starts_at_s - ball.hit_time_s:.3f} s after the hit "
+            f"(seen at {first.seen_at_s - ball.hit_time_s:+.3f} s)",
+            in_time,
+            "the operator reacts in real time",
+        ),
+        pattern_check(scenario, run, first),
+        Check(
+            "standing still, the same ball is a fall (the hit needs a recovery)",
+            "the standing-still operator's character falls",
+            outcome(still),
+            bool(still["fell"]),
+            "the character tends to fall",
+        ),
+    ]
+    return checks
+
+
+def pattern_check(scenario: PushScenario, run: RunData, first: Any) -> Check:
+    """Did the character do what the operator did: lift the stepping foot / swing its arms."""
+    start_s = first.starts_at_s if first is not None else np.inf
+    if scenario.strategy == "step":
+        leg = first.leg if first is not None else "left"
+        times_s, contacts = run.labels("contact")
+        after = [c for t, c in zip(times_s, contacts, strict=True) if t >= start_s]
+        lifted = any(leg not in FEET_ON_GROUND[c] for c in after)
+        relanded = lifted and leg in FEET_ON_GROUND[after[-1]]
+        return Check(
+            f"the character steps: its {leg} foot lifts and lands again",
+            f"{leg} foot off the ground after the reaction starts, down at the end",
+            "steps" if relanded else ("lifts, does not land" if lifted else "never lifts"),
+            relanded,
+            "the stance state follows the operator (LS/RS)",
+        )
+    swing_deg = max_shoulder_swing_deg(run, start_s)
+    return Check(
+        "the character's arms windmill",
+        f"shoulder swings >= {WAVE_SHOULDER_MIN_DEG:g} deg from hanging",
+        f"{swing_deg:.0f} deg",
+        swing_deg >= WAVE_SHOULDER_MIN_DEG,
+        "the character follows the waving hands",
+    )
+
+
+def max_shoulder_swing_deg(run: RunData, from_s: float) -> float:
+    """Largest rotation [deg] of either shoulder joint from its rest (identity) after ``from_s``."""
+    largest = 0.0
+    for side in ("left", "right"):
+        series = run.series("joint_positions", f"{side}_shoulder", shape=(4,))
+        if series is None:
+            continue
+        quaternions = series.values[series.times_s >= from_s]
+        if len(quaternions):
+            angles = 2.0 * np.degrees(np.arccos(np.clip(np.abs(quaternions[:, 3]), 0.0, 1.0)))
+            largest = max(largest, float(angles.max()))
+    return largest
+
+
+def draw_push_recovery(run: RunData, operator: ReactiveOperator, ball: BallHit) -> Figure:
+    """Figure 12 style: (a) the character's COM from above with its footsteps and hands;
+    (b) COM and operator pelvis displacement, with the hit, the reaction and any fall;
+    (c) the character's contacts and the operator's ankle (step) or hand (wave) heights."""
+    names = character_link_names()
+    links = run.series("link_positions_m", shape=(len(names), 3))
+    com = run.series("com_position_m", shape=(3,))
+    times_s, contacts = run.labels("contact")
+    figure, (top, shift, timeline) = plt.subplots(
+        1, 3, figsize=(14.0, 4.2), layout="constrained", width_ratios=(1.0, 1.3, 1.3)
+    )
+    window = com.times_s >= ball.hit_time_s - 0.5
+    top.plot(com.values[window, 0], com.values[window, 1], color="tab:blue", label="COM")
+    ankles = {side: links.values[:, names.index(link)] for side, link in FOOT_LINKS.items()}
+    for side, steps in footsteps_in_world_m(contacts, ankles).items():
+        top.scatter(steps[:, 0], steps[:, 1], marker="s", s=60, alpha=0.6, label=f"{side} foot")
+    if operator.config.strategy == "wave":
+        for side in ("left", "right"):
+            hand = links.values[window, names.index(f"{side}_wrist")]
+            top.plot(hand[:, 0], hand[:, 1], linewidth=0.8, label=f"{side} hand")
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_xlabel("x [m]")
+    top.set_ylabel("y [m]")
+    top.set_title("(a) from above")
+    top.legend(fontsize=7)
+
+    start_m = com.values[np.argmin(np.abs(com.times_s - ball.hit_time_s))]
+    displacement_m = np.linalg.norm(com.values[:, :2] - start_m[:2], axis=1)
+    shift.plot(com.times_s, displacement_m, label="character COM")
+    timeline_s = np.array([entry["time_s"] for entry in operator.timeline])
+    pelvis_m = np.array([entry["pelvis_m"] for entry in operator.timeline])
+    shift.plot(
+        timeline_s,
+        np.linalg.norm(pelvis_m[:, :2] - pelvis_m[0, :2], axis=1),
+        label="operator pelvis",
+        linestyle="--",
+    )
+    shift.set_xlabel("time [s]")
+    shift.set_ylabel("horizontal displacement [m]")
+    shift.set_title("(b) COM and operator")
+
+    key = "ankle" if operator.config.strategy == "step" else "hand"
+    for side in ("left", "right"):
+        heights_m = [entry[f"{side}_{key}_m"][2] for entry in operator.timeline]
+        timeline.plot(timeline_s, heights_m, label=f"operator {side} {key}")
+    top_m = timeline.get_ylim()[1]
+    for state, spans in state_intervals(times_s, contacts, 1.0 / 133.0).items():
+        timeline.broken_barh(
+            spans, (top_m, 0.05 * top_m + 0.02), color=STATE_COLOURS[state], label=state
+        )
+    timeline.set_xlabel("time [s]")
+    timeline.set_ylabel(f"operator {key} height [m]")
+    timeline.set_title("(c) character contact (bar) and operator")
+    for axis in (shift, timeline):
+        axis.axvline(ball.hit_time_s, color="k", linestyle=":", label="hit")
+        for reaction in operator.reactions:
+            axis.axvline(reaction.starts_at_s, color="tab:green", linestyle="-.", label="reacts")
+        if run.fall_time_s is not None:
+            axis.axvline(run.fall_time_s, color="tab:red", label="fall")
+        axis.set_xlim(ball.hit_time_s - 0.5, com.times_s[-1])
+        axis.legend(fontsize=7)
+    return figure
+
+
+def run_push_step(
+    out_dir: Path, quick: bool = False, progress: Progress | None = None
+) -> ScenarioResult:
+    return run_push_scenario(SCENARIOS["push-step"], out_dir, quick, progress)
+
+
+def run_push_wave(
+    out_dir: Path, quick: bool = False, progress: Progress | None = None
+) -> ScenarioResult:
+    return run_push_scenario(SCENARIOS["push-wave"], out_dir, quick, progress)

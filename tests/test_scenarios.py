@@ -28,7 +28,7 @@ def embedded_images(page: str) -> list[np.ndarray]:
     return images
 
 
-@pytest.mark.parametrize("name", ["sync", "operators"])
+@pytest.mark.parametrize("name", ["sync", "operators", "push-step", "push-wave"])
 def test_quick_scenario_writes_its_folder_and_report(
     name: str, tmp_path: Path, dev_kinect_files
 ) -> None:
@@ -45,6 +45,16 @@ def test_quick_scenario_writes_its_folder_and_report(
         assert (tmp_path / run / "metrics.json").is_file()
     if name == "sync":
         assert len(embedded_images(page)) == 2  # Figure 11 for both runs
+    if name.startswith("push-"):
+        assert len(embedded_images(page)) == 1  # Figure 12 style
+        assert set(result["runs"]) == {name.removeprefix("push-"), "standing_still"}
+        # The measured outcome is reported whatever it is: each check names its run's fall.
+        for check in result["checks"]:
+            assert check["measured"], check
+        reacting = json.loads(
+            (tmp_path / name.removeprefix("push-") / "reactive_operator.json").read_text()
+        )
+        assert reacting["reactions"], "the operator never reacted to the ball"
 
 
 def test_unknown_scenario_lists_the_known_ones(tmp_path: Path) -> None:

@@ -300,6 +300,7 @@ def _cmd_bench_robust(args: argparse.Namespace) -> int:
         fuzz_cases=args.cases,
         fuzz_seeds_dir=seeds_dir,
         progress=lambda message: print(message, file=sys.stderr),
+        push_iterations=args.push_iterations,
     )
     print(format_robust_table(result))
     _write_bench_json(args.json, result)
@@ -466,7 +467,9 @@ def build_parser() -> argparse.ArgumentParser:
         "folder (and report) per run, scenario.json and a report.html comparing each target "
         "with the measurement and the paper's figure.",
     )
-    scenario.add_argument("name", choices=("sync", "operators"), help="the scenario")
+    scenario.add_argument(
+        "name", choices=("sync", "operators", "push-step", "push-wave"), help="the scenario"
+    )
     scenario.add_argument(
         "--out", metavar="DIR", help="the scenario folder (default runs/scenarios/NAME)"
     )
@@ -565,10 +568,20 @@ def build_parser() -> argparse.ArgumentParser:
     falls.set_defaults(handler=_cmd_bench_falls)
     robust = benches.add_parser(
         "robust",
-        help="sensor faults on the walk and the standing operator (falls, MPJPE) and the fuzz pass",
+        help="sensor faults and ball pushes on the walk and the standing operator, and the "
+        "fuzz pass",
         description="Dropouts of 0.25, 0.5 and 1 s, untracked joints, jitter of 10, 20 and "
         "30 mm, a one-frame left/right swap and the body out of view for 2 s, each on "
-        "clip:walk and clip:stand through the whole loop; then the bad-file fuzz pass.",
+        "clip:walk and clip:stand through the whole loop; the largest ball impulse survived "
+        "from the front, back, left and right (standing: hit at 3 s, 3 s after; walking: hit "
+        "at 1 s, 0.4 s after); then the bad-file fuzz pass.",
+    )
+    robust.add_argument(
+        "--push-iterations",
+        type=int,
+        default=6,
+        metavar="N",
+        help="bisection steps per push direction in 0-40 N s (default 6)",
     )
     robust.add_argument(
         "--duration",

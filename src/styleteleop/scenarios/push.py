@@ -7,10 +7,11 @@ the sensor model and the whole pipeline. Each scenario runs it twice with the sa
 reacting operator, and the same operator standing still (``strategy="none"``), which says
 whether this hit needs a recovery at all.
 
-Success (the paper's): no fall in the 5 s after the hit. The paper gives no impulse; the balls
-here are chosen near the standing loop's limit (`bench robust`, pushes): the paper's step is
-a sideways hit (its operator steps with the left leg, then the right), its wave a hit from the
-front (the character "tends to fall back").
+Success (the paper's): no fall in the 5 s after the hit. The paper gives no impulse and names
+the direction only for the wave (a ball from the front: the character "tends to fall back").
+Both scenarios use that ball, at an impulse the standing-still operator's character does not
+survive (`bench robust`, pushes: the standing loop's limit from the front is lower than from
+the other sides), so the two recoveries and standing still are compared under one hit.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from matplotlib.figure import Figure
 from styleteleop.capture.reactive_operator import ReactiveOperator, ReactiveOperatorConfig
 from styleteleop.report.plots import (
     FEET_ON_GROUND,
+    FOOTSTEP_MIN_DOWN_S,
     STATE_COLOURS,
     character_link_names,
     footsteps_in_world_m,
@@ -46,7 +48,10 @@ HIT_TIME_S = 3.0  # after the 1 s engage blend and the operator's watch start (2
 # How soon after the hit the operator must be moving: its reaction time plus what seeing
 # takes (the COM speed crossing the threshold: a few control ticks after contact).
 SEEING_ALLOWANCE_S = 0.15
-WAVE_SHOULDER_MIN_DEG = 90.0  # the character's arm swung at least this far from hanging
+WAVE_SHOULDER_MIN_DEG = 90.0
+# Measured, hit at 3 s from the front (seed 0): standing still falls at 4.63 s; the COM peaks
+# at 0.20 m/s, just over what the operator sees as a fall (0.18 m/s).
+BALL_IMPULSE_N_S = 5.0  # the character's arm swung at least this far from hanging
 
 
 @dataclass(frozen=True)
@@ -64,15 +69,15 @@ SCENARIOS = {
     "push-step": PushScenario(
         "push-step",
         "step",
-        "right",
-        16.0,
+        "front",
+        BALL_IMPULSE_N_S,
         "recovers by a left step, then a right one (Fig. 12a,b)",
     ),
     "push-wave": PushScenario(
         "push-wave",
         "wave",
         "front",
-        5.0,
+        BALL_IMPULSE_N_S,
         "recovers by waving the hands (Fig. 12c,d)",
     ),
 }
@@ -238,7 +243,8 @@ def draw_push_recovery(run: RunData, operator: ReactiveOperator, ball: BallHit) 
     window = com.times_s >= ball.hit_time_s - 0.5
     top.plot(com.values[window, 0], com.values[window, 1], color="tab:blue", label="COM")
     ankles = {side: links.values[:, names.index(link)] for side, link in FOOT_LINKS.items()}
-    for side, steps in footsteps_in_world_m(contacts, ankles).items():
+    min_down_ticks = int(round(FOOTSTEP_MIN_DOWN_S * 133.0))
+    for side, steps in footsteps_in_world_m(contacts, ankles, min_down_ticks).items():
         top.scatter(steps[:, 0], steps[:, 1], marker="s", s=60, alpha=0.6, label=f"{side} foot")
     if operator.config.strategy == "wave":
         for side in ("left", "right"):
@@ -276,15 +282,21 @@ def draw_push_recovery(run: RunData, operator: ReactiveOperator, ball: BallHit) 
         )
     timeline.set_xlabel("time [s]")
     timeline.set_ylabel(f"operator {key} height [m]")
-    timeline.set_title("(c) character contact (bar) and operator")
+    timeline.set_title("(c) character contact (top bar) and operator")
     for axis in (shift, timeline):
         axis.axvline(ball.hit_time_s, color="k", linestyle=":", label="hit")
-        for reaction in operator.reactions:
-            axis.axvline(reaction.starts_at_s, color="tab:green", linestyle="-.", label="reacts")
+        for k, reaction in enumerate(operator.reactions):
+            axis.axvline(
+                reaction.starts_at_s,
+                color="tab:green",
+                linestyle="-.",
+                label="operator moves" if k == 0 else None,
+            )
         if run.fall_time_s is not None:
             axis.axvline(run.fall_time_s, color="tab:red", label="fall")
         axis.set_xlim(ball.hit_time_s - 0.5, com.times_s[-1])
-        axis.legend(fontsize=7)
+    shift.legend(fontsize=7)
+    timeline.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
     return figure
 
 

@@ -23,3 +23,33 @@ def test_sensor_fault_runs_report_falls_and_mpjpe() -> None:
         }
     )
     assert "dropout_0.25s" in table and "fuzz: 3 cases, 0 crashes" in table
+
+
+def test_pushes_bisect_the_walk_and_report_its_baseline() -> None:
+    from styleteleop.benchmarks.robust import PUSH_PROTOCOLS, format_pushes_table, run_pushes
+
+    pushes = run_pushes(iterations=1, sources=("clip:walk",), directions=("back",))
+    walk = pushes["clip:walk"]
+    protocol = PUSH_PROTOCOLS["clip:walk"]
+    assert (walk["hit_time_s"], walk["observe_s"]) == (protocol.hit_time_s, protocol.observe_s)
+    # The walk falls by itself, but after the window: the window is measurable.
+    assert walk["baseline"]["fell"]
+    assert walk["baseline"]["fall_time_s"] > protocol.hit_time_s + protocol.observe_s
+    # One bisection step in 0-40 N s: 40 if survived, else 20 or 0 by the middle run; then
+    # the probes at 1/4, 1/2, 3/4 of it say whether survival held below.
+    largest, monotone = walk["max_impulse_n_s"]["back"], walk["monotone_below"]["back"]
+    assert largest in (0.0, 20.0, 40.0)
+    assert isinstance(monotone, bool)
+    table = format_pushes_table(pushes)
+    assert f"falls {walk['baseline']['fall_time_s']:.2f} s" in table
+    cells = table.splitlines()[-1].split()[-4:]  # front, back, left, right
+    assert cells == ["-", f"{largest:.2f}" + ("" if monotone else "*"), "-", "-"]
+
+
+def test_pushes_are_not_measured_when_the_baseline_falls_in_the_window(monkeypatch) -> None:
+    from styleteleop.benchmarks import robust
+
+    monkeypatch.setitem(robust.PUSH_PROTOCOLS, "clip:walk", robust.PushProtocol(1.0, 2.0))
+    pushes = robust.run_pushes(iterations=1, sources=("clip:walk",), directions=("left",))
+    assert pushes["clip:walk"]["max_impulse_n_s"] == {"left": None}
+    assert " - " in robust.format_pushes_table(pushes).splitlines()[-1] + " "

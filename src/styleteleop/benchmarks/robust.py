@@ -5,6 +5,15 @@ operator (`clip:stand`), each run through the whole loop: fell?, when, and MPJPE
 starts at ``FAULT_AT_S``, after the engage blend. Dropouts, untracked joints and the swap are
 applied on top of the default sensor model; the jitter sweep starts from clean frames so the
 named jitter is the only noise. Plus the bad-file fuzz pass (`benchmarks.fuzz`).
+
+Pushes: the largest ball impulse survived per direction (ball from the front, back, left,
+right of the character's heading), through the whole loop, by bisection as `bench stand`
+does for the bare controller: standing (`clip:stand`, hit at 3 s, no fall in the 3 s after)
+and walking (`clip:walk`, hit at 0.8 s, no fall in the 0.7 s after: the walk falls by itself
+at ~1.6 s, so a longer window would measure the walk's own fall; its no-push baseline is
+reported beside). Bisection assumes that survival is monotone in the impulse; each answer is
+re-checked at 1/4, 1/2 and 3/4 of itself and ``monotone_below`` says whether all of those
+survived too (on the walk they often do not: a push can delay its own fall or hasten it).
 """
 
 from __future__ import annotations
@@ -108,9 +117,10 @@ class PushProtocol:
 
 PUSH_PROTOCOLS = {
     "clip:stand": PushProtocol(hit_time_s=3.0, observe_s=3.0),
-    "clip:walk": PushProtocol(hit_time_s=1.0, observe_s=0.4),
+    "clip:walk": PushProtocol(hit_time_s=0.8, observe_s=0.7),
 }
 PUSH_IMPULSE_RANGE_N_S = (0.0, 40.0)
+MONOTONY_PROBES = (0.25, 0.5, 0.75)  # fractions of the bisected impulse re-checked
 
 
 def _run_with_balls(
@@ -127,17 +137,31 @@ def max_survived_push_n_s(
     comes_from: str,
     iterations: int,
     scratch: Path,
-) -> float:
+) -> tuple[float, bool]:
     """The largest ball impulse [N s] from ``comes_from`` the loop survives on ``recording``
-    (no fall until ``observe_s`` after the hit), by bisection in PUSH_IMPULSE_RANGE_N_S."""
+    (no fall until ``observe_s`` after the hit), by bisection in PUSH_IMPULSE_RANGE_N_S; and
+    whether the impulses at MONOTONY_PROBES of it are survived too (bisection's assumption;
+    probes too slow to be thrown before the run starts are skipped)."""
     end_s = protocol.hit_time_s + protocol.observe_s
 
-    def survives(impulse_n_s: float) -> bool:
-        ball = BallHit.from_named(protocol.hit_time_s, comes_from, impulse_n_s)
-        out = scratch / f"{source.replace(':', '_')}-{comes_from}-{impulse_n_s:.3f}"
-        return not _run_with_balls(source, recording, end_s, (ball,), out)["fell"]
+    def ball(impulse_n_s: float) -> BallHit:
+        return BallHit.from_named(protocol.hit_time_s, comes_from, impulse_n_s)
 
-    return bisect_largest_survived(survives, *PUSH_IMPULSE_RANGE_N_S, iterations)
+    def survives(impulse_n_s: float) -> bool:
+        out = scratch / f"{source.replace(':', '_')}-{comes_from}-{impulse_n_s:.3f}"
+        return not _run_with_balls(source, recording, end_s, (ball(impulse_n_s),), out)["fell"]
+
+    largest = bisect_largest_survived(survives, *PUSH_IMPULSE_RANGE_N_S, iterations)
+    probes = [fraction * largest for fraction in MONOTONY_PROBES]
+    return largest, all(survives(p) for p in probes if p > 0 and _throwable(ball, p))
+
+
+def _throwable(ball: Callable[[float], BallHit], impulse_n_s: float) -> bool:
+    try:
+        ball(impulse_n_s)
+    except ValueError:  # launched before the run starts
+        return False
+    return True
 
 
 def run_pushes(
@@ -148,7 +172,8 @@ def run_pushes(
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """``{source: {"hit_time_s", "observe_s", "baseline": {"fell", "fall_time_s"},
-    "max_impulse_n_s": {direction: N s or None}}}``: None when the no-push baseline itself
+    "max_impulse_n_s": {direction: N s or None},
+    "monotone_below": {direction: bool or None}}}``: None when the no-push baseline itself
     falls within the window (nothing to measure). The baseline runs twice the window, to
     show when the source falls by itself."""
     results: dict[str, Any] = {}
@@ -166,17 +191,20 @@ def run_pushes(
                 "observe_s": protocol.observe_s,
                 "baseline": {"fell": baseline["fell"], "fall_time_s": baseline["fall_time_s"]},
                 "max_impulse_n_s": {},
+                "monotone_below": {},
             }
             for direction in directions:
                 if progress is not None:
                     progress(f"pushes: {source}, ball from the {direction}")
-                section["max_impulse_n_s"][direction] = (
+                largest, monotone = (
                     max_survived_push_n_s(
                         source, recording, protocol, direction, iterations, Path(scratch)
                     )
                     if measurable
-                    else None
+                    else (None, None)
                 )
+                section["max_impulse_n_s"][direction] = largest
+                section["monotone_below"][direction] = monotone
             results[source] = section
     return results
 
@@ -232,21 +260,26 @@ def format_robust_table(result: dict[str, Any]) -> str:
 
 
 def format_pushes_table(pushes: dict[str, Any]) -> str:
-    """One row per source: hit time, window, baseline, the largest impulse per direction."""
+    """One row per source: hit time, window, baseline, the largest impulse per direction
+    (``*``: a smaller probed impulse was not survived, so survival is not monotone there)."""
     directions = list(NAMED_DIRECTIONS_IN_HEADING)
     lines = [
-        "pushes: largest 2 kg ball impulse at the chest survived [N s], ball from the ...",
+        "pushes: largest 2 kg ball impulse at the chest survived [N s], by where the ball "
+        "comes from (* not monotone: a smaller one fell)",
         f"{'source':<12}{'hit':>7}{'window':>8}{'no-push baseline':>20}"
-        + "".join(f"{d:>8}" for d in directions),
+        + "".join(f"{d:>9}" for d in directions),
     ]
     for source, section in pushes.items():
         baseline = section["baseline"]
         fall = f"falls {baseline['fall_time_s']:.2f} s" if baseline["fell"] else "stands"
-        cells = "".join(
-            f"{'-' if section['max_impulse_n_s'].get(d) is None else format(section['max_impulse_n_s'][d], '.2f'):>8}"
-            for d in directions
-        )
+        cells = []
+        for direction in directions:
+            largest = section["max_impulse_n_s"].get(direction)
+            monotone = section["monotone_below"].get(direction)
+            shown = "-" if largest is None else f"{largest:.2f}" + ("" if monotone else "*")
+            cells.append(f"{shown:>9}")
         lines.append(
-            f"{source:<12}{section['hit_time_s']:>6g}s{section['observe_s']:>7g}s{fall:>20}{cells}"
+            f"{source:<12}{section['hit_time_s']:>6g}s{section['observe_s']:>7g}s{fall:>20}"
+            + "".join(cells)
         )
     return "\n".join(lines)

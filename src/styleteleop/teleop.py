@@ -112,15 +112,21 @@ class TeleopRun:
             if config.source.startswith("clip:"):
                 options = dataclasses.replace(options, duration_s=config.duration_s)
             recording = load_recording(config.source, options)
-        self.source = RecordingSource(recording) if isinstance(recording, Recording) else recording
-        if self.source.end_time_s is None and config.duration_s is None:
+        self._operator = recording
+        if self._new_source().end_time_s is None and config.duration_s is None:
             raise ValueError("an open-ended operator source needs TeleopConfig.duration_s")
         self.out_dir = Path(out_dir)
 
     @property
     def recording(self) -> Recording:
         """The operator's frames so far (all of them for a recording)."""
-        return self.source.recording
+        operator = self._operator
+        return operator if isinstance(operator, Recording) else operator.recording
+
+    def _new_source(self) -> OperatorSource:
+        """A recording is played from its start by every run; an online source is what it is."""
+        operator = self._operator
+        return RecordingSource(operator) if isinstance(operator, Recording) else operator
 
     def run(
         self,
@@ -137,7 +143,7 @@ class TeleopRun:
 
         config = self.config
         physics_rtf = measure_raw_physics_realtime_factor(config.world)
-        source = self.source
+        source = self._new_source()
         start_s = source.recording.frames[0].timestamp_s
         end_s = None if source.end_time_s is None else source.end_time_s - start_s
         duration_s = min(d for d in (config.duration_s, end_s) if d is not None)

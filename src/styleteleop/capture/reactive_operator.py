@@ -237,8 +237,7 @@ class Reaction:
     direction_in_heading: tuple[float, float, float]
     leg: str | None
 
-    @property
-    def as_dict(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
 
@@ -277,7 +276,7 @@ class ReactiveOperator:
                 "capture_rate_hz": float(config.capture_rate_hz),
                 "noise": config.noise.as_dict(),
                 "seed": int(config.seed),
-                "reactions": [reaction.as_dict for reaction in self.reactions],
+                "reactions": [reaction.to_dict() for reaction in self.reactions],
             },
         )
 

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from styleteleop.capture.frame import Recording
+from styleteleop.capture.online import OperatorSource
 from styleteleop.report.run_report import build_report, data_uri
 from styleteleop.run_folder import write_json_atomic
 from styleteleop.teleop import TeleopConfig, TeleopRun
@@ -59,7 +60,7 @@ def run_one(
     out_dir: Path,
     run_name: str,
     config: TeleopConfig,
-    recording: Recording | None = None,
+    recording: Recording | OperatorSource | None = None,
     *,
     video: bool,
     progress: Progress | None,

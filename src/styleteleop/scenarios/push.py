@@ -25,7 +25,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from styleteleop.capture.reactive_operator import ReactiveOperator, ReactiveOperatorConfig
+from styleteleop.capture.reactive_operator import (
+    Reaction,
+    ReactiveOperator,
+    ReactiveOperatorConfig,
+)
 from styleteleop.report.plots import (
     FEET_ON_GROUND,
     FOOTSTEP_MIN_DOWN_S,
@@ -119,7 +123,7 @@ def run_push_scenario(
         write_json_atomic(
             out_dir / run_name / "reactive_operator.json",
             {
-                "reactions": [reaction.as_dict for reaction in source.reactions],
+                "reactions": [reaction.to_dict() for reaction in source.reactions],
                 "timeline": source.timeline,
             },
         )
@@ -189,7 +193,7 @@ def push_checks(
     return checks
 
 
-def pattern_check(scenario: PushScenario, run: RunData, first: Any) -> Check:
+def pattern_check(scenario: PushScenario, run: RunData, first: Reaction | None) -> Check:
     """Did the character do what the operator did: lift the stepping foot / swing its arms."""
     start_s = first.starts_at_s if first is not None else np.inf
     if scenario.strategy == "step":

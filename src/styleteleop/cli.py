@@ -573,8 +573,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Dropouts of 0.25, 0.5 and 1 s, untracked joints, jitter of 10, 20 and "
         "30 mm, a one-frame left/right swap and the body out of view for 2 s, each on "
         "clip:walk and clip:stand through the whole loop; the largest ball impulse survived "
-        "from the front, back, left and right (standing: hit at 3 s, 3 s after; walking: hit "
-        "at 1 s, 0.4 s after); then the bad-file fuzz pass.",
+        "from the front, back, left and right (standing: hit at 3 s, no fall in the 3 s after; "
+        "walking: hit at 0.8 s, no fall before the walk falls without a ball); then the "
+        "bad-file fuzz pass.",
     )
     robust.add_argument(
         "--push-iterations",

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from styleteleop.benchmarks.robust import FAULT_AT_S, format_robust_table, run_sensor_faults
 
 
@@ -26,15 +28,22 @@ def test_sensor_fault_runs_report_falls_and_mpjpe() -> None:
 
 
 def test_pushes_bisect_the_walk_and_report_its_baseline() -> None:
-    from styleteleop.benchmarks.robust import PUSH_PROTOCOLS, format_pushes_table, run_pushes
+    from styleteleop.benchmarks.robust import (
+        BASELINE_FALL_MARGIN_S,
+        PUSH_PROTOCOLS,
+        format_pushes_table,
+        run_pushes,
+    )
 
     pushes = run_pushes(iterations=1, sources=("clip:walk",), directions=("back",))
     walk = pushes["clip:walk"]
     protocol = PUSH_PROTOCOLS["clip:walk"]
-    assert (walk["hit_time_s"], walk["observe_s"]) == (protocol.hit_time_s, protocol.observe_s)
-    # The walk falls by itself, but after the window: the window is measurable.
+    assert walk["hit_time_s"] == protocol.hit_time_s
+    # The walk falls by itself: the window ends just before that fall.
     assert walk["baseline"]["fell"]
-    assert walk["baseline"]["fall_time_s"] > protocol.hit_time_s + protocol.observe_s
+    assert walk["window_end_s"] == pytest.approx(
+        walk["baseline"]["fall_time_s"] - BASELINE_FALL_MARGIN_S
+    )
     # One bisection step in 0-40 N s: 40 if survived, else 20 or 0 by the middle run; then
     # the probes at 1/4, 1/2, 3/4 of it say whether survival held below.
     largest, monotone = walk["max_impulse_n_s"]["back"], walk["monotone_below"]["back"]
@@ -46,10 +55,18 @@ def test_pushes_bisect_the_walk_and_report_its_baseline() -> None:
     assert cells == ["-", f"{largest:.2f}" + ("" if monotone else "*"), "-", "-"]
 
 
-def test_pushes_are_not_measured_when_the_baseline_falls_in_the_window(monkeypatch) -> None:
-    from styleteleop.benchmarks import robust
+@pytest.mark.parametrize(
+    "protocol, baseline_fall_s, expected_s",
+    [
+        ((3.0, 3.0, False), None, 6.0),  # stands: the whole window
+        ((3.0, 3.0, False), 5.0, None),  # falls by itself inside the window: nothing to measure
+        ((3.0, 3.0, False), 7.0, 6.0),  # falls by itself after it
+        ((0.8, 3.0, True), 2.0, 1.95),  # the walk: until just before its own fall
+        ((0.8, 3.0, True), 1.0, None),  # less than MIN_WINDOW_S left
+    ],
+)
+def test_push_window(protocol, baseline_fall_s, expected_s) -> None:
+    from styleteleop.benchmarks.robust import PushProtocol, push_window_end_s
 
-    monkeypatch.setitem(robust.PUSH_PROTOCOLS, "clip:walk", robust.PushProtocol(1.0, 2.0))
-    pushes = robust.run_pushes(iterations=1, sources=("clip:walk",), directions=("left",))
-    assert pushes["clip:walk"]["max_impulse_n_s"] == {"left": None}
-    assert " - " in robust.format_pushes_table(pushes).splitlines()[-1] + " "
+    end_s = push_window_end_s(PushProtocol(*protocol), baseline_fall_s)
+    assert end_s == (None if expected_s is None else pytest.approx(expected_s))

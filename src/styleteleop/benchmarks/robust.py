@@ -9,9 +9,9 @@ named jitter is the only noise. Plus the bad-file fuzz pass (`benchmarks.fuzz`).
 Pushes: the largest ball impulse survived per direction (ball from the front, back, left,
 right of the character's heading), through the whole loop, by bisection as `bench stand`
 does for the bare controller: standing (`clip:stand`, hit at 3 s, no fall in the 3 s after)
-and walking (`clip:walk`, hit at 0.8 s, no fall in the 0.7 s after: the walk falls by itself
-at ~1.6 s, so a longer window would measure the walk's own fall; its no-push baseline is
-reported beside). Bisection assumes that survival is monotone in the impulse; each answer is
+and walking (`clip:walk`, hit at 0.8 s; the walk falls by itself at 1.6-2.4 s depending on
+the noise, so its window ends 0.05 s before its no-push baseline falls: "survived" there means
+"did not fall any sooner than without the ball"; the baseline is reported beside). Bisection assumes that survival is monotone in the impulse; each answer is
 re-checked at 1/4, 1/2 and 3/4 of itself and ``monotone_below`` says whether all of those
 survived too (on the walk they often do not: a push can delay its own fall or hasten it).
 """
@@ -109,18 +109,30 @@ def run_sensor_faults(
 
 @dataclass(frozen=True)
 class PushProtocol:
-    """When the ball hits a source's operator and how long the character must then stand."""
+    """When the ball hits a source's operator and how long the character must then stay up.
+
+    Attributes:
+        hit_time_s: the ball's nominal hit time [s].
+        observe_s: the character must not fall in this long after the hit [s].
+        until_baseline_fall: for a source that falls by itself (the walk): the window ends a
+            margin before the no-push run falls, so "survived" means "the push did not make it
+            fall any sooner than it does anyway".
+    """
 
     hit_time_s: float
     observe_s: float
+    until_baseline_fall: bool = False
 
 
 PUSH_PROTOCOLS = {
     "clip:stand": PushProtocol(hit_time_s=3.0, observe_s=3.0),
-    "clip:walk": PushProtocol(hit_time_s=0.8, observe_s=0.7),
+    "clip:walk": PushProtocol(hit_time_s=0.8, observe_s=3.0, until_baseline_fall=True),
 }
 PUSH_IMPULSE_RANGE_N_S = (0.0, 40.0)
 MONOTONY_PROBES = (0.25, 0.5, 0.75)  # fractions of the bisected impulse re-checked
+# A pushed run may fall in the same tick as its baseline for other reasons than the push.
+BASELINE_FALL_MARGIN_S = 0.05
+MIN_WINDOW_S = 0.3  # a shorter window cannot see a push's fall (falling takes ~0.5-1 s)
 
 
 def _run_with_balls(
@@ -130,26 +142,38 @@ def _run_with_balls(
     return TeleopRun(config, out, recording).run()
 
 
+def push_window_end_s(protocol: PushProtocol, baseline_fall_time_s: float | None) -> float | None:
+    """The time [s] the pushed character must stay up until; None when there is no window
+    of MIN_WINDOW_S after the hit before the no-push baseline falls."""
+    end_s = protocol.hit_time_s + protocol.observe_s
+    if baseline_fall_time_s is not None:
+        if not protocol.until_baseline_fall and baseline_fall_time_s <= end_s:
+            return None
+        end_s = min(end_s, baseline_fall_time_s - BASELINE_FALL_MARGIN_S)
+    return end_s if end_s - protocol.hit_time_s >= MIN_WINDOW_S else None
+
+
 def max_survived_push_n_s(
     source: str,
     recording: Recording,
-    protocol: PushProtocol,
+    hit_time_s: float,
+    window_end_s: float,
     comes_from: str,
     iterations: int,
     scratch: Path,
 ) -> tuple[float, bool]:
     """The largest ball impulse [N s] from ``comes_from`` the loop survives on ``recording``
-    (no fall until ``observe_s`` after the hit), by bisection in PUSH_IMPULSE_RANGE_N_S; and
-    whether the impulses at MONOTONY_PROBES of it are survived too (bisection's assumption;
-    probes too slow to be thrown before the run starts are skipped)."""
-    end_s = protocol.hit_time_s + protocol.observe_s
+    (no fall until ``window_end_s``), by bisection in PUSH_IMPULSE_RANGE_N_S; and whether
+    the impulses at MONOTONY_PROBES of it are survived too (bisection's assumption; probes
+    too slow to be thrown before the run starts are skipped)."""
 
     def ball(impulse_n_s: float) -> BallHit:
-        return BallHit.from_named(protocol.hit_time_s, comes_from, impulse_n_s)
+        return BallHit.from_named(hit_time_s, comes_from, impulse_n_s)
 
     def survives(impulse_n_s: float) -> bool:
         out = scratch / f"{source.replace(':', '_')}-{comes_from}-{impulse_n_s:.3f}"
-        return not _run_with_balls(source, recording, end_s, (ball(impulse_n_s),), out)["fell"]
+        run = _run_with_balls(source, recording, window_end_s, (ball(impulse_n_s),), out)
+        return not run["fell"]
 
     largest = bisect_largest_survived(survives, *PUSH_IMPULSE_RANGE_N_S, iterations)
     probes = [fraction * largest for fraction in MONOTONY_PROBES]
@@ -171,24 +195,23 @@ def run_pushes(
     directions: tuple[str, ...] = tuple(NAMED_DIRECTIONS_IN_HEADING),
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
-    """``{source: {"hit_time_s", "observe_s", "baseline": {"fell", "fall_time_s"},
+    """``{source: {"hit_time_s", "window_end_s", "baseline": {"fell", "fall_time_s"},
     "max_impulse_n_s": {direction: N s or None},
-    "monotone_below": {direction: bool or None}}}``: None when the no-push baseline itself
-    falls within the window (nothing to measure). The baseline runs twice the window, to
-    show when the source falls by itself."""
+    "monotone_below": {direction: bool or None}}}``: None when there is no window to
+    measure in (`push_window_end_s`). The baseline (no ball) runs the whole protocol."""
     results: dict[str, Any] = {}
     with tempfile.TemporaryDirectory(prefix="styleteleop-pushes-") as scratch:
         for source in sources:
             protocol = PUSH_PROTOCOLS[source]
             end_s = protocol.hit_time_s + protocol.observe_s
-            recording = load_recording(source, SourceOptions(duration_s=2.0 * end_s, seed=seed))
+            recording = load_recording(source, SourceOptions(duration_s=end_s, seed=seed))
             baseline = _run_with_balls(
-                source, recording, 2.0 * end_s, (), Path(scratch) / f"{source}-baseline"
+                source, recording, end_s, (), Path(scratch) / f"{source}-baseline"
             )
-            measurable = not (baseline["fell"] and baseline["fall_time_s"] <= end_s)
+            window_end_s = push_window_end_s(protocol, baseline["fall_time_s"])
             section: dict[str, Any] = {
                 "hit_time_s": protocol.hit_time_s,
-                "observe_s": protocol.observe_s,
+                "window_end_s": window_end_s,
                 "baseline": {"fell": baseline["fell"], "fall_time_s": baseline["fall_time_s"]},
                 "max_impulse_n_s": {},
                 "monotone_below": {},
@@ -197,11 +220,17 @@ def run_pushes(
                 if progress is not None:
                     progress(f"pushes: {source}, ball from the {direction}")
                 largest, monotone = (
-                    max_survived_push_n_s(
-                        source, recording, protocol, direction, iterations, Path(scratch)
+                    (None, None)
+                    if window_end_s is None
+                    else max_survived_push_n_s(
+                        source,
+                        recording,
+                        protocol.hit_time_s,
+                        window_end_s,
+                        direction,
+                        iterations,
+                        Path(scratch),
                     )
-                    if measurable
-                    else (None, None)
                 )
                 section["max_impulse_n_s"][direction] = largest
                 section["monotone_below"][direction] = monotone
@@ -272,6 +301,8 @@ def format_pushes_table(pushes: dict[str, Any]) -> str:
     for source, section in pushes.items():
         baseline = section["baseline"]
         fall = f"falls {baseline['fall_time_s']:.2f} s" if baseline["fell"] else "stands"
+        end_s = section["window_end_s"]
+        window = "-" if end_s is None else f"{end_s - section['hit_time_s']:.2f}s"
         cells = []
         for direction in directions:
             largest = section["max_impulse_n_s"].get(direction)
@@ -279,7 +310,6 @@ def format_pushes_table(pushes: dict[str, Any]) -> str:
             shown = "-" if largest is None else f"{largest:.2f}" + ("" if monotone else "*")
             cells.append(f"{shown:>9}")
         lines.append(
-            f"{source:<12}{section['hit_time_s']:>6g}s{section['observe_s']:>7g}s{fall:>20}"
-            + "".join(cells)
+            f"{source:<12}{section['hit_time_s']:>6g}s{window:>8}{fall:>20}" + "".join(cells)
         )
     return "\n".join(lines)

@@ -135,6 +135,12 @@ def run_push_scenario(
     result.checks.extend(
         push_checks(scenario, result.runs, reacting, run, ball, observe_s, operator_config)
     )
+    reacted, still = result.runs[scenario.strategy], result.runs["standing_still"]
+    if reacted["fell"] and still["fell"]:
+        result.notes.append(
+            f"both fall: the {scenario.strategy} reaction moves the fall by "
+            f"{reacted['fall_time_s'] - still['fall_time_s']:+.2f} s against standing still"
+        )
     if quick:
         result.notes.append(
             f"quick form: {observe_s:g} s observed after the hit (the paper's window is "

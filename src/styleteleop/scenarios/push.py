@@ -47,7 +47,7 @@ from styleteleop.sim.pushes import BallHit
 from styleteleop.teleop import TeleopConfig
 
 OBSERVE_AFTER_HIT_S = 5.0  # the paper's success window
-QUICK_OBSERVE_AFTER_HIT_S = 1.5
+QUICK_OBSERVE_AFTER_HIT_S = 2.0  # long enough for the standing-still run to fall (4.62 s)
 HIT_TIME_S = 3.0  # after the 1 s engage blend and the operator's watch start (2 s)
 # How soon after the hit the operator must be moving: its reaction time plus what seeing
 # takes (the COM speed crossing the threshold: a few control ticks after contact).

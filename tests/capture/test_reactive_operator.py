@@ -70,8 +70,9 @@ def test_standing_frames_are_the_exact_neutral_pose(standing_state) -> None:
     frames = operator.frames_until(1.0, standing_state)
     body = VirtualHumanBody(CLEAN.operator_height_m)
     neutral_m, _ = body.azure_joints_in_world(body.rest_link_poses())
-    assert len(frames) == 16  # frames 1..16 at 16 Hz (frame 0 exists from the start)
-    for frame in (operator.recording.frames[0], *frames):
+    assert [frame.timestamp_s for frame in frames] == [k / 16.0 for k in range(17)]
+    assert operator.frames_until(1.0, standing_state) == ()  # each frame is handed over once
+    for frame in frames:
         np.testing.assert_allclose(frame.positions_in_world_m, neutral_m[0], atol=1e-12)
 
 

@@ -33,6 +33,7 @@ from scipy.spatial.transform import Rotation
 from styleteleop.capture.deepmimic_clip import CLIP_FORMAT
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT
+from styleteleop.capture.online import TICK_TOLERANCE_S
 from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noise
 from styleteleop.capture.virtual_body import VirtualHumanBody, humanoid_skeleton
 from styleteleop.conventions import Y_UP_TO_Z_UP
@@ -261,6 +262,7 @@ class ReactiveOperator:
         self.reactions: list[Reaction] = []
         self.timeline: list[dict[str, Any]] = []  # per captured frame, the clean pose
         self._frames: list[OperatorFrame] = []
+        self._handed_over = 0  # frames already returned by frames_until
         self._next_index = 0
         self._emit(0)  # the first frame exists before the loop starts (the stage needs one)
 
@@ -287,10 +289,10 @@ class ReactiveOperator:
     def frames_until(self, time_s: float, state: CharacterState) -> tuple[OperatorFrame, ...]:
         """Watch the character at ``time_s``, then capture the frames due by then."""
         self._watch(time_s, state)
-        first = len(self._frames)
         period_s = 1.0 / self.config.capture_rate_hz
-        while self._next_index * period_s <= time_s + 1e-9:
+        while self._next_index * period_s <= time_s + TICK_TOLERANCE_S:
             self._emit(self._next_index)
+        first, self._handed_over = self._handed_over, len(self._frames)
         return tuple(self._frames[first:])
 
     def _watch(self, time_s: float, state: CharacterState) -> None:

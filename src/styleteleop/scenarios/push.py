@@ -47,13 +47,13 @@ from styleteleop.sim.pushes import BallHit
 from styleteleop.teleop import TeleopConfig
 
 OBSERVE_AFTER_HIT_S = 5.0  # the paper's success window
-QUICK_OBSERVE_AFTER_HIT_S = 2.0  # long enough for the standing-still run to fall (4.62 s)
+QUICK_OBSERVE_AFTER_HIT_S = 2.0  # long enough for the standing-still run to fall (4.64 s)
 HIT_TIME_S = 3.0  # after the 1 s engage blend and the operator's watch start (2 s)
 # How soon after the hit the operator must be moving: its reaction time plus what seeing
 # takes (the COM speed crossing the threshold: a few control ticks after contact).
 SEEING_ALLOWANCE_S = 0.15
 WAVE_SHOULDER_MIN_DEG = 90.0
-# Measured, hit at 3 s from the front (seed 0): standing still falls at 4.63 s; the COM peaks
+# Measured, hit at 3 s from the front (seed 0): standing still falls at 4.64 s; the COM peaks
 # at 0.20 m/s, just over what the operator sees as a fall (0.18 m/s).
 BALL_IMPULSE_N_S = 5.0  # the character's arm swung at least this far from hanging
 

@@ -37,6 +37,8 @@ clean-venv:
 # The paper's experiments (section 7.4); each writes runs/scenarios/NAME/report.html.
 scenarios: $(STAMP)
 	$(BIN)/styleteleop scenario sync
+	$(BIN)/styleteleop scenario push-step
+	$(BIN)/styleteleop scenario push-wave
 	$(BIN)/styleteleop scenario operators --squat ../shared/eval/dev/kinect/uiprmd_m01_deep_squat.k4a.json
 	$(BIN)/styleteleop scenario styles
 	$(BIN)/styleteleop scenario kick-ball

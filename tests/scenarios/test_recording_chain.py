@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT, Joint
+from styleteleop.motion.features import heading_rad
 from styleteleop.scenarios.recording_chain import (
     chain_recordings,
     frames_within,
@@ -17,7 +18,6 @@ from styleteleop.scenarios.recording_chain import (
     mean_heading_rad,
     travel_heading_rad,
 )
-from styleteleop.motion.features import heading_rad
 
 PERIOD_S = 0.1
 

@@ -38,7 +38,6 @@ import numpy as np
 
 from styleteleop.capture.frame import Recording
 from styleteleop.capture.joints import Joint
-from styleteleop.scenarios.recording_chain import chain_recordings, hold_last_frame
 from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.capture.summary import operator_stature
 from styleteleop.report.plots import (
@@ -50,6 +49,7 @@ from styleteleop.report.plots import (
 from styleteleop.report.run_data import read_run_folder
 from styleteleop.report.run_report import figure_png
 from styleteleop.scenarios.base import Check, Progress, ScenarioResult, run_one
+from styleteleop.scenarios.recording_chain import chain_recordings, hold_last_frame
 from styleteleop.scenarios.styles import DEFAULT_WALKS, DEFAULT_WALKS_DIR, styles_of_files
 from styleteleop.sim.world import SOCCER_BALL_MASS_KG, SOCCER_BALL_RADIUS_M
 from styleteleop.teleop import TeleopConfig

@@ -9,6 +9,7 @@ from styleteleop.errors import InputError
 from styleteleop.scenarios.base import Progress, write_scenario
 from styleteleop.scenarios.kick_ball import run_kick_ball
 from styleteleop.scenarios.operators import run_operators
+from styleteleop.scenarios.push import run_push_step, run_push_wave
 from styleteleop.scenarios.styles import run_styles
 from styleteleop.scenarios.sync import run_sync
 
@@ -17,6 +18,8 @@ SCENARIOS = {
     "operators": run_operators,
     "styles": run_styles,
     "kick-ball": run_kick_ball,
+    "push-step": run_push_step,
+    "push-wave": run_push_wave,
 }
 
 

@@ -7,56 +7,22 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pybullet
 import pytest
 
+from styleteleop.sim.honesty import NON_PHYSICAL_CALLS, PyBulletCallLog
 from styleteleop.sim.world import SOCCER_BALL_RADIUS_M
 from styleteleop.teleop import TeleopConfig, TeleopRun
-
-# Calls that move a body other than by forces of the simulation (as the honesty test lists).
-FORBIDDEN = (
-    "applyExternalForce",
-    "applyExternalTorque",
-    "createConstraint",
-    "changeConstraint",
-    "resetBasePositionAndOrientation",
-    "resetBaseVelocity",
-    "resetJointState",
-    "resetJointStateMultiDof",
-    "resetJointStatesMultiDof",
-    "changeDynamics",
-)
 
 
 def test_a_run_with_a_ball_records_it_and_moves_nothing_by_hand(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    stepping: set[int] = set()
-    forbidden_calls: list[str] = []
-
-    def wrap(name: str) -> None:
-        original = getattr(pybullet, name)
-
-        def recorder(*args, **kwargs):
-            result = original(*args, **kwargs)
-            client = kwargs.get("physicsClientId", 0)
-            if name == "connect":
-                stepping.discard(result)
-            elif name == "stepSimulation":
-                stepping.add(client)
-            elif client in stepping:
-                forbidden_calls.append(name)
-            return result
-
-        monkeypatch.setattr(pybullet, name, recorder)
-
-    for name in (*FORBIDDEN, "stepSimulation", "connect"):
-        wrap(name)
+    log = PyBulletCallLog(monkeypatch.setattr, NON_PHYSICAL_CALLS)
     ball = (0.3, -0.1, SOCCER_BALL_RADIUS_M)  # just ahead of the right foot
     config = TeleopConfig(source="clip:walk", duration_s=1.0, ball_position_in_world_m=ball)
     metrics = TeleopRun(config, tmp_path / "run").run()
     assert metrics["control_ticks"] > 100
-    assert forbidden_calls == []
+    assert log.bodies_touched() == {}
     ticks = [json.loads(line) for line in (tmp_path / "run" / "trajectory.jsonl").open()]
     assert len(ticks) == metrics["control_ticks"]
     track = np.array([tick["ball_position_m"] for tick in ticks])

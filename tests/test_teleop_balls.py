@@ -4,64 +4,29 @@ through contact only (physics honesty: every reset on a stepping world is the ba
 from __future__ import annotations
 
 import json
-from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
-import pybullet
 import pytest
 
 from styleteleop.capture.online import RecordingSource
 from styleteleop.capture.source import SourceOptions, load_recording
+from styleteleop.sim.honesty import NON_PHYSICAL_CALLS, PyBulletCallLog
 from styleteleop.sim.pushes import BALL_START_DISTANCE_M, BallHit
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
-FORBIDDEN = (
-    "applyExternalForce",
-    "applyExternalTorque",
-    "createConstraint",
-    "resetBasePositionAndOrientation",
-    "resetBaseVelocity",
-    "resetJointState",
-    "resetJointStateMultiDof",
-    "changeDynamics",
-)
 HIT_S, IMPULSE_N_S = 1.5, 10.0
 
 
 def test_a_ball_from_behind_pushes_the_character_forward_by_contact_only(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    stepping: set[int] = set()
-    loaded: dict[tuple[int, int], str] = {}  # (client, body id) -> URDF file
-    calls: dict[str, list] = defaultdict(list)
-
-    def wrap(name: str) -> None:
-        original = getattr(pybullet, name)
-
-        def recorder(*args, **kwargs):
-            result = original(*args, **kwargs)
-            client = kwargs.get("physicsClientId", 0)
-            if name == "loadURDF":
-                loaded[(client, result)] = args[0]
-            elif name == "stepSimulation":
-                stepping.add(client)
-            elif name == "connect":
-                stepping.discard(result)
-            elif client in stepping:
-                calls[name].append(loaded.get((client, args[0]), "?"))
-            return result
-
-        monkeypatch.setattr(pybullet, name, recorder)
-
-    for name in (*FORBIDDEN, "loadURDF", "stepSimulation", "connect"):
-        wrap(name)
+    log = PyBulletCallLog(monkeypatch.setattr, NON_PHYSICAL_CALLS)
     ball = BallHit.from_named(HIT_S, "back", IMPULSE_N_S)
     config = TeleopConfig(source="clip:stand", duration_s=HIT_S + 0.4, balls=(ball,))
     TeleopRun(config, tmp_path / "run").run()
 
-    bodies_touched = {name: set(files) for name, files in calls.items() if files}
-    assert bodies_touched == {
+    assert log.bodies_touched() == {
         "changeDynamics": {"soccerball.urdf"},
         "resetBaseVelocity": {"soccerball.urdf"},
     }

@@ -13,28 +13,16 @@ after the run, in a world that never steps.
 from __future__ import annotations
 
 import json
-from collections import defaultdict
 from pathlib import Path
 
 import pybullet
 import pytest
 
+from styleteleop.sim.honesty import NON_PHYSICAL_CALLS, Call, PyBulletCallLog
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
 PHYSICS_HZ = 600
 
-FORBIDDEN = (
-    "applyExternalForce",
-    "applyExternalTorque",
-    "createConstraint",
-    "changeConstraint",
-    "resetBasePositionAndOrientation",
-    "resetBaseVelocity",
-    "resetJointState",
-    "resetJointStateMultiDof",
-    "resetJointStatesMultiDof",
-    "changeDynamics",
-)
 # What `sim.reset.StandingReset` calls: allowed only in the step of a reset after a fall.
 RESET_CALLS = ("resetBasePositionAndOrientation", "resetBaseVelocity", "resetJointStatesMultiDof")
 MOTORS = (
@@ -47,39 +35,13 @@ MOTORS = (
 
 def record_a_run(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, config: TeleopConfig | None = None
-) -> tuple[dict, int, dict[str, list]]:
+) -> tuple[dict, int, dict[str, list[Call]]]:
     """Run ``config`` (1.5 s of clip:walk); (metrics, physics steps, calls on stepping worlds
-    by name as (physics steps that world has done, args, kwargs))."""
-    stepping: set[int] = set()  # clients that have stepped since they connected
-    steps = 0
-    on_stepping_world: dict[str, list] = defaultdict(list)
-    client_steps: dict[int, int] = defaultdict(int)  # physics steps of each connection
-
-    def wrap(name: str):
-        original = getattr(pybullet, name)
-
-        def recorder(*args, **kwargs):
-            nonlocal steps
-            result = original(*args, **kwargs)
-            client = kwargs.get("physicsClientId", 0)
-            if name == "connect":
-                stepping.discard(result)
-                client_steps[result] = 0
-            elif name == "stepSimulation":
-                stepping.add(client)
-                steps += 1
-                client_steps[client] += 1
-            elif client in stepping:
-                on_stepping_world[name].append((client_steps[client], args, kwargs))
-            return result
-
-        monkeypatch.setattr(pybullet, name, recorder)
-
-    for name in (*FORBIDDEN, *MOTORS, "stepSimulation", "connect"):
-        wrap(name)
+    by name)."""
+    log = PyBulletCallLog(monkeypatch.setattr, (*NON_PHYSICAL_CALLS, *MOTORS))
     config = config or TeleopConfig(source="clip:walk", duration_s=1.5)
     metrics = TeleopRun(config, tmp_path / "run").run()
-    return metrics, steps, on_stepping_world
+    return metrics, log.steps, log.on_stepping_world
 
 
 def unexplained_state_changes(calls: dict[str, list], events: list[dict]) -> list[str]:
@@ -91,8 +53,8 @@ def unexplained_state_changes(calls: dict[str, list], events: list[dict]) -> lis
     explained = {n for n in resets if n - 1 in falls}
     return [
         f"{name} at step {steps}"
-        for name in FORBIDDEN
-        for steps, _, _ in calls[name]
+        for name in NON_PHYSICAL_CALLS
+        for steps, *_ in calls[name]
         if not (name in RESET_CALLS and steps in explained)
     ]
 
@@ -107,11 +69,11 @@ def test_a_teleoperation_run_moves_the_character_by_torques_only(
     metrics, steps, calls = record_a_run(tmp_path, monkeypatch)
     assert metrics["control_ticks"] > 100
     assert steps > 600 * metrics["duration_s"], "the run never stepped its world"
-    for name in FORBIDDEN:
+    for name in NON_PHYSICAL_CALLS:
         assert not calls[name], f"{name} called on a stepping world"
     motor_calls = [call for name in MOTORS for call in calls[name]]
     assert len(motor_calls) >= 0.9 * 600 * metrics["duration_s"]  # torques re-sent every step
-    for _, args, kwargs in motor_calls:
+    for _, args, kwargs, _ in motor_calls:
         mode = kwargs.get("controlMode", args[2] if len(args) > 2 else None)
         assert mode == pybullet.TORQUE_CONTROL
 

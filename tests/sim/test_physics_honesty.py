@@ -9,18 +9,8 @@ from styleteleop.benchmarks.stand import standing_targets
 from styleteleop.control.controller import BalanceController, ControllerConfig
 from styleteleop.sim.character import Character
 from styleteleop.sim.clock import RateClock
+from styleteleop.sim.honesty import NON_PHYSICAL_CALLS
 from styleteleop.sim.world import World, WorldConfig
-
-FORBIDDEN = (
-    "applyExternalForce",
-    "applyExternalTorque",
-    "createConstraint",
-    "resetBasePositionAndOrientation",
-    "resetJointState",
-    "resetJointStateMultiDof",
-    "resetBaseVelocity",
-    "changeConstraint",
-)
 
 
 class RecordingBullet:
@@ -98,7 +88,7 @@ def run_floating(bullet: RecordingBullet, config: ControllerConfig) -> dict:
 def test_controlled_run_uses_only_torques_and_the_controller_never_calls_pybullet():
     run = run_floating(RecordingBullet(), ControllerConfig())
     assert run["controller_calls"] == 0  # update() and torques() never touch PyBullet
-    assert not run["names"] & set(FORBIDDEN)
+    assert not run["names"] & set(NON_PHYSICAL_CALLS)
     # The torques really moved the joints.
     assert abs(run["final"].joint_positions["right_knee"][0]) > 0.05
 

@@ -181,11 +181,19 @@ def draw_com_top_view(run: RunData, notes: list[str]) -> Figure:
             label="target COM",
         )
     _draw_footsteps(axis, run, notes)
+    _finish_top_view(axis, legend_outside=False)
+    return figure
+
+
+def _finish_top_view(axis: plt.Axes, legend_outside: bool = True) -> None:
+    """Labels, equal scales, grid and legend of a view from above (world X, Y)."""
     axis.set(xlabel="world X [m]", ylabel="world Y [m]")
     axis.set_aspect("equal", adjustable="datalim")
     axis.grid(alpha=0.3)
-    axis.legend(loc="best", fontsize=8)
-    return figure
+    if legend_outside:
+        axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    else:
+        axis.legend(loc="best", fontsize=8)
 
 
 def _draw_footsteps(axis: plt.Axes, run: RunData, notes: list[str]) -> None:
@@ -394,10 +402,7 @@ def draw_style_com_trajectories(runs: dict[str, RunData], notes: list[str]) -> F
         notes.extend(f"{style}: {note}" for note in style_notes)
         fall = "" if run.fall_time_s is None else f", falls at {run.fall_time_s:.2f} s"
         axis.set_title(f"{style}{fall}", fontsize=9)
-        axis.set(xlabel="world X [m]", ylabel="world Y [m]")
-        axis.set_aspect("equal", adjustable="datalim")
-        axis.grid(alpha=0.3)
-        axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+        _finish_top_view(axis)
     return figure
 
 
@@ -553,10 +558,7 @@ def draw_kick_paths(tracks: dict[str, KickTrack], ball_radius_m: float) -> Figur
         if track.fall_time_s is not None:
             axis.plot(*com[-1, :2], "kv", ms=7, label=f"fall {track.fall_time_s:.2f} s")
         axis.set_title(f"{name}: kicks with the {track.kicking_side} foot", fontsize=9)
-        axis.set(xlabel="world X [m]", ylabel="world Y [m]")
-        axis.set_aspect("equal", adjustable="datalim")
-        axis.grid(alpha=0.3)
-        axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+        _finish_top_view(axis)
     return figure
 
 

@@ -42,3 +42,4 @@ scenarios: $(STAMP)
 	$(BIN)/styleteleop scenario operators --squat ../shared/eval/dev/kinect/uiprmd_m01_deep_squat.k4a.json
 	$(BIN)/styleteleop scenario styles
 	$(BIN)/styleteleop scenario kick-ball
+	$(BIN)/styleteleop scenario-results runs/scenarios > runs/scenarios/RESULTS.md

@@ -221,6 +221,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_scenario_results(args: argparse.Namespace) -> int:
+    from styleteleop.scenarios.results import read_scenario_results, results_table_markdown
+
+    print(results_table_markdown(read_scenario_results(Path(args.root))))
+    return 0
+
+
 def _cmd_scenario(args: argparse.Namespace) -> int:
     from styleteleop.scenarios.registry import run_scenario
 
@@ -507,6 +514,18 @@ def build_parser() -> argparse.ArgumentParser:
         "bvh's three Bandai walks; kick-ball falls back to clip:walk without them)",
     )
     scenario.set_defaults(handler=_cmd_scenario)
+
+    results = commands.add_parser(
+        "scenario-results",
+        help="print the scenarios' results table (Markdown)",
+        description="Print one Markdown table of every scenario's checks (target, measured, "
+        "the paper's figure, met) from the scenario.json files under DIR.",
+    )
+    results.add_argument(
+        "root", nargs="?", default="runs/scenarios", metavar="DIR",
+        help="the folder holding one folder per scenario (default runs/scenarios)",
+    )  # fmt: skip
+    results.set_defaults(handler=_cmd_scenario_results)
 
     report = commands.add_parser(
         "report",

@@ -31,5 +31,6 @@ def run_scenario(
         raise InputError(name, "", f"unknown scenario; the scenarios are: {', '.join(SCENARIOS)}")
     out_dir.mkdir(parents=True, exist_ok=True)
     result = SCENARIOS[name](out_dir, quick=quick, progress=progress, **options)
+    result.parameters.setdefault("quick", quick)
     write_scenario(result, out_dir)
     return result.to_dict()

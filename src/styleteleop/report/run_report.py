@@ -39,6 +39,13 @@ METRIC_ROWS: tuple[tuple[str, str, str, str], ...] = (
     ),
     ("fall_time_s", "fall time", "{:.3f} s", "the first time the fall condition holds"),
     (
+        "fall_count",
+        "falls",
+        "{}",
+        "falls in the run (more than one only with --reset-on-fall, which stands the "
+        "character up again after each)",
+    ),
+    (
         "sync_delay_max_s",
         "sync delay, max",
         "{:.3f} s",
@@ -180,8 +187,9 @@ def _style_fidelity_table(fidelity: dict[str, Any]) -> str:
     )
     return (
         "<h3>Style fidelity</h3><p>Correlation and amplitude ratio (character / operator) of "
-        "each style feature's series: N_l, N_r the leg-plane normals' horizontal components, "
-        "H the heading.</p><table><tr><th>feature</th><th>correlation</th>"
+        "each style feature's series, the operator's scaled by H_C/H_H: N_l, N_r the leg-plane "
+        "normals' horizontal components, T_l, T_r the ankle twists, P_cl, P_cr the COM-to-ankle "
+        "vectors, H the heading, and each ankle's height and vertical speed.</p><table><tr><th>feature</th><th>correlation</th>"
         "<th>amplitude ratio</th></tr>" + rows + "</table>"
     )
 

@@ -61,3 +61,51 @@ def clamp_norm(vector: np.ndarray, limit: float) -> tuple[np.ndarray, bool]:
     if norm <= limit:
         return np.asarray(vector, dtype=float), False
     return np.asarray(vector, dtype=float) * (limit / norm), True
+
+
+def sole_bounded_ankle_torque_in_world(
+    ankle_torque_in_world_nm: np.ndarray,
+    ankle_in_world_m: np.ndarray,
+    sole_centre_in_world_m: np.ndarray,
+    foot_forward_in_world: np.ndarray,
+    sole_half_length_m: float,
+    sole_half_width_m: float,
+    normal_force_n: float,
+) -> tuple[np.ndarray, bool]:
+    """The stance-ankle torque on a flat foot [N m, world] whose centre of pressure stays on
+    the sole, and whether the request had to be bounded (§6.4's foot-flip bound, per axis).
+
+    A light flat foot in equilibrium takes the ankle torque tau from the shank and the ground
+    push N z at the centre of pressure p: tau = N z x r, r = p - a the horizontal offset from
+    the ankle a, so r = (tau x z) / N (eq 20's m g z x d_C is this with r = d_C). Eq 27's
+    m_C g d_f bounds |tau| by the whole plate, d_f = min(L_f, W_f): on this character's
+    0.09 m wide sole that is twice the lever the ankle has to either edge (W_f / 2 = 0.045 m),
+    so a roll torque between the two flips the foot over its edge. Here r is kept inside the
+    sole rectangle (centre s, half extents along the foot's horizontal forward axis and across
+    it) and tau rebuilt from it; the vertical (yaw) part is left as requested.
+    """
+    up = np.array([0.0, 0.0, 1.0])
+    torque = np.asarray(ankle_torque_in_world_nm, dtype=float)
+    if not normal_force_n > 0:
+        return np.array([0.0, 0.0, torque[2]]), bool(np.any(torque[:2] != 0))
+    forward = np.array([foot_forward_in_world[0], foot_forward_in_world[1], 0.0])
+    forward /= np.linalg.norm(forward)
+    left = np.cross(up, forward)
+    offset_from_centre = np.cross(torque, up) / normal_force_n + (
+        np.asarray(ankle_in_world_m, dtype=float) - np.asarray(sole_centre_in_world_m, dtype=float)
+    )
+    along, across = float(offset_from_centre @ forward), float(offset_from_centre @ left)
+    bounded_along = float(np.clip(along, -sole_half_length_m, sole_half_length_m))
+    bounded_across = float(np.clip(across, -sole_half_width_m, sole_half_width_m))
+    if bounded_along == along and bounded_across == across:
+        return torque.copy(), False
+    cop_minus_ankle = (
+        np.asarray(sole_centre_in_world_m, dtype=float)
+        - np.asarray(ankle_in_world_m, dtype=float)
+        + bounded_along * forward
+        + bounded_across * left
+    )
+    cop_minus_ankle[2] = 0.0
+    bounded = normal_force_n * np.cross(up, cop_minus_ankle)
+    bounded[2] = torque[2]
+    return bounded, True

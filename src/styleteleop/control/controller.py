@@ -27,6 +27,7 @@ from styleteleop.control.bounds import (
     foot_flip_torque_nm,
     footplate_distance_m,
     loaded_foot_roll_torque_nm,
+    sole_bounded_ankle_torque_in_world,
 )
 from styleteleop.control.compensation import ipm_ankle_torque_in_world, lipm_sync_force_n
 from styleteleop.control.crvc import (
@@ -77,6 +78,26 @@ TERM_NAMES = ("pid", *SLOW_TERM_NAMES)
 IPM_OFFSET_SOURCES = ("measured", "desired")
 ANKLE_FLIP_BOUNDS = ("whole_body", "load_share")
 WEIGHT_SUPPORT_POINTS = ("com", "feet")
+# The foot link's forward axis (URDF authored Y up: x forward, y up, z sideways).
+FOOT_FORWARD_IN_FOOT = np.array([1.0, 0.0, 0.0])
+
+
+def double_stance_leg_pid_scale(load_share: float, full_pid_share: float) -> float:
+    """The factor on a leg's PID torque in double stance: min(1, w / w_full), w its share.
+
+    The paper is silent. A leg's PID holds its foot where the reference puts it; when the
+    COM has moved over the other foot (the weight shift before a lift, section 5.1), a
+    stiff leg that still tracks its pose keeps pressing its foot down, and the ground's push
+    there pulls the centre of pressure away from the COM: the COM accelerates towards the
+    other side and past its foot (measured on the clean one-leg operator, 1.75 m: 60-140 N
+    still on the unloaded foot while the COM is over the other ankle). Scaling the PID with
+    the lever-rule share lets that leg yield; at w >= w_full the leg tracks as before.
+    """
+    if not 0.0 <= load_share <= 1.0:
+        raise ValueError(f"load_share must be in [0, 1], got {load_share}")
+    if not 0.0 < full_pid_share <= 1.0:
+        raise ValueError(f"full_pid_share must be in (0, 1], got {full_pid_share}")
+    return min(1.0, load_share / full_pid_share)
 
 
 def joint_kind(joint_name: str) -> str:
@@ -131,6 +152,23 @@ class ControllerConfig:
     standing operator's hip-twist target moves 0.009 rad rms per tick, a ~100 N m kick
     at 600 Hz (measured: mean |hip twist torque| 230 N m against 26 N m of P term), and
     the feet slid, spun and spread until it fell.
+    ``double_stance_full_pid_share``: in double stance each leg's PID torque is scaled by
+    min(1, w / this), w the leg's lever-rule share (`double_stance_leg_pid_scale`); 0 turns
+    it off. Measured (round 11, /tmp/oneleg/oneleg.py: a synthetic operator shifts onto the
+    left leg at 1.5-2.5 s and holds the right leg up from 3.4 s to 8 s, 1.55/1.75/1.95 m):
+    off, the right foot still carried 60-140 N while the COM was over the left ankle, the
+    COM ran outward and the clean shift fell at 5.39/4.81/5.75 s; with 0.5, 0.25 or 0.1 it
+    stands all 8 s at every height; with the default sensor noise (seed 0) 0.25 falls at
+    none/7.75/6.05 s against 5.61/6.60/none s off. clip:walk 5 s (3 heights x seeds 0-2):
+    mean fall 2.06 s off, 1.69 s at 0.5, 2.26 s at 0.25, 2.02 s at 0.1; clip:stand 20 s
+    stands 9/9 at 0.25.
+    ``stance_ankle_cop_on_sole`` (opt-in) bounds the slow terms of each stance ankle so its
+    centre of pressure stays within ``sole_cop_fraction`` of the sole under the foot's share
+    of the weight (`bounds.sole_bounded_ankle_torque_in_world`); the PID stays outside the
+    bound. Measured on the same one-leg operator (clean, PID scaling off): falls at
+    3.66/3.87/4.87 s (fraction 0.9), 3.69/3.93/6.66 s (1.0), against 5.39/4.81/5.75 s: the
+    unbounded ankle rolled its foot but was also what pushed the COM back; with the PID
+    scaling on (0.5) 5.11/none/7.10 s against none/none/none. Not the default.
     """
 
     pid_gains: Mapping[str, PidGains] = field(default_factory=lambda: dict(DEFAULT_PID_GAINS))
@@ -152,6 +190,9 @@ class ControllerConfig:
     ipm_offset_from: str = "measured"
     ankle_flip_bound: str = "whole_body"
     pid_differentiates_target_steps: bool = False
+    double_stance_full_pid_share: float = 0.25
+    stance_ankle_cop_on_sole: bool = False
+    sole_cop_fraction: float = 0.9
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -201,6 +242,15 @@ class ControllerConfig:
             raise ValueError(
                 f"ControllerConfig.stance_weight_support_at must be one of "
                 f"{WEIGHT_SUPPORT_POINTS}, got {self.stance_weight_support_at!r}"
+            )
+        if not 0.0 <= self.double_stance_full_pid_share <= 1.0:
+            raise ValueError(
+                "ControllerConfig.double_stance_full_pid_share must be in [0, 1] (0: off), "
+                f"got {self.double_stance_full_pid_share}"
+            )
+        if not 0.0 < self.sole_cop_fraction <= 1.0:
+            raise ValueError(
+                f"ControllerConfig.sole_cop_fraction must be in (0, 1], got {self.sole_cop_fraction}"
             )
         if self.ipm_offset_from not in IPM_OFFSET_SOURCES:
             raise ValueError(
@@ -301,6 +351,8 @@ class BalanceController:
         self._desired_pose: DesiredJointPose | None = None
         self._joint_dofs = {spec.name: model.dof_slice(spec.name) for spec in model.actuated_joints}
         self._stance_sides: tuple[str, ...] = ()
+        # Per-DoF factor on the PID torque in double stance (None: no scaling this tick).
+        self._double_stance_pid_scales: np.ndarray | None = None
         self._ankle_flip_limits_nm: dict[str, float] = {}
         # The joint positions of the latest PID step (to rebase its error on a new q_d).
         self._last_pid_positions: Mapping[str, np.ndarray] | None = None
@@ -329,6 +381,13 @@ class BalanceController:
         }
         weights = stance_leg_weights(targets.stance, state.com_position_in_world_m, ankles)
         self._stance_sides = tuple(side for side, weight in weights.items() if weight > 0)
+        self._double_stance_pid_scales = None
+        if targets.stance is StanceState.DOUBLE_STANCE and config.double_stance_full_pid_share > 0:
+            self._double_stance_pid_scales = np.ones(model.dof_count)
+            for side, weight in weights.items():
+                self._double_stance_pid_scales[self._leg_masks[side]] = double_stance_leg_pid_scale(
+                    weight, config.double_stance_full_pid_share
+                )
         self._ankle_flip_limits_nm = {
             side: self._flip_limit_nm
             if config.ankle_flip_bound == "whole_body"
@@ -409,6 +468,8 @@ class BalanceController:
                 ] * root_torque_as_hip_torque_in_child(root_torque, thigh)
         if config.use_compensation:
             terms["compensation"] = self._compensation(state, targets, weights, ankles, events)
+        if config.use_bounds and config.stance_ankle_cop_on_sole:
+            terms["compensation"] += self._sole_bound_correction(terms, state, weights, events)
 
         for name, value in terms.items():
             self._held[name] = value
@@ -424,6 +485,8 @@ class BalanceController:
         if config.use_pid:
             pid = self._pid.step(self._desired_pose.errors(joint_positions))
             self._last_pid_positions = joint_positions
+            if self._double_stance_pid_scales is not None:
+                pid *= self._double_stance_pid_scales
         total = pid + self._held_sum
         events: list[BoundEvent] = []
         if config.use_bounds:
@@ -453,6 +516,46 @@ class BalanceController:
             )
             for side, weight in weights.items()
         )
+
+    def _sole_bound_correction(
+        self,
+        terms: Mapping[str, np.ndarray],
+        state: CharacterState,
+        weights: dict[str, float],
+        events: list[BoundEvent],
+    ) -> np.ndarray:
+        """What to add to the slow terms so each stance ankle's sum keeps the centre of
+        pressure on its sole under the foot's share of the weight (`bounds.
+        sole_bounded_ankle_torque_in_world`), over the DoF vector [N m]."""
+        model, config = self.model, self.config
+        correction = np.zeros(model.dof_count)
+        fraction = config.sole_cop_fraction
+        for side in self._stance_sides:
+            foot = model.link_index(FOOT_LINKS[side])
+            dofs = self._ankle_slices[side]
+            to_world = Rotation.from_quat(state.link_orientations_in_world_xyzw[foot])
+            requested = to_world.apply(sum(term[dofs] for term in terms.values()))
+            bounded, clamped = sole_bounded_ankle_torque_in_world(
+                requested,
+                state.link_frame_positions_in_world_m[foot],
+                state.link_com_positions_in_world_m[foot],
+                to_world.apply(FOOT_FORWARD_IN_FOOT),
+                fraction * model.foot_length_m / 2,
+                fraction * model.foot_width_m / 2,
+                weights[side] * model.total_mass_kg * config.gravity_m_per_s2,
+            )
+            if clamped:
+                correction[dofs] = to_world.inv().apply(bounded - requested)
+                events.append(
+                    BoundEvent(
+                        state.time_s,
+                        "ankle_cop",
+                        f"{side}_ankle",
+                        float(np.linalg.norm(requested[:2])),
+                        float(np.linalg.norm(bounded[:2])),
+                    )
+                )
+        return correction
 
     def _compensation(
         self,

@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 from styleteleop.motion.balance import (
     BalanceStrategyConfig,
     com_on_support_in_world_m,
+    com_target_inside_sole_in_world_m,
     root_orientation_from_heading_xyzw,
     stance_hip_blend_xyzw,
     swing_hip_angle_rad,
@@ -128,3 +129,39 @@ def test_eq12_swing_ankle_offset_steps_towards_where_the_com_runs():
         0.25,
     )
     np.testing.assert_allclose(offset, [0.016, 0.04])
+
+
+def _inside(target, forward=(1.0, 0.0, 0.0), margin_m=0.03):
+    return com_target_inside_sole_in_world_m(
+        np.asarray(target, dtype=float),
+        np.array([0.045, 0.085, 0.0]),  # sole centre: 0.045 m ahead of an ankle at y = 0.085
+        np.asarray(forward, dtype=float),
+        0.0885,
+        0.045,
+        margin_m,
+    )
+
+
+def test_com_target_inside_the_sole_is_kept():
+    np.testing.assert_allclose(_inside([0.05, 0.09, 0.87]), [0.05, 0.09, 0.87])
+
+
+def test_com_target_near_the_inner_edge_is_moved_to_the_margin():
+    # 0.04 m inward of the sole centre; the margin leaves 0.045 - 0.03 = 0.015 m.
+    np.testing.assert_allclose(_inside([0.045, 0.045, 0.87]), [0.045, 0.07, 0.87], atol=1e-12)
+    # Behind the heel: 0.0885 - 0.03 = 0.0585 m behind the centre at most.
+    np.testing.assert_allclose(_inside([-0.1, 0.085, 0.8]), [-0.0135, 0.085, 0.8], atol=1e-12)
+
+
+def test_com_target_bound_turns_with_the_foot():
+    # Foot pointing +y: its width lies along x, so x is bounded to 0.045 +- 0.015.
+    np.testing.assert_allclose(
+        _inside([0.0, 0.1, 0.9], forward=(0.0, 1.0, 0.0)), [0.03, 0.1, 0.9], atol=1e-12
+    )
+
+
+def test_com_target_margin_is_validated():
+    with pytest.raises(ValueError):
+        _inside([0.0, 0.0, 0.9], margin_m=0.05)
+    with pytest.raises(ValueError):
+        BalanceStrategyConfig(single_stance_com_margin_m=0.05)

@@ -20,16 +20,31 @@ class BalanceStrategyConfig:
             is this project's default until a measurement says otherwise.
         swing_position_gain_cd: eq 12's c_d [rad/m]; 0 as in the paper's experiments (§7.2).
         swing_velocity_gain_cv: eq 12's c_v [rad s/m]; 0 as in the paper's experiments.
+        single_stance_com_margin_m: in single stance the COM target is kept at least this far
+            inside the stance sole (`com_target_inside_sole_in_world_m`); 0 turns it off.
+            The sole is 0.09 m wide, so 0.03 m keeps the target within 0.015 m of the
+            sole's centre line. Measured (round 11, the synthetic one-leg operator: weight
+            shift at 1.5-2.5 s, right leg up from 3.4 s; 1.55/1.75/1.95 m): held 20 s clean,
+            margin 0 / 0.01 / 0.02 / 0.03 falls only at 1.95 m, at 12.0 / 11.5 / 16.8 s /
+            never (the target sat ~0.03 m inside the ankle, ~0.015 m from the inner edge,
+            and the COM crept over that edge); 8 s with the default noise, seeds 0-2: 7/9,
+            8/9 (0.02), 8/9 (0.03) stand; clip:walk 5 s mean fall 2.26 / 1.97 / 2.15 s.
     """
 
     stance_hip_weight_w0: float = 0.5
     swing_position_gain_cd: float = 0.0
     swing_velocity_gain_cv: float = 0.0
+    single_stance_com_margin_m: float = 0.03
 
     def __post_init__(self) -> None:
         if not (0.0 <= self.stance_hip_weight_w0 <= 1.0):
             raise ValueError(
                 f"stance_hip_weight_w0 must be in [0, 1], got {self.stance_hip_weight_w0}"
+            )
+        if not 0.0 <= self.single_stance_com_margin_m < 0.045:
+            raise ValueError(
+                "single_stance_com_margin_m must be in [0, 0.045) (half the sole's width), "
+                f"got {self.single_stance_com_margin_m}"
             )
         for name in ("swing_position_gain_cd", "swing_velocity_gain_cv"):
             if not np.isfinite(getattr(self, name)):
@@ -132,3 +147,35 @@ def com_on_support_in_world_m(
         )
     ]
     return np.mean(points, axis=0)
+
+
+def com_target_inside_sole_in_world_m(
+    com_target_in_world_m: np.ndarray,
+    sole_centre_in_world_m: np.ndarray,
+    foot_forward_in_world: np.ndarray,
+    sole_half_length_m: float,
+    sole_half_width_m: float,
+    margin_m: float,
+) -> np.ndarray:
+    """The single-stance COM target [m, world] moved, if needed, to lie horizontally at least
+    ``margin_m`` inside the stance sole's rectangle (centre, forward axis, half extents).
+
+    Section 6.4 bounds the COM's lean by the footplate (eq 24, d_C <= d_f) but the target
+    itself, the operator's COM-to-ankle segment scaled onto the character (section 6.3), can
+    sit at the edge of this character's narrow sole: held there, the centre of pressure has
+    no room left to correct a drift toward that edge. The height is kept.
+    """
+    if margin_m < 0 or margin_m >= min(sole_half_length_m, sole_half_width_m):
+        raise ValueError(
+            f"margin_m must be in [0, {min(sole_half_length_m, sole_half_width_m)}), got {margin_m}"
+        )
+    target = np.asarray(com_target_in_world_m, dtype=np.float64)
+    centre = np.asarray(sole_centre_in_world_m, dtype=np.float64)
+    forward = np.array([foot_forward_in_world[0], foot_forward_in_world[1], 0.0])
+    forward /= np.linalg.norm(forward)
+    left = np.array([-forward[1], forward[0], 0.0])
+    offset = target - centre
+    along = np.clip(offset @ forward, margin_m - sole_half_length_m, sole_half_length_m - margin_m)
+    across = np.clip(offset @ left, margin_m - sole_half_width_m, sole_half_width_m - margin_m)
+    inside = centre + along * forward + across * left
+    return np.array([inside[0], inside[1], target[2]])

@@ -24,6 +24,7 @@ from styleteleop.control.targets import ControlTargets, HumanLipm
 from styleteleop.motion.balance import (
     BalanceStrategyConfig,
     com_on_support_in_world_m,
+    com_target_inside_sole_in_world_m,
     root_orientation_from_heading_xyzw,
     stance_hip_blend_xyzw,
     swing_ankle_offset_m,
@@ -510,8 +511,20 @@ class MotionStage:
         for side in support:  # on the ground, as section 5.3 puts a foot in contact
             ankle = state.link_frame_positions_in_world_m[self._ankle_links[side]]
             ankles.append(np.array([ankle[0], ankle[1], self.geometry.leg(side).ankle_height_m]))
-        return com_on_support_in_world_m(
+        target = com_on_support_in_world_m(
             ankles, [segments[side] for side in support], self._com_height_ratio
+        )
+        margin_m = self.config.balance.single_stance_com_margin_m
+        if stance.swing_side is None or margin_m == 0:
+            return target
+        foot = self._ankle_links[support[0]]
+        return com_target_inside_sole_in_world_m(
+            target,
+            state.link_com_positions_in_world_m[foot],
+            Rotation.from_quat(state.link_orientations_in_world_xyzw[foot]).apply([1.0, 0.0, 0.0]),
+            self.model.foot_length_m / 2,
+            self.model.foot_width_m / 2,
+            margin_m,
         )
 
     def _joint_targets(

@@ -147,3 +147,31 @@ def test_config_is_validated() -> None:
         ProcessingConfig(control_rate_hz=0.0)
     with pytest.raises(ValueError, match="body_mass_kg"):
         ProcessingConfig(body_mass_kg=-70.0)
+
+
+def test_a_joint_below_the_confidence_threshold_moves_on_with_its_parent() -> None:
+    """A body walking +x at 1 m/s: a knee that goes untrusted for one frame is held where its
+    hip is now plus the hip-to-knee offset it last had (not where it was), a child whose
+    parent is also untrusted follows the held parent, and a joint never seen stays NaN."""
+    from styleteleop.capture.joints import JOINT_COUNT, Joint
+    from styleteleop.processing.stage import held_joint_positions_m, offsets_from_parent_m
+
+    rng = np.random.default_rng(0)
+    first = rng.normal(size=(JOINT_COUNT, 3))
+    good = np.ones(JOINT_COUNT, dtype=bool)
+    good[Joint.EAR_RIGHT] = False  # never seen
+    held = held_joint_positions_m(
+        np.full((JOINT_COUNT, 3), np.nan), np.full((JOINT_COUNT, 3), np.nan), first, good
+    )
+    offsets = offsets_from_parent_m(held, np.full((JOINT_COUNT, 3), np.nan), good)
+    second = first + [0.0625, 0.0, 0.0]
+    good = np.ones(JOINT_COUNT, dtype=bool)
+    good[[Joint.KNEE_LEFT, Joint.ANKLE_LEFT, Joint.EAR_RIGHT]] = False
+    moved = held_joint_positions_m(held, offsets, second, good)
+    np.testing.assert_allclose(moved[Joint.KNEE_LEFT], first[Joint.KNEE_LEFT] + [0.0625, 0, 0])
+    np.testing.assert_allclose(moved[Joint.ANKLE_LEFT], first[Joint.ANKLE_LEFT] + [0.0625, 0, 0])
+    np.testing.assert_array_equal(moved[Joint.HIP_LEFT], second[Joint.HIP_LEFT])
+    assert np.isnan(moved[Joint.EAR_RIGHT]).all()
+    # The untrusted joints keep their offsets; the trusted ones take the new ones.
+    kept = offsets_from_parent_m(moved, offsets, good)
+    np.testing.assert_array_equal(kept[Joint.KNEE_LEFT], offsets[Joint.KNEE_LEFT])

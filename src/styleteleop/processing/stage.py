@@ -34,7 +34,7 @@ from styleteleop.body.measurement import BodyMeasurement, measure_body
 from styleteleop.body.point_cloud import virtual_depth_camera_clouds
 from styleteleop.capture.deepmimic_clip import CLIP_FORMAT
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
-from styleteleop.capture.joints import JOINT_COUNT
+from styleteleop.capture.joints import JOINT_COUNT, JOINT_PARENT
 from styleteleop.capture.virtual_body import Box, Capsule, Sphere, VirtualHumanBody
 from styleteleop.processing.floor_filter import FloorFilter, FloorFilterConfig
 from styleteleop.processing.interpolation import (
@@ -159,6 +159,39 @@ def _rotation_rows(pose: ReferencePose) -> np.ndarray:
     return np.stack([pose.root_orientation_in_world_xyzw, *pose.joint_rotations_xyzw.values()])
 
 
+def held_joint_positions_m(
+    held_m: np.ndarray, offsets_from_parent_m: np.ndarray, positions_m: np.ndarray, good: np.ndarray
+) -> np.ndarray:
+    """(32, 3) joint positions [m]: the good ones read, the others held where their parent
+    is now plus the offset from it they had when last good (in the Azure hierarchy, parents
+    before children), or, with no such offset, where they were.
+
+    Holding a world position instead leaves a joint behind a body that moves on: a hip held
+    for one 16 Hz frame of a 1 m/s walk lags 6 cm, which turned the hip line, and so the
+    heading H of section 5.2, by up to 28 degrees (measured on clip:walk with the default
+    sensor noise, whose 1 % of low-confidence joints are not used).
+    """
+    held = np.array(held_m, dtype=np.float64)
+    held[good] = positions_m[good]
+    for joint, parent in JOINT_PARENT.items():
+        if not good[joint] and parent is not None:
+            carried = held[parent] + offsets_from_parent_m[joint]
+            if np.isfinite(carried).all():
+                held[joint] = carried
+    return held
+
+
+def offsets_from_parent_m(
+    held_m: np.ndarray, previous_offsets_m: np.ndarray, good: np.ndarray
+) -> np.ndarray:
+    """(32, 3): each good joint's offset from its parent's position [m]; the others keep theirs."""
+    offsets = np.array(previous_offsets_m, dtype=np.float64)
+    for joint, parent in JOINT_PARENT.items():
+        if good[joint] and parent is not None:
+            offsets[joint] = held_m[joint] - held_m[parent]
+    return offsets
+
+
 class ProcessingStage:
     """Operator frames in (`push`), the control-rate reference out (`sample`). Causal: a
     sample uses only the frames pushed before it."""
@@ -186,6 +219,8 @@ class ProcessingStage:
         self._body: BodyMeasurement | None = None
         self._body_final = False
         self._held_positions_m = np.full((JOINT_COUNT, 3), np.nan)
+        # Each joint's offset from its parent when it was last good [m, world].
+        self._offsets_from_parent_m = np.full((JOINT_COUNT, 3), np.nan)
         self._floor = FloorFilter(self.config.floor_filter)
         interpolation = self.config.interpolation
         self._rotations = StreamingRotationInterpolator(interpolation)
@@ -264,7 +299,12 @@ class ProcessingStage:
         # Before anything is held, a low-confidence joint is the best estimate there is: the
         # body measurement (and its virtual depth cameras) needs every joint of the first frame.
         good |= frame.tracked & ~np.isfinite(self._held_positions_m).all(axis=1)
-        self._held_positions_m[good] = frame.positions_in_world_m[good]
+        self._held_positions_m = held_joint_positions_m(
+            self._held_positions_m, self._offsets_from_parent_m, frame.positions_in_world_m, good
+        )
+        self._offsets_from_parent_m = offsets_from_parent_m(
+            self._held_positions_m, self._offsets_from_parent_m, good
+        )
         held = OperatorFrame(
             frame.timestamp_s,
             self._held_positions_m,

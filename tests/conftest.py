@@ -48,8 +48,8 @@ def character_model():
 def standing_recording():
     """A function (stature_m, duration_s, rate_hz=16) -> the virtual operator standing still
     as a clean sensor reports it (`clip:stand` with the noise off)."""
+    from styleteleop.capture.scripted_operators import read_standing_operator
     from styleteleop.capture.sensor_noise import SensorNoiseConfig
-    from styleteleop.capture.standing_operator import read_standing_operator
 
     def make(stature_m: float, duration_s: float, rate_hz: float = 16.0):
         return read_standing_operator(

@@ -10,8 +10,8 @@ from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT
+from styleteleop.capture.scripted_operators import read_standing_operator
 from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noise
-from styleteleop.capture.standing_operator import read_standing_operator
 from styleteleop.capture.virtual_body import VirtualHumanBody, humanoid_skeleton
 from styleteleop.control.controller import ANKLE_FLIP_BOUNDS, ControllerConfig
 from styleteleop.teleop import TeleopConfig, TeleopRun

@@ -10,7 +10,7 @@ import pytest
 
 from styleteleop.capture.faults import drop_frames, untrack_joints
 from styleteleop.capture.joints import Joint
-from styleteleop.capture.standing_operator import read_standing_operator
+from styleteleop.capture.scripted_operators import read_standing_operator
 from styleteleop.motion.input_watch import InputWatchConfig
 from styleteleop.teleop import TeleopConfig, TeleopRun
 

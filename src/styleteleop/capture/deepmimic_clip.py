@@ -49,6 +49,10 @@ CLIP_FORMAT = "deepmimic-clip"
 LOOP_MODES = ("wrap", "none")
 
 
+# The scripted virtual operators (`capture.scripted_operators`), named here for the error.
+SCRIPTED_NAMES = ("stand", "one-leg", "march")
+
+
 def clip_names(motions_dir: Path = MOTIONS_DIR) -> tuple[str, ...]:
     """Names of the humanoid clips present (``walk``, ``run``...), sorted."""
     return tuple(
@@ -99,7 +103,11 @@ def load_deepmimic_clip(name: str) -> DeepMimicClip:
     """Read and validate one shipped clip; an unknown name lists the valid ones."""
     names = clip_names()
     if name not in names:
-        raise _clip_error(name, "", f"unknown clip; valid clips: {', '.join(names)}")
+        raise _clip_error(
+            name,
+            "",
+            f"unknown clip; valid clips: {', '.join(names)}; scripted: {', '.join(SCRIPTED_NAMES)}",
+        )
     path = MOTIONS_DIR / f"{CLIP_FILE_PREFIX}{name}.txt"
     try:
         data = json.loads(path.read_text())

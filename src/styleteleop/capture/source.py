@@ -83,13 +83,17 @@ def load_recording(spec: str, options: SourceOptions | None = None) -> Recording
     kind = source_format(spec)
     if kind == "deepmimic-clip":
         from styleteleop.capture.deepmimic_clip import read_deepmimic_clip
+        from styleteleop.capture.scripted_operators import (
+            SCRIPTED_OPERATORS,
+            read_scripted_operator,
+        )
         from styleteleop.capture.sensor_noise import SensorNoiseConfig
-        from styleteleop.capture.standing_operator import STAND_CLIP_NAME, read_standing_operator
 
         noise = SensorNoiseConfig() if options.noise == "default" else SensorNoiseConfig.off()
         name = spec[len(CLIP_PREFIX) :]
-        if name == STAND_CLIP_NAME:
-            return read_standing_operator(
+        if name in SCRIPTED_OPERATORS:
+            return read_scripted_operator(
+                name,
                 operator_height_m=options.operator_height_m,
                 capture_rate_hz=options.capture_rate_hz,
                 duration_s=options.duration_s,

@@ -31,6 +31,7 @@ from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.control.controller import BalanceController, ControllerConfig
 from styleteleop.control.loop import ControlLoop, StageTimer
 from styleteleop.control.targets import ControlTargets
+from styleteleop.metrics.anomalies import torque_over_limit
 from styleteleop.motion.input_watch import InputFallback, InputStatus, InputWatchConfig
 from styleteleop.motion.stage import MotionConfig, MotionOutput, MotionStage
 from styleteleop.processing.stage import ProcessingConfig, stage_for_recording
@@ -309,6 +310,7 @@ class TeleopRun:
             reference_link_positions_m=reference_links,
             link_names=link_names,
             operator_to_character_scale=config.motion.character_height_m / operator_height_m,
+            events=events,
         )
         metrics["interrupted"] = interrupted
         metrics["source"] = self.recording.source
@@ -459,6 +461,10 @@ def _tick_record(
         record["torque_terms_norm_nm"] = {
             name: float(np.linalg.norm(term)) for name, term in loop.last_output.terms.items()
         }
+        # Only joints asking for more than their limit (requested / limit): usually none.
+        over = torque_over_limit(loop.last_output.total, model)
+        if over:
+            record["torque_over_limit"] = over
     return record
 
 

@@ -12,6 +12,11 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from styleteleop.metrics.anomalies import (
+    anomaly_summary,
+    character_sole_geometry,
+    detect_anomalies,
+)
 from styleteleop.metrics.com_lag import com_lag_s
 from styleteleop.metrics.mpjpe import mpjpe_global_mm, mpjpe_local_mm
 from styleteleop.metrics.style_fidelity import style_fidelity
@@ -71,6 +76,7 @@ def compute_run_metrics(
     reference_link_positions_m: np.ndarray | None = None,
     link_names: Sequence[str] | None = None,
     operator_to_character_scale: float | None = None,
+    events: Sequence[dict[str, Any]] = (),
 ) -> dict[str, Any]:
     """The run's metrics dict (keys `METRIC_KEYS` and a few more), SI units.
 
@@ -81,6 +87,9 @@ def compute_run_metrics(
     origins at each tick (from `reference_link_positions`), in ``link_names`` order; without
     them MPJPE is NaN. ``operator_to_character_scale`` is the motion stage's H_C / H_H; with it
     and ``link_names``, ``style_fidelity`` (`metrics.style_fidelity`) is filled in.
+
+    With ``link_names``, ``anomalies`` (`metrics.anomalies.anomaly_summary`) summarises what
+    went wrong, from the ticks and the run's ``events`` (the ankle flip bound's).
     """
     driven = [tick for tick in ticks if "operator_stance" in tick]
     metrics: dict[str, Any] = {
@@ -127,6 +136,11 @@ def compute_run_metrics(
     if link_names is not None and operator_to_character_scale is not None:
         metrics["operator_to_character_scale"] = float(operator_to_character_scale)
         metrics["style_fidelity"] = style_fidelity(ticks, link_names, operator_to_character_scale)
+    if link_names is not None and ticks:
+        anomalies = detect_anomalies(
+            ticks, events, link_names=link_names, sole=character_sole_geometry()
+        )
+        metrics["anomalies"] = anomaly_summary(anomalies, metrics["fall_time_s"])
     metrics["mpjpe_local_mm"] = float("nan")
     metrics["mpjpe_global_mm"] = float("nan")
     if reference_link_positions_m is not None and link_names is not None and len(ticks):

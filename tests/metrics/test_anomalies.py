@@ -317,6 +317,25 @@ def test_summary_names_the_first_anomaly_before_the_fall() -> None:
     assert anomaly_summary([], None)["first_before_fall"] is None
 
 
+def test_run_metrics_carry_the_summary() -> None:
+    from styleteleop.metrics.run_metrics import compute_run_metrics
+
+    ticks = _ticks(40, slide=_slide_left(0.03))
+    metrics = compute_run_metrics(
+        ticks,
+        fall_times_s=[_t(35)],
+        simulated_s=_t(39),
+        loop_wall_s=1.0,
+        physics_realtime_factor=8.0,
+        control_period_s=DT_S,
+        link_names=LINKS,
+    )
+    summary = metrics["anomalies"]
+    assert summary["counts"]["foot_slide"] == 1
+    assert summary["first_before_fall"]["kind"] == "foot_slide"
+    assert summary["first_before_fall"]["start_s"] == pytest.approx(_t(27))
+
+
 def test_config_is_validated() -> None:
     with pytest.raises(ValueError, match="slide_limit_m"):
         AnomalyConfig(slide_limit_m=-0.01)

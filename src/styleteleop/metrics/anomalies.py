@@ -428,7 +428,15 @@ def _add_tracking_errors(
     driven = [
         k
         for k, tick in enumerate(ticks)
-        if "target_root_orientation_xyzw" in tick and "target_root_position_m" in tick
+        if all(
+            key in tick
+            for key in (
+                "root_orientation_xyzw",
+                "root_position_m",
+                "target_root_orientation_xyzw",
+                "target_root_position_m",
+            )
+        )
     ]
     if not driven:
         return

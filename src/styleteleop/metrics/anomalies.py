@@ -12,7 +12,7 @@ events.jsonl) and marks the ticks where one thing is outside what a balanced cha
 - ``stance_foot_off_ground``: the stance machine says stance, the foot touches nothing; peak:
   the height of the sole's lowest corner [m].
 - ``flight``: neither foot touches the ground; peak: the lower foot's lowest sole corner [m].
-- ``foot_spin``: a foot touching the ground turns about the vertical faster than
+- ``foot_spin``: a foot touching the ground turns about the world vertical faster than
   ``yaw_rate_limit_rad_per_s``; peak |yaw rate| [rad/s].
 - ``com_outside_support``: the COM's ground projection lies outside the convex hull of the
   soles touching the ground by more than ``com_outside_limit_m``; peak distance [m].
@@ -167,16 +167,15 @@ def sole_tilt_rad(foot_orientations_in_world_xyzw: np.ndarray) -> tuple[np.ndarr
 def foot_yaw_rate_rad_per_s(
     times_s: np.ndarray, foot_orientations_in_world_xyzw: np.ndarray
 ) -> np.ndarray:
-    """(T,) the foot's heading rate [rad/s]: the change of its forward axis's heading since the
-    previous tick (wrapped to [-pi, pi)) over the time between them; 0 at the first tick."""
-    forward = Rotation.from_quat(np.asarray(foot_orientations_in_world_xyzw, dtype=float)).apply(
-        FOOT_FORWARD_IN_FOOT
-    )
-    yaw = np.arctan2(forward[:, 1], forward[:, 0])
-    rate = np.zeros(len(yaw))
-    if len(yaw) > 1:
-        turn = (np.diff(yaw) + np.pi) % (2 * np.pi) - np.pi
-        rate[1:] = turn / np.diff(np.asarray(times_s, dtype=float))
+    """(T,) the foot's rate of turn about the world vertical [rad/s]: the z component of the
+    mean angular velocity since the previous tick (the rotation vector of R_k R_{k-1}^T over
+    the time between them); 0 at the first tick. Unlike the heading of the toe direction, it
+    stays defined while the foot is pitched steeply."""
+    rotation = Rotation.from_quat(np.asarray(foot_orientations_in_world_xyzw, dtype=float))
+    rate = np.zeros(len(rotation))
+    if len(rotation) > 1:
+        turn_in_world = (rotation[1:] * rotation[:-1].inv()).as_rotvec()
+        rate[1:] = turn_in_world[:, 2] / np.diff(np.asarray(times_s, dtype=float))
     return rate
 
 

@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from styleteleop.capture.joints import Joint  # noqa: E402
+from styleteleop.metrics.anomalies import ANOMALY_KINDS, Anomaly  # noqa: E402
 from styleteleop.metrics.style_fidelity import StyleSeries  # noqa: E402
 from styleteleop.motion.features import leg_plane_normal_in_world  # noqa: E402
 from styleteleop.report.run_data import RunData, Series  # noqa: E402
@@ -281,6 +282,60 @@ def draw_torque_terms(run: RunData, notes: list[str]) -> Figure:
     axis.grid(alpha=0.3)
     axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     _mark_fall(run, [axis])
+    return figure
+
+
+def draw_anomaly_timeline(
+    anomalies: Sequence[Anomaly], fall_time_s: float | None, end_s: float
+) -> Figure:
+    """One row per anomaly kind (`metrics.anomalies.ANOMALY_KINDS`, every kind shown so an
+    empty row says "never"), a bar where each episode is active, coloured by the foot (left,
+    right: the upper and lower half of the row) or grey for anything else; the first episode
+    before the fall outlined; the fall a dotted line."""
+    kinds = list(ANOMALY_KINDS)
+    figure, axis = plt.subplots(figsize=(9.0, 0.32 * len(kinds) + 1.3), layout="constrained")
+    before = [a for a in anomalies if fall_time_s is None or a.start_s < fall_time_s]
+    seen = set()
+    for anomaly in anomalies:
+        side = next((s for s in SIDE_COLOURS if anomaly.where.startswith(s)), None)
+        label = side or "other"
+        row = len(kinds) - 1 - kinds.index(anomaly.kind)
+        # A foot's episodes on its half of the row (left above), so the two feet never hide
+        # each other; anything else spans the row.
+        bottom, height = {"left": (row, 0.35), "right": (row - 0.35, 0.35)}.get(
+            side, (row - 0.35, 0.7)
+        )
+        axis.broken_barh(
+            [(anomaly.start_s, anomaly.end_s - anomaly.start_s)],
+            (bottom, height),
+            color=SIDE_COLOURS.get(side, "tab:gray"),
+            alpha=0.8,
+            label=None if label in seen else label,
+        )
+        seen.add(label)
+    if before:
+        first = before[0]
+        row = len(kinds) - 1 - kinds.index(first.kind)
+        axis.add_patch(
+            plt.Rectangle(
+                (first.start_s, row - 0.45),
+                max(first.end_s - first.start_s, 0.01),
+                0.9,
+                fill=False,
+                edgecolor="black",
+                lw=1.5,
+                label="first before the fall",
+            )
+        )
+    axis.set_yticks(range(len(kinds)), list(reversed(kinds)), fontsize=8)
+    axis.set_ylim(-0.6, len(kinds) - 0.4)
+    axis.set_xlim(0.0, end_s)
+    axis.set_xlabel("time [s]")
+    axis.grid(axis="x", alpha=0.3)
+    if fall_time_s is not None:
+        axis.axvline(fall_time_s, color="black", ls=":", lw=1.2, label="fall")
+    if seen or before or fall_time_s is not None:
+        axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     return figure
 
 

@@ -23,7 +23,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from styleteleop.errors import InputError  # noqa: E402
-from styleteleop.report.plots import PLOTS, PlotSkipped  # noqa: E402
+from styleteleop.report.anomaly_report import anomaly_section_html, run_anomalies  # noqa: E402
+from styleteleop.report.plots import PLOTS, PlotSkipped, draw_anomaly_timeline  # noqa: E402
 from styleteleop.report.run_data import RunData, read_run_folder  # noqa: E402
 
 REPORT_NAME = "report.html"
@@ -233,6 +234,13 @@ def _events_section(run: RunData) -> str:
     return "".join(parts)
 
 
+def _anomaly_section(run: RunData) -> str:
+    anomalies = run_anomalies(run)
+    end_s = float(run.ticks[-1]["time_s"]) + 1.0 / 133.0
+    png = figure_png(draw_anomaly_timeline(anomalies, run.fall_time_s, end_s))
+    return anomaly_section_html(anomalies, run.fall_time_s, data_uri(png, "image/png"))
+
+
 def _image(uri: str, alt: str) -> str:
     return f'<img src="{uri}" alt="{_escape(alt)}">'
 
@@ -262,7 +270,7 @@ def build_report(
         from styleteleop.report.video import video_frame_times_s
 
         frame_times_s = video_frame_times_s(run)
-    total = len(PLOTS) + len(frame_times_s)
+    total = len(PLOTS) + 1 + len(frame_times_s)  # + 1: the anomaly timeline
     done = 0
 
     def step(count: int = 1) -> None:
@@ -287,7 +295,10 @@ def build_report(
         _metrics_section(run),
         "<h2>Events</h2>",
         _events_section(run),
+        "<h2>What went wrong: anomalies</h2>",
+        _anomaly_section(run),
     ]
+    step()
     if video:
         from styleteleop.report.video import render_video_gif
 

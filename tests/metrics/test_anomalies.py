@@ -19,6 +19,7 @@ from styleteleop.metrics.anomalies import (
     character_sole_geometry,
     detect_anomalies,
     distance_outside_convex_hull_m,
+    foot_yaw_rate_rad_per_s,
     slide_from_plant_m,
     sole_corners_in_world_m,
     sole_tilt_rad,
@@ -186,6 +187,20 @@ def test_foot_spin() -> None:
     assert _detect(_ticks(20, spin=_spin(0.5))) == []
     # The right foot in swing may turn.
     assert "foot_spin" not in _kinds(_detect(_ticks(20, spin=_spin(2.0, contact="LS"))))
+
+
+def test_a_rolled_foot_pitching_is_not_spinning() -> None:
+    """Toe down 10 deg per tick about the foot's own side axis, the foot rolled 15 deg: its
+    side axis has a vertical component, its spin about the sole normal is zero."""
+    rolled = Rotation.from_euler("x", 15, degrees=True) * LEVEL_FOOT
+    pitching = [
+        (rolled * Rotation.from_euler("z", -10 * k, degrees=True)).as_quat() for k in (0, 1)
+    ]
+    times = np.array([0.0, DT_S])
+    np.testing.assert_allclose(foot_yaw_rate_rad_per_s(times, np.array(pitching)), 0, atol=1e-9)
+    spinning = [(rolled * Rotation.from_euler("y", 2 * k, degrees=True)).as_quat() for k in (0, 1)]
+    rate = foot_yaw_rate_rad_per_s(times, np.array(spinning))
+    assert rate[1] == pytest.approx(math.radians(2) / DT_S)
 
 
 def test_distance_outside_a_convex_hull_by_hand() -> None:

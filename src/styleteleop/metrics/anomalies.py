@@ -12,7 +12,7 @@ events.jsonl) and marks the ticks where one thing is outside what a balanced cha
 - ``stance_foot_off_ground``: the stance machine says stance, the foot touches nothing; peak:
   the height of the sole's lowest corner [m].
 - ``flight``: neither foot touches the ground; peak: the lower foot's lowest sole corner [m].
-- ``foot_spin``: a foot touching the ground turns about the world vertical faster than
+- ``foot_spin``: a foot touching the ground turns about its sole's normal faster than
   ``yaw_rate_limit_rad_per_s``; peak |yaw rate| [rad/s].
 - ``com_outside_support``: the COM's ground projection lies outside the convex hull of the
   soles touching the ground by more than ``com_outside_limit_m``; peak distance [m].
@@ -47,6 +47,7 @@ FEET_ON_GROUND = {"DS": SIDES, "LS": ("left",), "RS": ("right",), "FL": ()}
 # Foot link axes (URDF, Y up): x forward, y up, z towards the character's right.
 FOOT_FORWARD_IN_FOOT = np.array([1.0, 0.0, 0.0])
 FOOT_LEFT_IN_FOOT = np.array([0.0, 0.0, -1.0])
+FOOT_UP_IN_FOOT = np.array([0.0, 1.0, 0.0])  # the sole's normal
 # kind -> (unit of its peak, what the peak is): the report's table and legend.
 ANOMALY_KINDS: dict[str, tuple[str, str]] = {
     "foot_slide": ("m", "ankle distance from its plant point"),
@@ -54,7 +55,7 @@ ANOMALY_KINDS: dict[str, tuple[str, str]] = {
     "foot_pitch": ("rad", "sole pitch from level"),
     "stance_foot_off_ground": ("m", "lowest sole corner height"),
     "flight": ("m", "lowest sole corner height of the lower foot"),
-    "foot_spin": ("rad/s", "foot yaw rate"),
+    "foot_spin": ("rad/s", "foot yaw rate about its sole normal"),
     "com_outside_support": ("m", "COM projection's distance outside the support polygon"),
     "torque_saturation": ("", "requested torque norm / limit"),
     "root_orientation_error": ("rad", "root angle from its target"),
@@ -167,15 +168,18 @@ def sole_tilt_rad(foot_orientations_in_world_xyzw: np.ndarray) -> tuple[np.ndarr
 def foot_yaw_rate_rad_per_s(
     times_s: np.ndarray, foot_orientations_in_world_xyzw: np.ndarray
 ) -> np.ndarray:
-    """(T,) the foot's rate of turn about the world vertical [rad/s]: the z component of the
-    mean angular velocity since the previous tick (the rotation vector of R_k R_{k-1}^T over
-    the time between them); 0 at the first tick. Unlike the heading of the toe direction, it
-    stays defined while the foot is pitched steeply."""
+    """(T,) the foot's rate of turn about its sole's normal [rad/s] (the vertical for a level
+    foot): the mean angular velocity since the previous tick (the rotation vector of
+    R_k R_{k-1}^T over the time between them, world frame) along the sole normal at tick k;
+    0 at the first tick. A foot tipping about its own edge is no spin, even tilted."""
     rotation = Rotation.from_quat(np.asarray(foot_orientations_in_world_xyzw, dtype=float))
     rate = np.zeros(len(rotation))
     if len(rotation) > 1:
         turn_in_world = (rotation[1:] * rotation[:-1].inv()).as_rotvec()
-        rate[1:] = turn_in_world[:, 2] / np.diff(np.asarray(times_s, dtype=float))
+        normal_in_world = rotation[1:].apply(FOOT_UP_IN_FOOT)
+        rate[1:] = np.einsum("ij,ij->i", turn_in_world, normal_in_world) / np.diff(
+            np.asarray(times_s, dtype=float)
+        )
     return rate
 
 

@@ -10,14 +10,18 @@ import re
 import shutil
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from PIL import Image
 
 from styleteleop.errors import InputError
+from styleteleop.metrics.anomalies import ANOMALY_KINDS, Anomaly
+from styleteleop.report.anomaly_report import run_anomalies
 from styleteleop.report.plots import (
     character_leg_plane_normals_in_world,
     character_link_names,
+    draw_anomaly_timeline,
     footsteps_in_world_m,
     state_intervals,
     vertical_speed_m_per_s,
@@ -101,7 +105,7 @@ def test_report_is_self_contained_html(report) -> None:
     html = path.read_text(encoding="utf-8")
     assert path.name == "report.html" and html.startswith("<!DOCTYPE html>")
     sources = re.findall(r'<img\s[^>]*src="([^"]*)"', html)
-    assert len(sources) == 6  # the GIF and five plots: this run recorded every field
+    assert len(sources) == 7  # the GIF, the anomaly timeline, five plots: every field recorded
     assert all(
         src.startswith(("data:image/png;base64,", "data:image/gif;base64,")) for src in sources
     )
@@ -114,7 +118,7 @@ def test_report_is_self_contained_html(report) -> None:
 
 def test_every_embedded_image_decodes_and_is_not_blank(report) -> None:
     images = _embedded_images(report[0].read_text(encoding="utf-8"))
-    assert [mime for mime, _ in images] == ["gif"] + ["png"] * 5
+    assert [mime for mime, _ in images] == ["gif"] + ["png"] * 6
     for mime, image in images:
         image.load()
         frames = (
@@ -137,8 +141,8 @@ def test_gif_has_frames_that_differ_at_10_fps(report) -> None:
 
 def test_progress_counts_plots_and_frames_to_the_end(report) -> None:
     _, calls = report
-    assert [done for done, _ in calls] == list(range(1, 17))  # 11 frames + 5 plots
-    assert {total for _, total in calls} == {16.0}
+    assert [done for done, _ in calls] == list(range(1, 18))  # 11 frames, timeline, 5 plots
+    assert {total for _, total in calls} == {17.0}
 
 
 def test_a_fall_marks_the_frames_from_it_on(run_dir, tmp_path) -> None:
@@ -185,7 +189,7 @@ def test_without_operator_fields_the_report_renders_with_notes(run_dir, tmp_path
     assert "target COM: not recorded (target_com_position_m)" in html
     assert "operator ankles: no operator.k4a.json" in html
     images = _embedded_images(html)
-    assert len(images) == 5  # the GIF and four plots
+    assert len(images) == 6  # the GIF, the anomaly timeline and four plots
     assert all(_grey_std(image) > BLANK_STD for _, image in images)
 
 
@@ -194,7 +198,7 @@ def test_without_character_poses_the_video_is_left_out_with_a_note(run_dir, tmp_
     _rewrite_ticks(copy, lambda _, tick: {k: v for k, v in tick.items() if k != "joint_positions"})
     html = build_report(copy).read_text(encoding="utf-8")
     assert "Note: no video: the ticks do not all record the character" in html
-    assert [mime for mime, _ in _embedded_images(html)] == ["png"] * 5
+    assert [mime for mime, _ in _embedded_images(html)] == ["png"] * 6
 
 
 def test_state_intervals_by_hand() -> None:
@@ -276,3 +280,55 @@ def test_style_fidelity_of_the_run_is_tabled(report, run_dir) -> None:
     assert "Style fidelity" in page
     for feature in fidelity:
         assert f"<th>{feature}</th>" in page
+
+
+def _image_with_alt(html: str, alt: str) -> Image.Image:
+    (payload,) = re.findall(rf'<img src="data:image/png;base64,([^"]+)" alt="{alt}"', html)
+    return Image.open(io.BytesIO(base64.b64decode(payload, validate=True)))
+
+
+def test_the_anomaly_section_lists_what_the_detectors_find(report, run_dir) -> None:
+    html = report[0].read_text(encoding="utf-8")
+    assert "<h2>What went wrong: anomalies</h2>" in html
+    assert _grey_std(_image_with_alt(html, "anomaly timeline")) > BLANK_STD
+    section = html[html.index("What went wrong") : html.index("<h2>Plots</h2>")]
+    for kind in ANOMALY_KINDS:  # every kind has its row, found or not
+        assert f"<tr><th>{kind}</th>" in section
+    anomalies = run_anomalies(read_run_folder(run_dir))
+    if anomalies:
+        assert f"All {len(anomalies)} episodes" in section
+        first = anomalies[0]
+        assert f"{first.start_s:.3f} s</td><th>{first.kind}</th>" in section
+    else:
+        assert "No anomaly before" in section
+
+
+def test_the_timeline_draws_each_episode_on_its_row() -> None:
+    """A left-foot slide (blue, upper half of its row) and a root error (grey) on a 1 s axis:
+    the blue appears only over the slide's time span."""
+    anomalies = [
+        Anomaly("foot_slide", "left", 0.2, 0.4, 0.05, 0.3),
+        Anomaly("root_orientation_error", "root", 0.6, 0.9, 0.5, 0.7),
+    ]
+    figure = draw_anomaly_timeline(anomalies, fall_time_s=0.95, end_s=1.0)
+    axis = figure.axes[0]
+    figure.canvas.draw()
+    pixels = np.asarray(figure.canvas.buffer_rgba())[:, :, :3].astype(int)
+    blue = np.array([31, 119, 180])  # tab:blue
+    near_blue = np.abs(pixels - blue).max(axis=2) < 40
+    columns = np.flatnonzero(near_blue.any(axis=0))
+    to_data = axis.transData.inverted()
+    height = pixels.shape[0]
+    legend = axis.get_legend().get_window_extent()
+    in_plot = columns[columns < legend.x0]  # the legend's own blue patch is right of the axes
+    left_s = to_data.transform((in_plot.min(), height / 2))[0]
+    right_s = to_data.transform((in_plot.max(), height / 2))[0]
+    assert left_s == pytest.approx(0.2, abs=0.01) and right_s == pytest.approx(0.4, abs=0.01)
+    plt.close(figure)
+
+
+def test_a_malformed_torque_over_limit_names_its_line(run_dir, tmp_path) -> None:
+    copy = _copy_run(run_dir, tmp_path)
+    _rewrite_ticks(copy, lambda k, t: {**t, "torque_over_limit": [1.2]} if k == 2 else t)
+    with pytest.raises(InputError, match=r"line 3: torque_over_limit: expected a joint"):
+        build_report(copy, video=False)

@@ -295,10 +295,7 @@ def build_report(
         _metrics_section(run),
         "<h2>Events</h2>",
         _events_section(run),
-        "<h2>What went wrong: anomalies</h2>",
-        _anomaly_section(run),
     ]
-    step()
     if video:
         from styleteleop.report.video import render_video_gif
 
@@ -316,6 +313,8 @@ def build_report(
                 "same camera direction, each view following its body.</p>"
                 + _image(data_uri(gif, "image/gif"), "character beside the operator")
             )
+    body += ["<h2>What went wrong: anomalies</h2>", _anomaly_section(run)]
+    step()
     body.append("<h2>Plots</h2>")
     for plot in PLOTS:
         body.append(f"<h3>{_escape(plot.title)}</h3><p>{_escape(plot.caption)}</p>")

@@ -96,6 +96,12 @@ def test_foot_slide_from_its_plant_point() -> None:
     # The same 3 cm while the stance machine has the left foot in swing is not a slide.
     assert "foot_slide" not in _kinds(_detect(_ticks(40, slide=_slide_left(0.03, stance="RS"))))
 
+    def airborne(k, tick):
+        tick["contact"] = "RS"  # the stance machine says DS, the left foot is in the air
+
+    in_the_air = _kinds(_detect(_ticks(40, slide=_slide_left(0.03), lift=airborne)))
+    assert "foot_slide" not in in_the_air and "stance_foot_off_ground" in in_the_air
+
 
 def test_slide_is_measured_from_where_each_stance_began() -> None:
     stance = [True, True, False, True, True]

@@ -3,9 +3,9 @@
 Each detector reads the run's trajectory.jsonl records (and the §6.4 bound events of
 events.jsonl) and marks the ticks where one thing is outside what a balanced character does:
 
-- ``foot_slide``: a foot the stance machine keeps on the ground has its ankle more than
-  ``slide_limit_m`` horizontally from where it was when the machine put it down (the point the
-  motion stage keeps its target on); peak [m].
+- ``foot_slide``: a foot the stance machine keeps on the ground, and touching it, has its
+  ankle more than ``slide_limit_m`` horizontally from where it was when the machine put it
+  down (the point the motion stage keeps its target on); peak [m].
 - ``foot_roll`` / ``foot_pitch``: the sole of a foot touching the ground tilted from level by
   more than ``tilt_limit_rad`` about the foot's forward axis (roll, left edge up positive) or
   its sideways axis (pitch, toe up positive); peak |angle| [rad].
@@ -66,8 +66,11 @@ ANOMALY_KINDS: dict[str, tuple[str, str]] = {
 
 @dataclass(frozen=True)
 class AnomalyConfig:
-    """Thresholds of the detectors. Defaults: the issue's 2 cm slide and 10 deg tilt; the rest
-    round values a standing run (clip:stand, 20 s) stays within."""
+    """Thresholds of the detectors. Defaults: issue 5's 2 cm slide and 10 deg tilt; round
+    values for the rest (1 rad/s of spin, 1 cm outside the support, 20 deg of root error,
+    5 cm of pelvis height error). A standing run is not free of them: on clip:stand (20 s,
+    3 heights x 3 seeds) the grounded feet turn 5-37 deg in 20-30 ms bursts of up to
+    100-400 deg/s and slide 2-10 cm (README, "Failure analysis")."""
 
     slide_limit_m: float = 0.02
     tilt_limit_rad: float = math.radians(10.0)
@@ -340,11 +343,9 @@ def detect_anomalies(
     for side, (ankle, orientation) in feet.items():
         corners[side] = sole_corners_in_world_m(ankle, orientation, sole)
         lowest_m[side] = corners[side][:, :, 2].min(axis=1)
-        add(
-            "foot_slide",
-            side,
-            *_over(slide_from_plant_m(in_stance[side], ankle[:, :2]), config.slide_limit_m),
-        )
+        # Only while the foot touches the ground: one in the air is stance_foot_off_ground.
+        slide = np.nan_to_num(slide_from_plant_m(in_stance[side], ankle[:, :2]), nan=0.0)
+        add("foot_slide", side, on_ground[side] & (slide > config.slide_limit_m), slide)
         roll, pitch = sole_tilt_rad(orientation)
         for kind, angle in (("foot_roll", roll), ("foot_pitch", pitch)):
             add(

@@ -221,6 +221,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_inspect_run(args: argparse.Namespace) -> int:
+    from styleteleop.report.anomaly_report import inspect_run_text
+
+    print(inspect_run_text(Path(args.run_dir)))
+    return 0
+
+
 def _cmd_scenario_results(args: argparse.Namespace) -> int:
     from styleteleop.scenarios.results import read_scenario_results, results_table_markdown
 
@@ -538,6 +545,17 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by `styleteleop run`")
     report.add_argument("--no-video", action="store_true", help="leave out the animated GIF")
     report.set_defaults(handler=_cmd_report)
+
+    inspect_run = commands.add_parser(
+        "inspect-run",
+        help="what went wrong in a run folder: anomalies per kind, the first ones before the fall",
+        description="Detect the anomalies of a run folder (planted feet sliding, tipping or "
+        "spinning, stance feet off the ground, flight, the COM outside the support, torque "
+        "saturation, tracking errors, the ankle flip bound) and print the first of each kind "
+        "before the fall, in time order.",
+    )
+    inspect_run.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by a run")
+    inspect_run.set_defaults(handler=_cmd_inspect_run)
 
     bench = commands.add_parser(
         "bench",

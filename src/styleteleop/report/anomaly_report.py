@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Sequence
+from pathlib import Path
 
 from styleteleop.errors import InputError
 from styleteleop.metrics.anomalies import (
@@ -16,12 +17,14 @@ from styleteleop.metrics.anomalies import (
     SIDES,
     Anomaly,
     AnomalyConfig,
+    anomaly_summary,
     character_sole_geometry,
     detect_anomalies,
+    format_anomaly_sequence,
     format_peak,
 )
 from styleteleop.report.plots import character_link_names
-from styleteleop.report.run_data import CONTACT_STATES, RunData
+from styleteleop.report.run_data import CONTACT_STATES, RunData, read_run_folder
 
 # Tick fields the detectors read, with the shape each value must have.
 CHECKED_FIELDS: tuple[tuple[tuple[str, ...], tuple[int, ...]], ...] = (
@@ -146,3 +149,22 @@ def anomaly_section_html(
             + "</table></details>"
         )
     return "".join(parts)
+
+
+def inspect_run_text(run_dir: str | Path) -> str:
+    """`styleteleop inspect-run RUN_DIR`: the run's episodes per kind and the first anomaly of
+    each kind before the fall, in time order, as text.
+
+    Raises:
+        InputError: not a run folder, or a malformed field (see `run_anomalies`).
+    """
+    run = read_run_folder(run_dir)
+    anomalies = run_anomalies(run)
+    summary = anomaly_summary(anomalies, run.fall_time_s)
+    counts = ", ".join(f"{kind} {n}" for kind, n in summary["counts"].items() if n) or "none"
+    return (
+        f"{run.path}: {len(run.ticks)} ticks to {run.ticks[-1]['time_s']:.3f} s\n"
+        f"episodes: {counts}\n"
+        f"first of each kind before {'the fall' if run.fall_time_s is not None else 'the end'}:\n"
+        + format_anomaly_sequence(summary, run.fall_time_s)
+    )

@@ -294,14 +294,6 @@ def active_intervals(
 # --- from recorded ticks ------------------------------------------------------------------------
 
 
-def _field(ticks: Sequence[Mapping[str, Any]], key: str) -> tuple[np.ndarray, np.ndarray] | None:
-    """(indices of the ticks carrying ``key``, their values as a float array); None if none."""
-    index = [k for k, tick in enumerate(ticks) if tick.get(key) is not None]
-    if not index:
-        return None
-    return np.array(index), np.array([ticks[k][key] for k in index], dtype=float)
-
-
 def detect_anomalies(
     ticks: Sequence[Mapping[str, Any]],
     events: Sequence[Mapping[str, Any]] = (),
@@ -373,7 +365,7 @@ def detect_anomalies(
         )
     _add_torque_saturation(ticks, add)
     _add_tracking_errors(ticks, config, add)
-    _add_bound_events(times_s, events, config, add)
+    _add_bound_events(times_s, events, add)
     order = list(ANOMALY_KINDS)
     found.sort(key=lambda a: (a.start_s, order.index(a.kind), a.where))
     return found
@@ -458,9 +450,7 @@ def _add_tracking_errors(
     add("pelvis_height_error", "root", height > config.pelvis_height_error_limit_m, height)
 
 
-def _add_bound_events(
-    times_s: np.ndarray, events: Sequence[Mapping[str, Any]], config: AnomalyConfig, add: Any
-) -> None:
+def _add_bound_events(times_s: np.ndarray, events: Sequence[Mapping[str, Any]], add: Any) -> None:
     """The ankle flip bound's events (one per tick while it binds) onto the tick timeline."""
     flips: dict[str, np.ndarray] = {}
     for event in events:

@@ -11,7 +11,16 @@ import pytest
 
 from styleteleop.cli import EXIT_BAD_INPUT, build_parser, main
 
-COMMANDS = ("inspect", "record", "run", "scenario", "report", "bench")
+COMMANDS = (
+    "inspect",
+    "record",
+    "run",
+    "scenario",
+    "scenario-results",
+    "report",
+    "inspect-run",
+    "bench",
+)
 BENCHES = ("stand", "speed", "falls", "robust", "fuzz")
 
 

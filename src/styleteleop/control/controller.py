@@ -43,6 +43,13 @@ from styleteleop.control.damping import (
     character_dof_subtree_inertias_kg_m2,
     damping_caps_per_dof,
 )
+from styleteleop.control.force_distribution import (
+    SoleGeometry,
+    bilinear_corner_loads_n,
+    sole_forces_as_leg_torques,
+    sole_forces_for_com_force,
+    sole_points_in_world_m,
+)
 from styleteleop.control.gravity import (
     double_stance_support_points_in_world_m,
     gravity_compensation_torques,
@@ -77,6 +84,7 @@ TERM_NAMES = ("pid", *SLOW_TERM_NAMES)
 IPM_OFFSET_SOURCES = ("measured", "desired")
 ANKLE_FLIP_BOUNDS = ("whole_body", "load_share")
 WEIGHT_SUPPORT_POINTS = ("com", "feet")
+CRVC_FORCE_REALISATIONS = ("welded_feet", "double_stance_soles", "stance_soles")
 
 
 def joint_kind(joint_name: str) -> str:
@@ -152,6 +160,7 @@ class ControllerConfig:
     ipm_offset_from: str = "measured"
     ankle_flip_bound: str = "whole_body"
     pid_differentiates_target_steps: bool = False
+    crvc_force_through: str = "welded_feet"
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -201,6 +210,11 @@ class ControllerConfig:
             raise ValueError(
                 f"ControllerConfig.stance_weight_support_at must be one of "
                 f"{WEIGHT_SUPPORT_POINTS}, got {self.stance_weight_support_at!r}"
+            )
+        if self.crvc_force_through not in CRVC_FORCE_REALISATIONS:
+            raise ValueError(
+                f"ControllerConfig.crvc_force_through must be one of {CRVC_FORCE_REALISATIONS}, "
+                f"got {self.crvc_force_through!r}"
             )
         if self.ipm_offset_from not in IPM_OFFSET_SOURCES:
             raise ValueError(
@@ -293,6 +307,9 @@ class BalanceController:
             model.foot_width_m,
         )
         self._tilt_limit_m = footplate_distance_m(model.foot_length_m, model.foot_width_m)
+        self._sole = SoleGeometry(
+            half_length_m=0.5 * model.foot_length_m, half_width_m=0.5 * model.foot_width_m
+        )
         self._held: dict[str, np.ndarray] = {
             name: np.zeros(model.dof_count) for name in SLOW_TERM_NAMES
         }
@@ -390,7 +407,7 @@ class BalanceController:
                 targets.com_position_in_world_m - state.com_position_in_world_m,
                 targets.com_velocity_in_world_m_per_s - state.com_velocity_in_world_m_per_s,
             )
-            terms["crvc_force"] = self._through_stance_legs(force, state, weights)
+            terms["crvc_force"] = self._crvc_force_torques(force, state, targets, weights, ankles)
             root_torque = root_virtual_torque_nm(
                 root_gains_per_world_axis(config.root_kp_nm_per_rad, config.root_yaw_kp_nm_per_rad),
                 root_gains_per_world_axis(
@@ -457,6 +474,88 @@ class BalanceController:
             for side, weight in weights.items()
         )
 
+    def _ipm_offset_m(
+        self,
+        state: CharacterState,
+        targets: ControlTargets,
+        weights: dict[str, float],
+        ankles: dict[str, np.ndarray],
+    ) -> tuple[np.ndarray, float | None]:
+        """Eq 20's d_C, the COM minus the weighted ankles [m, world], within eq 24's bound,
+        and its horizontal norm before the bound when the bound cut it (None otherwise)."""
+        support = sum(weight * ankles[side] for side, weight in weights.items())
+        com = (
+            state.com_position_in_world_m
+            if self.config.ipm_offset_from == "measured"
+            else targets.com_position_in_world_m
+        )
+        offset = com - support
+        if not self.config.use_bounds:
+            return offset, None
+        horizontal, clamped = clamp_norm(offset[:2], self._tilt_limit_m)
+        requested_m = float(np.linalg.norm(offset[:2])) if clamped else None
+        return np.array([horizontal[0], horizontal[1], offset[2]]), requested_m
+
+    def _crvc_force_torques(
+        self,
+        force: np.ndarray,
+        state: CharacterState,
+        targets: ControlTargets,
+        weights: dict[str, float],
+        ankles: dict[str, np.ndarray],
+    ) -> np.ndarray:
+        """Eq 17's torques for the COM force: through welded feet (the paper's J_r^T f_r), or
+        by ground forces the stance soles can deliver (`force_distribution`), in double stance
+        only or in every stance, as ``crvc_force_through`` says."""
+        through = self.config.crvc_force_through
+        double = targets.stance is StanceState.DOUBLE_STANCE
+        if through == "welded_feet" or (through == "double_stance_soles" and not double):
+            return self._through_stance_legs(force, state, weights)
+        model = self.model
+        sides = tuple(weights) if double else self._stance_sides
+        # The loads the rest of the controller asks for: each foot's share of the weight,
+        # centred where eq 20's ankle torque puts its CoP (the ankle moved by d_C).
+        offset = (
+            self._ipm_offset_m(state, targets, weights, ankles)[0]
+            if self.config.use_compensation
+            else np.zeros(3)
+        )
+        weight_n = model.total_mass_kg * self.config.gravity_m_per_s2
+        soles, baseline = [], []
+        for side in sides:
+            link = model.link_index(FOOT_LINKS[side])
+            corners, centre, forward, lateral = sole_points_in_world_m(
+                self._sole,
+                state.link_frame_positions_in_world_m[link],
+                state.link_orientations_in_world_xyzw[link],
+            )
+            cop = ankles[side] + offset - centre
+            soles.append((corners, centre))
+            baseline.append(
+                bilinear_corner_loads_n(
+                    weights[side] * weight_n, np.array([cop @ forward, cop @ lateral]), self._sole
+                )
+            )
+        split = sole_forces_for_com_force(
+            force,
+            state.com_position_in_world_m,
+            np.array([corners for corners, _ in soles]),
+            np.array([centre for _, centre in soles]),
+            np.array(baseline),
+        )
+        return sum(
+            sole_forces_as_leg_torques(
+                split.corner_load_changes_n[index],
+                split.horizontal_forces_in_world_n[index],
+                corners,
+                centre,
+                state.dof_axes_in_world,
+                state.dof_origins_in_world_m,
+                self._leg_masks[side],
+            )
+            for index, (side, (corners, centre)) in enumerate(zip(sides, soles, strict=True))
+        )
+
     def _compensation(
         self,
         state: CharacterState,
@@ -468,26 +567,11 @@ class BalanceController:
         """§6.3: the IPM ankle torque (eq 20) and, in single stance, the LIPM force (eq 23)."""
         model, config = self.model, self.config
         torque = np.zeros(model.dof_count)
-        support = sum(weight * ankles[side] for side, weight in weights.items())
-        com = (
-            state.com_position_in_world_m
-            if config.ipm_offset_from == "measured"
-            else targets.com_position_in_world_m
-        )
-        offset = com - support
-        if config.use_bounds:
-            horizontal, clamped = clamp_norm(offset[:2], self._tilt_limit_m)
-            if clamped:
-                events.append(
-                    BoundEvent(
-                        state.time_s,
-                        "ipm_tilt",
-                        "com",
-                        float(np.linalg.norm(offset[:2])),
-                        self._tilt_limit_m,
-                    )
-                )
-            offset = np.array([horizontal[0], horizontal[1], offset[2]])
+        offset, requested_m = self._ipm_offset_m(state, targets, weights, ankles)
+        if requested_m is not None:
+            events.append(
+                BoundEvent(state.time_s, "ipm_tilt", "com", requested_m, self._tilt_limit_m)
+            )
         ankle_torque_in_world = ipm_ankle_torque_in_world(
             model.total_mass_kg, config.gravity_m_per_s2, offset
         )

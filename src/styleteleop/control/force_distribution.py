@@ -1,0 +1,231 @@
+"""The CR-VC COM force (eq 16-17) realised by ground forces the stance soles can deliver.
+
+Eq 17 realises the COM force f_r by tau = -J_c^T f_r on each stance leg, the Jacobian of
+the COM on the chain from the root to a foot that is taken as welded to the ground
+(`crvc.com_force_through_stance_leg`). Its ankle part is the moment of f_r, applied at the
+COM, about the ankle, (c - a) x f_r: with the COM 0.85 m above the ankle a 30 N sideways
+force asks 25 N m of ankle roll, while a foot carrying F newtons holds +-0.045 F of roll
+before its centre of pressure (CoP) leaves the sole and it tips (issue 5, round 12).
+
+Here f_r is delivered instead by ground forces a sole can produce: vertical loads at its
+four corners (each >= 0, so every CoP stays inside its sole) and a horizontal friction force
+at its centre. The statics of the body on its stance feet (a free body: ground forces at
+the soles, weight, the requested virtual force f_r with no moment about the COM c):
+
+    sum_k sum_i dn_ki z + sum_k h_k                           = f_r        (net force)
+    sum_k sum_i (x_ki - c) x dn_ki z + sum_k (o_k - c) x h_k  = 0          (moment about c)
+
+with x_ki the corners of sole k, o_k its centre, dn_ki the change of corner load the
+virtual force adds to the baseline load n0_ki (the foot's share of the weight at the CoP
+the rest of the controller already asks for), and h_k the horizontal force. A lateral f_r
+has a moment about the COM (height h above the soles) of h |f_r|: it is carried by moving
+load from one foot to the other (lever: the half distance between the feet) and by moving
+each CoP within its sole (lever: the half width); a sagittal f_r by moving the CoPs towards
+the toes or heels. The loads must stay >= 0 at every corner (n0 + dn >= 0): a least
+squares with these bounds (a non-negative least squares on the total corner loads), the
+moment rows divided by h so that both count in newtons, and a small Tikhonov term that picks
+the smallest load changes, and horizontal forces in proportion to each foot's load, among
+the exact solutions. When the request is feasible the delivered force and moment equal it;
+when not, the part the soles cannot carry is dropped (the least-squares remainder).
+
+Each foot's ground forces then become joint torques of its leg with the Jacobian transpose
+of the point where each acts, on the chain root -> foot: tau = -J_x^T F (the sign as in
+`gravity.stance_leg_weight_support_torques`). The ankle torque so obtained is the moment of
+the foot's own ground forces about the ankle, which the sole can hold.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import nnls
+
+from styleteleop.control.jacobian import cross_3d, jacobian_transpose_torques
+from styleteleop.processing import quaternion
+
+UP_IN_WORLD = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class SoleGeometry:
+    """The sole rectangle of a foot, in the foot link's frame [m].
+
+    The default is the DeepMimic humanoid's foot (sim/character.py): a 0.177 x 0.055 x 0.09 m
+    collision box centred 0.045 m ahead of and 0.0225 m below the ankle, in link axes x
+    forward, y up, z sideways; its bottom face, 0.05 m below the ankle, is the sole
+    (tests/control/test_force_distribution.py reads these from PyBullet).
+    """
+
+    centre_in_foot_m: tuple[float, float, float] = (0.045, -0.05, 0.0)
+    forward_axis_in_foot: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    lateral_axis_in_foot: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    half_length_m: float = 0.0885
+    half_width_m: float = 0.045
+
+    def __post_init__(self) -> None:
+        if not (self.half_length_m > 0 and self.half_width_m > 0):
+            raise ValueError(
+                "SoleGeometry half_length_m and half_width_m must be > 0, got "
+                f"{self.half_length_m}, {self.half_width_m}"
+            )
+        forward, lateral = (
+            np.asarray(self.forward_axis_in_foot),
+            np.asarray(self.lateral_axis_in_foot),
+        )
+        if abs(np.linalg.norm(forward) - 1) > 1e-9 or abs(np.linalg.norm(lateral) - 1) > 1e-9:
+            raise ValueError("SoleGeometry axes must be unit vectors")
+        if abs(forward @ lateral) > 1e-9:
+            raise ValueError("SoleGeometry forward and lateral axes must be orthogonal")
+
+    @property
+    def corner_offsets_in_sole_m(self) -> np.ndarray:
+        """(4, 2) corners as (forward, lateral) offsets from the centre: heel and toe on the
+        lateral axis's negative side, then toe and heel on its positive side."""
+        length, width = self.half_length_m, self.half_width_m
+        return np.array([[-length, -width], [length, -width], [length, width], [-length, width]])
+
+
+def sole_points_in_world_m(
+    sole: SoleGeometry,
+    foot_position_in_world_m: np.ndarray,
+    foot_orientation_in_world_xyzw: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(corners (4, 3), centre (3,), forward axis (3,), lateral axis (3,)) of the sole, world."""
+    rotation = quaternion.as_matrix(quaternion.floats(foot_orientation_in_world_xyzw))
+    centre = np.asarray(foot_position_in_world_m, dtype=float) + rotation @ sole.centre_in_foot_m
+    forward = rotation @ sole.forward_axis_in_foot
+    lateral = rotation @ sole.lateral_axis_in_foot
+    offsets = sole.corner_offsets_in_sole_m
+    corners = centre + offsets[:, :1] * forward + offsets[:, 1:] * lateral
+    return corners, centre, forward, lateral
+
+
+def bilinear_corner_loads_n(
+    load_n: float, cop_in_sole_m: np.ndarray, sole: SoleGeometry
+) -> np.ndarray:
+    """(4,) corner loads [N] >= 0 whose sum is ``load_n`` and whose CoP is ``cop_in_sole_m``.
+
+    The CoP, (forward, lateral) from the sole centre, is clipped into the sole first; the
+    loads are its bilinear weights on the corners (`SoleGeometry.corner_offsets_in_sole_m`'s
+    order), so sum_i n_i x_i = load * cop.
+    """
+    forward = np.clip(cop_in_sole_m[0], -sole.half_length_m, sole.half_length_m)
+    lateral = np.clip(cop_in_sole_m[1], -sole.half_width_m, sole.half_width_m)
+    s = 0.5 * (forward / sole.half_length_m + 1.0)
+    t = 0.5 * (lateral / sole.half_width_m + 1.0)
+    return load_n * np.array([(1 - s) * (1 - t), s * (1 - t), s * t, (1 - s) * t])
+
+
+@dataclass(frozen=True)
+class SoleForces:
+    """The ground-force change on each stance sole that realises a COM force."""
+
+    corner_load_changes_n: np.ndarray  # (feet, 4) along world z, at the sole corners
+    horizontal_forces_in_world_n: np.ndarray  # (feet, 3), z = 0, at the sole centres
+    delivered_force_in_world_n: np.ndarray  # (3,) the net force of those changes
+    delivered_moment_about_com_nm: np.ndarray  # (3,) their net moment about the COM
+
+
+def sole_forces_for_com_force(
+    force_in_world_n: np.ndarray,
+    com_in_world_m: np.ndarray,
+    corners_in_world_m: np.ndarray,
+    centres_in_world_m: np.ndarray,
+    baseline_corner_loads_n: np.ndarray,
+    regularisation: float = 1e-3,
+) -> SoleForces:
+    """The sole ground forces that deliver f_r at the COM with no moment about it (module
+    docstring: the statics of eq 16-17's virtual force on the stance feet).
+
+    ``corners_in_world_m`` (feet, 4, 3), ``centres_in_world_m`` (feet, 3),
+    ``baseline_corner_loads_n`` (feet, 4) >= 0: the loads the rest of the controller already
+    puts on each corner (their sum per foot is the foot's share of the weight). Solved as a
+    non-negative least squares on the total corner loads n0 + dn and on the positive and
+    negative parts of the horizontal forces; ``regularisation`` (dimensionless) weighs the
+    load changes and the horizontal forces (scaled by the total over each foot's baseline
+    load, so friction goes where the load is) against the residual in newtons.
+    """
+    force = np.asarray(force_in_world_n, dtype=float)
+    com = np.asarray(com_in_world_m, dtype=float)
+    corners = np.asarray(corners_in_world_m, dtype=float)
+    centres = np.asarray(centres_in_world_m, dtype=float)
+    baseline = np.asarray(baseline_corner_loads_n, dtype=float)
+    feet = corners.shape[0]
+    if baseline.shape != (feet, 4) or (baseline < 0).any():
+        raise ValueError(f"baseline corner loads must be (feet, 4) >= 0, got {baseline}")
+    # Moments in newtons: divided by the COM's mean height over the soles.
+    height_m = max(float(com[2] - corners[..., 2].mean()), 1e-3)
+
+    # Columns: (feet*4) vertical corner loads, then per foot h_x+, h_x-, h_y+, h_y-.
+    lever_corners = (corners - com).reshape(-1, 3)
+    corner_columns = np.vstack(
+        [
+            np.ones(feet * 4) * UP_IN_WORLD[:, None],
+            cross_3d(lever_corners, UP_IN_WORLD).T / height_m,
+        ]
+    )
+    horizontal_units = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], dtype=float)
+    horizontal_columns = []
+    for foot in range(feet):
+        lever = np.broadcast_to(centres[foot] - com, (4, 3))
+        horizontal_columns.append(
+            np.vstack([horizontal_units.T, cross_3d(lever, horizontal_units).T / height_m])
+        )
+    system = np.hstack([corner_columns, *horizontal_columns])
+    # The request on the total loads: delta = total - baseline.
+    target = np.concatenate([force, np.zeros(3)]) + corner_columns @ baseline.ravel()
+
+    total_baseline_n = max(float(baseline.sum()), 1.0)
+    share = np.maximum(baseline.sum(axis=1), 0.01 * total_baseline_n) / total_baseline_n
+    damping = np.concatenate(
+        [np.full(feet * 4, regularisation), np.repeat(regularisation / np.sqrt(share), 4)]
+    )
+    stacked = np.vstack([system, np.diag(damping)])
+    stacked_target = np.concatenate(
+        [target, damping * np.concatenate([baseline.ravel(), np.zeros(feet * 4)])]
+    )
+    solution, _ = nnls(stacked, stacked_target)
+
+    load_changes = solution[: feet * 4].reshape(feet, 4) - baseline
+    signed = solution[feet * 4 :].reshape(feet, 4)
+    horizontal = np.zeros((feet, 3))
+    horizontal[:, 0] = signed[:, 0] - signed[:, 1]
+    horizontal[:, 1] = signed[:, 2] - signed[:, 3]
+    delivered = system @ np.concatenate([load_changes.ravel(), signed.ravel()])
+    return SoleForces(
+        corner_load_changes_n=load_changes,
+        horizontal_forces_in_world_n=horizontal,
+        delivered_force_in_world_n=delivered[:3],
+        delivered_moment_about_com_nm=delivered[3:] * height_m,
+    )
+
+
+def sole_forces_as_leg_torques(
+    corner_load_changes_n: np.ndarray,
+    horizontal_force_in_world_n: np.ndarray,
+    corners_in_world_m: np.ndarray,
+    centre_in_world_m: np.ndarray,
+    dof_axes_in_world: np.ndarray,
+    dof_origins_in_world_m: np.ndarray,
+    leg_dof_mask: np.ndarray,
+) -> np.ndarray:
+    """tau = -sum_x J_x^T F_x on one stance leg (eq 17 with the ground forces' own points),
+    (dofs,) [N m]: the torques that pass one sole's ground-force change to the body.
+
+    The chain is written root -> foot as in `crvc.com_force_through_stance_leg`; a ground
+    force F at the point x of the (fixed) foot needs tau_d = -a_d . ((x - o_d) x F) on every
+    leg DoF d, the moment balance of the part of the leg below d.
+    """
+    torques = -jacobian_transpose_torques(
+        centre_in_world_m,
+        horizontal_force_in_world_n,
+        dof_axes_in_world,
+        dof_origins_in_world_m,
+        leg_dof_mask,
+    )
+    for corner, load in zip(corners_in_world_m, corner_load_changes_n, strict=True):
+        torques -= jacobian_transpose_torques(
+            corner, load * UP_IN_WORLD, dof_axes_in_world, dof_origins_in_world_m, leg_dof_mask
+        )
+    return torques

@@ -1,0 +1,216 @@
+"""The CR-VC COM force realised by sole ground forces (control/force_distribution.py):
+statics checked on hand-computed cases, the soles' centres of pressure inside the soles."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from styleteleop.control.force_distribution import (
+    SoleGeometry,
+    bilinear_corner_loads_n,
+    sole_forces_as_leg_torques,
+    sole_forces_for_com_force,
+    sole_points_in_world_m,
+)
+from styleteleop.sim.character import FOOT_LINKS, Character
+from styleteleop.sim.world import World, WorldConfig
+
+WEIGHT_N = 45.0 * 9.8
+COM_HEIGHT_M = 0.9
+HALF_STANCE_M = 0.085  # the standing character's ankles are at y = +-0.0849 m
+# A sole whose link frame is the world's (x forward, z up, y sideways), centred on the ankle.
+WORLD_SOLE = SoleGeometry(
+    centre_in_foot_m=(0.0, 0.0, 0.0),
+    forward_axis_in_foot=(1.0, 0.0, 0.0),
+    lateral_axis_in_foot=(0.0, 1.0, 0.0),
+)
+IDENTITY_XYZW = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def flat_soles(
+    sole: SoleGeometry, centres: list[tuple[float, float]], loads_n: list[float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(corners, centres, baseline loads) of level soles on z = 0, each load at its centre."""
+    points = [sole_points_in_world_m(sole, np.array([*c, 0.0]), IDENTITY_XYZW) for c in centres]
+    corners = np.array([p[0] for p in points])
+    middles = np.array([p[1] for p in points])
+    baseline = np.array([bilinear_corner_loads_n(n, np.zeros(2), sole) for n in loads_n])
+    return corners, middles, baseline
+
+
+def centre_of_pressure(corners: np.ndarray, loads: np.ndarray) -> np.ndarray:
+    return (loads[:, None] * corners).sum(axis=0) / loads.sum()
+
+
+def test_bilinear_corner_loads_reproduce_load_and_centre_of_pressure() -> None:
+    sole = SoleGeometry()
+    cop = np.array([0.03, -0.02])
+    loads = bilinear_corner_loads_n(200.0, cop, sole)
+    assert (loads >= 0).all()
+    assert loads.sum() == pytest.approx(200.0)
+    offsets = sole.corner_offsets_in_sole_m
+    assert (loads[:, None] * offsets).sum(axis=0) / 200.0 == pytest.approx(cop)
+    # Outside the sole it clips to the edge: all the load on the two toe corners.
+    clipped = bilinear_corner_loads_n(100.0, np.array([0.5, 0.0]), sole)
+    assert clipped == pytest.approx([0.0, 50.0, 50.0, 0.0])
+
+
+def test_point_feet_carry_a_sideways_force_by_the_load_difference() -> None:
+    """Hand computation: feet at y = +-d/2, COM at height h. The moment about the COM's x
+    axis of the friction f_y at the ground (h f_y) is balanced by the load change
+    (d/2)(dN_left - dN_right) with dN_left = -dN_right: dN_right = h f_y / d."""
+    point_sole = SoleGeometry(
+        centre_in_foot_m=(0.0, 0.0, 0.0),
+        forward_axis_in_foot=(1.0, 0.0, 0.0),
+        lateral_axis_in_foot=(0.0, 1.0, 0.0),
+        half_length_m=1e-6,
+        half_width_m=1e-6,
+    )
+    corners, centres, baseline = flat_soles(
+        point_sole, [(0.0, -HALF_STANCE_M), (0.0, HALF_STANCE_M)], [WEIGHT_N / 2] * 2
+    )
+    force = np.array([0.0, 20.0, 0.0])
+    split = sole_forces_for_com_force(
+        force, np.array([0.0, 0.0, COM_HEIGHT_M]), corners, centres, baseline
+    )
+    expected_n = COM_HEIGHT_M * 20.0 / (2 * HALF_STANCE_M)  # 105.9 N
+    load_changes = split.corner_load_changes_n.sum(axis=1)
+    assert load_changes == pytest.approx([expected_n, -expected_n], abs=0.05)
+    # Equal loads: the friction is shared equally.
+    assert split.horizontal_forces_in_world_n[:, 1] == pytest.approx([10.0, 10.0], abs=0.01)
+    assert split.delivered_force_in_world_n == pytest.approx(force, abs=0.01)
+    assert split.delivered_moment_about_com_nm == pytest.approx(np.zeros(3), abs=0.01)
+
+
+def test_one_sole_carries_a_forward_force_by_moving_its_centre_of_pressure_back() -> None:
+    """Hand computation, one foot under the COM: f_x at the ground has the moment -h f_x
+    about the COM's y axis; the vertical load N moved by dx gives -N dx: dx = -h f_x / N."""
+    sole = SoleGeometry(
+        centre_in_foot_m=(0.0, 0.0, 0.0),
+        forward_axis_in_foot=(1.0, 0.0, 0.0),
+        lateral_axis_in_foot=(0.0, 1.0, 0.0),
+    )
+    corners, centres, baseline = flat_soles(sole, [(0.0, 0.0)], [WEIGHT_N])
+    com = np.array([0.0, 0.0, COM_HEIGHT_M])
+    split = sole_forces_for_com_force(np.array([10.0, 0.0, 0.0]), com, corners, centres, baseline)
+    total = baseline[0] + split.corner_load_changes_n[0]
+    assert total.sum() == pytest.approx(WEIGHT_N, abs=0.01)
+    cop = centre_of_pressure(corners[0], total)
+    assert cop[0] == pytest.approx(-COM_HEIGHT_M * 10.0 / WEIGHT_N, abs=1e-4)  # -0.0204 m
+    assert cop[1] == pytest.approx(0.0, abs=1e-6)
+    assert split.horizontal_forces_in_world_n[0] == pytest.approx([10.0, 0.0, 0.0], abs=0.01)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_feasible_requests_are_delivered_exactly_with_the_pressure_inside_the_soles(
+    seed: int,
+) -> None:
+    """Staggered, turned double stance on the real sole: a request of up to 15 N horizontal
+    and 40 N vertical is feasible (lateral limit ~(d/2 + w/2) W / h ~ 60 N), and the split
+    delivers it with no moment about the COM, every corner load >= 0."""
+    rng = np.random.default_rng(seed)
+    sole = SoleGeometry()
+    feet = []
+    for ankle_y in (-HALF_STANCE_M, HALF_STANCE_M):
+        ankle = np.array([rng.uniform(-0.05, 0.05), ankle_y, 0.05])
+        yaw = rng.uniform(-0.3, 0.3)
+        # Foot link axes x forward, y up, z sideways (the character's): world z is link y.
+        orientation = (
+            Rotation.from_euler("z", yaw) * Rotation.from_euler("x", np.pi / 2)
+        ).as_quat()
+        feet.append(sole_points_in_world_m(sole, ankle, orientation))
+    corners = np.array([f[0] for f in feet])
+    centres = np.array([f[1] for f in feet])
+    assert corners[..., 2] == pytest.approx(np.zeros((2, 4)), abs=1e-12)  # the soles lie flat
+    baseline = np.array([bilinear_corner_loads_n(WEIGHT_N / 2, np.zeros(2), sole)] * 2)
+    com = np.array([rng.uniform(-0.02, 0.02), rng.uniform(-0.03, 0.03), COM_HEIGHT_M])
+    force = np.array([*rng.uniform(-15.0, 15.0, 2), rng.uniform(-40.0, 40.0)])
+    split = sole_forces_for_com_force(force, com, corners, centres, baseline)
+    assert split.delivered_force_in_world_n == pytest.approx(force, abs=0.05)
+    assert split.delivered_moment_about_com_nm == pytest.approx(np.zeros(3), abs=0.05)
+    assert (baseline + split.corner_load_changes_n >= -1e-9).all()
+    # The delivered figures are the statics of the returned forces, recomputed here.
+    moment = np.zeros(3)
+    for foot in range(2):
+        for corner, load in zip(corners[foot], split.corner_load_changes_n[foot], strict=True):
+            moment += np.cross(corner - com, [0.0, 0.0, load])
+        moment += np.cross(centres[foot] - com, split.horizontal_forces_in_world_n[foot])
+    assert moment == pytest.approx(split.delivered_moment_about_com_nm, abs=1e-9)
+
+
+def test_an_infeasible_sideways_request_is_cut_and_the_soles_stay_loaded() -> None:
+    """300 N sideways cannot be held (the ground force through the COM would have to meet
+    the ground 0.6 m to the side): the part delivered is less, every corner load stays
+    >= 0, and the weight stays on the feet (the vertical request is met)."""
+    corners, centres, baseline = flat_soles(
+        WORLD_SOLE, [(0.0, -HALF_STANCE_M), (0.0, HALF_STANCE_M)], [WEIGHT_N / 2] * 2
+    )
+    force = np.array([0.0, 300.0, 0.0])
+    com = np.array([0.0, 0.0, COM_HEIGHT_M])
+    split = sole_forces_for_com_force(force, com, corners, centres, baseline)
+    totals = baseline + split.corner_load_changes_n
+    assert (totals >= -1e-9).all()
+    assert split.delivered_force_in_world_n[1] < 300.0
+    # The whole weight can at best sit on the outer edge of the right sole: y >= -0.13 m.
+    cop = centre_of_pressure(corners.reshape(-1, 3), totals.ravel())
+    assert cop[1] >= -HALF_STANCE_M - WORLD_SOLE.half_width_m - 1e-9
+    assert totals.sum() == pytest.approx(WEIGHT_N, rel=0.05)
+
+
+def test_leg_torques_are_the_moments_of_the_ground_forces_about_the_joint_axis() -> None:
+    """One revolute DoF about world x at the origin. A 10 N load change at the corner
+    (0.1, 0.045, -0.05): tau = -x . (p x F) = -(0.045 * 10) = -0.45 N m; 5 N sideways at
+    the centre (0.045, 0, -0.05): -(p_y F_z - p_z F_y) = -(0.05 * 5) = -0.25 N m."""
+    corners = np.array(
+        [[0.1, 0.045, -0.05], [0.1, -0.045, -0.05], [-0.01, -0.045, -0.05], [-0.01, 0.045, -0.05]]
+    )
+    torques = sole_forces_as_leg_torques(
+        np.array([10.0, 0.0, 0.0, 0.0]),
+        np.array([0.0, 5.0, 0.0]),
+        corners,
+        np.array([0.045, 0.0, -0.05]),
+        np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+        np.zeros((2, 3)),
+        np.array([True, False]),
+    )
+    assert torques == pytest.approx([-0.70, 0.0])
+
+
+def test_the_default_sole_is_the_characters_foot_box() -> None:
+    """The sole's centre and size against PyBullet's collision box of each foot."""
+    with World(WorldConfig()) as world:
+        character = Character(world)
+        p, cid = world.bullet, world.client_id
+        for link_name in FOOT_LINKS.values():
+            link = character.model.link_index(link_name)
+            shape = p.getCollisionShapeData(character.body_id, link, physicsClientId=cid)[0]
+            extents = np.asarray(shape[3])
+            # The collision box sits at the link's inertial frame (its COM), not the joint.
+            box_centre_in_foot = np.asarray(
+                p.getDynamicsInfo(character.body_id, link, physicsClientId=cid)[3]
+            )
+            sole = SoleGeometry()
+            up = np.cross(sole.lateral_axis_in_foot, sole.forward_axis_in_foot)
+            assert up == pytest.approx([0.0, 1.0, 0.0])  # link y is up (the URDF's Y-up)
+            assert np.asarray(sole.centre_in_foot_m) == pytest.approx(
+                box_centre_in_foot - 0.5 * extents[1] * up
+            )
+            assert 2 * sole.half_length_m == pytest.approx(extents[0])
+            assert 2 * sole.half_width_m == pytest.approx(extents[2])
+            state = character.read_state()
+            corners, _, _, _ = sole_points_in_world_m(
+                sole,
+                state.link_frame_positions_in_world_m[link],
+                state.link_orientations_in_world_xyzw[link],
+            )
+            # Placed on the ground, the sole's corners are at the ground's height.
+            assert corners[:, 2] == pytest.approx(np.zeros(4), abs=2e-3)
+
+
+def test_sole_geometry_rejects_bad_values() -> None:
+    with pytest.raises(ValueError, match="half_length_m"):
+        SoleGeometry(half_length_m=0.0)
+    with pytest.raises(ValueError, match="orthogonal"):
+        SoleGeometry(lateral_axis_in_foot=(1.0, 0.0, 0.0))

@@ -159,6 +159,20 @@ def test_an_infeasible_sideways_request_is_cut_and_the_soles_stay_loaded() -> No
     assert totals.sum() == pytest.approx(WEIGHT_N, rel=0.05)
 
 
+def test_friction_bounds_each_feet_horizontal_force() -> None:
+    """500 N forward is beyond friction: each foot's force stays within mu N0 / sqrt(2)
+    per axis (0.9 * 220.5 / 1.414 = 140.3 N), so 280.6 N at most is delivered."""
+    corners, centres, baseline = flat_soles(
+        WORLD_SOLE, [(0.0, -HALF_STANCE_M), (0.0, HALF_STANCE_M)], [WEIGHT_N / 2] * 2
+    )
+    split = sole_forces_for_com_force(
+        np.array([500.0, 0.0, 0.0]), np.array([0.0, 0.0, COM_HEIGHT_M]), corners, centres, baseline
+    )
+    bound_n = 0.9 * WEIGHT_N / 2 / np.sqrt(2.0)
+    assert np.abs(split.horizontal_forces_in_world_n[:, 0]).max() <= bound_n + 1e-9
+    assert split.delivered_force_in_world_n[0] <= 2 * bound_n + 1e-9
+
+
 def test_leg_torques_are_the_moments_of_the_ground_forces_about_the_joint_axis() -> None:
     """One revolute DoF about world x at the origin. A 10 N load change at the corner
     (0.1, 0.045, -0.05): tau = -x . (p x F) = -(0.045 * 10) = -0.45 N m; 5 N sideways at

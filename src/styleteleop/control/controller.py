@@ -512,7 +512,19 @@ class BalanceController:
         if through == "welded_feet" or (through == "double_stance_soles" and not double):
             return self._through_stance_legs(force, state, weights)
         model = self.model
-        sides = tuple(weights) if double else self._stance_sides
+        # Only a sole on the ground can push: the FSM's stance feet that touch it.
+        sides = tuple(
+            side
+            for side in (tuple(weights) if double else self._stance_sides)
+            if state.feet_in_contact[side]
+        )
+        if not sides:
+            return np.zeros(model.dof_count)
+        weight_sum = sum(weights[side] for side in sides)
+        shares = {
+            side: weights[side] / weight_sum if weight_sum > 0 else 1.0 / len(sides)
+            for side in sides
+        }
         # The loads the rest of the controller asks for: each foot's share of the weight,
         # centred where eq 20's ankle torque puts its CoP (the ankle moved by d_C).
         offset = (
@@ -533,7 +545,7 @@ class BalanceController:
             soles.append((corners, centre))
             baseline.append(
                 bilinear_corner_loads_n(
-                    weights[side] * weight_n, np.array([cop @ forward, cop @ lateral]), self._sole
+                    shares[side] * weight_n, np.array([cop @ forward, cop @ lateral]), self._sole
                 )
             )
         split = sole_forces_for_com_force(

@@ -22,10 +22,10 @@ has a moment about the COM (height h above the soles) of h |f_r|: it is carried 
 load from one foot to the other (lever: the half distance between the feet) and by moving
 each CoP within its sole (lever: the half width); a sagittal f_r by moving the CoPs towards
 the toes or heels. The loads must stay >= 0 at every corner (n0 + dn >= 0): a least
-squares with these bounds (a non-negative least squares on the total corner loads), the
-moment rows divided by h so that both count in newtons, and a small Tikhonov term that picks
-the smallest load changes, and horizontal forces in proportion to each foot's load, among
-the exact solutions. When the request is feasible the delivered force and moment equal it;
+squares with these bounds (on the total corner loads), the
+moment rows divided by h so that both count in newtons, the friction forces within the
+friction pyramid of each foot's load, and a small Tikhonov term that picks the smallest load
+changes, and horizontal forces in proportion to each foot's load, among the exact solutions. When the request is feasible the delivered force and moment equal it;
 when not, the part the soles cannot carry is dropped (the least-squares remainder).
 
 Each foot's ground forces then become joint torques of its leg with the Jacobian transpose
@@ -39,7 +39,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import nnls
+from scipy.optimize import lsq_linear
 
 from styleteleop.control.jacobian import cross_3d, jacobian_transpose_torques
 from styleteleop.processing import quaternion
@@ -133,6 +133,7 @@ def sole_forces_for_com_force(
     corners_in_world_m: np.ndarray,
     centres_in_world_m: np.ndarray,
     baseline_corner_loads_n: np.ndarray,
+    friction_coefficient: float = 0.9,
     regularisation: float = 1e-3,
 ) -> SoleForces:
     """The sole ground forces that deliver f_r at the COM with no moment about it (module
@@ -141,10 +142,12 @@ def sole_forces_for_com_force(
     ``corners_in_world_m`` (feet, 4, 3), ``centres_in_world_m`` (feet, 3),
     ``baseline_corner_loads_n`` (feet, 4) >= 0: the loads the rest of the controller already
     puts on each corner (their sum per foot is the foot's share of the weight). Solved as a
-    non-negative least squares on the total corner loads n0 + dn and on the positive and
-    negative parts of the horizontal forces; ``regularisation`` (dimensionless) weighs the
-    load changes and the horizontal forces (scaled by the total over each foot's baseline
-    load, so friction goes where the load is) against the residual in newtons.
+    bounded least squares (scipy's BVLS) on the total corner loads n0 + dn >= 0 and on the
+    horizontal forces, each world axis within the friction pyramid inscribed in the cone of
+    the foot's baseline load, |h_x|, |h_y| <= mu N0 / sqrt(2) (the load change is left out of
+    the bound to keep it a box). ``regularisation`` (dimensionless) weighs the load changes
+    and the horizontal forces (scaled by the total over each foot's baseline load, so
+    friction goes where the load is) against the residual in newtons.
     """
     force = np.asarray(force_in_world_n, dtype=float)
     com = np.asarray(com_in_world_m, dtype=float)
@@ -157,7 +160,7 @@ def sole_forces_for_com_force(
     # Moments in newtons: divided by the COM's mean height over the soles.
     height_m = max(float(com[2] - corners[..., 2].mean()), 1e-3)
 
-    # Columns: (feet*4) vertical corner loads, then per foot h_x+, h_x-, h_y+, h_y-.
+    # Columns: (feet*4) vertical corner loads, then per foot h_x, h_y.
     lever_corners = (corners - com).reshape(-1, 3)
     corner_columns = np.vstack(
         [
@@ -165,34 +168,39 @@ def sole_forces_for_com_force(
             cross_3d(lever_corners, UP_IN_WORLD).T / height_m,
         ]
     )
-    horizontal_units = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], dtype=float)
-    horizontal_columns = []
-    for foot in range(feet):
-        lever = np.broadcast_to(centres[foot] - com, (4, 3))
-        horizontal_columns.append(
-            np.vstack([horizontal_units.T, cross_3d(lever, horizontal_units).T / height_m])
+    horizontal_units = np.eye(3)[:2]
+    horizontal_columns = [
+        np.vstack(
+            [
+                horizontal_units.T,
+                cross_3d(np.broadcast_to(centre - com, (2, 3)), horizontal_units).T / height_m,
+            ]
         )
+        for centre in centres
+    ]
     system = np.hstack([corner_columns, *horizontal_columns])
     # The request on the total loads: delta = total - baseline.
     target = np.concatenate([force, np.zeros(3)]) + corner_columns @ baseline.ravel()
 
-    total_baseline_n = max(float(baseline.sum()), 1.0)
-    share = np.maximum(baseline.sum(axis=1), 0.01 * total_baseline_n) / total_baseline_n
+    foot_loads_n = baseline.sum(axis=1)
+    total_baseline_n = max(float(foot_loads_n.sum()), 1.0)
+    share = np.maximum(foot_loads_n, 0.01 * total_baseline_n) / total_baseline_n
     damping = np.concatenate(
-        [np.full(feet * 4, regularisation), np.repeat(regularisation / np.sqrt(share), 4)]
+        [np.full(feet * 4, regularisation), np.repeat(regularisation / np.sqrt(share), 2)]
     )
     stacked = np.vstack([system, np.diag(damping)])
     stacked_target = np.concatenate(
-        [target, damping * np.concatenate([baseline.ravel(), np.zeros(feet * 4)])]
+        [target, damping * np.concatenate([baseline.ravel(), np.zeros(feet * 2)])]
     )
-    solution, _ = nnls(stacked, stacked_target)
+    friction_n = np.repeat(friction_coefficient * foot_loads_n / np.sqrt(2.0), 2)
+    lower = np.concatenate([np.zeros(feet * 4), -friction_n])
+    upper = np.concatenate([np.full(feet * 4, np.inf), friction_n])
+    solution = lsq_linear(stacked, stacked_target, bounds=(lower, upper), method="bvls").x
 
     load_changes = solution[: feet * 4].reshape(feet, 4) - baseline
-    signed = solution[feet * 4 :].reshape(feet, 4)
     horizontal = np.zeros((feet, 3))
-    horizontal[:, 0] = signed[:, 0] - signed[:, 1]
-    horizontal[:, 1] = signed[:, 2] - signed[:, 3]
-    delivered = system @ np.concatenate([load_changes.ravel(), signed.ravel()])
+    horizontal[:, :2] = solution[feet * 4 :].reshape(feet, 2)
+    delivered = system @ np.concatenate([load_changes.ravel(), horizontal[:, :2].ravel()])
     return SoleForces(
         corner_load_changes_n=load_changes,
         horizontal_forces_in_world_n=horizontal,

@@ -228,3 +228,16 @@ def test_sole_geometry_rejects_bad_values() -> None:
         SoleGeometry(half_length_m=0.0)
     with pytest.raises(ValueError, match="orthogonal"):
         SoleGeometry(lateral_axis_in_foot=(1.0, 0.0, 0.0))
+
+
+def test_a_foot_without_baseline_load_can_take_load() -> None:
+    """Double stance with the COM over the right foot (lever-rule share 1, 0): a sideways
+    request towards the left is met by loading the left foot."""
+    corners, centres, baseline = flat_soles(
+        WORLD_SOLE, [(0.0, -HALF_STANCE_M), (0.0, HALF_STANCE_M)], [WEIGHT_N, 0.0]
+    )
+    com = np.array([0.0, -HALF_STANCE_M, COM_HEIGHT_M])
+    force = np.array([0.0, 10.0, 0.0])
+    split = sole_forces_for_com_force(force, com, corners, centres, baseline)
+    assert split.delivered_force_in_world_n == pytest.approx(force, abs=0.05)
+    assert (baseline + split.corner_load_changes_n >= -1e-9).all()

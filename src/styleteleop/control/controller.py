@@ -400,6 +400,7 @@ class BalanceController:
                         state.dof_origins_in_world_m,
                         self._weight_masks[side],
                     )
+        force = np.zeros(3)
         if config.use_crvc:
             force = com_virtual_force_n(
                 config.com_kp_n_per_m,
@@ -425,7 +426,9 @@ class BalanceController:
                     side
                 ] * root_torque_as_hip_torque_in_child(root_torque, thigh)
         if config.use_compensation:
-            terms["compensation"] = self._compensation(state, targets, weights, ankles, events)
+            terms["compensation"] = self._compensation(
+                state, targets, weights, ankles, force, events
+            )
 
         for name, value in terms.items():
             self._held[name] = value
@@ -496,6 +499,13 @@ class BalanceController:
         requested_m = float(np.linalg.norm(offset[:2])) if clamped else None
         return np.array([horizontal[0], horizontal[1], offset[2]]), requested_m
 
+    def _through_soles(self, stance: StanceState) -> bool:
+        """Whether a COM force in this stance goes through the soles' ground forces."""
+        through = self.config.crvc_force_through
+        return through == "stance_soles" or (
+            through == "double_stance_soles" and stance is StanceState.DOUBLE_STANCE
+        )
+
     def _crvc_force_torques(
         self,
         force: np.ndarray,
@@ -507,10 +517,9 @@ class BalanceController:
         """Eq 17's torques for the COM force: through welded feet (the paper's J_r^T f_r), or
         by ground forces the stance soles can deliver (`force_distribution`), in double stance
         only or in every stance, as ``crvc_force_through`` says."""
-        through = self.config.crvc_force_through
-        double = targets.stance is StanceState.DOUBLE_STANCE
-        if through == "welded_feet" or (through == "double_stance_soles" and not double):
+        if not self._through_soles(targets.stance):
             return self._through_stance_legs(force, state, weights)
+        double = targets.stance is StanceState.DOUBLE_STANCE
         model = self.model
         # Only a sole on the ground can push: the FSM's stance feet that touch it.
         sides = tuple(
@@ -574,6 +583,7 @@ class BalanceController:
         targets: ControlTargets,
         weights: dict[str, float],
         ankles: dict[str, np.ndarray],
+        com_force: np.ndarray,
         events: list[BoundEvent],
     ) -> np.ndarray:
         """§6.3: the IPM ankle torque (eq 20) and, in single stance, the LIPM force (eq 23)."""
@@ -603,7 +613,13 @@ class BalanceController:
                 com_minus_cop,
                 float(com_minus_cop[2]),
             )
-            torque += self._through_stance_legs(
-                np.array([sync[0], sync[1], 0.0]), state, {side: 1.0}
-            )
+            sync_force = np.array([sync[0], sync[1], 0.0])
+            if self._through_soles(targets.stance):
+                # One sole carries both forces: the sync force's share is what it adds to the
+                # sole solution of the CR-VC force alone (the bounds make it nonlinear).
+                torque += self._crvc_force_torques(
+                    com_force + sync_force, state, targets, weights, ankles
+                ) - self._crvc_force_torques(com_force, state, targets, weights, ankles)
+            else:
+                torque += self._through_stance_legs(sync_force, state, {side: 1.0})
         return torque

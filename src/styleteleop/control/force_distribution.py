@@ -145,7 +145,8 @@ def sole_forces_for_com_force(
     bounded least squares (scipy's BVLS) on the total corner loads n0 + dn >= 0 and on the
     horizontal forces, each world axis within the friction pyramid inscribed in the cone of
     the foot's baseline load, |h_x|, |h_y| <= mu N0 / sqrt(2) (the load change is left out of
-    the bound to keep it a box). ``regularisation`` (dimensionless) weighs the load changes
+    the bound to keep it a box; N0 at least 1 % of the total, so an unloaded foot's box is
+    not empty). ``regularisation`` (dimensionless) weighs the load changes
     and the horizontal forces (scaled by the total over each foot's baseline load, so
     friction goes where the load is) against the residual in newtons.
     """
@@ -192,7 +193,8 @@ def sole_forces_for_com_force(
     stacked_target = np.concatenate(
         [target, damping * np.concatenate([baseline.ravel(), np.zeros(feet * 2)])]
     )
-    friction_n = np.repeat(friction_coefficient * foot_loads_n / np.sqrt(2.0), 2)
+    # A foot without baseline load still gets the 1 % floor (the box must not be empty).
+    friction_n = np.repeat(friction_coefficient * share * total_baseline_n / np.sqrt(2.0), 2)
     lower = np.concatenate([np.zeros(feet * 4), -friction_n])
     upper = np.concatenate([np.full(feet * 4, np.inf), friction_n])
     solution = lsq_linear(stacked, stacked_target, bounds=(lower, upper), method="bvls").x

@@ -161,6 +161,8 @@ class ControllerConfig:
     ankle_flip_bound: str = "whole_body"
     pid_differentiates_target_steps: bool = False
     crvc_force_through: str = "welded_feet"
+    root_torque_through_soles: bool = False
+    sole_friction_coefficient: float = 0.9  # the ground's (sim/world.py, DESIGN.md)
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -198,6 +200,7 @@ class ControllerConfig:
             "root_yaw_kp_nm_per_rad",
             "root_yaw_kd_nm_s_per_rad",
             "gravity_m_per_s2",
+            "sole_friction_coefficient",
         ):
             if getattr(self, name) < 0:
                 raise ValueError(f"ControllerConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -401,6 +404,7 @@ class BalanceController:
                         self._weight_masks[side],
                     )
         force = np.zeros(3)
+        sole_moment = None  # tau_r when the soles carry it
         if config.use_crvc:
             force = com_virtual_force_n(
                 config.com_kp_n_per_m,
@@ -419,15 +423,22 @@ class BalanceController:
                 ),
                 -state.root_angular_velocity_in_world_rad_per_s,
             )
-            for side in self._stance_sides:
-                hip = f"{side}_hip"
-                thigh = state.link_orientations_in_world_xyzw[model.link_index(hip)]
-                terms["crvc_torque"][model.dof_slice(hip)] += weights[
-                    side
-                ] * root_torque_as_hip_torque_in_child(root_torque, thigh)
+            if config.root_torque_through_soles and self._through_soles(targets.stance):
+                # The soles' share of tau_r: what it adds to their solution for f_r alone.
+                sole_moment = root_torque
+                terms["crvc_torque"] = self._crvc_force_torques(
+                    force, state, targets, weights, ankles, sole_moment
+                ) - self._crvc_force_torques(force, state, targets, weights, ankles)
+            else:
+                for side in self._stance_sides:
+                    hip = f"{side}_hip"
+                    thigh = state.link_orientations_in_world_xyzw[model.link_index(hip)]
+                    terms["crvc_torque"][model.dof_slice(hip)] += weights[
+                        side
+                    ] * root_torque_as_hip_torque_in_child(root_torque, thigh)
         if config.use_compensation:
             terms["compensation"] = self._compensation(
-                state, targets, weights, ankles, force, events
+                state, targets, weights, ankles, force, sole_moment, events
             )
 
         for name, value in terms.items():
@@ -513,10 +524,12 @@ class BalanceController:
         targets: ControlTargets,
         weights: dict[str, float],
         ankles: dict[str, np.ndarray],
+        moment_about_com_nm: np.ndarray | None = None,
     ) -> np.ndarray:
         """Eq 17's torques for the COM force: through welded feet (the paper's J_r^T f_r), or
         by ground forces the stance soles can deliver (`force_distribution`), in double stance
-        only or in every stance, as ``crvc_force_through`` says."""
+        only or in every stance, as ``crvc_force_through`` says; the soles' forces can carry
+        a moment about the COM as well (eq 16's tau_r, ``root_torque_through_soles``)."""
         if not self._through_soles(targets.stance):
             return self._through_stance_legs(force, state, weights)
         double = targets.stance is StanceState.DOUBLE_STANCE
@@ -563,6 +576,8 @@ class BalanceController:
             np.array([corners for corners, _ in soles]),
             np.array([centre for _, centre in soles]),
             np.array(baseline),
+            moment_about_com_nm,
+            self.config.sole_friction_coefficient,
         )
         return sum(
             sole_forces_as_leg_torques(
@@ -584,6 +599,7 @@ class BalanceController:
         weights: dict[str, float],
         ankles: dict[str, np.ndarray],
         com_force: np.ndarray,
+        com_moment: np.ndarray | None,
         events: list[BoundEvent],
     ) -> np.ndarray:
         """§6.3: the IPM ankle torque (eq 20) and, in single stance, the LIPM force (eq 23)."""
@@ -618,8 +634,8 @@ class BalanceController:
                 # One sole carries both forces: the sync force's share is what it adds to the
                 # sole solution of the CR-VC force alone (the bounds make it nonlinear).
                 torque += self._crvc_force_torques(
-                    com_force + sync_force, state, targets, weights, ankles
-                ) - self._crvc_force_torques(com_force, state, targets, weights, ankles)
+                    com_force + sync_force, state, targets, weights, ankles, com_moment
+                ) - self._crvc_force_torques(com_force, state, targets, weights, ankles, com_moment)
             else:
                 torque += self._through_stance_legs(sync_force, state, {side: 1.0})
         return torque

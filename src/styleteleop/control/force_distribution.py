@@ -133,11 +133,13 @@ def sole_forces_for_com_force(
     corners_in_world_m: np.ndarray,
     centres_in_world_m: np.ndarray,
     baseline_corner_loads_n: np.ndarray,
+    moment_about_com_in_world_nm: np.ndarray | None = None,
     friction_coefficient: float = 0.9,
     regularisation: float = 1e-3,
 ) -> SoleForces:
-    """The sole ground forces that deliver f_r at the COM with no moment about it (module
-    docstring: the statics of eq 16-17's virtual force on the stance feet).
+    """The sole ground forces that deliver f_r at the COM with no moment about it, or with
+    ``moment_about_com_in_world_nm`` (eq 16's root torque tau_r, when the soles carry it too)
+    (module docstring: the statics of eq 16-17's virtual force on the stance feet).
 
     ``corners_in_world_m`` (feet, 4, 3), ``centres_in_world_m`` (feet, 3),
     ``baseline_corner_loads_n`` (feet, 4) >= 0: the loads the rest of the controller already
@@ -181,7 +183,12 @@ def sole_forces_for_com_force(
     ]
     system = np.hstack([corner_columns, *horizontal_columns])
     # The request on the total loads: delta = total - baseline.
-    target = np.concatenate([force, np.zeros(3)]) + corner_columns @ baseline.ravel()
+    moment = (
+        np.zeros(3)
+        if moment_about_com_in_world_nm is None
+        else np.asarray(moment_about_com_in_world_nm, dtype=float)
+    )
+    target = np.concatenate([force, moment / height_m]) + corner_columns @ baseline.ravel()
 
     foot_loads_n = baseline.sum(axis=1)
     total_baseline_n = max(float(foot_loads_n.sum()), 1.0)

@@ -423,19 +423,23 @@ class BalanceController:
                 ),
                 -state.root_angular_velocity_in_world_rad_per_s,
             )
+            hip_torque = root_torque
             if config.root_torque_through_soles and self._through_soles(targets.stance):
-                # The soles' share of tau_r: what it adds to their solution for f_r alone.
-                sole_moment = root_torque
+                # Roll and pitch of tau_r through the soles (the normal forces hold them): their
+                # share is what they add to the sole solution for f_r alone. Yaw stays at the
+                # hips: the ground resists it by friction only (`root_gains_per_world_axis`);
+                # measured: through the soles, clip:stand slid backwards and fell (9/9).
+                sole_moment = np.array([root_torque[0], root_torque[1], 0.0])
+                hip_torque = np.array([0.0, 0.0, root_torque[2]])
                 terms["crvc_torque"] = self._crvc_force_torques(
                     force, state, targets, weights, ankles, sole_moment
                 ) - self._crvc_force_torques(force, state, targets, weights, ankles)
-            else:
-                for side in self._stance_sides:
-                    hip = f"{side}_hip"
-                    thigh = state.link_orientations_in_world_xyzw[model.link_index(hip)]
-                    terms["crvc_torque"][model.dof_slice(hip)] += weights[
-                        side
-                    ] * root_torque_as_hip_torque_in_child(root_torque, thigh)
+            for side in self._stance_sides:
+                hip = f"{side}_hip"
+                thigh = state.link_orientations_in_world_xyzw[model.link_index(hip)]
+                terms["crvc_torque"][model.dof_slice(hip)] += weights[
+                    side
+                ] * root_torque_as_hip_torque_in_child(hip_torque, thigh)
         if config.use_compensation:
             terms["compensation"] = self._compensation(
                 state, targets, weights, ankles, force, sole_moment, events

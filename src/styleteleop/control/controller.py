@@ -163,6 +163,8 @@ class ControllerConfig:
     crvc_force_through: str = "welded_feet"
     root_torque_through_soles: bool = False
     sole_friction_coefficient: float = 0.9  # the ground's (sim/world.py, DESIGN.md)
+    sole_moment_weight: float = 1.0
+    sole_remainder_through_hips: bool = False
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -201,6 +203,7 @@ class ControllerConfig:
             "root_yaw_kd_nm_s_per_rad",
             "gravity_m_per_s2",
             "sole_friction_coefficient",
+            "sole_moment_weight",
         ):
             if getattr(self, name) < 0:
                 raise ValueError(f"ControllerConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -478,8 +481,13 @@ class BalanceController:
         return ControlOutput(torques, {"pid": pid, **self._held}, total, tuple(events))
 
     def _through_stance_legs(
-        self, force: np.ndarray, state: CharacterState, weights: dict[str, float]
+        self,
+        force: np.ndarray,
+        state: CharacterState,
+        weights: dict[str, float],
+        ankles_too: bool = True,
     ) -> np.ndarray:
+        masks = self._leg_masks if ankles_too else self._weight_masks
         return sum(
             weight
             * com_force_through_stance_leg(
@@ -487,7 +495,7 @@ class BalanceController:
                 state.com_position_in_world_m,
                 state.dof_axes_in_world,
                 state.dof_origins_in_world_m,
-                self._leg_masks[side],
+                masks[side],
             )
             for side, weight in weights.items()
         )
@@ -582,8 +590,9 @@ class BalanceController:
             np.array(baseline),
             moment_about_com_nm,
             self.config.sole_friction_coefficient,
+            self.config.sole_moment_weight,
         )
-        return sum(
+        torques = sum(
             sole_forces_as_leg_torques(
                 split.corner_load_changes_n[index],
                 split.horizontal_forces_in_world_n[index],
@@ -595,6 +604,14 @@ class BalanceController:
             )
             for index, (side, (corners, centre)) in enumerate(zip(sides, soles, strict=True))
         )
+        if self.config.sole_remainder_through_hips:
+            # What the soles cannot carry, through the hips and knees as if the feet were
+            # welded (eq 17 without the ankles, which would tip the feet).
+            remainder = force - split.delivered_force_in_world_n
+            torques = torques + self._through_stance_legs(
+                remainder, state, shares, ankles_too=False
+            )
+        return torques
 
     def _compensation(
         self,

@@ -135,6 +135,7 @@ def sole_forces_for_com_force(
     baseline_corner_loads_n: np.ndarray,
     moment_about_com_in_world_nm: np.ndarray | None = None,
     friction_coefficient: float = 0.9,
+    moment_weight: float = 1.0,
     regularisation: float = 1e-3,
 ) -> SoleForces:
     """The sole ground forces that deliver f_r at the COM with no moment about it, or with
@@ -150,7 +151,10 @@ def sole_forces_for_com_force(
     the bound to keep it a box; N0 at least 1 % of the total, so an unloaded foot's box is
     not empty). ``regularisation`` (dimensionless) weighs the load changes
     and the horizontal forces (scaled by the total over each foot's baseline load, so
-    friction goes where the load is) against the residual in newtons.
+    friction goes where the load is) against the residual in newtons; ``moment_weight``
+    weighs the moment rows against the force rows when the request is infeasible (1: a
+    newton of force counts as much as h newton metres of moment; smaller gives up the
+    zero moment about the COM before the force).
     """
     force = np.asarray(force_in_world_n, dtype=float)
     com = np.asarray(com_in_world_m, dtype=float)
@@ -162,6 +166,7 @@ def sole_forces_for_com_force(
         raise ValueError(f"baseline corner loads must be (feet, 4) >= 0, got {baseline}")
     # Moments in newtons: divided by the COM's mean height over the soles.
     height_m = max(float(com[2] - corners[..., 2].mean()), 1e-3)
+    row_weights = np.array([1.0, 1.0, 1.0, moment_weight, moment_weight, moment_weight])
 
     # Columns: (feet*4) vertical corner loads, then per foot h_x, h_y.
     lever_corners = (corners - com).reshape(-1, 3)
@@ -196,9 +201,9 @@ def sole_forces_for_com_force(
     damping = np.concatenate(
         [np.full(feet * 4, regularisation), np.repeat(regularisation / np.sqrt(share), 2)]
     )
-    stacked = np.vstack([system, np.diag(damping)])
+    stacked = np.vstack([row_weights[:, None] * system, np.diag(damping)])
     stacked_target = np.concatenate(
-        [target, damping * np.concatenate([baseline.ravel(), np.zeros(feet * 2)])]
+        [row_weights * target, damping * np.concatenate([baseline.ravel(), np.zeros(feet * 2)])]
     )
     # A foot without baseline load still gets the 1 % floor (the box must not be empty).
     friction_n = np.repeat(friction_coefficient * share * total_baseline_n / np.sqrt(2.0), 2)

@@ -165,6 +165,7 @@ class ControllerConfig:
     sole_friction_coefficient: float = 0.9  # the ground's (sim/world.py, DESIGN.md)
     sole_moment_weight: float = 1.0
     sole_remainder_through_hips: bool = False
+    sole_baseline_with_pid: bool = False
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -327,6 +328,7 @@ class BalanceController:
         self._ankle_flip_limits_nm: dict[str, float] = {}
         # The joint positions of the latest PID step (to rebase its error on a new q_d).
         self._last_pid_positions: Mapping[str, np.ndarray] | None = None
+        self._last_pid_torques = np.zeros(model.dof_count)
 
     def reset(self) -> None:
         self._pid.reset()
@@ -464,6 +466,7 @@ class BalanceController:
         if config.use_pid:
             pid = self._pid.step(self._desired_pose.errors(joint_positions))
             self._last_pid_positions = joint_positions
+            self._last_pid_torques = pid
         total = pid + self._held_sum
         events: list[BoundEvent] = []
         if config.use_bounds:
@@ -576,6 +579,15 @@ class BalanceController:
                 state.link_orientations_in_world_xyzw[link],
             )
             cop = ankles[side] + offset - centre
+            if self.config.sole_baseline_with_pid and shares[side] > 0:
+                # The latest PID ankle torque moves the CoP too: a torque tau on the foot is
+                # balanced by its load N at r from the ankle, tau + r x N z = 0.
+                ankle_torque = quaternion.apply(
+                    quaternion.floats(state.link_orientations_in_world_xyzw[link]),
+                    self._last_pid_torques[self._ankle_slices[side]],
+                )
+                load_n = shares[side] * weight_n
+                cop = cop + np.array([ankle_torque[1], -ankle_torque[0], 0.0]) / load_n
             soles.append((corners, centre))
             baseline.append(
                 bilinear_corner_loads_n(

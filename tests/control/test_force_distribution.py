@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 from styleteleop.control.force_distribution import (
     SoleGeometry,
     bilinear_corner_loads_n,
+    centre_of_pressure_shift_m,
     sole_forces_as_leg_torques,
     sole_forces_for_com_force,
     sole_points_in_world_m,
@@ -241,3 +242,15 @@ def test_a_foot_without_baseline_load_can_take_load() -> None:
     split = sole_forces_for_com_force(force, com, corners, centres, baseline)
     assert split.delivered_force_in_world_n == pytest.approx(force, abs=0.05)
     assert (baseline + split.corner_load_changes_n >= -1e-9).all()
+
+
+def test_an_ankle_torque_shifts_the_centre_of_pressure_as_eq_20_says() -> None:
+    """Eq 20's ankle torque N (z x d) holds the load at d from the ankle: the shift is d.
+    By hand: 10 N m about world +y on a 200 N foot moves the CoP 0.05 m forward (+x)."""
+    offset_m = np.array([0.03, -0.02, 0.0])
+    torque = 220.0 * np.cross([0.0, 0.0, 1.0], offset_m)
+    assert centre_of_pressure_shift_m(torque, 220.0) == pytest.approx(offset_m)
+    assert centre_of_pressure_shift_m(np.array([0.0, 10.0, 0.0]), 200.0) == pytest.approx(
+        [0.05, 0.0, 0.0]
+    )
+    assert centre_of_pressure_shift_m(np.array([0.0, 10.0, 0.0]), 0.0) == pytest.approx(np.zeros(3))

@@ -46,6 +46,7 @@ from styleteleop.control.damping import (
 from styleteleop.control.force_distribution import (
     SoleGeometry,
     bilinear_corner_loads_n,
+    centre_of_pressure_shift_m,
     sole_forces_as_leg_torques,
     sole_forces_for_com_force,
     sole_points_in_world_m,
@@ -163,9 +164,6 @@ class ControllerConfig:
     crvc_force_through: str = "welded_feet"
     root_torque_through_soles: bool = False
     sole_friction_coefficient: float = 0.9  # the ground's (sim/world.py, DESIGN.md)
-    sole_moment_weight: float = 1.0
-    sole_remainder_through_hips: bool = False
-    sole_baseline_with_pid: bool = False
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -204,7 +202,6 @@ class ControllerConfig:
             "root_yaw_kd_nm_s_per_rad",
             "gravity_m_per_s2",
             "sole_friction_coefficient",
-            "sole_moment_weight",
         ):
             if getattr(self, name) < 0:
                 raise ValueError(f"ControllerConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -484,13 +481,8 @@ class BalanceController:
         return ControlOutput(torques, {"pid": pid, **self._held}, total, tuple(events))
 
     def _through_stance_legs(
-        self,
-        force: np.ndarray,
-        state: CharacterState,
-        weights: dict[str, float],
-        ankles_too: bool = True,
+        self, force: np.ndarray, state: CharacterState, weights: dict[str, float]
     ) -> np.ndarray:
-        masks = self._leg_masks if ankles_too else self._weight_masks
         return sum(
             weight
             * com_force_through_stance_leg(
@@ -498,7 +490,7 @@ class BalanceController:
                 state.com_position_in_world_m,
                 state.dof_axes_in_world,
                 state.dof_origins_in_world_m,
-                masks[side],
+                self._leg_masks[side],
             )
             for side, weight in weights.items()
         )
@@ -578,16 +570,19 @@ class BalanceController:
                 state.link_frame_positions_in_world_m[link],
                 state.link_orientations_in_world_xyzw[link],
             )
-            cop = ankles[side] + offset - centre
-            if self.config.sole_baseline_with_pid and shares[side] > 0:
-                # The latest PID ankle torque moves the CoP too: a torque tau on the foot is
-                # balanced by its load N at r from the ankle, tau + r x N z = 0.
-                ankle_torque = quaternion.apply(
-                    quaternion.floats(state.link_orientations_in_world_xyzw[link]),
-                    self._last_pid_torques[self._ankle_slices[side]],
-                )
-                load_n = shares[side] * weight_n
-                cop = cop + np.array([ankle_torque[1], -ankle_torque[0], 0.0]) / load_n
+            load_n = shares[side] * weight_n
+            # The latest PID ankle torque moves the CoP too (measured: without it the
+            # bench-stand pose falls at 23.4 s, the solver taking the CoP at the heel edge).
+            pid_ankle_torque = quaternion.apply(
+                quaternion.floats(state.link_orientations_in_world_xyzw[link]),
+                self._last_pid_torques[self._ankle_slices[side]],
+            )
+            cop = (
+                ankles[side]
+                + offset
+                + centre_of_pressure_shift_m(pid_ankle_torque, load_n)
+                - centre
+            )
             soles.append((corners, centre))
             baseline.append(
                 bilinear_corner_loads_n(
@@ -602,9 +597,8 @@ class BalanceController:
             np.array(baseline),
             moment_about_com_nm,
             self.config.sole_friction_coefficient,
-            self.config.sole_moment_weight,
         )
-        torques = sum(
+        return sum(
             sole_forces_as_leg_torques(
                 split.corner_load_changes_n[index],
                 split.horizontal_forces_in_world_n[index],
@@ -616,14 +610,6 @@ class BalanceController:
             )
             for index, (side, (corners, centre)) in enumerate(zip(sides, soles, strict=True))
         )
-        if self.config.sole_remainder_through_hips:
-            # What the soles cannot carry, through the hips and knees as if the feet were
-            # welded (eq 17 without the ankles, which would tip the feet).
-            remainder = force - split.delivered_force_in_world_n
-            torques = torques + self._through_stance_legs(
-                remainder, state, shares, ankles_too=False
-            )
-        return torques
 
     def _compensation(
         self,

@@ -117,6 +117,15 @@ def bilinear_corner_loads_n(
     return load_n * np.array([(1 - s) * (1 - t), s * (1 - t), s * t, (1 - s) * t])
 
 
+def centre_of_pressure_shift_m(ankle_torque_in_world_nm: np.ndarray, load_n: float) -> np.ndarray:
+    """(3,) horizontal shift [m, world] of a foot's CoP from its ankle caused by a joint
+    torque tau on the foot: the foot's moment balance about the ankle, tau + r x (N z) = 0,
+    gives r = (tau_y, -tau_x) / N (eq 20's tau = N z x d_C moves it by d_C)."""
+    if not load_n > 0:
+        return np.zeros(3)
+    return np.array([ankle_torque_in_world_nm[1], -ankle_torque_in_world_nm[0], 0.0]) / load_n
+
+
 @dataclass(frozen=True)
 class SoleForces:
     """The ground-force change on each stance sole that realises a COM force."""

@@ -140,6 +140,20 @@ class ControllerConfig:
     standing operator's hip-twist target moves 0.009 rad rms per tick, a ~100 N m kick
     at 600 Hz (measured: mean |hip twist torque| 230 N m against 26 N m of P term), and
     the feet slid, spun and spread until it fell.
+    ``crvc_force_through``: how eq 17 realises the COM force f_r (issue 5, round 12).
+    "welded_feet" is eq 17 as printed, -J^T f_r on each stance leg from the COM, the foot
+    taken as welded: its ankle part asks 20-30 N m of roll that a foot holds only up to
+    +-0.045 F, and the feet tip. "stance_soles" (in every stance) and "double_stance_soles"
+    (welded in single stance) deliver f_r by ground forces the soles can produce
+    (`force_distribution`: corner loads >= 0, friction within the pyramid of
+    ``sole_friction_coefficient``, no moment about the COM), eq 23's sync force with it in
+    single stance. Measured (/tmp/dsforce grid, clip:walk 5 s, 1.55/1.75/1.95 m x seeds
+    0-2 / 3-5, mean fall): welded 2.06 / 1.86 s, stance_soles 2.18 / 2.11 s,
+    double_stance_soles 1.56 s (seeds 0-2); clip:stand 20 s 9/9 up with stance_soles;
+    `bench stand` stands 30 s with CR-VC raising every impulse; a 6 cm sideways COM target in
+    double stance is reached to -0.046 m with flat feet (welded: +0.044 m, ankles 21 mm up).
+    ``root_torque_through_soles`` also puts eq 16's root roll and pitch torque on the soles
+    (yaw stays at the hips): walk 2.46 / 2.08 s, but clip:stand falls 9/9 (3.6-14 s).
     """
 
     pid_gains: Mapping[str, PidGains] = field(default_factory=lambda: dict(DEFAULT_PID_GAINS))

@@ -339,11 +339,13 @@ class BalanceController:
         self._ankle_flip_limits_nm: dict[str, float] = {}
         # The joint positions of the latest PID step (to rebase its error on a new q_d).
         self._last_pid_positions: Mapping[str, np.ndarray] | None = None
+        # The latest PID step's torques: the sole forces' baseline CoP reads its ankles.
         self._last_pid_torques = np.zeros(model.dof_count)
 
     def reset(self) -> None:
         self._pid.reset()
         self._last_pid_positions = None
+        self._last_pid_torques = np.zeros(self.model.dof_count)
 
     @property
     def pid_timestep_s(self) -> float:
@@ -569,7 +571,7 @@ class BalanceController:
             for side in sides
         }
         # The loads the rest of the controller asks for: each foot's share of the weight,
-        # centred where eq 20's ankle torque puts its CoP (the ankle moved by d_C).
+        # centred where eq 20's ankle torque (the ankle moved by d_C) and the PID's put it.
         offset = (
             self._ipm_offset_m(state, targets, weights, ankles)[0]
             if self.config.use_compensation
@@ -600,7 +602,7 @@ class BalanceController:
             soles.append((corners, centre))
             baseline.append(
                 bilinear_corner_loads_n(
-                    shares[side] * weight_n, np.array([cop @ forward, cop @ lateral]), self._sole
+                    load_n, np.array([cop @ forward, cop @ lateral]), self._sole
                 )
             )
         split = sole_forces_for_com_force(

@@ -21,12 +21,14 @@ the rest of the controller already asks for), and h_k the horizontal force. A la
 has a moment about the COM (height h above the soles) of h |f_r|: it is carried by moving
 load from one foot to the other (lever: the half distance between the feet) and by moving
 each CoP within its sole (lever: the half width); a sagittal f_r by moving the CoPs towards
-the toes or heels. The loads must stay >= 0 at every corner (n0 + dn >= 0): a least
-squares with these bounds (on the total corner loads), the
-moment rows divided by h so that both count in newtons, the friction forces within the
-friction pyramid of each foot's load, and a small Tikhonov term that picks the smallest load
-changes, and horizontal forces in proportion to each foot's load, among the exact solutions. When the request is feasible the delivered force and moment equal it;
-when not, the part the soles cannot carry is dropped (the least-squares remainder).
+the toes or heels. The loads must stay >= 0 at every corner (n0 + dn >= 0): a least squares
+with these bounds on the total corner loads, the moment rows divided by h so that both count
+in newtons, the friction forces within the friction pyramid of each foot's load, and a small
+Tikhonov term that picks, among the exact solutions, the smallest load changes and
+horizontal forces in proportion to each foot's load. When the request is feasible the
+delivered force and moment equal it; when not, the part the soles cannot carry is dropped
+(the least-squares remainder). The moment about c may also be requested (eq 16's root
+torque, when the soles carry it).
 
 Each foot's ground forces then become joint torques of its leg with the Jacobian transpose
 of the point where each acts, on the chain root -> foot: tau = -J_x^T F (the sign as in

@@ -45,6 +45,14 @@ from styleteleop.control.damping import (
     character_dof_subtree_inertias_kg_m2,
     damping_caps_per_dof,
 )
+from styleteleop.control.force_distribution import (
+    SoleGeometry,
+    bilinear_corner_loads_n,
+    centre_of_pressure_shift_m,
+    sole_forces_as_leg_torques,
+    sole_forces_for_com_force,
+    sole_points_in_world_m,
+)
 from styleteleop.control.gravity import (
     double_stance_support_points_in_world_m,
     gravity_compensation_torques,
@@ -79,6 +87,7 @@ TERM_NAMES = ("pid", *SLOW_TERM_NAMES)
 IPM_OFFSET_SOURCES = ("measured", "desired")
 ANKLE_FLIP_BOUNDS = ("whole_body", "load_share")
 WEIGHT_SUPPORT_POINTS = ("com", "feet")
+CRVC_FORCE_REALISATIONS = ("welded_feet", "double_stance_soles", "stance_soles")
 # The foot link's forward axis (URDF authored Y up: x forward, y up, z sideways).
 FOOT_FORWARD_IN_FOOT = np.array([1.0, 0.0, 0.0])
 
@@ -170,6 +179,20 @@ class ControllerConfig:
     3.66/3.87/4.87 s (fraction 0.9), 3.69/3.93/6.66 s (1.0), against 5.39/4.81/5.75 s: the
     unbounded ankle rolled its foot but was also what pushed the COM back; with the PID
     scaling on (0.5) 5.11/none/7.10 s against none/none/none. Not the default.
+    ``crvc_force_through``: how eq 17 realises the COM force f_r (issue 5, round 12).
+    "welded_feet" is eq 17 as printed, -J^T f_r on each stance leg from the COM, the foot
+    taken as welded: its ankle part asks 20-30 N m of roll that a foot holds only up to
+    +-0.045 F, and the feet tip. "stance_soles" (in every stance) and "double_stance_soles"
+    (welded in single stance) deliver f_r by ground forces the soles can produce
+    (`force_distribution`: corner loads >= 0, friction within the pyramid of
+    ``sole_friction_coefficient``, no moment about the COM), eq 23's sync force with it in
+    single stance. Measured (/tmp/dsforce grid, clip:walk 5 s, 1.55/1.75/1.95 m x seeds
+    0-2 / 3-5, mean fall): welded 2.06 / 1.86 s, stance_soles 2.18 / 2.11 s,
+    double_stance_soles 1.56 s (seeds 0-2); clip:stand 20 s 9/9 up with stance_soles;
+    `bench stand` stands 30 s with CR-VC raising every impulse; a 6 cm sideways COM target in
+    double stance is reached to -0.046 m with flat feet (welded: +0.044 m, ankles 21 mm up).
+    ``root_torque_through_soles`` also puts eq 16's root roll and pitch torque on the soles
+    (yaw stays at the hips): walk 2.46 / 2.08 s, but clip:stand falls 9/9 (3.6-14 s).
     """
 
     pid_gains: Mapping[str, PidGains] = field(default_factory=lambda: dict(DEFAULT_PID_GAINS))
@@ -194,6 +217,9 @@ class ControllerConfig:
     double_stance_full_pid_share: float = 0.25
     stance_ankle_cop_on_sole: bool = False
     sole_cop_fraction: float = 0.9
+    crvc_force_through: str = "welded_feet"
+    root_torque_through_soles: bool = False
+    sole_friction_coefficient: float = 0.9  # the ground's (sim/world.py, DESIGN.md)
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -231,6 +257,7 @@ class ControllerConfig:
             "root_yaw_kp_nm_per_rad",
             "root_yaw_kd_nm_s_per_rad",
             "gravity_m_per_s2",
+            "sole_friction_coefficient",
         ):
             if getattr(self, name) < 0:
                 raise ValueError(f"ControllerConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -252,6 +279,11 @@ class ControllerConfig:
         if not 0.0 < self.sole_cop_fraction <= 1.0:
             raise ValueError(
                 f"ControllerConfig.sole_cop_fraction must be in (0, 1], got {self.sole_cop_fraction}"
+            )
+        if self.crvc_force_through not in CRVC_FORCE_REALISATIONS:
+            raise ValueError(
+                f"ControllerConfig.crvc_force_through must be one of {CRVC_FORCE_REALISATIONS}, "
+                f"got {self.crvc_force_through!r}"
             )
         if self.ipm_offset_from not in IPM_OFFSET_SOURCES:
             raise ValueError(
@@ -344,6 +376,9 @@ class BalanceController:
             model.foot_width_m,
         )
         self._tilt_limit_m = footplate_distance_m(model.foot_length_m, model.foot_width_m)
+        self._sole = SoleGeometry(
+            half_length_m=0.5 * model.foot_length_m, half_width_m=0.5 * model.foot_width_m
+        )
         self._held: dict[str, np.ndarray] = {
             name: np.zeros(model.dof_count) for name in SLOW_TERM_NAMES
         }
@@ -357,10 +392,13 @@ class BalanceController:
         self._ankle_flip_limits_nm: dict[str, float] = {}
         # The joint positions of the latest PID step (to rebase its error on a new q_d).
         self._last_pid_positions: Mapping[str, np.ndarray] | None = None
+        # The latest PID step's torques: the sole forces' baseline CoP reads its ankles.
+        self._last_pid_torques = np.zeros(model.dof_count)
 
     def reset(self) -> None:
         self._pid.reset()
         self._last_pid_positions = None
+        self._last_pid_torques = np.zeros(self.model.dof_count)
 
     @property
     def pid_timestep_s(self) -> float:
@@ -443,6 +481,8 @@ class BalanceController:
                         state.dof_origins_in_world_m,
                         self._weight_masks[side],
                     )
+        force = np.zeros(3)
+        sole_moment = None  # tau_r when the soles carry it
         if config.use_crvc:
             force = com_virtual_force_n(
                 config.com_kp_n_per_m,
@@ -450,7 +490,7 @@ class BalanceController:
                 targets.com_position_in_world_m - state.com_position_in_world_m,
                 targets.com_velocity_in_world_m_per_s - state.com_velocity_in_world_m_per_s,
             )
-            terms["crvc_force"] = self._through_stance_legs(force, state, weights)
+            terms["crvc_force"] = self._crvc_force_torques(force, state, targets, weights, ankles)
             root_torque = root_virtual_torque_nm(
                 root_gains_per_world_axis(config.root_kp_nm_per_rad, config.root_yaw_kp_nm_per_rad),
                 root_gains_per_world_axis(
@@ -461,14 +501,27 @@ class BalanceController:
                 ),
                 -state.root_angular_velocity_in_world_rad_per_s,
             )
+            hip_torque = root_torque
+            if config.root_torque_through_soles and self._through_soles(targets.stance):
+                # Roll and pitch of tau_r through the soles (the normal forces hold them): their
+                # share is what they add to the sole solution for f_r alone. Yaw stays at the
+                # hips: the ground resists it by friction only (`root_gains_per_world_axis`);
+                # measured: through the soles, clip:stand slid backwards and fell (9/9).
+                sole_moment = np.array([root_torque[0], root_torque[1], 0.0])
+                hip_torque = np.array([0.0, 0.0, root_torque[2]])
+                terms["crvc_torque"] = self._crvc_force_torques(
+                    force, state, targets, weights, ankles, sole_moment
+                ) - self._crvc_force_torques(force, state, targets, weights, ankles)
             for side in self._stance_sides:
                 hip = f"{side}_hip"
                 thigh = state.link_orientations_in_world_xyzw[model.link_index(hip)]
                 terms["crvc_torque"][model.dof_slice(hip)] += weights[
                     side
-                ] * root_torque_as_hip_torque_in_child(root_torque, thigh)
+                ] * root_torque_as_hip_torque_in_child(hip_torque, thigh)
         if config.use_compensation:
-            terms["compensation"] = self._compensation(state, targets, weights, ankles, events)
+            terms["compensation"] = self._compensation(
+                state, targets, weights, ankles, force, sole_moment, events
+            )
         if config.use_bounds and config.stance_ankle_cop_on_sole:
             terms["compensation"] += self._sole_bound_correction(terms, state, weights, events)
 
@@ -490,6 +543,7 @@ class BalanceController:
             self._last_pid_positions = joint_positions
             if self._double_stance_pid_scales is not None:
                 pid *= self._double_stance_pid_scales
+            self._last_pid_torques = pid
         total = pid + self._held_sum
         events: list[BoundEvent] = []
         if config.use_bounds:
@@ -561,37 +615,140 @@ class BalanceController:
                 )
         return correction
 
+    def _ipm_offset_m(
+        self,
+        state: CharacterState,
+        targets: ControlTargets,
+        weights: dict[str, float],
+        ankles: dict[str, np.ndarray],
+    ) -> tuple[np.ndarray, float | None]:
+        """Eq 20's d_C, the COM minus the weighted ankles [m, world], within eq 24's bound,
+        and its horizontal norm before the bound when the bound cut it (None otherwise)."""
+        support = sum(weight * ankles[side] for side, weight in weights.items())
+        com = (
+            state.com_position_in_world_m
+            if self.config.ipm_offset_from == "measured"
+            else targets.com_position_in_world_m
+        )
+        offset = com - support
+        if not self.config.use_bounds:
+            return offset, None
+        horizontal, clamped = clamp_norm(offset[:2], self._tilt_limit_m)
+        requested_m = float(np.linalg.norm(offset[:2])) if clamped else None
+        return np.array([horizontal[0], horizontal[1], offset[2]]), requested_m
+
+    def _through_soles(self, stance: StanceState) -> bool:
+        """Whether a COM force in this stance goes through the soles' ground forces."""
+        through = self.config.crvc_force_through
+        return through == "stance_soles" or (
+            through == "double_stance_soles" and stance is StanceState.DOUBLE_STANCE
+        )
+
+    def _crvc_force_torques(
+        self,
+        force: np.ndarray,
+        state: CharacterState,
+        targets: ControlTargets,
+        weights: dict[str, float],
+        ankles: dict[str, np.ndarray],
+        moment_about_com_nm: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Eq 17's torques for the COM force: through welded feet (the paper's J_r^T f_r), or
+        by ground forces the stance soles can deliver (`force_distribution`), in double stance
+        only or in every stance, as ``crvc_force_through`` says; the soles' forces can carry
+        a moment about the COM as well (eq 16's tau_r, ``root_torque_through_soles``)."""
+        if not self._through_soles(targets.stance):
+            return self._through_stance_legs(force, state, weights)
+        double = targets.stance is StanceState.DOUBLE_STANCE
+        model = self.model
+        # Only a sole on the ground can push: the FSM's stance feet that touch it.
+        sides = tuple(
+            side
+            for side in (tuple(weights) if double else self._stance_sides)
+            if state.feet_in_contact[side]
+        )
+        if not sides:
+            return np.zeros(model.dof_count)
+        weight_sum = sum(weights[side] for side in sides)
+        shares = {
+            side: weights[side] / weight_sum if weight_sum > 0 else 1.0 / len(sides)
+            for side in sides
+        }
+        # The loads the rest of the controller asks for: each foot's share of the weight,
+        # centred where eq 20's ankle torque (the ankle moved by d_C) and the PID's put it.
+        offset = (
+            self._ipm_offset_m(state, targets, weights, ankles)[0]
+            if self.config.use_compensation
+            else np.zeros(3)
+        )
+        weight_n = model.total_mass_kg * self.config.gravity_m_per_s2
+        soles, baseline = [], []
+        for side in sides:
+            link = model.link_index(FOOT_LINKS[side])
+            corners, centre, forward, lateral = sole_points_in_world_m(
+                self._sole,
+                state.link_frame_positions_in_world_m[link],
+                state.link_orientations_in_world_xyzw[link],
+            )
+            load_n = shares[side] * weight_n
+            # The latest PID ankle torque moves the CoP too (measured: without it the
+            # bench-stand pose falls at 23.4 s, the solver taking the CoP at the heel edge).
+            pid_ankle_torque = quaternion.apply(
+                quaternion.floats(state.link_orientations_in_world_xyzw[link]),
+                self._last_pid_torques[self._ankle_slices[side]],
+            )
+            cop = (
+                ankles[side]
+                + offset
+                + centre_of_pressure_shift_m(pid_ankle_torque, load_n)
+                - centre
+            )
+            soles.append((corners, centre))
+            baseline.append(
+                bilinear_corner_loads_n(
+                    load_n, np.array([cop @ forward, cop @ lateral]), self._sole
+                )
+            )
+        split = sole_forces_for_com_force(
+            force,
+            state.com_position_in_world_m,
+            np.array([corners for corners, _ in soles]),
+            np.array([centre for _, centre in soles]),
+            np.array(baseline),
+            moment_about_com_nm,
+            self.config.sole_friction_coefficient,
+        )
+        return sum(
+            sole_forces_as_leg_torques(
+                split.corner_load_changes_n[index],
+                split.horizontal_forces_in_world_n[index],
+                corners,
+                centre,
+                state.dof_axes_in_world,
+                state.dof_origins_in_world_m,
+                self._leg_masks[side],
+            )
+            for index, (side, (corners, centre)) in enumerate(zip(sides, soles, strict=True))
+        )
+
     def _compensation(
         self,
         state: CharacterState,
         targets: ControlTargets,
         weights: dict[str, float],
         ankles: dict[str, np.ndarray],
+        com_force: np.ndarray,
+        com_moment: np.ndarray | None,
         events: list[BoundEvent],
     ) -> np.ndarray:
         """§6.3: the IPM ankle torque (eq 20) and, in single stance, the LIPM force (eq 23)."""
         model, config = self.model, self.config
         torque = np.zeros(model.dof_count)
-        support = sum(weight * ankles[side] for side, weight in weights.items())
-        com = (
-            state.com_position_in_world_m
-            if config.ipm_offset_from == "measured"
-            else targets.com_position_in_world_m
-        )
-        offset = com - support
-        if config.use_bounds:
-            horizontal, clamped = clamp_norm(offset[:2], self._tilt_limit_m)
-            if clamped:
-                events.append(
-                    BoundEvent(
-                        state.time_s,
-                        "ipm_tilt",
-                        "com",
-                        float(np.linalg.norm(offset[:2])),
-                        self._tilt_limit_m,
-                    )
-                )
-            offset = np.array([horizontal[0], horizontal[1], offset[2]])
+        offset, requested_m = self._ipm_offset_m(state, targets, weights, ankles)
+        if requested_m is not None:
+            events.append(
+                BoundEvent(state.time_s, "ipm_tilt", "com", requested_m, self._tilt_limit_m)
+            )
         ankle_torque_in_world = ipm_ankle_torque_in_world(
             model.total_mass_kg, config.gravity_m_per_s2, offset
         )
@@ -611,7 +768,13 @@ class BalanceController:
                 com_minus_cop,
                 float(com_minus_cop[2]),
             )
-            torque += self._through_stance_legs(
-                np.array([sync[0], sync[1], 0.0]), state, {side: 1.0}
-            )
+            sync_force = np.array([sync[0], sync[1], 0.0])
+            if self._through_soles(targets.stance):
+                # One sole carries both forces: the sync force's share is what it adds to the
+                # sole solution of the CR-VC force alone (the bounds make it nonlinear).
+                torque += self._crvc_force_torques(
+                    com_force + sync_force, state, targets, weights, ankles, com_moment
+                ) - self._crvc_force_torques(com_force, state, targets, weights, ankles, com_moment)
+            else:
+                torque += self._through_stance_legs(sync_force, state, {side: 1.0})
         return torque

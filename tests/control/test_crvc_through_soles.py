@@ -57,8 +57,8 @@ def test_through_the_soles_the_com_shifts_sideways_with_the_feet_flat(through: s
 
 
 def test_welded_feet_tip_on_the_same_shift() -> None:
-    """The finding this option answers (the default realisation, eq 17 as printed)."""
-    com_y_m, rise_m = lateral_shift(ControllerConfig())
+    """The finding this option answers (eq 17 as printed: the feet welded)."""
+    com_y_m, rise_m = lateral_shift(ControllerConfig(crvc_force_through="welded_feet"))
     assert com_y_m > 0.0 and rise_m > 0.01, (com_y_m, rise_m)
 
 

@@ -43,20 +43,24 @@ def com_after_lateral_shift_in_world_m(config: ControllerConfig) -> tuple[np.nda
 @pytest.mark.parametrize(
     "config",
     [
+        pytest.param(ControllerConfig(), id="default (the COM force through the soles)"),
         pytest.param(
-            ControllerConfig(),
+            ControllerConfig(crvc_force_through="welded_feet"),
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="issue 5: with the lever-rule weight support (gravity_through_stance_legs)"
-                " the COM moves to +0.055 m, away from the target at -0.06 m",
+                reason="issue 5: eq 17 through welded feet, with the lever-rule weight support"
+                " (gravity_through_stance_legs): the COM moves to +0.055 m, away from the"
+                " target at -0.06 m",
             ),
-            id="default",
+            id="welded_feet",
         ),
         pytest.param(
-            ControllerConfig(gravity_through_stance_legs=False), id="eq14_root_chains_only"
+            ControllerConfig(crvc_force_through="welded_feet", gravity_through_stance_legs=False),
+            id="welded_feet_eq14_root_chains_only",
         ),
         pytest.param(
-            ControllerConfig(stance_weight_support_at="feet"), id="weight_support_at_the_feet"
+            ControllerConfig(crvc_force_through="welded_feet", stance_weight_support_at="feet"),
+            id="welded_feet_weight_support_at_the_feet",
         ),
     ],
 )

@@ -191,6 +191,14 @@ class ControllerConfig:
     double_stance_soles 1.56 s (seeds 0-2); clip:stand 20 s 9/9 up with stance_soles;
     `bench stand` stands 30 s with CR-VC raising every impulse; a 6 cm sideways COM target in
     double stance is reached to -0.046 m with flat feet (welded: +0.044 m, ankles 21 mm up).
+    The default since session 2, with the slower weight shift (`StanceConfig.max_weight_shift_s`
+    0.8 s, `MotionConfig.weight_shift_ramp_s` 0.5 s): clip:walk 5 s, 3 heights x seeds 0-2 /
+    3-5, fall times welded + 0.4/0.25 s shift: mean 2.22 s / ~1.9 s; welded + 0.8/0.5: 2.15 s;
+    welded + 1.0/0.7: 2.71 s; double_stance_soles + 0.8/0.5: 2.55-4.46 s with one run up 5 s
+    / 2.02-3.41 s with one up; stance_soles + 0.8/0.5: the same but a clean one-leg stand
+    falls (soles in single stance); clip:stand 20 s 9/9. Known regression: the clean
+    `clip:one-leg` (20 s) now falls at 4.3/5.3 s at 1.55/1.75 m (stands at 1.95 m): in its
+    double stance the unloaded foot, given no force by the soles, slides 15 cm.
     ``root_torque_through_soles`` also puts eq 16's root roll and pitch torque on the soles
     (yaw stays at the hips): walk 2.46 / 2.08 s, but clip:stand falls 9/9 (3.6-14 s).
     """
@@ -217,7 +225,7 @@ class ControllerConfig:
     double_stance_full_pid_share: float = 0.25
     stance_ankle_cop_on_sole: bool = False
     sole_cop_fraction: float = 0.9
-    crvc_force_through: str = "welded_feet"
+    crvc_force_through: str = "double_stance_soles"
     root_torque_through_soles: bool = False
     sole_friction_coefficient: float = 0.9  # the ground's (sim/world.py, DESIGN.md)
     use_pid: bool = True

@@ -84,7 +84,8 @@ class MotionConfig:
             target moves from where it was onto the coming stance ankle over this long [s]
             (smoothstep). The paper has no weight shift; a step of the target (0 s) kicks the
             feet from under the character (measured on the walk clip's start: both feet slid
-            0.06 m and left the ground within 0.05 s).
+            0.06 m and left the ground within 0.05 s). 0.5 s with the 0.8 s timeout
+            (`StanceConfig.max_weight_shift_s`).
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
@@ -95,7 +96,7 @@ class MotionConfig:
     min_pelvis_height_m: float = 0.7
     com_velocity_window_s: float = 0.1
     hold_planted_toes: bool = True
-    weight_shift_ramp_s: float = 0.25
+    weight_shift_ramp_s: float = 0.5
     flat_stance_feet: bool = False
     late_contact: str = "land"
     max_leg_extension: float | None = 0.98

@@ -83,14 +83,17 @@ class StanceConfig:
             the coming stance ankle under which the weight shift is done and the swing foot
             may lift.
         max_weight_shift_s: the longest a weight shift may delay a lift-off [s]; 0 lifts
-            the swing foot at once (the paper).
+            the swing foot at once (the paper). 0.8 s: a 69 mm shift from rest (the walk
+            clip's first) needs about 0.5 s at the ~1 m/s^2 a double stance can give, and at
+            0.4 s every walk run lifted off with its COM between the feet (issue 5; the
+            measurement is at `ControllerConfig.crvc_force_through`).
     """
 
     height_threshold_m: float = 0.03
     hysteresis_m: float = 0.01
     max_reference_hold_s: float = 0.5
     weight_shift_tolerance_m: float = 0.03
-    max_weight_shift_s: float = 0.4
+    max_weight_shift_s: float = 0.8
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.height_threshold_m) and self.height_threshold_m > 0):

@@ -72,14 +72,29 @@ def test_schedule_launches_each_ball_once_at_the_nearest_step() -> None:
         ({"direction": (1.0, 0.0, 0.0), "impulse_n_s": 1.0, "speed_m_per_s": 1.0}, "exactly one"),
         ({"direction": (1.0, 0.0, 0.0), "impulse_n_s": -1.0}, "impulse_n_s"),
         ({"direction": (1.0, 0.0, 0.0), "impulse_n_s": 1.0, "direction_frame": "body"}, "frame"),
-        ({"direction": (1.0, 0.0, 0.0), "impulse_n_s": 0.2}, "before the run starts"),
+        (
+            {"hit_time_s": 0.3, "direction": (1.0, 0.0, 0.0), "impulse_n_s": 0.2},
+            "before the run starts",
+        ),
     ],
 )
 def test_bad_ball_hits_are_refused(kwargs: dict, message: str) -> None:
+    kwargs = dict(kwargs)
     with pytest.raises(ValueError, match=message):
-        BallHit(1.0, **kwargs)
+        BallHit(kwargs.pop("hit_time_s", 1.0), **kwargs)
 
 
 def test_unknown_named_direction_lists_the_known_ones() -> None:
     with pytest.raises(ValueError, match="front, back, left, right"):
         BallHit.from_named(1.0, "above", 5.0)
+
+
+def test_a_slow_ball_starts_closer_so_it_flies_at_most_max_flight_s() -> None:
+    from styleteleop.sim.pushes import MAX_FLIGHT_S
+
+    slow = BallHit.from_named(0.8, "front", 0.625)  # 2 kg: 0.3125 m/s
+    assert slow.start_distance_m == pytest.approx(0.3125 * MAX_FLIGHT_S)
+    assert slow.flight_time_s == pytest.approx(MAX_FLIGHT_S)
+    assert slow.launch_time_s == pytest.approx(0.3)
+    fast = BallHit.from_named(0.8, "front", 10.0)  # 5 m/s
+    assert fast.start_distance_m == BALL_START_DISTANCE_M

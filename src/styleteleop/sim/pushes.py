@@ -24,6 +24,9 @@ from styleteleop.sim.world import World
 BALL_MASS_KG = 2.0
 BALL_TARGET_LINK = "chest"
 BALL_START_DISTANCE_M = 0.8  # World.throw_ball's default: the ball flies 0.8 m to the target
+# ... or less for a slow ball: it is thrown from where it reaches the target within this long
+# [s] (a 0.3 m/s ball from 0.8 m would fly 2.7 s, longer than a walk lasts before the hit).
+MAX_FLIGHT_S = 0.5
 DIRECTION_FRAMES = ("heading", "world")
 # Where the ball comes from -> its velocity direction in the heading frame.
 NAMED_DIRECTIONS_IN_HEADING = {
@@ -40,7 +43,7 @@ class BallHit:
 
     Attributes:
         hit_time_s: run time [s] at which the ball nominally reaches its target; it is launched
-            `BALL_START_DISTANCE_M / speed` earlier.
+            `start_distance_m / speed` earlier.
         direction: the ball's velocity direction (normalised here), in ``direction_frame``.
         direction_frame: ``"heading"`` (the character's yaw at launch) or ``"world"``.
         impulse_n_s: nominal impulse mass * speed [N s]; give this or ``speed_m_per_s``.
@@ -107,8 +110,14 @@ class BallHit:
         return self.impulse_n_s / self.mass_kg
 
     @property
+    def start_distance_m(self) -> float:
+        """How far before the target the ball starts [m]: `BALL_START_DISTANCE_M`, or less
+        for a ball that would fly longer than `MAX_FLIGHT_S`."""
+        return min(BALL_START_DISTANCE_M, self.ball_speed_m_per_s * MAX_FLIGHT_S)
+
+    @property
     def flight_time_s(self) -> float:
-        return BALL_START_DISTANCE_M / self.ball_speed_m_per_s
+        return self.start_distance_m / self.ball_speed_m_per_s
 
     @property
     def launch_time_s(self) -> float:
@@ -171,7 +180,7 @@ def launch_ball(world: World, hit: BallHit, character: Character) -> dict[str, A
         direction_in_world(hit, state.root_orientation_in_world_xyzw),
         hit.ball_speed_m_per_s,
         hit.mass_kg,
-        BALL_START_DISTANCE_M,
+        hit.start_distance_m,
     )
     event = world.events[-1]
     return {

@@ -7,37 +7,9 @@ with every other target fixed. After 1 s the COM must be within 0.015 m of the t
 
 from __future__ import annotations
 
-import dataclasses
-
-import numpy as np
 import pytest
 
-from styleteleop.benchmarks.stand import standing_targets
-from styleteleop.control.controller import BalanceController, ControllerConfig
-from styleteleop.control.loop import ControlLoop
-from styleteleop.sim.character import Character
-from styleteleop.sim.world import World
-
-SHIFT_TOWARD_RIGHT_ANKLE_IN_WORLD_M = np.array([0.0, -0.06, 0.0])
-
-
-def com_after_lateral_shift_in_world_m(config: ControllerConfig) -> tuple[np.ndarray, np.ndarray]:
-    """(COM, COM target) in world [m], 1 s after the target moved sideways in double stance."""
-    with World() as world:
-        character = Character(world)
-        loop = ControlLoop(world, character, BalanceController(character.model, config))
-        standing = standing_targets(character, character.read_state())
-        steps_per_s = int(round(loop.clock.physics_hz))
-        for _ in range(steps_per_s):
-            loop.step(standing)
-        shifted = dataclasses.replace(
-            standing,
-            com_position_in_world_m=character.read_state().com_position_in_world_m
-            + SHIFT_TOWARD_RIGHT_ANKLE_IN_WORLD_M,
-        )
-        for _ in range(steps_per_s):
-            loop.step(shifted)
-        return character.read_state().com_position_in_world_m, shifted.com_position_in_world_m
+from styleteleop.control.controller import ControllerConfig
 
 
 @pytest.mark.parametrize(
@@ -64,6 +36,6 @@ def com_after_lateral_shift_in_world_m(config: ControllerConfig) -> tuple[np.nda
         ),
     ],
 )
-def test_double_stance_com_reaches_a_target_6cm_to_the_side_within_1s(config):
-    com, target = com_after_lateral_shift_in_world_m(config)
+def test_double_stance_com_reaches_a_target_6cm_to_the_side_within_1s(config, double_stance_shift):
+    com, target, _ = double_stance_shift(config)
     assert abs(com[1] - target[1]) < 0.015, f"COM y {com[1]:+.3f} m, target {target[1]:+.3f} m"

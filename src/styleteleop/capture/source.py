@@ -91,16 +91,8 @@ def load_recording(spec: str, options: SourceOptions | None = None) -> Recording
 
         noise = SensorNoiseConfig() if options.noise == "default" else SensorNoiseConfig.off()
         name = spec[len(CLIP_PREFIX) :]
-        if name in SCRIPTED_OPERATORS:
-            return read_scripted_operator(
-                name,
-                operator_height_m=options.operator_height_m,
-                capture_rate_hz=options.capture_rate_hz,
-                duration_s=options.duration_s,
-                noise=noise,
-                seed=options.seed,
-            )
-        return read_deepmimic_clip(
+        reader = read_scripted_operator if name in SCRIPTED_OPERATORS else read_deepmimic_clip
+        return reader(
             name,
             operator_height_m=options.operator_height_m,
             capture_rate_hz=options.capture_rate_hz,

@@ -8,6 +8,9 @@ issue 5); through the soles it must move toward the target with the soles flat.
 
 from __future__ import annotations
 
+import dataclasses
+
+import numpy as np
 import pytest
 
 from styleteleop.control.controller import ControllerConfig
@@ -36,3 +39,38 @@ def test_config_rejects_unknown_realisations_and_negative_friction() -> None:
         ControllerConfig(crvc_force_through="welded")
     with pytest.raises(ValueError, match="sole_friction_coefficient"):
         ControllerConfig(sole_friction_coefficient=-0.1)
+
+
+def test_a_nearly_unloaded_foot_keeps_the_welded_realisation() -> None:
+    """With the COM over the left ankle (lever-rule share of the right foot 0 < 0.1), the
+    default double-stance realisation is the welded one; between the feet it is not."""
+    from styleteleop.benchmarks.stand import standing_targets
+    from styleteleop.control.controller import BalanceController
+    from styleteleop.sim.character import Character
+    from styleteleop.sim.world import World
+
+    with World() as world:
+        character = Character(world)
+        state = character.read_state()
+        targets = standing_targets(character, state)
+        targets = dataclasses.replace(
+            targets, com_position_in_world_m=targets.com_position_in_world_m + [0.03, 0.02, 0.0]
+        )
+        left_ankle = state.link_frame_positions_in_world_m[character.model.link_index("left_ankle")]
+        over_left = dataclasses.replace(
+            state,
+            com_position_in_world_m=np.array(
+                [left_ankle[0], left_ankle[1], state.com_position_in_world_m[2]]
+            ),
+        )
+
+        def crvc_force(config: ControllerConfig, at) -> np.ndarray:
+            return (
+                BalanceController(character.model, config).update(at, targets).terms["crvc_force"]
+            )
+
+        welded = ControllerConfig(crvc_force_through="welded_feet")
+        default = ControllerConfig()
+        assert default.sole_forces_min_share == 0.1
+        np.testing.assert_array_equal(crvc_force(default, over_left), crvc_force(welded, over_left))
+        assert not np.allclose(crvc_force(default, state), crvc_force(welded, state))

@@ -199,6 +199,12 @@ class ControllerConfig:
     falls (soles in single stance); clip:stand 20 s 9/9. Known regression: the clean
     `clip:one-leg` (20 s) now falls at 4.3/5.3 s at 1.55/1.75 m (stands at 1.95 m): in its
     double stance the unloaded foot, given no force by the soles, slides 15 cm.
+    ``sole_forces_min_share``: with "double_stance_soles", the soles carry f_r only while
+    each foot carries at least this lever-rule share of the weight (welded feet otherwise):
+    a nearly unloaded foot gets no sole force and was dragged 15 cm by its leg (clean
+    `clip:one-leg`, 20 s: 0 -> falls at 4.30/5.32 s at 1.55/1.75 m; 0.1 -> stands at all three
+    heights, 0.2 -> 1.55 m falls at 4.83 s); clip:walk 5 s (3 heights x seeds 0-2 / 3-5) with
+    0.1: 2.53-4.46 s with one run up 5 s / 2.02-3.41 s with one up (0: 2.55-4.46 / 2.02-3.41).
     ``root_torque_through_soles`` also puts eq 16's root roll and pitch torque on the soles
     (yaw stays at the hips): walk 2.46 / 2.08 s, but clip:stand falls 9/9 (3.6-14 s).
     """
@@ -228,6 +234,7 @@ class ControllerConfig:
     crvc_force_through: str = "double_stance_soles"
     root_torque_through_soles: bool = False
     sole_friction_coefficient: float = 0.9  # the ground's (sim/world.py, DESIGN.md)
+    sole_forces_min_share: float = 0.1
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -287,6 +294,11 @@ class ControllerConfig:
         if not 0.0 < self.sole_cop_fraction <= 1.0:
             raise ValueError(
                 f"ControllerConfig.sole_cop_fraction must be in (0, 1], got {self.sole_cop_fraction}"
+            )
+        if not 0.0 <= self.sole_forces_min_share <= 0.5:
+            raise ValueError(
+                "ControllerConfig.sole_forces_min_share must be in [0, 0.5], "
+                f"got {self.sole_forces_min_share}"
             )
         if self.crvc_force_through not in CRVC_FORCE_REALISATIONS:
             raise ValueError(
@@ -395,6 +407,7 @@ class BalanceController:
         self._desired_pose: DesiredJointPose | None = None
         self._joint_dofs = {spec.name: model.dof_slice(spec.name) for spec in model.actuated_joints}
         self._stance_sides: tuple[str, ...] = ()
+        self._least_share = 0.0
         # Per-DoF factor on the PID torque in double stance (None: no scaling this tick).
         self._double_stance_pid_scales: np.ndarray | None = None
         self._ankle_flip_limits_nm: dict[str, float] = {}
@@ -427,6 +440,7 @@ class BalanceController:
             for side, link in FOOT_LINKS.items()
         }
         weights = stance_leg_weights(targets.stance, state.com_position_in_world_m, ankles)
+        self._least_share = min(weights.values()) if len(weights) > 1 else 0.0
         self._stance_sides = tuple(side for side, weight in weights.items() if weight > 0)
         self._double_stance_pid_scales = None
         if targets.stance is StanceState.DOUBLE_STANCE and config.double_stance_full_pid_share > 0:
@@ -649,7 +663,9 @@ class BalanceController:
         """Whether a COM force in this stance goes through the soles' ground forces."""
         through = self.config.crvc_force_through
         return through == "stance_soles" or (
-            through == "double_stance_soles" and stance is StanceState.DOUBLE_STANCE
+            through == "double_stance_soles"
+            and stance is StanceState.DOUBLE_STANCE
+            and self._least_share >= self.config.sole_forces_min_share
         )
 
     def _crvc_force_torques(

@@ -218,10 +218,6 @@ class TeleopRun:
                 # Fed through an outage too (a frozen reference): its FSM and alignment go on.
                 output = motion.update(reference, state)
                 last["motion"] = output
-                # The features' frame (character world, operator scale), for style fidelity.
-                last["operator_com_m"] = motion.to_character_world(
-                    reference.com_position_in_world_m
-                )
                 last["targets"], last["input"] = input_fallback.targets(
                     state, output.targets, reference.frame_age_s
                 )
@@ -248,7 +244,6 @@ class TeleopRun:
                             loop,
                             status,
                             last.get("targets"),
-                            last.get("operator_com_m"),
                         )
                         if ball is not None:
                             record["ball_position_m"] = world.body_position_in_world_m(ball)
@@ -401,13 +396,10 @@ def _tick_record(
     loop: ControlLoop,
     input_status: InputStatus | None = None,
     targets: ControlTargets | None = None,
-    operator_com_m: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """One trajectory.jsonl line. The ``target_*`` fields are what the controller was given
     (``targets``: the motion stage's, blended toward the input watch's fallback while it is
-    on), except ``target_root_position_m``, the operator's scaled pelvis. ``operator_com_m``:
-    the operator's COM in the character's world at the operator's scale (the frame of
-    ``features``)."""
+    on), except ``target_root_position_m``, the operator's scaled pelvis."""
     model = loop.character.model
     record: dict[str, Any] = {
         "time_s": state.time_s,
@@ -451,7 +443,7 @@ def _tick_record(
                     "com_to_left_ankle_m": motion.features.com_to_left_ankle_m,
                     "com_to_right_ankle_m": motion.features.com_to_right_ankle_m,
                 },
-                "operator_com_position_m": operator_com_m,
+                "operator_com_position_m": motion.operator_com_in_world_m,
             }
         )
     if input_status is not None and input_status.fallback_weight > 0:

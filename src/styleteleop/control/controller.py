@@ -407,7 +407,6 @@ class BalanceController:
         self._desired_pose: DesiredJointPose | None = None
         self._joint_dofs = {spec.name: model.dof_slice(spec.name) for spec in model.actuated_joints}
         self._stance_sides: tuple[str, ...] = ()
-        self._least_share = 0.0
         # Per-DoF factor on the PID torque in double stance (None: no scaling this tick).
         self._double_stance_pid_scales: np.ndarray | None = None
         self._ankle_flip_limits_nm: dict[str, float] = {}
@@ -440,7 +439,6 @@ class BalanceController:
             for side, link in FOOT_LINKS.items()
         }
         weights = stance_leg_weights(targets.stance, state.com_position_in_world_m, ankles)
-        self._least_share = min(weights.values()) if len(weights) > 1 else 0.0
         self._stance_sides = tuple(side for side, weight in weights.items() if weight > 0)
         self._double_stance_pid_scales = None
         if targets.stance is StanceState.DOUBLE_STANCE and config.double_stance_full_pid_share > 0:
@@ -524,7 +522,7 @@ class BalanceController:
                 -state.root_angular_velocity_in_world_rad_per_s,
             )
             hip_torque = root_torque
-            if config.root_torque_through_soles and self._through_soles(targets.stance):
+            if config.root_torque_through_soles and self._through_soles(targets.stance, weights):
                 # Roll and pitch of tau_r through the soles (the normal forces hold them): their
                 # share is what they add to the sole solution for f_r alone. Yaw stays at the
                 # hips: the ground resists it by friction only (`root_gains_per_world_axis`);
@@ -659,13 +657,14 @@ class BalanceController:
         requested_m = float(np.linalg.norm(offset[:2])) if clamped else None
         return np.array([horizontal[0], horizontal[1], offset[2]]), requested_m
 
-    def _through_soles(self, stance: StanceState) -> bool:
-        """Whether a COM force in this stance goes through the soles' ground forces."""
+    def _through_soles(self, stance: StanceState, weights: Mapping[str, float]) -> bool:
+        """Whether a COM force in this stance, with these lever-rule shares of the weight,
+        goes through the soles' ground forces."""
         through = self.config.crvc_force_through
         return through == "stance_soles" or (
             through == "double_stance_soles"
             and stance is StanceState.DOUBLE_STANCE
-            and self._least_share >= self.config.sole_forces_min_share
+            and min(weights.values()) >= self.config.sole_forces_min_share
         )
 
     def _crvc_force_torques(
@@ -681,7 +680,7 @@ class BalanceController:
         by ground forces the stance soles can deliver (`force_distribution`), in double stance
         only or in every stance, as ``crvc_force_through`` says; the soles' forces can carry
         a moment about the COM as well (eq 16's tau_r, ``root_torque_through_soles``)."""
-        if not self._through_soles(targets.stance):
+        if not self._through_soles(targets.stance, weights):
             return self._through_stance_legs(force, state, weights)
         double = targets.stance is StanceState.DOUBLE_STANCE
         model = self.model
@@ -793,7 +792,7 @@ class BalanceController:
                 float(com_minus_cop[2]),
             )
             sync_force = np.array([sync[0], sync[1], 0.0])
-            if self._through_soles(targets.stance):
+            if self._through_soles(targets.stance, weights):
                 # One sole carries both forces: the sync force's share is what it adds to the
                 # sole solution of the CR-VC force alone (the bounds make it nonlinear).
                 torque += self._crvc_force_torques(

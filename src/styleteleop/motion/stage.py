@@ -136,6 +136,9 @@ class MotionOutput:
     # the depth limit, the engage blend and the weight shift shape the controller's target.
     operator_com_velocity_in_world_m_per_s: np.ndarray
     reference_root_position_in_world_m: np.ndarray  # the operator's pelvis, scaled likewise
+    # The operator's COM [m] in the character's world at the operator's scale (the frame of
+    # `features`), for style fidelity.
+    operator_com_in_world_m: np.ndarray
 
 
 def character_lower_body_geometry(
@@ -461,6 +464,7 @@ class MotionStage:
             features=self._features,
             operator_com_velocity_in_world_m_per_s=operator_velocity,
             reference_root_position_in_world_m=reference_root,
+            operator_com_in_world_m=com,
         )
 
     def _swing_ankle_shift(

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from styleteleop.control.force_distribution import SoleGeometry
 from styleteleop.metrics.anomalies import (
     ANOMALY_KINDS,
     Anomaly,
     AnomalyConfig,
-    SoleGeometry,
     active_intervals,
     anomaly_summary,
     character_sole_geometry,
@@ -30,7 +30,7 @@ from styleteleop.sim.character import JointSpec
 DT_S = 0.0075
 LINKS = ("left_ankle", "right_ankle")
 # A 0.177 x 0.09 m sole 0.05 m below the ankle, its centre 0.045 m ahead (the humanoid's).
-SOLE = SoleGeometry((0.045, -0.05, 0.0), 0.0885, 0.045)
+SOLE = SoleGeometry((0.045, -0.05, 0.0), half_length_m=0.0885, half_width_m=0.045)
 LEVEL_FOOT = Rotation.from_euler("x", 90, degrees=True)  # URDF Y up -> world Z up
 ANKLE_Y_M = {"left": 0.085, "right": -0.085}
 

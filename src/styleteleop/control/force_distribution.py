@@ -87,6 +87,16 @@ class SoleGeometry:
         length, width = self.half_length_m, self.half_width_m
         return np.array([[-length, -width], [length, -width], [length, width], [-length, width]])
 
+    def corners_in_foot_m(self) -> np.ndarray:
+        """(4, 3) the corners in the foot link's frame [m], in `corner_offsets_in_sole_m`'s
+        order."""
+        offsets = self.corner_offsets_in_sole_m
+        return (
+            np.asarray(self.centre_in_foot_m)
+            + offsets[:, :1] * np.asarray(self.forward_axis_in_foot)
+            + offsets[:, 1:] * np.asarray(self.lateral_axis_in_foot)
+        )
+
 
 def sole_points_in_world_m(
     sole: SoleGeometry,

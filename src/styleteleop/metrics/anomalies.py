@@ -41,6 +41,8 @@ import numpy as np
 from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
+from styleteleop.control.force_distribution import SoleGeometry
+
 SIDES = ("left", "right")
 ANKLE_LINKS = {"left": "left_ankle", "right": "right_ankle"}
 FEET_ON_GROUND = {"DS": SIDES, "LS": ("left",), "RS": ("right",), "FL": ()}
@@ -89,33 +91,6 @@ class AnomalyConfig:
                 )
 
 
-@dataclass(frozen=True)
-class SoleGeometry:
-    """The foot's collision box sole: its centre [m] in the ankle link frame (on the sole
-    plane), and its half length (along the foot's x) and half width (along z) [m]."""
-
-    centre_in_foot_m: tuple[float, float, float]
-    half_length_m: float
-    half_width_m: float
-
-    def __post_init__(self) -> None:
-        if not (self.half_length_m > 0 and self.half_width_m > 0):
-            raise ValueError(
-                f"sole half extents must be positive, got {self.half_length_m}, {self.half_width_m}"
-            )
-
-    def corners_in_foot_m(self) -> np.ndarray:
-        """(4, 3) the sole's corners in the ankle link frame."""
-        length, width = self.half_length_m, self.half_width_m
-        offsets = [
-            [length, 0, width],
-            [length, 0, -width],
-            [-length, 0, -width],
-            [-length, 0, width],
-        ]
-        return np.asarray(self.centre_in_foot_m) + np.array(offsets, dtype=float)
-
-
 @functools.cache
 def character_sole_geometry() -> SoleGeometry:
     """The humanoid's sole, measured from its URDF in a throwaway DIRECT world: the foot box
@@ -136,7 +111,11 @@ def character_sole_geometry() -> SoleGeometry:
         )[0]
     extents = np.asarray(shape[3], dtype=float)  # full box sizes along the foot's x, y, z
     centre = com_in_foot - np.array([0.0, extents[1] / 2, 0.0])
-    return SoleGeometry(tuple(float(c) for c in centre), extents[0] / 2, extents[2] / 2)
+    return SoleGeometry(
+        tuple(float(c) for c in centre),
+        half_length_m=float(extents[0] / 2),
+        half_width_m=float(extents[2] / 2),
+    )
 
 
 @dataclass(frozen=True)

@@ -261,6 +261,23 @@ def virtual_operator_sampling(
     return body, int(math.floor(duration_s * capture_rate_hz + 1e-9)) + 1
 
 
+def sensed_virtual_frames(
+    times_s: np.ndarray,
+    positions_m: np.ndarray,
+    orientations_xyzw: np.ndarray,
+    noise: SensorNoiseConfig,
+    rng: np.random.Generator,
+) -> tuple[OperatorFrame, ...]:
+    """A virtual operator's exact poses (N, 32, 3) and (N, 32, 4) at ``times_s`` as the sensor
+    model reports them: every joint tracked with HIGH confidence, then `apply_sensor_noise`."""
+    high = np.full(JOINT_COUNT, JointConfidence.HIGH, dtype=np.uint8)
+    clean = tuple(
+        OperatorFrame(float(times_s[k]), positions_m[k], high, orientations_xyzw[k])
+        for k in range(len(times_s))
+    )
+    return apply_sensor_noise(clean, noise, rng)
+
+
 def read_deepmimic_clip(
     name: str,
     *,
@@ -298,12 +315,9 @@ def read_deepmimic_clip(
     positions_m, orientations_xyzw = body.azure_joints_in_world(
         operator_link_poses(body, pose, floor_offset_m)
     )
-    high = np.full(JOINT_COUNT, JointConfidence.HIGH, dtype=np.uint8)
-    clean = tuple(
-        OperatorFrame(float(times_s[k]), positions_m[k], high, orientations_xyzw[k])
-        for k in range(frame_count)
+    frames = sensed_virtual_frames(
+        times_s, positions_m, orientations_xyzw, noise, np.random.default_rng(seed)
     )
-    frames = apply_sensor_noise(clean, noise, np.random.default_rng(seed))
     # Cycles begun; a frame exactly at the end of a pass does not start another one.
     loop_count = 1
     if clip.loop_mode == "wrap":

@@ -30,11 +30,10 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from styleteleop.capture.deepmimic_clip import CLIP_FORMAT
-from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
-from styleteleop.capture.joints import JOINT_COUNT
+from styleteleop.capture.deepmimic_clip import CLIP_FORMAT, sensed_virtual_frames
+from styleteleop.capture.frame import OperatorFrame, Recording
 from styleteleop.capture.online import TICK_TOLERANCE_S
-from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noise
+from styleteleop.capture.sensor_noise import SensorNoiseConfig
 from styleteleop.capture.virtual_body import VirtualHumanBody, humanoid_skeleton
 from styleteleop.conventions import Y_UP_TO_Z_UP
 from styleteleop.sim.character import CharacterState
@@ -423,6 +422,6 @@ class ReactiveOperator:
         if index > 0 and self._rng.random() < self.config.noise.dropped_frame_probability:
             return
         positions_m, orientations_xyzw = self.body.azure_joints_in_world(poses)
-        high = np.full(JOINT_COUNT, JointConfidence.HIGH, dtype=np.uint8)
-        clean = OperatorFrame(time_s, positions_m[0], high, orientations_xyzw[0])
-        self._frames.extend(apply_sensor_noise((clean,), self._sensor, self._rng))
+        self._frames.extend(
+            sensed_virtual_frames([time_s], positions_m, orientations_xyzw, self._sensor, self._rng)
+        )

@@ -25,11 +25,11 @@ from scipy.spatial.transform import Rotation
 from styleteleop.capture.deepmimic_clip import (
     CLIP_FORMAT,
     SCRIPTED_NAMES,
+    sensed_virtual_frames,
     virtual_operator_sampling,
 )
-from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
-from styleteleop.capture.joints import JOINT_COUNT
-from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noise
+from styleteleop.capture.frame import Recording
+from styleteleop.capture.sensor_noise import SensorNoiseConfig
 from styleteleop.capture.virtual_body import LinkPoses, VirtualHumanBody, humanoid_skeleton
 
 PELVIS_SHIFT_M = 0.09  # onto the standing foot (the virtual body's ankles are 0.17 m apart)
@@ -136,15 +136,12 @@ def read_scripted_operator(
     shift, left, right = SCRIPTED_OPERATORS[name](times_s)
     poses = scripted_link_poses(body, shift, {"left": left, "right": right})
     positions_m, orientations_xyzw = body.azure_joints_in_world(poses)
-    high = np.full(JOINT_COUNT, JointConfidence.HIGH, dtype=np.uint8)
-    clean = tuple(
-        OperatorFrame(float(times_s[k]), positions_m[k], high, orientations_xyzw[k])
-        for k in range(frame_count)
-    )
     return Recording(
         source=source,
         format=CLIP_FORMAT,
-        frames=apply_sensor_noise(clean, noise, np.random.default_rng(seed)),
+        frames=sensed_virtual_frames(
+            times_s, positions_m, orientations_xyzw, noise, np.random.default_rng(seed)
+        ),
         metadata={
             "clip": name,
             "operator_height_m": float(operator_height_m),

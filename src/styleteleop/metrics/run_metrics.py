@@ -18,6 +18,7 @@ from styleteleop.metrics.anomalies import (
     detect_anomalies,
 )
 from styleteleop.metrics.com_lag import com_lag_s
+from styleteleop.metrics.locomotion import com_travel_ratio, single_stances_entered
 from styleteleop.metrics.mpjpe import mpjpe_global_mm, mpjpe_local_mm
 from styleteleop.metrics.style_fidelity import style_fidelity
 from styleteleop.metrics.sync import sync_delays
@@ -125,6 +126,14 @@ def compute_run_metrics(
         operator_velocity = np.array([tick[operator_key] for tick in driven])
         character_velocity = np.array([tick["com_velocity_m_per_s"] for tick in driven])
         metrics["com_lag_s"] = com_lag_s(operator_velocity, character_velocity, control_period_s)
+        metrics["character_steps"] = (
+            single_stances_entered([tick["stance"] for tick in driven])
+            if all("stance" in tick for tick in driven)
+            else 0
+        )
+        metrics["operator_steps"] = single_stances_entered(
+            [tick["operator_stance"] for tick in driven]
+        )
     else:
         metrics.update(
             sync_delay_max_s=float("nan"),
@@ -132,10 +141,22 @@ def compute_run_metrics(
             unmatched_transitions=0,
             operator_transitions=0,
             com_lag_s=float("nan"),
+            character_steps=0,
+            operator_steps=0,
         )
     if link_names is not None and operator_to_character_scale is not None:
         metrics["operator_to_character_scale"] = float(operator_to_character_scale)
         metrics["style_fidelity"] = style_fidelity(ticks, link_names, operator_to_character_scale)
+        with_operator = [tick for tick in driven if "operator_com_position_m" in tick]
+        metrics["com_travel_ratio"] = (
+            com_travel_ratio(
+                np.array([tick["com_position_m"] for tick in with_operator]),
+                np.array([tick["operator_com_position_m"] for tick in with_operator]),
+                operator_to_character_scale,
+            )
+            if len(with_operator) >= 2
+            else float("nan")
+        )
     if link_names is not None and ticks:
         anomalies = detect_anomalies(
             ticks, events, link_names=link_names, sole=character_sole_geometry()

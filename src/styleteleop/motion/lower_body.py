@@ -94,6 +94,7 @@ def optimise_lower_body_pose(
     swing_ankle_shift_in_world_m: np.ndarray | None = None,
     max_leg_extension: float | None = None,
     current_shank_orientations_in_world_xyzw: dict[Side, np.ndarray] | None = None,
+    single_stance_pelvis_xy_in_world_m: np.ndarray | None = None,
 ) -> LowerBodyPose:
     """Section 5.3: a lower-body pose the character can reach that keeps the operator's style.
 
@@ -166,6 +167,8 @@ def optimise_lower_body_pose(
             character_ankles_in_world_m[Side.RIGHT],
             fraction,
         )
+    elif single_stance_pelvis_xy_in_world_m is not None:
+        pelvis_xy = np.asarray(single_stance_pelvis_xy_in_world_m, dtype=np.float64)[:2]
     else:
         stance_side = stance.swing_side.other
         pelvis_xy = single_stance_pelvis_horizontal_position_m(

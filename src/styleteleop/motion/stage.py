@@ -13,6 +13,7 @@ scaled by H_C / H_H (the heights of character and operator, as eq 9 does for the
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -49,6 +50,8 @@ LEG_JOINT_NAMES = {
     Side.RIGHT: ("right_hip", "right_knee", "right_ankle"),
 }
 _FOOT_TOES = np.array([1.0, 0.0, 0.0])  # a foot link's +X
+WEIGHT_SHIFT_POINTS = ("com", "capture_point", "capture_point_past_feet")
+WEIGHT_SHIFT_POINTS = ("com", "capture_point", "capture_point_past_feet")
 LATE_CONTACT_POLICIES = ("land", "hold")
 # A link orientation (Y-up URDF axes -> world) times this is the link in motion.pose's frames.
 _URDF_AXES_TO_MOTION = quaternion.inverse(quaternion.normalized(tuple(URDF_TO_WORLD_XYZW)))
@@ -100,8 +103,16 @@ class MotionConfig:
     flat_stance_feet: bool = False
     late_contact: str = "land"
     max_leg_extension: float | None = 0.98
+    weight_shift_point: str = "com"
+    single_stance_pelvis: str = "operator"
+    gravity_m_per_s2: float = 9.8
 
     def __post_init__(self) -> None:
+        if self.weight_shift_point not in WEIGHT_SHIFT_POINTS:
+            raise ValueError(
+                f"weight_shift_point must be one of {WEIGHT_SHIFT_POINTS}, "
+                f"got {self.weight_shift_point!r}"
+            )
         if self.late_contact not in LATE_CONTACT_POLICIES:
             raise ValueError(
                 f"late_contact must be one of {LATE_CONTACT_POLICIES}, got {self.late_contact!r}"
@@ -253,6 +264,36 @@ def com_over_ankle_in_world_m(
     """The weight-shift COM target [m, world]: over the coming stance ankle horizontally, at
     ``com_target_in_world_m``'s height (the paper is silent: section 5.1 lifts the foot at once)."""
     return np.array([ankle_in_world_m[0], ankle_in_world_m[1], com_target_in_world_m[2]])
+
+
+def capture_point_in_world_m(
+    com_position_in_world_m: np.ndarray,
+    com_velocity_in_world_m_per_s: np.ndarray,
+    gravity_m_per_s2: float,
+) -> np.ndarray:
+    """The linear inverted pendulum's instantaneous capture point on the ground [m, world]:
+    p + v / omega horizontally, omega = sqrt(g / z) with z the COM height above the ground."""
+    omega_per_s = math.sqrt(gravity_m_per_s2 / com_position_in_world_m[2])
+    point = np.asarray(com_position_in_world_m, dtype=np.float64).copy()
+    point[:2] += np.asarray(com_velocity_in_world_m_per_s)[:2] / omega_per_s
+    point[2] = 0.0
+    return point
+
+
+def shift_remaining_along_feet_m(
+    point_in_world_m: np.ndarray,
+    stance_ankle_in_world_m: np.ndarray,
+    other_ankle_in_world_m: np.ndarray,
+) -> float:
+    """How far [m] a horizontal point is short of the stance ankle along the line from the
+    other ankle to it (0 at or past the ankle; the plain distance if the ankles coincide)."""
+    stance = np.asarray(stance_ankle_in_world_m, dtype=np.float64)[:2]
+    axis = stance - np.asarray(other_ankle_in_world_m, dtype=np.float64)[:2]
+    offset = np.asarray(point_in_world_m, dtype=np.float64)[:2] - stance
+    length_m = float(np.hypot(*axis))
+    if length_m < 1e-6:
+        return float(np.hypot(*offset))
+    return max(0.0, -float(offset @ axis) / length_m)
 
 
 def smoothstep(x: float) -> float:
@@ -502,10 +543,30 @@ class MotionStage:
         return state.link_frame_positions_in_world_m[self._ankle_links[side]]
 
     def _com_to_ankles_horizontal_m(self, state: CharacterState) -> tuple[float, float]:
-        """(left, right) horizontal distances [m] from the character's COM to its ankles."""
+        """(left, right): how far [m] the weight still has to shift towards each ankle.
+
+        `MotionConfig.weight_shift_point`: "com" is the horizontal distance from the COM to
+        the ankle; "capture_point" from the capture point; "capture_point_past_feet" how far
+        the capture point still is short of the ankle along the line from the other ankle
+        (0 once it has reached or passed it: walking forward, the capture point runs ahead
+        of the front foot before the rear one lifts, and a lateral sway carries it over the
+        stance foot).
+        """
+        point = self.config.weight_shift_point
         com_xy = state.com_position_in_world_m[:2]
+        if point != "com":
+            com_xy = capture_point_in_world_m(
+                state.com_position_in_world_m,
+                state.com_velocity_in_world_m_per_s,
+                self.config.gravity_m_per_s2,
+            )[:2]
+        ankles = {side: self._ankle(state, side)[:2] for side in Side}
+        if point != "capture_point_past_feet":
+            return tuple(
+                float(np.hypot(*(ankles[side] - com_xy))) for side in (Side.LEFT, Side.RIGHT)
+            )
         return tuple(
-            float(np.hypot(*(self._ankle(state, side)[:2] - com_xy)))
+            shift_remaining_along_feet_m(com_xy, ankles[side], ankles[side.other])
             for side in (Side.LEFT, Side.RIGHT)
         )
 
@@ -648,6 +709,11 @@ class MotionStage:
             current_shank_orientations_in_world_xyzw=(
                 {side: self._shank_in_motion_frames(state, side) for side in Side}
                 if self.config.flat_stance_feet
+                else None
+            ),
+            single_stance_pelvis_xy_in_world_m=(
+                state.root_position_in_world_m[:2]
+                if self.config.single_stance_pelvis == "character"
                 else None
             ),
         )

@@ -1,0 +1,26 @@
+"""The locomotion figures: steps entered and COM travel, on hand-made series."""
+
+import math
+
+import numpy as np
+
+from styleteleop.metrics.locomotion import com_travel_ratio, single_stances_entered
+
+
+def test_single_stances_entered_counts_lift_offs_from_double_stance():
+    # DS -> LS is one step, LS -> DS -> RS another; RS held does not count again, and a
+    # jump from LS straight to RS (no DS between) is not a lift-off from double stance.
+    assert single_stances_entered(["DS", "LS", "LS", "DS", "RS", "RS", "LS", "DS"]) == 2
+    assert single_stances_entered(["DS", "DS"]) == 0
+    assert single_stances_entered(["LS"]) == 0
+
+
+def test_com_travel_ratio_scales_the_operator_path():
+    character = np.array([[0.0, 0.0, 0.9], [0.3, 0.4, 0.9]])  # 0.5 m
+    operator = np.array([[1.0, 1.0, 1.0], [1.0, 2.0, 1.1]])  # 1 m, 0.8 m scaled
+    assert math.isclose(com_travel_ratio(character, operator, 0.8), 0.5 / 0.8)
+
+
+def test_com_travel_ratio_is_nan_when_the_operator_stands():
+    still = np.zeros((3, 3))
+    assert math.isnan(com_travel_ratio(still + 1.0, still, 0.9))

@@ -1,0 +1,50 @@
+"""Where the weight shift before a lift-off is measured: the capture point (LIPM) and its
+progress along the line between the feet, against hand-computed cases."""
+
+import math
+
+import numpy as np
+import pytest
+
+from styleteleop.motion.stage import (
+    MotionConfig,
+    capture_point_in_world_m,
+    shift_remaining_along_feet_m,
+)
+
+
+def test_capture_point_is_com_plus_velocity_over_omega():
+    # z = 0.98 m, g = 9.8: omega = sqrt(10) 1/s; v = (0.316, -0.632) m/s moves it by
+    # (0.1, -0.2) m (0.316 / 3.1623 = 0.1).
+    omega = math.sqrt(10.0)
+    point = capture_point_in_world_m(
+        np.array([1.0, 2.0, 0.98]), np.array([0.1 * omega, -0.2 * omega, 0.5]), 9.8
+    )
+    assert point == pytest.approx([1.1, 1.8, 0.0])
+
+
+def test_capture_point_of_a_still_com_is_below_it():
+    point = capture_point_in_world_m(np.array([0.3, -0.1, 0.9]), np.zeros(3), 9.8)
+    assert point == pytest.approx([0.3, -0.1, 0.0])
+
+
+def test_shift_remaining_along_feet():
+    stance, other = np.array([0.0, -0.1]), np.array([0.0, 0.1])
+    # Halfway between the feet: 0.1 m still to go towards the stance ankle.
+    assert shift_remaining_along_feet_m(np.array([0.0, 0.0]), stance, other) == pytest.approx(0.1)
+    # Ahead of the feet (walking forward) only the component along the feet counts.
+    assert shift_remaining_along_feet_m(np.array([0.4, -0.05]), stance, other) == pytest.approx(
+        0.05
+    )
+    # At or past the stance ankle: done.
+    assert shift_remaining_along_feet_m(np.array([0.0, -0.1]), stance, other) == 0.0
+    assert shift_remaining_along_feet_m(np.array([0.1, -0.3]), stance, other) == 0.0
+    # Feet together: the plain distance.
+    assert shift_remaining_along_feet_m(
+        np.array([0.3, 0.3]), stance, stance.copy()
+    ) == pytest.approx(0.5)
+
+
+def test_motion_config_rejects_an_unknown_weight_shift_point():
+    with pytest.raises(ValueError, match="weight_shift_point"):
+        MotionConfig(weight_shift_point="pelvis")

@@ -1,0 +1,228 @@
+"""``--set SECTION.FIELD=VALUE``: config overrides for the benches, parsed against the configs.
+
+Sections: ``controller`` (`ControllerConfig`), ``motion`` (`MotionConfig`), ``motion.stance``
+(`StanceConfig`), ``motion.balance`` (`BalanceStrategyConfig`). A value is read by the field's
+declared type: ``true``/``false`` for a bool, a number for an int or float (``inf`` allowed,
+``nan`` not), ``none`` for an optional field, the text itself for a str (each config's own
+validation then checks the choice). Two map-valued controller fields take one key per option:
+``controller.pid.KIND=KP:KD`` (or ``KP:KI:KD``) sets one joint kind's PID gains (the other
+gains keep their defaults) and ``controller.max_damping_per_step_overrides.KEY=CAP`` one cap.
+
+Every option is checked when parsed, by building the default configs with it: a bad section,
+field or value is an `InputError` naming the option and, for a name, listing the valid ones.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from styleteleop.control.controller import ControllerConfig
+from styleteleop.control.pid import PidGains
+from styleteleop.errors import InputError
+from styleteleop.motion.balance import BalanceStrategyConfig
+from styleteleop.motion.stage import MotionConfig
+from styleteleop.motion.stance import StanceConfig
+from styleteleop.teleop import TeleopConfig
+
+OPTION = "--set"
+# section name -> the config class it sets
+SECTIONS: dict[str, type] = {
+    "controller": ControllerConfig,
+    "motion": MotionConfig,
+    "motion.stance": StanceConfig,
+    "motion.balance": BalanceStrategyConfig,
+}
+PID_KEY = "pid"  # controller.pid.KIND: ControllerConfig.pid_gains[KIND]
+NOT_FIELDS = frozenset({"stance", "balance", "pid_gains"})
+TRUE_WORDS = ("true", "yes", "on", "1")
+FALSE_WORDS = ("false", "no", "off", "0")
+
+
+# One override: (field, key, value); key is None for a plain field, else the entry of a
+# map-valued field (the joint kind of pid_gains, whose value is (kp, ki or None, kd)).
+Override = tuple[str, str | None, Any]
+
+
+@dataclass(frozen=True)
+class ConfigOverrides:
+    """Parsed ``--set`` options: per section, the overrides in the order given (a later one
+    on the same field wins); ``options`` the text as given, for the results."""
+
+    by_section: Mapping[str, tuple[Override, ...]]
+    options: tuple[str, ...] = ()
+
+    def controller(self, base: ControllerConfig) -> ControllerConfig:
+        """``base`` with the ``controller`` overrides (PID gains not given kept from base)."""
+        return _replace(base, self.by_section.get("controller", ()))
+
+    def motion(self, base: MotionConfig) -> MotionConfig:
+        """``base`` with the ``motion``, ``motion.stance`` and ``motion.balance`` overrides."""
+        nested = {
+            attribute: _replace(getattr(base, attribute), self.by_section[section])
+            for section, attribute in (("motion.stance", "stance"), ("motion.balance", "balance"))
+            if section in self.by_section
+        }
+        return dataclasses.replace(_replace(base, self.by_section.get("motion", ())), **nested)
+
+    def teleop(self, base: TeleopConfig) -> TeleopConfig:
+        """``base`` with every override applied to its controller and motion configs."""
+        return dataclasses.replace(
+            base, controller=self.controller(base.controller), motion=self.motion(base.motion)
+        )
+
+
+NO_OVERRIDES = ConfigOverrides({})
+
+
+def _replace(config: Any, overrides: Sequence[Override]) -> Any:
+    """A frozen config with ``overrides``; map entries are merged into the config's map."""
+    changes: dict[str, Any] = {}
+    for name, key, value in overrides:
+        if key is None:
+            changes[name] = value
+            continue
+        entries = dict(changes.get(name, getattr(config, name)))
+        if name == "pid_gains":
+            kp, ki, kd = value
+            value = PidGains(kp, entries[key].ki_nm_per_rad_s if ki is None else ki, kd)
+        entries[key] = value
+        changes[name] = entries
+    return dataclasses.replace(config, **changes)
+
+
+def parse_overrides(options: Sequence[str], option_name: str = OPTION) -> ConfigOverrides:
+    """Parse ``SECTION.FIELD=VALUE`` options (see the module docstring).
+
+    Raises:
+        InputError: naming ``option_name`` and the option: no ``=``, an unknown section or
+            field (the valid ones listed), a value of the wrong type, or one the config's own
+            validation refuses.
+    """
+    by_section: dict[str, list[Override]] = {}
+    for option in options:
+        section, override = _parse_one(option, option_name)
+        by_section.setdefault(section, []).append(override)
+        try:  # the configs' own checks, option by option, so the error names the culprit
+            _overrides(by_section).teleop(TeleopConfig())
+        except (ValueError, TypeError) as error:
+            raise InputError(option_name, option, str(error)) from None
+    return _overrides(by_section, tuple(options))
+
+
+def _overrides(
+    by_section: dict[str, list[Override]], options: tuple[str, ...] = ()
+) -> ConfigOverrides:
+    return ConfigOverrides({key: tuple(items) for key, items in by_section.items()}, options)
+
+
+def _parse_one(option: str, option_name: str) -> tuple[str, Override]:
+    """(section, override) of one option."""
+    path, equals, text = option.partition("=")
+    parts = path.strip().split(".")
+    if not equals or not path.strip() or path.strip() in SECTIONS:
+        raise InputError(
+            option_name, option, f"expected SECTION.FIELD=VALUE, SECTION one of {_sections()}"
+        )
+    if parts[:2] == ["controller", PID_KEY]:
+        return "controller", ("pid_gains", *_pid_gains(option, option_name, parts, text))
+    for length in (2, 1):  # the longest section that matches: motion.stance before motion
+        section = ".".join(parts[:length])
+        if section in SECTIONS and len(parts) > length:
+            return section, _field_value(option, option_name, section, parts[length:], text)
+    raise InputError(option_name, option, f"unknown section {parts[0]!r}; valid: {_sections()}")
+
+
+def _sections() -> str:
+    return ", ".join(SECTIONS)
+
+
+def _field_value(
+    option: str, option_name: str, section: str, names: list[str], text: str
+) -> Override:
+    config_class = SECTIONS[section]
+    hints = typing.get_type_hints(config_class)
+    # Nested configs are sections of their own; the PID gains are set per kind (pid.KIND).
+    settable = {f.name for f in dataclasses.fields(config_class)} - NOT_FIELDS
+    name = names[0]
+    if name not in settable:
+        listed = [
+            f"{field}.KEY" if _is_map_of(hints[field], float) else field
+            for field in sorted(settable)
+        ]
+        listed += [f"{PID_KEY}.KIND"] if section == "controller" else []
+        listed += [f"{s}.FIELD" for s in SECTIONS if s.startswith(section + ".")]
+        raise InputError(
+            option_name,
+            option,
+            f"unknown field {name!r} of {config_class.__name__}; valid: {', '.join(listed)}",
+        )
+    kind = hints[name]
+    if _is_map_of(kind, float):
+        if len(names) < 2:
+            raise InputError(option_name, option, f"expected {section}.{name}.KEY=VALUE")
+        # A key may hold dots itself ("hip.twist").
+        return name, ".".join(names[1:]), _number(option, option_name, text, float)
+    if len(names) != 1:
+        raise InputError(option_name, option, f"{section}.{name} has no sub-fields")
+    return name, None, _value_of_type(option, option_name, kind, text)
+
+
+def _is_map_of(kind: Any, value_type: type) -> bool:
+    return typing.get_origin(kind) in (Mapping, dict) and typing.get_args(kind)[1] is value_type
+
+
+def _value_of_type(option: str, option_name: str, kind: Any, text: str) -> Any:
+    """``text`` read as a value of the field type ``kind``."""
+    text = text.strip()
+    args = typing.get_args(kind)
+    if isinstance(kind, types.UnionType) and type(None) in args:
+        if text.lower() == "none":
+            return None
+        (kind,) = (arg for arg in args if arg is not type(None))
+    if kind is bool:
+        if text.lower() in TRUE_WORDS:
+            return True
+        if text.lower() in FALSE_WORDS:
+            return False
+        raise InputError(option_name, option, f"expected true or false, got {text!r}")
+    if kind in (int, float):
+        return _number(option, option_name, text, kind)
+    if kind is str:
+        return text
+    raise InputError(option_name, option, f"a field of type {kind} cannot be set here")
+
+
+def _number(option: str, option_name: str, text: str, kind: type) -> float | int:
+    try:
+        value = kind(text)
+    except ValueError:
+        what = "an integer" if kind is int else "a number"
+        raise InputError(option_name, option, f"expected {what}, got {text!r}") from None
+    if isinstance(value, float) and math.isnan(value):
+        raise InputError(option_name, option, "expected a number, got nan")
+    return value
+
+
+def _pid_gains(
+    option: str, option_name: str, parts: list[str], text: str
+) -> tuple[str, tuple[float, float | None, float]]:
+    """controller.pid.KIND=KP:KD or KP:KI:KD -> (KIND, (kp, ki or None: the base's, kd))."""
+    kinds = sorted(ControllerConfig().pid_gains)
+    if len(parts) != 3 or parts[2] not in kinds:
+        raise InputError(
+            option_name,
+            option,
+            f"expected controller.pid.KIND=KP:KD (or KP:KI:KD), KIND one of {', '.join(kinds)}",
+        )
+    numbers = [_number(option, option_name, item, float) for item in text.split(":")]
+    if len(numbers) == 2:
+        return parts[2], (numbers[0], None, numbers[1])
+    if len(numbers) == 3:
+        return parts[2], (numbers[0], numbers[1], numbers[2])
+    raise InputError(option_name, option, f"expected KP:KD or KP:KI:KD, got {text!r}")

@@ -265,15 +265,76 @@ def _cmd_scenario(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_stand(args: argparse.Namespace) -> int:
+    from styleteleop.benchmarks.overrides import parse_overrides
     from styleteleop.benchmarks.stand import format_stand_table, run_stand_bench
 
     result = run_stand_bench(
         stand_duration_s=args.duration,
         progress=lambda message: print(message, file=sys.stderr),
+        overrides=parse_overrides(args.set, sections=("controller",)),
     )
     print(format_stand_table(result))
     _write_bench_json(args.json, result)
     return 0
+
+
+def _cmd_bench_walk_grid(args: argparse.Namespace) -> int:
+    from styleteleop.benchmarks.walk_grid import (
+        format_walk_grid_table,
+        parse_variants,
+        run_walk_grid,
+    )
+
+    result = run_walk_grid(
+        parse_variants(args.set, args.variant),
+        source=args.source,
+        duration_s=args.duration,
+        heights_m=args.heights,
+        seeds=args.seeds,
+        jobs=args.jobs,
+        runs_dir=Path(args.runs_dir) if args.runs_dir else None,
+        progress=lambda message: print(message, file=sys.stderr),
+    )
+    print(format_walk_grid_table(result))
+    _write_bench_json(args.json, result)
+    return 0
+
+
+def _distinct_list(item_type: type, what: str):
+    """An argparse type: comma-separated distinct values of ``item_type`` (``1.55,1.75``)."""
+
+    def parse(text: str) -> tuple:
+        try:
+            values = tuple(item_type(item) for item in text.split(",") if item.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected comma-separated {what}: {text!r}") from None
+        if not values or len(set(values)) != len(values):
+            raise argparse.ArgumentTypeError(f"expected distinct comma-separated {what}: {text!r}")
+        return values
+
+    return parse
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text}")
+    return value
+
+
+def _add_set_option(parser: argparse.ArgumentParser, sections: str) -> None:
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.FIELD=VALUE",
+        help=f"override a config field ({sections}; repeatable), e.g. "
+        "controller.com_kp_n_per_m=500, controller.use_crvc=false, controller.pid.ankle=300:10 "
+        "(KP:KD or KP:KI:KD); a bad name lists the valid ones",
+    )
 
 
 def _cmd_bench_fuzz(args: argparse.Namespace) -> int:
@@ -577,8 +638,70 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="seconds of standing per controller (default 30)",
     )
+    _add_set_option(stand, "controller.FIELD: the full controller, and pid_only and no_crvc")
     _add_json_option(stand, "stand")
     stand.set_defaults(handler=_cmd_bench_stand)
+    walk_grid = benches.add_parser(
+        "walk-grid",
+        help="fall times of a source over operator heights x noise seeds, per config variant",
+        description="Runs SOURCE for --duration at each operator height x noise seed (as "
+        "`styleteleop run SOURCE --operator-height H --seed N`), for each --variant (or once "
+        "with the --set overrides), the variants interleaved so they share the machine's "
+        "load; prints the fall times and per variant the mean (a run that stood counted as "
+        "the duration), the minimum and how many stood.",
+    )
+    walk_grid.add_argument(
+        "source",
+        nargs="?",
+        default="clip:walk",
+        metavar="SOURCE",
+        help="the source to run (default clip:walk)",
+    )
+    walk_grid.add_argument(
+        "--duration",
+        type=_positive_float,
+        default=5.0,
+        metavar="S",
+        help="seconds per run (default 5)",
+    )
+    walk_grid.add_argument(
+        "--heights",
+        type=_distinct_list(float, "heights [m]"),
+        default=(1.55, 1.75, 1.95),
+        metavar="M,M,...",
+        help="operator heights [m] (default 1.55,1.75,1.95)",
+    )
+    walk_grid.add_argument(
+        "--seeds",
+        type=_distinct_list(int, "integer seeds"),
+        default=(0, 1, 2),
+        metavar="N,N,...",
+        help="sensor noise seeds (default 0,1,2)",
+    )
+    walk_grid.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="worker processes (default 1); results do not depend on it, wall times do",
+    )
+    _add_set_option(walk_grid, "controller.FIELD, motion.FIELD, motion.stance.FIELD, "
+                    "motion.balance.FIELD; applied to every variant")  # fmt: skip
+    walk_grid.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        metavar="NAME:SET,SET",
+        help="a variant: a name and its overrides (as --set, comma-separated) on top of "
+        "the --set ones (repeatable), e.g. stiff:controller.pid.ankle=300:10",
+    )
+    walk_grid.add_argument(
+        "--runs-dir",
+        metavar="DIR",
+        help="keep every run folder under DIR/VARIANT/hH_seedN (default: a temporary folder)",
+    )
+    _add_json_option(walk_grid, "walk-grid")
+    walk_grid.set_defaults(handler=_cmd_bench_walk_grid)
     speed = benches.add_parser(
         "speed",
         help="real-time factor of the whole loop next to raw physics; per-stage time per tick",

@@ -27,11 +27,12 @@ NO_COMPENSATION = "no compensation"
 WALK_WITHOUT = f"clip:walk 1.75 m, {NO_COMPENSATION}"
 
 
-def _row(metrics: dict[str, Any]) -> dict[str, Any]:
-    return {
-        key: metrics.get(key)
-        for key in ("fell", "fall_time_s", "duration_s", "sync_delay_max_s", "mpjpe_local_mm")
-    }
+RUN_ROW_KEYS = ("fell", "fall_time_s", "duration_s", "sync_delay_max_s", "mpjpe_local_mm")
+
+
+def run_row(metrics: dict[str, Any]) -> dict[str, Any]:
+    """One run's row of a bench: fell?, the first fall, simulated time, max sync delay, MPJPE."""
+    return {key: metrics.get(key) for key in RUN_ROW_KEYS}
 
 
 def run_falls_bench(
@@ -51,7 +52,7 @@ def run_falls_bench(
             metrics = TeleopRun(
                 config, Path(scratch) / name.replace(":", "_").replace("/", "_")
             ).run()
-            runs[name] = _row(metrics)
+            runs[name] = run_row(metrics)
             return metrics
 
         walk_with = None

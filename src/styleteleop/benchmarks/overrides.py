@@ -96,17 +96,24 @@ def _replace(config: Any, overrides: Sequence[Override]) -> Any:
     return dataclasses.replace(config, **changes)
 
 
-def parse_overrides(options: Sequence[str], option_name: str = OPTION) -> ConfigOverrides:
-    """Parse ``SECTION.FIELD=VALUE`` options (see the module docstring).
+def parse_overrides(
+    options: Sequence[str], option_name: str = OPTION, sections: Sequence[str] = tuple(SECTIONS)
+) -> ConfigOverrides:
+    """Parse ``SECTION.FIELD=VALUE`` options (see the module docstring); only ``sections``
+    are accepted (a bench without a motion stage takes ``("controller",)``).
 
     Raises:
         InputError: naming ``option_name`` and the option: no ``=``, an unknown section or
-            field (the valid ones listed), a value of the wrong type, or one the config's own
-            validation refuses.
+            field (the valid ones listed), a section not accepted here, a value of the wrong
+            type, or one the config's own validation refuses.
     """
     by_section: dict[str, list[Override]] = {}
     for option in options:
         section, override = _parse_one(option, option_name)
+        if section not in sections:
+            raise InputError(
+                option_name, option, f"not used here: only {', '.join(sections)} overrides apply"
+            )
         by_section.setdefault(section, []).append(override)
         try:  # the configs' own checks, option by option, so the error names the culprit
             _overrides(by_section).teleop(TeleopConfig())

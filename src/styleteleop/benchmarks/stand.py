@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from styleteleop.benchmarks.overrides import NO_OVERRIDES, ConfigOverrides
 from styleteleop.control.controller import TERM_NAMES, BalanceController, ControllerConfig
 from styleteleop.control.loop import ControlLoop
 from styleteleop.control.targets import ControlTargets
@@ -181,16 +182,19 @@ def run_stand_bench(
     controller_config: ControllerConfig | None = None,
     progress: Callable[[str], None] = print,
     impulse_iterations: int = 8,
+    overrides: ConfigOverrides = NO_OVERRIDES,
 ) -> dict:
     """The bench: a JSON-ready dict, one section per controller of ``bench_configs``.
 
-    Every section has ``stands_30s`` (standing the whole ``stand_duration_s``), its
+    The full controller is ``controller_config`` (default: the defaults) with ``overrides``
+    (`bench stand --set controller.FIELD=VALUE`); pid_only and no_crvc are derived from it,
+    paper_table3 stays Table 3 as printed. ``overrides`` lists the options. Every section has ``stands_30s`` (standing the whole ``stand_duration_s``), its
     ``fall_time_s``, the RMS of each torque term and the count of bound events; ``full`` and
     ``no_crvc`` also have ``max_impulse_ns`` per direction (ball from the front, back, left,
     right), found by bisection.
     """
-    configs = bench_configs(controller_config or ControllerConfig())
-    result: dict = {}
+    configs = bench_configs(overrides.controller(controller_config or ControllerConfig()))
+    result: dict = {"overrides": list(overrides.options)}
     for name, config in configs.items():
         progress(f"stand {stand_duration_s:g} s: {name}")
         stand = run_standing(config, stand_duration_s)
@@ -217,7 +221,9 @@ def run_stand_bench(
 def format_stand_table(result: dict) -> str:
     """The bench as a plain-text table."""
     sections = {name: section for name, section in result.items() if isinstance(section, dict)}
-    lines = [
+    overrides = result.get("overrides")
+    lines = [f"full controller: the defaults with {' '.join(overrides)}"] if overrides else []
+    lines += [
         f"{'controller':<13} {'stands':<7} {'falls at':>9} "
         + " ".join(f"{d + ' [N s]':>12}" for d in DIRECTIONS_IN_WORLD)
     ]

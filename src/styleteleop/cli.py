@@ -685,8 +685,11 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="worker processes (default 1); results do not depend on it, wall times do",
     )
-    _add_set_option(walk_grid, "controller.FIELD, motion.FIELD, motion.stance.FIELD, "
-                    "motion.balance.FIELD; applied to every variant")  # fmt: skip
+    _add_set_option(
+        walk_grid,
+        "controller.FIELD, motion.FIELD, motion.stance.FIELD, motion.balance.FIELD; "
+        "applied to every variant",
+    )
     walk_grid.add_argument(
         "--variant",
         action="append",

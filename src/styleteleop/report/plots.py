@@ -40,6 +40,9 @@ def _link_index(name: str) -> int:
 
 STATE_COLOURS = {"DS": "tab:green", "LS": "tab:blue", "RS": "tab:orange", "FL": "tab:red"}
 SIDE_COLOURS = {"left": "tab:blue", "right": "tab:red"}
+BALL_KEY = ("ball_position_m",)  # the resting ball's centre [m, world], per tick
+FALLBACK_WEIGHT_KEY = "input_fallback_weight"
+INPUT_LOST, INPUT_RESUMED = "input_lost", "input_resumed"
 FEET_ON_GROUND = {"DS": ("left", "right"), "LS": ("left",), "RS": ("right",), "FL": ()}
 FIGURE_SIZE_IN = (9.0, 4.0)
 # A foot that touches down for less than this is chattering, not stepping: in a 1.2 s clip:walk
@@ -182,6 +185,10 @@ def draw_com_top_view(run: RunData, notes: list[str]) -> Figure:
             label="target COM",
         )
     _draw_footsteps(axis, run, notes)
+    ball = run.series(*BALL_KEY, shape=(3,))
+    if ball is not None:
+        axis.plot(*ball.values[0, :2], "o", color="tab:red", mfc="none", ms=9, label="ball start")
+        axis.plot(ball.values[:, 0], ball.values[:, 1], color="tab:red", lw=1.6, label="ball")
     _finish_top_view(axis, legend_outside=False)
     return figure
 
@@ -281,6 +288,106 @@ def draw_torque_terms(run: RunData, notes: list[str]) -> Figure:
     axis.set(xlabel="time [s]", ylabel="|torque term| [N m]")
     axis.grid(alpha=0.3)
     axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    _mark_fall(run, [axis])
+    return figure
+
+
+def horizontal_travel_m(positions_in_world_m: np.ndarray) -> np.ndarray:
+    """|(x, y) - (x0, y0)| [m] of (n, 3) world positions from the first one."""
+    positions = np.asarray(positions_in_world_m, dtype=float)
+    return np.linalg.norm(positions[:, :2] - positions[0, :2], axis=1)
+
+
+def draw_ball(run: RunData, notes: list[str]) -> Figure:
+    """The ball resting on the ground from the start (kick-ball; `TeleopConfig.
+    ball_position_in_world_m`) over time: (a) its horizontal travel from where it was placed
+    and its centre's height [m]; (b) each ankle's distance to its centre [m]."""
+    ball = run.series(*BALL_KEY, shape=(3,))
+    if ball is None:
+        raise PlotSkipped("the run has no ball (no ball_position_m recorded)")
+    figure, (top, bottom) = plt.subplots(
+        2, 1, figsize=(9.0, 5.0), sharex=True, layout="constrained"
+    )
+    top.plot(
+        ball.times_s,
+        horizontal_travel_m(ball.values),
+        color="tab:red",
+        lw=1.6,
+        label="horizontal travel",
+    )
+    top.plot(ball.times_s, ball.values[:, 2], color="tab:red", ls="--", label="centre height")
+    top.set_ylabel("ball [m]")
+    top.set_title(
+        "(a) the ball: travel from where it was placed, centre height (world)", fontsize=9
+    )
+    links = _link_series(run)
+    if links is None or links.lines != ball.lines:
+        notes.append("ankle-to-ball distance: needs link_positions_m on every tick with the ball")
+    else:
+        for side, colour in SIDE_COLOURS.items():
+            ankle = links.values[:, _link_index(f"{side}_ankle")]
+            bottom.plot(
+                links.times_s,
+                np.linalg.norm(ankle - ball.values, axis=1),
+                color=colour,
+                label=f"{side} ankle",
+            )
+    bottom.set_ylabel("distance [m]")
+    bottom.set_title("(b) ankle to ball centre", fontsize=9)
+    bottom.set_xlabel("time [s]")
+    for axis in (top, bottom):
+        axis.grid(alpha=0.3)
+        if axis.lines:
+            axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    _mark_fall(run, [top, bottom])
+    return figure
+
+
+def input_fallback_weights(run: RunData) -> tuple[np.ndarray, np.ndarray]:
+    """(times [s], weight) at every tick: the input watch's fallback weight (0 the operator's
+    targets, 1 the standing fallback's); a tick without the field has weight 0 (the run
+    records it only while it is above 0)."""
+    times_s = np.array([tick["time_s"] for tick in run.ticks], dtype=float)
+    weights = np.zeros(len(times_s))
+    recorded = run.series(FALLBACK_WEIGHT_KEY)
+    if recorded is not None:
+        weights[np.array(recorded.lines) - 1] = recorded.values
+    return times_s, weights
+
+
+def input_outages_s(events: Sequence[dict], end_s: float) -> list[tuple[float, float]]:
+    """(start [s], end [s]) of each outage: an ``input_lost`` event to the next
+    ``input_resumed`` (or ``end_s``, the run's end, if the input never came back)."""
+    outages, lost_at = [], None
+    for event in sorted(events, key=lambda e: e["time_s"]):
+        if event.get("kind") == INPUT_LOST and lost_at is None:
+            lost_at = float(event["time_s"])
+        elif event.get("kind") == INPUT_RESUMED and lost_at is not None:
+            outages.append((lost_at, float(event["time_s"])))
+            lost_at = None
+    if lost_at is not None:
+        outages.append((lost_at, end_s))
+    return outages
+
+
+def draw_input_fallback(run: RunData, notes: list[str]) -> Figure:
+    """The input watch (`motion.input_watch`): its fallback weight per tick, and shaded from
+    each ``input_lost`` event to its ``input_resumed``."""
+    times_s, weights = input_fallback_weights(run)
+    end_s = float(times_s[-1])
+    outages = input_outages_s(run.events, end_s)
+    if not outages and not weights.any():
+        raise PlotSkipped("the input was never lost (no input_lost event, fallback weight 0)")
+    figure, axis = plt.subplots(figsize=(9.0, 3.0), layout="constrained")
+    for k, (start, end) in enumerate(outages):
+        axis.axvspan(start, end, color="0.85", label=None if k else "input lost (no fresh frame)")
+    axis.plot(times_s, weights, color="tab:purple", lw=1.6, label="fallback weight")
+    axis.set(xlabel="time [s]", ylabel="fallback weight", ylim=(-0.05, 1.05))
+    axis.set_title("0: the operator's targets, 1: the standing fallback's", fontsize=9)
+    axis.grid(alpha=0.3)
+    axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    if outages and outages[-1][1] == end_s:
+        notes.append(f"the input was still lost at the run's end ({end_s:.2f} s)")
     _mark_fall(run, [axis])
     return figure
 
@@ -563,6 +670,19 @@ PLOTS: tuple[PlotSpec, ...] = (
         draw_torque_terms,
     ),
     PlotSpec(
+        "Input fallback",
+        "When the operator's frames stop (input_lost: no fresh frame for 0.3 s by default) "
+        "the targets blend to a standing fallback, and back when frames return "
+        "(input_resumed): the blend weight per tick, the outages shaded.",
+        draw_input_fallback,
+    ),
+    PlotSpec(
+        "Ball",
+        "The ball resting on the ground from the start (the kick-ball scenario): how far it "
+        "has moved from where it was placed, its height, and each ankle's distance to it.",
+        draw_ball,
+    ),
+    PlotSpec(
         "Style features",
         "The right leg-plane normal N_r, ankle heights and vertical speeds, operator "
         "(dashed, unscaled) and character (solid) (paper Figure 14).",
@@ -625,8 +745,7 @@ def draw_ball_distance(tracks: dict[str, KickTrack], min_travel_m: float) -> Fig
     figure, axis = plt.subplots(figsize=(8.0, 3.2), layout="constrained")
     for index, (name, track) in enumerate(tracks.items()):
         colour = f"C{index}"
-        ball = track.ball_in_world_m
-        distance = np.linalg.norm(ball[:, :2] - ball[0, :2], axis=1)
+        distance = horizontal_travel_m(track.ball_in_world_m)
         axis.plot(track.times_s, distance, color=colour, lw=1.6, label=name)
         axis.axvline(track.strike_time_s, color=colour, ls="--", lw=1.0)
         if track.fall_time_s is not None:

@@ -1,0 +1,124 @@
+"""`--set SECTION.FIELD=VALUE`: parsed against the configs' field types, bad ones named."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from styleteleop.benchmarks.overrides import NO_OVERRIDES, parse_overrides
+from styleteleop.control.controller import ControllerConfig
+from styleteleop.control.pid import PidGains
+from styleteleop.errors import InputError
+from styleteleop.teleop import TeleopConfig
+
+
+def test_each_section_and_type_reaches_its_field() -> None:
+    overrides = parse_overrides(
+        [
+            "controller.com_kp_n_per_m=500",
+            "controller.use_crvc=false",
+            "controller.crvc_force_through=welded_feet",
+            "controller.max_damping_per_step=inf",
+            "controller.max_damping_per_step_overrides.ankle=0.3",
+            "motion.max_leg_extension=none",
+            "motion.hold_planted_toes=no",
+            "motion.stance.max_weight_shift_s=1.25",
+            "motion.balance.stance_hip_weight_w0=0.3",
+        ]
+    )
+    config = overrides.teleop(TeleopConfig())
+    default = TeleopConfig()
+    assert config.controller == dataclasses.replace(
+        default.controller,
+        com_kp_n_per_m=500.0,
+        use_crvc=False,
+        crvc_force_through="welded_feet",
+        max_damping_per_step=math.inf,
+        # merged into the default caps, not replacing them
+        max_damping_per_step_overrides={"hip.twist": 0.2, "ankle": 0.3},
+    )
+    assert config.motion.max_leg_extension is None
+    assert config.motion.hold_planted_toes is False
+    assert config.motion.stance.max_weight_shift_s == 1.25
+    assert config.motion.balance.stance_hip_weight_w0 == 0.3
+    # everything not named keeps its default
+    assert config.motion.stance.height_threshold_m == default.motion.stance.height_threshold_m
+    assert config.motion.engage_s == default.motion.engage_s
+    assert overrides.options[0] == "controller.com_kp_n_per_m=500"
+
+
+def test_pid_gains_per_joint_kind_keep_the_base_ki_with_kp_kd() -> None:
+    overrides = parse_overrides(["controller.pid.ankle=300:10", "controller.pid.knee=400:1:30"])
+    table3 = ControllerConfig.paper_table3()
+    for base in (ControllerConfig(), table3):
+        gains = overrides.controller(base).pid_gains
+        assert gains["ankle"] == PidGains(300.0, base.pid_gains["ankle"].ki_nm_per_rad_s, 10.0)
+        assert gains["knee"] == PidGains(400.0, 1.0, 30.0)
+        assert gains["hip"] == base.pid_gains["hip"]
+    # a later option on the same field wins
+    later = parse_overrides(["controller.pid.ankle=300:10", "controller.pid.ankle=200:5"])
+    assert later.controller(ControllerConfig()).pid_gains["ankle"].kp_nm_per_rad == 200.0
+
+
+def test_a_dotted_map_key_is_one_key() -> None:
+    overrides = parse_overrides(["controller.max_damping_per_step_overrides.hip.twist=0.35"])
+    caps = overrides.controller(ControllerConfig()).max_damping_per_step_overrides
+    assert caps == {"hip.twist": 0.35}
+
+
+def test_no_overrides_is_the_identity() -> None:
+    assert parse_overrides([]).teleop(TeleopConfig()) == TeleopConfig()
+    assert NO_OVERRIDES.controller(ControllerConfig()) == ControllerConfig()
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        ("controller.com_kp=5", "unknown field 'com_kp' of ControllerConfig; valid: "),
+        ("motion.stance.lag=1", "unknown field 'lag' of StanceConfig; valid: height_threshold_m"),
+        ("motion.nope=1", "motion.stance.FIELD, motion.balance.FIELD"),
+        ("ctrl.use_pid=true", "unknown section 'ctrl'; valid: controller, motion, motion.stance"),
+        ("controller", "expected SECTION.FIELD=VALUE"),
+        ("motion.stance=3", "expected SECTION.FIELD=VALUE"),
+        ("controller.com_kp_n_per_m=stiff", "expected a number, got 'stiff'"),
+        ("motion.engage_s=nan", "expected a number, got nan"),
+        ("controller.use_crvc=maybe", "expected true or false, got 'maybe'"),
+        ("controller.com_kp_n_per_m=-5", "com_kp_n_per_m must be >= 0, got -5.0"),
+        ("controller.crvc_force_through=glue", "must be one of ('welded_feet'"),
+        ("motion.late_contact=jump", "late_contact must be one of"),
+        ("controller.pid.toe=300:10", "KIND one of ankle, chest, elbow, hip, knee, neck"),
+        ("controller.pid.ankle=300", "expected KP:KD or KP:KI:KD, got '300'"),
+        ("controller.pid.ankle=-1:2", "PidGains.kp_nm_per_rad must be >= 0"),
+        ("controller.max_damping_per_step_overrides=0.2", "max_damping_per_step_overrides.KEY"),
+        ("controller.max_damping_per_step_overrides.toe=0.2", "unknown key 'toe'"),
+        ("controller.use_pid.x=1", "controller.use_pid has no sub-fields"),
+    ],
+)
+def test_bad_options_name_the_option_and_the_problem(option: str, message: str) -> None:
+    with pytest.raises(InputError) as error:
+        parse_overrides(["controller.use_gravity=true", option])
+    assert error.value.source == "--set"
+    assert error.value.place == option  # the culprit, not the good option before it
+    assert message in error.value.problem
+    assert "\n" not in str(error.value)
+
+
+def test_the_valid_field_list_names_every_settable_field() -> None:
+    with pytest.raises(InputError) as error:
+        parse_overrides(["controller.x=1"])
+    problem = error.value.problem
+    for field in dataclasses.fields(ControllerConfig):
+        expected = {
+            "pid_gains": "pid.KIND",
+            "max_damping_per_step_overrides": "max_damping_per_step_overrides.KEY",
+        }.get(field.name, field.name)
+        assert expected in problem
+
+
+def test_sections_can_be_restricted() -> None:
+    controller_only = parse_overrides(["controller.use_crvc=false"], sections=("controller",))
+    assert controller_only.controller(ControllerConfig()).use_crvc is False
+    with pytest.raises(InputError, match="only controller overrides apply"):
+        parse_overrides(["motion.engage_s=0"], sections=("controller",))

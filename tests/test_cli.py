@@ -21,7 +21,7 @@ COMMANDS = (
     "inspect-run",
     "bench",
 )
-BENCHES = ("stand", "speed", "falls", "robust", "fuzz")
+BENCHES = ("stand", "speed", "falls", "robust", "fuzz", "walk-grid")
 
 
 @pytest.mark.parametrize("command", COMMANDS)

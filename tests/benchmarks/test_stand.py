@@ -70,3 +70,46 @@ def test_disturbed_run_records_the_ball(duration_s):
 
     run = run_standing(ControllerConfig(), duration_s, ball_thrower("front", 2.0), disturb_at_s=0.2)
     assert run.duration_s == duration_s and not run.fell
+
+
+def test_set_overrides_reach_the_full_controller_and_its_variants(monkeypatch):
+    """`bench stand --set`: full, pid_only and no_crvc carry the override; paper_table3 stays
+    Table 3 as printed; the result and its table name the overrides. The stand runs and the
+    bisection are replaced by recorders (the real ones are tested above)."""
+    from styleteleop.benchmarks import stand
+    from styleteleop.benchmarks.overrides import parse_overrides
+
+    stood, bisected = [], []
+
+    def fake_standing(config, duration_s):
+        stood.append(config)
+        return stand.StandResult(False, None, duration_s, dict.fromkeys(TERM_NAMES, 0.0), 0)
+
+    def fake_bisection(config, direction, iterations):
+        bisected.append(config)
+        return 1.0
+
+    monkeypatch.setattr(stand, "run_standing", fake_standing)
+    monkeypatch.setattr(stand, "max_survived_impulse_n_s", fake_bisection)
+    overrides = parse_overrides(["controller.com_kp_n_per_m=700", "controller.pid.ankle=300:10"])
+    result = stand.run_stand_bench(1.0, progress=lambda _: None, overrides=overrides)
+    full, pid_only, no_crvc, table3 = stood
+    for config in (full, pid_only, no_crvc):
+        assert config.com_kp_n_per_m == 700.0
+        assert config.pid_gains["ankle"].kp_nm_per_rad == 300.0
+    assert not pid_only.use_crvc and not no_crvc.use_crvc and full.use_crvc
+    assert table3 == ControllerConfig.paper_table3()
+    assert bisected == [full] * 4 + [no_crvc] * 4
+    assert result["overrides"] == list(overrides.options)
+    assert format_stand_table(result).splitlines()[0] == (
+        "full controller: the defaults with controller.com_kp_n_per_m=700 "
+        "controller.pid.ankle=300:10"
+    )
+
+
+def test_cli_stand_refuses_motion_overrides(capsys):
+    from styleteleop.cli import EXIT_BAD_INPUT, main
+
+    assert main(["bench", "stand", "--set", "motion.engage_s=0"]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "--set: motion.engage_s=0: not used here: only controller overrides apply" in err

@@ -105,7 +105,8 @@ def test_report_is_self_contained_html(report) -> None:
     html = path.read_text(encoding="utf-8")
     assert path.name == "report.html" and html.startswith("<!DOCTYPE html>")
     sources = re.findall(r'<img\s[^>]*src="([^"]*)"', html)
-    assert len(sources) == 7  # the GIF, the anomaly timeline, five plots: every field recorded
+    # The GIF, the anomaly timeline, five plots (every field recorded); no ball, no input loss.
+    assert len(sources) == 7
     assert all(
         src.startswith(("data:image/png;base64,", "data:image/gif;base64,")) for src in sources
     )
@@ -141,8 +142,15 @@ def test_gif_has_frames_that_differ_at_10_fps(report) -> None:
 
 def test_progress_counts_plots_and_frames_to_the_end(report) -> None:
     _, calls = report
-    assert [done for done, _ in calls] == list(range(1, 18))  # 11 frames, timeline, 5 plots
-    assert {total for _, total in calls} == {17.0}
+    # 11 frames, the anomaly timeline, 7 plots (two of them skipped)
+    assert [done for done, _ in calls] == list(range(1, 20))
+    assert {total for _, total in calls} == {19.0}
+
+
+def test_a_run_without_ball_or_input_loss_says_so(report) -> None:
+    html = report[0].read_text(encoding="utf-8")
+    assert "plot skipped: the run has no ball (no ball_position_m recorded)" in html
+    assert "plot skipped: the input was never lost" in html
 
 
 def test_a_fall_marks_the_frames_from_it_on(run_dir, tmp_path) -> None:

@@ -70,6 +70,7 @@ def test_variants_add_their_options_to_the_common_ones() -> None:
         (["controller.kp=1"], [], "--set", "controller.kp=1", "unknown field 'kp'"),
         ([], [":controller.use_crvc=false"], "--variant", ":controller.use_crvc=false", "NAME"),
         ([], ["a:", "a:motion.engage_s=0"], "--variant", "a:motion.engage_s=0", "given twice"),
+        ([], ["../up:"], "--variant", "../up:", "names the variant's folder"),
         ([], ["soft:controller.pid.ankle=x:1"], "--variant soft", "controller.pid.ankle=x:1", ""),
     ],
 )

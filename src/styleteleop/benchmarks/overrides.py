@@ -5,8 +5,9 @@ Sections: ``controller`` (`ControllerConfig`), ``motion`` (`MotionConfig`), ``mo
 declared type: ``true``/``false`` for a bool, a number for an int or float (``inf`` allowed,
 ``nan`` not), ``none`` for an optional field, the text itself for a str (each config's own
 validation then checks the choice). Two map-valued controller fields take one key per option:
-``controller.pid.KIND=KP:KD`` (or ``KP:KI:KD``) sets one joint kind's PID gains (the other
-gains keep their defaults) and ``controller.max_damping_per_step_overrides.KEY=CAP`` one cap.
+``controller.pid.KIND=KP:KD`` (or ``KP:KI:KD``) sets one joint kind's PID gains (with KP:KD
+its Ki, and every other kind's gains, stay those of the config the overrides are applied to)
+and ``controller.max_damping_per_step_overrides.KEY=CAP`` one damping cap (``hip.twist``...).
 
 Every option is checked when parsed, by building the default configs with it: a bad section,
 field or value is an `InputError` naming the option and, for a name, listing the valid ones.
@@ -188,7 +189,7 @@ def _value_of_type(option: str, option_name: str, kind: Any, text: str) -> Any:
     """``text`` read as a value of the field type ``kind``."""
     text = text.strip()
     args = typing.get_args(kind)
-    if isinstance(kind, types.UnionType) and type(None) in args:
+    if typing.get_origin(kind) in (typing.Union, types.UnionType) and type(None) in args:
         if text.lower() == "none":
             return None
         (kind,) = (arg for arg in args if arg is not type(None))

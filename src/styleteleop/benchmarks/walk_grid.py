@@ -16,6 +16,7 @@ duration, the minimum (the same way), and how many runs stood.
 from __future__ import annotations
 
 import multiprocessing
+import re
 import tempfile
 import time
 from collections.abc import Callable, Sequence
@@ -37,6 +38,7 @@ DEFAULT_HEIGHTS_M = (1.55, 1.75, 1.95)
 DEFAULT_SEEDS = (0, 1, 2)
 BASE_VARIANT = "base"  # the name of the only variant when none is given
 VARIANT_OPTION = "--variant"
+VARIANT_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 
 
 @dataclass(frozen=True)
@@ -74,8 +76,9 @@ def parse_variants(common: Sequence[str], variants: Sequence[str]) -> list[Varia
     ``--set`` options first; without variants, one variant (`BASE_VARIANT`) of ``common``.
 
     Raises:
-        InputError: a bad ``--set`` option, a variant without a name, a name given twice, or a
-            bad option of a variant (named as ``--variant NAME``).
+        InputError: a bad ``--set`` option, a variant without a name (or one that is not a
+            folder name), a name given twice, or a bad option of a variant (named as
+            ``--variant NAME``).
     """
     parse_overrides(common)  # a bad common option is named as --set
     if not variants:
@@ -84,8 +87,13 @@ def parse_variants(common: Sequence[str], variants: Sequence[str]) -> list[Varia
     for text in variants:
         name, _, sets = text.partition(":")
         name = name.strip()
-        if not name:
-            raise InputError(VARIANT_OPTION, text, "expected NAME:SECTION.FIELD=VALUE,...")
+        if not VARIANT_NAME.fullmatch(name):
+            raise InputError(
+                VARIANT_OPTION,
+                text,
+                "expected NAME:SECTION.FIELD=VALUE,..., NAME of letters, digits, '-', '_', '.' "
+                "(it names the variant's folder under --runs-dir)",
+            )
         if any(variant.name == name for variant in parsed):
             raise InputError(VARIANT_OPTION, text, f"variant {name!r} given twice")
         options = [item.strip() for item in sets.split(",") if item.strip()]
@@ -120,7 +128,7 @@ def grid_cells(
             duration_s,
             height,
             seed,
-            runs_dir / variant.name / f"h{height:.2f}_seed{seed}",
+            runs_dir / variant.name / f"h{height:g}_seed{seed}",
         )
         for height in heights_m
         for seed in seeds

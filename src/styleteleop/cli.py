@@ -601,7 +601,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Rebuild a run folder's self-contained report.html: metrics with their "
         "definitions, events, an animated GIF of the character beside the operator's skeleton, "
         "stance timelines, COM top view with footsteps, COM against its target, torque terms, "
-        "style features.",
+        "the input fallback (when the input was lost), the resting ball (when the run has "
+        "one), style features.",
     )
     report.add_argument("run_dir", metavar="RUN_DIR", help="a folder written by `styleteleop run`")
     report.add_argument("--no-video", action="store_true", help="leave out the animated GIF")

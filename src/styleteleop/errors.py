@@ -22,6 +22,10 @@ class InputError(Exception):
         self.problem = problem
         super().__init__(str(self))
 
+    def __reduce__(self) -> tuple[type[InputError], tuple[str, str, str]]:
+        # Rebuilt from its three parts, so it crosses a process boundary (walk-grid workers).
+        return (InputError, (self.source, self.place, self.problem))
+
     def __str__(self) -> str:
         if self.place:
             return f"{self.source}: {self.place}: {self.problem}"

@@ -27,11 +27,23 @@ NO_COMPENSATION = "no compensation"
 WALK_WITHOUT = f"clip:walk 1.75 m, {NO_COMPENSATION}"
 
 
-RUN_ROW_KEYS = ("fell", "fall_time_s", "duration_s", "sync_delay_max_s", "mpjpe_local_mm")
+RUN_ROW_KEYS = (
+    "fell",
+    "fall_time_s",
+    "duration_s",
+    "sync_delay_max_s",
+    "mpjpe_local_mm",
+    "character_steps",
+    "operator_steps",
+    "com_travel_ratio",
+)
 
 
 def run_row(metrics: dict[str, Any]) -> dict[str, Any]:
-    """One run's row of a bench: fell?, the first fall, simulated time, max sync delay, MPJPE."""
+    """One run's row of a bench: fell?, the first fall, simulated time, max sync delay, MPJPE,
+    the steps the character and the operator took and how far the character went
+    (`metrics.locomotion`: a character that stands still while the operator walks does not
+    fall either)."""
     return {key: metrics.get(key) for key in RUN_ROW_KEYS}
 
 
@@ -102,8 +114,9 @@ def run_falls_bench(
 def format_falls_table(result: dict[str, Any]) -> str:
     """A markdown table of the runs, then the sync delays and the verdict."""
     lines = [
-        "| run | fell | fall time | simulated | max sync delay | MPJPE local |",
-        "|---|---|---|---|---|---|",
+        "| run | fell | fall time | simulated | max sync delay | MPJPE local | steps (character / "
+        "operator) | COM travel |",
+        "|---|---|---|---|---|---|---|---|",
     ]
 
     def shown(value: Any, pattern: str) -> str:
@@ -115,7 +128,9 @@ def format_falls_table(result: dict[str, Any]) -> str:
         lines.append(
             f"| {name} | {'yes' if row['fell'] else 'no'} | {shown(row['fall_time_s'], '{:.2f} s')} "
             f"| {shown(row['duration_s'], '{:.2f} s')} | {shown(row['sync_delay_max_s'], '{:.3f} s')} "
-            f"| {shown(row['mpjpe_local_mm'], '{:.0f} mm')} |"
+            f"| {shown(row['mpjpe_local_mm'], '{:.0f} mm')} "
+            f"| {shown(row.get('character_steps'), '{}')} / {shown(row.get('operator_steps'), '{}')} "
+            f"| {shown(row.get('com_travel_ratio'), '{:.2f}')} |"
         )
     sync = result["walk_sync"]
     if sync:

@@ -167,8 +167,6 @@ def optimise_lower_body_pose(
             character_ankles_in_world_m[Side.RIGHT],
             fraction,
         )
-    elif single_stance_pelvis_xy_in_world_m is not None:
-        pelvis_xy = np.asarray(single_stance_pelvis_xy_in_world_m, dtype=np.float64)[:2]
     else:
         stance_side = stance.swing_side.other
         pelvis_xy = single_stance_pelvis_horizontal_position_m(
@@ -177,6 +175,11 @@ def optimise_lower_body_pose(
             operator[_ANKLE[stance_side]],
             scale,
         )
+    # The swing ankle goes where the operator's is from this pelvis (so from the stance
+    # ankle, by the operator's scaled step), also when the legs reach from another pelvis.
+    swing_reference_pelvis_xy = np.array(pelvis_xy, dtype=np.float64)
+    if stance is not StanceState.DOUBLE_STANCE and single_stance_pelvis_xy_in_world_m is not None:
+        pelvis_xy = np.asarray(single_stance_pelvis_xy_in_world_m, dtype=np.float64)[:2]
     if pelvis_shift_in_world_m is not None:
         pelvis_xy = np.asarray(pelvis_xy) + np.asarray(pelvis_shift_in_world_m)[:2]
     if max_leg_extension is not None:
@@ -197,6 +200,7 @@ def optimise_lower_body_pose(
             ankle_target = grounded[side]
         else:
             ankle_target = pelvis_position + scale * (operator[_ANKLE[side]] - operator_pelvis)
+            ankle_target[:2] += swing_reference_pelvis_xy - pelvis_position[:2]
             if swing_ankle_shift_in_world_m is not None:
                 ankle_target[:2] += np.asarray(swing_ankle_shift_in_world_m)[:2]
             ankle_target[2] = max(ankle_target[2], character_ground_height_m + leg.ankle_height_m)

@@ -50,8 +50,8 @@ LEG_JOINT_NAMES = {
     Side.RIGHT: ("right_hip", "right_knee", "right_ankle"),
 }
 _FOOT_TOES = np.array([1.0, 0.0, 0.0])  # a foot link's +X
-WEIGHT_SHIFT_POINTS = ("com", "capture_point", "capture_point_past_feet")
-WEIGHT_SHIFT_POINTS = ("com", "capture_point", "capture_point_past_feet")
+WEIGHT_SHIFT_POINTS = ("com", "capture_point", "capture_point_past_feet", "capture_point_on_foot")
+WEIGHT_SHIFT_POINTS = ("com", "capture_point", "capture_point_past_feet", "capture_point_on_foot")
 LATE_CONTACT_POLICIES = ("land", "hold")
 # A link orientation (Y-up URDF axes -> world) times this is the link in motion.pose's frames.
 _URDF_AXES_TO_MOTION = quaternion.inverse(quaternion.normalized(tuple(URDF_TO_WORLD_XYZW)))
@@ -294,6 +294,21 @@ def shift_remaining_along_feet_m(
     if length_m < 1e-6:
         return float(np.hypot(*offset))
     return max(0.0, -float(offset @ axis) / length_m)
+
+
+def capture_point_off_foot_m(
+    point_in_world_m: np.ndarray, ankle_in_world_m: np.ndarray, toes_in_world: np.ndarray
+) -> float:
+    """How far [m] a horizontal point is from being over the foot for a lift-off: its
+    sideways offset from the ankle (either way) and how far it lies behind the ankle, along
+    the foot's toe direction; ahead of the ankle is free (walking, the swing foot catches a
+    capture point that runs ahead; sideways only the stance foot can)."""
+    toes = np.asarray(toes_in_world, dtype=np.float64)[:2]
+    toes = toes / np.hypot(*toes)
+    offset = np.asarray(point_in_world_m, dtype=np.float64)[:2] - np.asarray(ankle_in_world_m)[:2]
+    forward_m = float(offset @ toes)
+    sideways_m = float(offset[0] * toes[1] - offset[1] * toes[0])
+    return float(np.hypot(sideways_m, min(0.0, forward_m)))
 
 
 def smoothstep(x: float) -> float:
@@ -561,6 +576,15 @@ class MotionStage:
                 self.config.gravity_m_per_s2,
             )[:2]
         ankles = {side: self._ankle(state, side)[:2] for side in Side}
+        if point == "capture_point_on_foot":
+            return tuple(
+                capture_point_off_foot_m(
+                    com_xy,
+                    ankles[side],
+                    toes_in_world(state.link_orientations_in_world_xyzw[self._ankle_links[side]]),
+                )
+                for side in (Side.LEFT, Side.RIGHT)
+            )
         if point != "capture_point_past_feet":
             return tuple(
                 float(np.hypot(*(ankles[side] - com_xy))) for side in (Side.LEFT, Side.RIGHT)

@@ -214,6 +214,7 @@ class TeleopRun:
                         operator_leg_length_m(processing.body),
                         1.0 / config.control_rate_hz,
                         config.motion,
+                        gravity_m_per_s2=config.world.gravity_m_per_s2,
                     )
                 # Fed through an outage too (a frozen reference): its FSM and alignment go on.
                 output = motion.update(reference, state)

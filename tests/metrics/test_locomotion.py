@@ -21,6 +21,8 @@ def test_com_travel_ratio_scales_the_operator_path():
     assert math.isclose(com_travel_ratio(character, operator, 0.8), 0.5 / 0.8)
 
 
-def test_com_travel_ratio_is_nan_when_the_operator_stands():
+def test_com_travel_ratio_is_nan_when_the_operator_stays_in_place():
     still = np.zeros((3, 3))
     assert math.isnan(com_travel_ratio(still + 1.0, still, 0.9))
+    marching = np.array([[0.0, 0.0, 1.0], [0.05, 0.0, 1.0]])  # 0.045 m scaled: in place
+    assert math.isnan(com_travel_ratio(marching, marching, 0.9))

@@ -257,3 +257,27 @@ def test_a_foot_in_contact_can_take_its_ankle_from_the_current_shank():
     foot = tilted * Rotation.from_quat(pose.right.ankle_rotation_xyzw)
     np.testing.assert_allclose(foot.apply([0, 0, 1]), [0, 0, 1], atol=1e-12)
     np.testing.assert_allclose(pose.left.ankle_rotation_xyzw, plain.left.ankle_rotation_xyzw)
+
+
+def test_single_stance_pelvis_from_the_character_keeps_the_operators_step():
+    # The legs reach from the character's own pelvis; the swing ankle still lands where the
+    # operator's step from the stance ankle puts it.
+    ankles = {Side.LEFT: np.array([0.0, 0.15, 0.2]), Side.RIGHT: np.array([0.0, -0.13, 0.07])}
+    operator = operator_positions(left_ankle_raise_m=0.12)
+    features = extract_style_features(operator, operator[Joint.PELVIS] - [0, 0, 0.05])
+    root = root_orientation_from_heading_xyzw(features.heading_rad)
+    args = (StanceState.RIGHT_STANCE, operator, features, OPERATOR_LEG_LENGTH_M, CHARACTER)
+    plain = optimise_lower_body_pose(*args, ankles, 0.0, root)
+    own = optimise_lower_body_pose(
+        *args, ankles, 0.0, root, single_stance_pelvis_xy_in_world_m=np.array([-0.04, -0.06])
+    )
+    np.testing.assert_allclose(own.pelvis_position_in_world_m[:2], [-0.04, -0.06])
+    assert own.pelvis_position_in_world_m[2] == plain.pelvis_position_in_world_m[2]
+    np.testing.assert_allclose(
+        own.left.ankle_target_in_world_m, plain.left.ankle_target_in_world_m, atol=1e-12
+    )
+    np.testing.assert_allclose(own.right.ankle_target_in_world_m, ankles[Side.RIGHT])
+    # From another pelvis the same stance ankle needs another leg pose.
+    assert not np.allclose(
+        own.right.hip_rotation_in_pelvis_xyzw, plain.right.hip_rotation_in_pelvis_xyzw
+    )

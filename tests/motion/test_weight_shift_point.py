@@ -9,6 +9,7 @@ import pytest
 from styleteleop.motion.stage import (
     MotionConfig,
     capture_point_in_world_m,
+    capture_point_off_foot_m,
     shift_remaining_along_feet_m,
 )
 
@@ -48,3 +49,13 @@ def test_shift_remaining_along_feet():
 def test_motion_config_rejects_an_unknown_weight_shift_point():
     with pytest.raises(ValueError, match="weight_shift_point"):
         MotionConfig(weight_shift_point="pelvis")
+
+
+def test_capture_point_off_foot_counts_sideways_and_behind_not_ahead():
+    ankle = np.array([1.0, 0.0])
+    toes = np.array([0.0, 2.0, 0.0])  # the foot points along +y (any length)
+    # 0.3 m ahead of the ankle, 0.04 m to its side: only the side counts.
+    assert capture_point_off_foot_m(np.array([1.04, 0.3]), ankle, toes) == pytest.approx(0.04)
+    # Behind the ankle by 0.03 m and 0.04 m to the other side: both count (3-4-5).
+    assert capture_point_off_foot_m(np.array([0.96, -0.03]), ankle, toes) == pytest.approx(0.05)
+    assert capture_point_off_foot_m(np.array([1.0, 0.0]), ankle, toes) == 0.0

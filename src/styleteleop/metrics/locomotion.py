@@ -32,13 +32,14 @@ def com_travel_ratio(
     """The character's horizontal COM displacement (first to last sample) over the operator's
     scaled to the character's size (H_C / H_H): 1 went as far as the operator, 0 stayed put.
 
-    NaN when the operator did not move (less than 1 mm scaled).
+    NaN when the operator went less than 0.1 m (scaled): marching or standing in place, where
+    a ratio of two small displacements says nothing.
     """
     character = np.asarray(character_com_in_world_m, dtype=float)[:, :2]
     operator = np.asarray(operator_com_in_world_m, dtype=float)[:, :2]
     operator_travel_m = operator_to_character_scale * float(
         np.linalg.norm(operator[-1] - operator[0])
     )
-    if operator_travel_m < 1e-3:
+    if operator_travel_m < 0.1:
         return float("nan")
     return float(np.linalg.norm(character[-1] - character[0])) / operator_travel_m

@@ -175,13 +175,13 @@ def optimise_lower_body_pose(
             operator[_ANKLE[stance_side]],
             scale,
         )
+    if pelvis_shift_in_world_m is not None:
+        pelvis_xy = np.asarray(pelvis_xy) + np.asarray(pelvis_shift_in_world_m)[:2]
     # The swing ankle goes where the operator's is from this pelvis (so from the stance
     # ankle, by the operator's scaled step), also when the legs reach from another pelvis.
     swing_reference_pelvis_xy = np.array(pelvis_xy, dtype=np.float64)
     if stance is not StanceState.DOUBLE_STANCE and single_stance_pelvis_xy_in_world_m is not None:
         pelvis_xy = np.asarray(single_stance_pelvis_xy_in_world_m, dtype=np.float64)[:2]
-    if pelvis_shift_in_world_m is not None:
-        pelvis_xy = np.asarray(pelvis_xy) + np.asarray(pelvis_shift_in_world_m)[:2]
     if max_leg_extension is not None:
         planted = [
             (character.leg(side), grounded[side]) for side in Side if stance.in_contact(side)

@@ -43,6 +43,7 @@ from styleteleop.processing.joint_map import (
 from styleteleop.processing.quaternion import Quaternion
 from styleteleop.processing.stage import ProcessedReference
 from styleteleop.sim.character import URDF_TO_WORLD_XYZW, CharacterModel, CharacterState
+from styleteleop.sim.world import WorldConfig
 
 CHARACTER_HEIGHT_M = 1.62  # DeepMimic's humanoid (DESIGN.md), H_C of eq 9
 LEG_JOINT_NAMES = {
@@ -105,7 +106,6 @@ class MotionConfig:
     max_leg_extension: float | None = 0.98
     weight_shift_point: str = "com"
     single_stance_pelvis: str = "operator"
-    gravity_m_per_s2: float = 9.8
 
     def __post_init__(self) -> None:
         if self.weight_shift_point not in WEIGHT_SHIFT_POINTS:
@@ -343,9 +343,11 @@ class MotionStage:
         operator_leg_length_m: float,
         control_period_s: float,
         config: MotionConfig | None = None,
+        gravity_m_per_s2: float = WorldConfig.gravity_m_per_s2,
     ) -> None:
         self.model = model
         self.config = config or MotionConfig()
+        self.gravity_m_per_s2 = float(gravity_m_per_s2)  # the world's, for the capture point
         if not operator_height_m > 0:
             raise ValueError(f"operator_height_m must be positive, got {operator_height_m}")
         if not operator_leg_length_m > 0:
@@ -573,7 +575,7 @@ class MotionStage:
             com_xy = capture_point_in_world_m(
                 state.com_position_in_world_m,
                 state.com_velocity_in_world_m_per_s,
-                self.config.gravity_m_per_s2,
+                self.gravity_m_per_s2,
             )[:2]
         ankles = {side: self._ankle(state, side)[:2] for side in Side}
         if point == "capture_point_on_foot":

@@ -176,6 +176,7 @@ class Character:
         self._held_torques: list[list[float]] = [[0.0] * j.dof_count for j in self._actuated]
         self._link_indices = list(range(len(self.model.link_names)))
         self._actuated_link_indices = [j.link_index for j in self._actuated]
+        self._state_layout = _StateLayout(self.model)
 
     # --- model -----------------------------------------------------------------------------
 
@@ -341,6 +342,7 @@ class Character:
     def read_state(self) -> CharacterState:
         """The character's state now (one call per control tick)."""
         p, cid, body, model = self._p, self._cid, self.body_id, self.model
+        layout = self._state_layout
         links = p.getLinkStates(
             body,
             self._link_indices,
@@ -348,60 +350,98 @@ class Character:
             computeForwardKinematics=1,
             physicsClientId=cid,
         )
-        com = np.array([s[0] for s in links])
-        frame_pos = np.array([s[4] for s in links])
-        orientation = np.array([s[5] for s in links])
-        com_velocity = np.array([s[6] for s in links])
-        angular_velocity = np.array([s[7] for s in links])
+        # The five per-link fields (COM, frame origin, orientation, linear and angular
+        # velocity: 3 + 3 + 4 + 3 + 3 columns) read as one array, then copied apart: the
+        # products below must see contiguous arrays (a strided one sums in another order).
+        per_link = np.array([s[0] + s[4] + s[5] + s[6] + s[7] for s in links])
+        com, frame_pos = _read_only(per_link[:, 0:3]), _read_only(per_link[:, 3:6])
+        orientation = _read_only(per_link[:, 6:10])
+        com_velocity = _read_only(per_link[:, 10:13])
+        angular_velocity = _read_only(per_link[:, 13:16])
         joint_states = p.getJointStatesMultiDof(
             body, self._actuated_link_indices, physicsClientId=cid
         )
-        positions = {
-            j.name: _read_only(s[0]) for j, s in zip(self._actuated, joint_states, strict=True)
-        }
-        velocities = {
-            j.name: _read_only(s[1]) for j, s in zip(self._actuated, joint_states, strict=True)
-        }
+        # Every joint's position (and velocity) in one read-only array, a view per joint.
+        flat_positions = _read_only([v for s in joint_states for v in s[0]])
+        flat_velocities = _read_only([v for s in joint_states for v in s[1]])
+        positions = {name: flat_positions[span] for name, span in layout.position_spans}
+        velocities = {name: flat_velocities[span] for name, span in layout.velocity_spans}
 
-        axes = np.zeros((model.dof_count, 3))
-        origins = np.zeros((model.dof_count, 3))
         rotations = Rotation.from_quat(orientation).as_matrix()
-        for spec in self._actuated:
-            dofs = slice(spec.dof_start, spec.dof_start + spec.dof_count)
-            rotation = rotations[spec.link_index]
-            # Spherical DoFs turn about the child frame's axes; a revolute one about R_c * axis.
-            axes[dofs] = (
-                rotation.T if spec.kind == SPHERICAL else rotation @ np.asarray(spec.axis_in_child)
-            )
-            origins[dofs] = frame_pos[spec.link_index]
+        axes = np.empty((model.dof_count, 3))
+        # Spherical DoFs turn about the child frame's axes; a revolute one about R_c * axis.
+        axes[layout.spherical_dofs] = (
+            rotations[layout.spherical_links].transpose(0, 2, 1).reshape(-1, 3)
+        )
+        axes[layout.revolute_dofs] = (
+            rotations[layout.revolute_links] @ layout.revolute_axes_in_child
+        )[:, :, 0]
+        axes.setflags(write=False)
+        origins = frame_pos[layout.dof_links]
+        origins.setflags(write=False)
 
         masses = model.link_masses_kg
-        total = masses.sum()
         touching = {
             model.link_names[c[3]]
             for c in p.getContactPoints(bodyA=body, bodyB=self.world.ground_id, physicsClientId=cid)
             if c[3] >= 0
         }
-        root = model.link_index("root")
+        root = layout.root_link
         return CharacterState(
             time_s=self.world.time_s,
-            root_position_in_world_m=_read_only(com[root]),
-            root_orientation_in_world_xyzw=_read_only(orientation[root]),
-            root_linear_velocity_in_world_m_per_s=_read_only(com_velocity[root]),
-            root_angular_velocity_in_world_rad_per_s=_read_only(angular_velocity[root]),
-            link_com_positions_in_world_m=_read_only(com),
-            link_frame_positions_in_world_m=_read_only(frame_pos),
-            link_orientations_in_world_xyzw=_read_only(orientation),
-            link_com_velocities_in_world_m_per_s=_read_only(com_velocity),
+            root_position_in_world_m=com[root],
+            root_orientation_in_world_xyzw=orientation[root],
+            root_linear_velocity_in_world_m_per_s=com_velocity[root],
+            root_angular_velocity_in_world_rad_per_s=angular_velocity[root],
+            link_com_positions_in_world_m=com,
+            link_frame_positions_in_world_m=frame_pos,
+            link_orientations_in_world_xyzw=orientation,
+            link_com_velocities_in_world_m_per_s=com_velocity,
             joint_positions=positions,
             joint_velocities_in_child_rad_per_s=velocities,
-            dof_axes_in_world=_read_only(axes),
-            dof_origins_in_world_m=_read_only(origins),
-            com_position_in_world_m=_read_only(masses @ com / total),
-            com_velocity_in_world_m_per_s=_read_only(masses @ com_velocity / total),
+            dof_axes_in_world=axes,
+            dof_origins_in_world_m=origins,
+            com_position_in_world_m=_read_only(masses @ com / layout.total_link_mass_kg),
+            com_velocity_in_world_m_per_s=_read_only(
+                masses @ com_velocity / layout.total_link_mass_kg
+            ),
             feet_in_contact={side: link in touching for side, link in FOOT_LINKS.items()},
             links_touching_ground=frozenset(touching),
         )
+
+
+class _StateLayout:
+    """Index arrays `Character.read_state` uses to lay PyBullet's per-link and per-joint
+    tuples into the state's arrays without a Python loop per joint (constant per model)."""
+
+    def __init__(self, model: CharacterModel) -> None:
+        actuated = model.actuated_joints
+        position_sizes = [4 if j.kind == SPHERICAL else 1 for j in actuated]
+        self.position_spans = _spans(actuated, position_sizes)
+        self.velocity_spans = _spans(actuated, [j.dof_count for j in actuated])
+        spherical = [j for j in actuated if j.kind == SPHERICAL]
+        revolute = [j for j in actuated if j.kind == REVOLUTE]
+        self.spherical_links = np.array([j.link_index for j in spherical], dtype=int)
+        self.spherical_dofs = np.array(
+            [j.dof_start + k for j in spherical for k in range(3)], dtype=int
+        )
+        self.revolute_links = np.array([j.link_index for j in revolute], dtype=int)
+        self.revolute_dofs = np.array([j.dof_start for j in revolute], dtype=int)
+        self.revolute_axes_in_child = np.array([j.axis_in_child for j in revolute])[:, :, None]
+        self.dof_links = np.array(
+            [j.link_index for j in actuated for _ in range(j.dof_count)], dtype=int
+        )
+        self.root_link = model.link_index("root")
+        self.total_link_mass_kg = model.link_masses_kg.sum()
+
+
+def _spans(joints: tuple[JointSpec, ...], sizes: list[int]) -> tuple[tuple[str, slice], ...]:
+    """(name, slice) of each joint's values in the joints' values laid end to end."""
+    ends = np.cumsum(sizes)
+    return tuple(
+        (joint.name, slice(int(end - size), int(end)))
+        for joint, size, end in zip(joints, sizes, ends, strict=True)
+    )
 
 
 def load_character_model() -> CharacterModel:

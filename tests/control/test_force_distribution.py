@@ -254,3 +254,59 @@ def test_an_ankle_torque_shifts_the_centre_of_pressure_as_eq_20_says() -> None:
         [0.05, 0.0, 0.0]
     )
     assert centre_of_pressure_shift_m(np.array([0.0, 10.0, 0.0]), 0.0) == pytest.approx(np.zeros(3))
+
+
+def random_bounded_problem(rng: np.random.Generator, feet: int) -> tuple[np.ndarray, ...]:
+    """A problem shaped like the sole solve: 6 rows, 6 unknowns per foot (4 loads >= 0, 2
+    friction forces in a box), loads of hundreds of newtons, a small damping towards a
+    prior, and a request large enough that many bounds bind."""
+    count = 6 * feet
+    system = rng.normal(size=(6, count)) * rng.choice([0.05, 1.0, 3.0], size=(1, count))
+    prior = np.concatenate([rng.uniform(0.0, 150.0, 4 * feet), np.zeros(2 * feet)])
+    target = system @ prior + rng.normal(size=6) * rng.choice([1.0, 30.0, 300.0])
+    damping = rng.choice([1e-3, 1e-2, 0.3], size=count)
+    friction = rng.uniform(5.0, 200.0, 2 * feet)
+    lower = np.concatenate([np.zeros(4 * feet), -friction])
+    upper = np.concatenate([np.full(4 * feet, np.inf), friction])
+    return system, target, damping, prior, lower, upper
+
+
+def test_bounded_least_squares_matches_scipy_bvls_on_random_problems() -> None:
+    """The sole solve's own active-set solver against scipy's lsq_linear (BVLS) on the same
+    problem stacked as one least squares: 2000 random cases, one and two feet, agree to 1e-9
+    of the solution's size (newtons), and the solution is feasible."""
+    from scipy.optimize import lsq_linear
+
+    from styleteleop.control.force_distribution import regularised_bounded_least_squares
+
+    rng = np.random.default_rng(7)
+    bound_cases = 0
+    for case in range(2000):
+        system, target, damping, prior, lower, upper = random_bounded_problem(rng, 1 + case % 2)
+        stacked = np.vstack([system, np.diag(damping)])
+        stacked_target = np.concatenate([target, damping * prior])
+        reference = lsq_linear(stacked, stacked_target, bounds=(lower, upper), method="bvls")
+        solution = regularised_bounded_least_squares(system, target, damping, prior, lower, upper)
+        scale = max(1.0, np.abs(reference.x).max())
+        assert np.abs(solution - reference.x).max() <= 1e-9 * scale, case
+        assert (solution >= lower).all() and (solution <= upper).all()
+        bound_cases += bool((reference.active_mask != 0).any())
+    assert bound_cases > 1000  # the active set is exercised, not only the free solve
+
+
+def test_bounded_least_squares_solves_a_hand_computed_case() -> None:
+    """min (x0 + x1 - 4)^2 + (x0 - x1)^2 + eps (x - 0)^2 with x1 <= 1: the free solution
+    (2, 2) breaks the bound; with x1 held at 1, x0 minimises (x0 - 3)^2 + (x0 - 1)^2: x0 = 2
+    (to the damping's O(eps) shift)."""
+    from styleteleop.control.force_distribution import regularised_bounded_least_squares
+
+    system = np.array([[1.0, 1.0], [1.0, -1.0]])
+    solution = regularised_bounded_least_squares(
+        system,
+        np.array([4.0, 0.0]),
+        np.full(2, 1e-6),
+        np.zeros(2),
+        np.array([-np.inf, -np.inf]),
+        np.array([np.inf, 1.0]),
+    )
+    assert solution == pytest.approx([2.0, 1.0], abs=1e-9)

@@ -41,9 +41,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import lsq_linear
+from scipy.linalg.lapack import dgels as gels
 
-from styleteleop.control.jacobian import cross_3d, jacobian_transpose_torques
+from styleteleop.control.jacobian import jacobian_transpose_torques
 from styleteleop.processing import quaternion
 
 UP_IN_WORLD = np.array([0.0, 0.0, 1.0])
@@ -166,7 +166,7 @@ def sole_forces_for_com_force(
     ``corners_in_world_m`` (feet, 4, 3), ``centres_in_world_m`` (feet, 3),
     ``baseline_corner_loads_n`` (feet, 4) >= 0: the loads the rest of the controller already
     puts on each corner (their sum per foot is the foot's share of the weight). Solved as a
-    bounded least squares (scipy's BVLS) on the total corner loads n0 + dn >= 0 and on the
+    bounded least squares (`regularised_bounded_least_squares`) on the total corner loads n0 + dn >= 0 and on the
     horizontal forces, each world axis within the friction pyramid inscribed in the cone of
     the foot's baseline load, |h_x|, |h_y| <= mu N0 / sqrt(2) (the load change is left out of
     the bound to keep it a box; N0 at least 1 % of the total, so an unloaded foot's box is
@@ -187,34 +187,33 @@ def sole_forces_for_com_force(
         raise ValueError(f"baseline corner loads must be (feet, 4) >= 0, got {baseline}")
     # Moments in newtons: divided by the COM's mean height over the soles.
     height_m = max(float(com[2] - corners[..., 2].mean()), 1e-3)
-    row_weights = np.array([1.0, 1.0, 1.0, moment_weight, moment_weight, moment_weight])
 
-    # Columns: (feet*4) vertical corner loads, then per foot h_x, h_y.
-    lever_corners = (corners - com).reshape(-1, 3)
-    corner_columns = np.vstack(
-        [
-            np.ones(feet * 4) * UP_IN_WORLD[:, None],
-            cross_3d(lever_corners, UP_IN_WORLD).T / height_m,
-        ]
-    )
-    horizontal_units = np.eye(3)[:2]
-    horizontal_columns = [
-        np.vstack(
-            [
-                horizontal_units.T,
-                cross_3d(np.broadcast_to(centre - com, (2, 3)), horizontal_units).T / height_m,
-            ]
-        )
-        for centre in centres
-    ]
-    system = np.hstack([corner_columns, *horizontal_columns])
+    # Columns: (feet*4) vertical corner loads, then per foot h_x, h_y; rows: the net force,
+    # then the net moment about the COM / height. A vertical unit load at lever l = x - c
+    # has the moment l x z = (l_y, -l_x, 0); a unit h_x at the centre (0, l_z, -l_y), a
+    # unit h_y (-l_z, 0, l_x).
+    corner_levers = (corners - com).reshape(-1, 3) / height_m
+    centre_levers = (centres - com) / height_m
+    system = np.zeros((6, feet * 6))
+    system[2, : feet * 4] = 1.0
+    system[3, : feet * 4] = corner_levers[:, 1]
+    system[4, : feet * 4] = -corner_levers[:, 0]
+    x_columns = np.arange(feet * 4, feet * 6, 2)
+    system[0, x_columns] = 1.0
+    system[4, x_columns] = centre_levers[:, 2]
+    system[5, x_columns] = -centre_levers[:, 1]
+    system[1, x_columns + 1] = 1.0
+    system[3, x_columns + 1] = -centre_levers[:, 2]
+    system[5, x_columns + 1] = centre_levers[:, 0]
     # The request on the total loads: delta = total - baseline.
     moment = (
         np.zeros(3)
         if moment_about_com_in_world_nm is None
         else np.asarray(moment_about_com_in_world_nm, dtype=float)
     )
-    target = np.concatenate([force, moment / height_m]) + corner_columns @ baseline.ravel()
+    prior = np.concatenate([baseline.ravel(), np.zeros(feet * 2)])
+    target = np.concatenate([force, moment / height_m]) + system @ prior
+    row_weights = np.array([1.0, 1.0, 1.0, moment_weight, moment_weight, moment_weight])
 
     foot_loads_n = baseline.sum(axis=1)
     total_baseline_n = max(float(foot_loads_n.sum()), 1.0)
@@ -222,26 +221,99 @@ def sole_forces_for_com_force(
     damping = np.concatenate(
         [np.full(feet * 4, regularisation), np.repeat(regularisation / np.sqrt(share), 2)]
     )
-    stacked = np.vstack([row_weights[:, None] * system, np.diag(damping)])
-    stacked_target = np.concatenate(
-        [row_weights * target, damping * np.concatenate([baseline.ravel(), np.zeros(feet * 2)])]
-    )
     # A foot without baseline load still gets the 1 % floor (the box must not be empty).
     friction_n = np.repeat(friction_coefficient * share * total_baseline_n / np.sqrt(2.0), 2)
     lower = np.concatenate([np.zeros(feet * 4), -friction_n])
     upper = np.concatenate([np.full(feet * 4, np.inf), friction_n])
-    solution = lsq_linear(stacked, stacked_target, bounds=(lower, upper), method="bvls").x
+    solution = regularised_bounded_least_squares(
+        row_weights[:, None] * system, row_weights * target, damping, prior, lower, upper
+    )
 
     load_changes = solution[: feet * 4].reshape(feet, 4) - baseline
     horizontal = np.zeros((feet, 3))
     horizontal[:, :2] = solution[feet * 4 :].reshape(feet, 2)
-    delivered = system @ np.concatenate([load_changes.ravel(), horizontal[:, :2].ravel()])
+    delivered = system @ (solution - prior)
     return SoleForces(
         corner_load_changes_n=load_changes,
         horizontal_forces_in_world_n=horizontal,
         delivered_force_in_world_n=delivered[:3],
         delivered_moment_about_com_nm=delivered[3:] * height_m,
     )
+
+
+def regularised_bounded_least_squares(
+    system: np.ndarray,
+    target: np.ndarray,
+    damping: np.ndarray,
+    prior: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tolerance: float = 1e-10,
+) -> np.ndarray:
+    """argmin ||S x - t||^2 + ||D (x - p)||^2 subject to lower <= x <= upper, D = diag(damping).
+
+    ``system`` S (rows, n), ``damping`` > 0 (n,), so the problem is strictly convex and its
+    solution unique. The active-set method of BVLS (Stark and Parker 1995; the algorithm of
+    scipy's ``lsq_linear(method="bvls")``, which it replaces in the sole solve at a fraction
+    of its per-call overhead): variables are free or held at a bound; the free ones minimise
+    the cost with the others held, a least squares on the stacked [S; D] solved by QR
+    (LAPACK gels: backward stable, as the SVD lsq_linear uses, unlike normal equations,
+    which square the condition number); a free solve that leaves the box moves only to the
+    first bound it meets, and a held variable whose gradient points into the box (by more
+    than ``tolerance``) is freed. Stops after 3 n freeings at the latest (scipy's after n;
+    the iterate is feasible then; it never happened on the sole solves measured).
+    """
+    count = system.shape[1]
+    stacked = np.vstack([system, np.diag(damping)])
+    stacked_target = np.concatenate([target, damping * prior])
+    x = np.zeros(count)  # every variable starts free: the first solve sets it
+    on_bound = np.zeros(count)  # -1 at the lower bound, +1 at the upper, 0 free
+
+    def free_minimiser(free: np.ndarray) -> np.ndarray:
+        """Every variable: the free ones at their minimiser, the held ones as in x."""
+        held = np.where(free, 0.0, x)
+        minimiser = held.copy()
+        # gels returns the solution in the first (free count) entries of its right side.
+        solution = gels(stacked[:, free], stacked_target - stacked @ held)[1]
+        minimiser[free] = solution[: int(free.sum())]
+        return minimiser
+
+    # Start as BVLS does: hold each free solve's violators at their bounds until feasible.
+    free = np.ones(count, dtype=bool)
+    while True:
+        z = free_minimiser(free)
+        below, above = free & (z < lower), free & (z > upper)
+        x = np.where(free, np.minimum(np.maximum(z, lower), upper), x)
+        if not (below | above).any():
+            break
+        on_bound[below], on_bound[above] = -1.0, 1.0
+        free = on_bound == 0
+        if not free.any():
+            break
+    for _ in range(3 * count):
+        gradient = stacked.T @ (stacked @ x - stacked_target)
+        violation = gradient * on_bound  # > 0: the cost falls by leaving the bound
+        freed = int(violation.argmax())
+        if not violation[freed] > tolerance:
+            break
+        on_bound[freed] = 0.0
+        while True:
+            free = on_bound == 0
+            z = free_minimiser(free)
+            below, above = free & (z < lower), free & (z > upper)
+            if not (below | above).any():
+                x = z
+                break
+            # Move towards z until the first variable meets its bound; hold it there.
+            with np.errstate(divide="ignore", invalid="ignore"):
+                fractions = np.where(
+                    below, (lower - x) / (z - x), np.where(above, (upper - x) / (z - x), np.inf)
+                )
+            first = int(fractions.argmin())
+            x = np.where(free, x + fractions[first] * (z - x), x)
+            x[first] = lower[first] if below[first] else upper[first]
+            on_bound[first] = -1.0 if below[first] else 1.0
+    return x
 
 
 def sole_forces_as_leg_torques(

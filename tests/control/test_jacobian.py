@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 from styleteleop.control.jacobian import (
     cross_3d,
     jacobian_transpose_torques,
+    jacobian_transpose_torques_of_points,
     point_jacobian_in_world,
 )
 from styleteleop.sim.character import SPHERICAL, Character
@@ -104,6 +105,24 @@ def test_jacobian_transpose_torques_equal_transposed_jacobian_times_force(fixed_
     )
     np.testing.assert_allclose(torques, jacobian.T @ force, atol=1e-12)
     assert np.count_nonzero(torques) == np.count_nonzero(mask)
+
+
+def test_torques_of_several_points_are_each_points_torques_to_the_bit(fixed_character):
+    """The batched J^T F of five forces on the right foot equals five single products
+    bit for bit (the sole forces' leg torques rely on it to keep runs byte-identical)."""
+    pose = random_pose(fixed_character, 5)
+    fixed_character.set_pose(pose)
+    state = fixed_character.read_state()
+    model = fixed_character.model
+    foot = model.link_index("right_ankle")
+    mask = model.link_ancestor_dofs[foot]
+    axes, origins = state.dof_axes_in_world, state.dof_origins_in_world_m
+    rng = np.random.default_rng(11)
+    points = state.link_frame_positions_in_world_m[foot] + rng.normal(scale=0.1, size=(5, 3))
+    forces = rng.normal(scale=50.0, size=(5, 3))
+    batched = jacobian_transpose_torques_of_points(points, forces, axes, origins, mask)
+    for point, force, row in zip(points, forces, batched, strict=True):
+        assert np.array_equal(row, jacobian_transpose_torques(point, force, axes, origins, mask))
 
 
 def test_cross_3d_is_np_cross_to_the_bit_when_broadcast():

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dgels as gels
 
-from styleteleop.control.jacobian import jacobian_transpose_torques
+from styleteleop.control.jacobian import jacobian_transpose_torques_of_points
 from styleteleop.processing import quaternion
 
 UP_IN_WORLD = np.array([0.0, 0.0, 1.0])
@@ -332,15 +332,16 @@ def sole_forces_as_leg_torques(
     force F at the point x of the (fixed) foot needs tau_d = -a_d . ((x - o_d) x F) on every
     leg DoF d, the moment balance of the part of the leg below d.
     """
-    torques = -jacobian_transpose_torques(
-        centre_in_world_m,
-        horizontal_force_in_world_n,
-        dof_axes_in_world,
-        dof_origins_in_world_m,
-        leg_dof_mask,
+    # The friction force at the centre, then each corner's load: one product for the five,
+    # summed in the order the five single products were.
+    points = np.vstack([centre_in_world_m, corners_in_world_m])
+    forces = np.vstack(
+        [horizontal_force_in_world_n, np.asarray(corner_load_changes_n)[:, None] * UP_IN_WORLD]
     )
-    for corner, load in zip(corners_in_world_m, corner_load_changes_n, strict=True):
-        torques -= jacobian_transpose_torques(
-            corner, load * UP_IN_WORLD, dof_axes_in_world, dof_origins_in_world_m, leg_dof_mask
-        )
+    per_point = jacobian_transpose_torques_of_points(
+        points, forces, dof_axes_in_world, dof_origins_in_world_m, leg_dof_mask
+    )
+    torques = -per_point[0]
+    for point_torques in per_point[1:]:
+        torques -= point_torques
     return torques

@@ -45,3 +45,18 @@ def jacobian_transpose_torques(
     """
     lever = point_in_world_m - dof_origins_in_world_m
     return np.einsum("dj,dj->d", dof_axes_in_world, cross_3d(lever, force_in_world_n)) * dof_mask
+
+
+def jacobian_transpose_torques_of_points(
+    points_in_world_m: np.ndarray,
+    forces_in_world_n: np.ndarray,
+    dof_axes_in_world: np.ndarray,
+    dof_origins_in_world_m: np.ndarray,
+    dof_mask: np.ndarray,
+) -> np.ndarray:
+    """`jacobian_transpose_torques` of several point forces at once, (points, dofs) [N m]:
+    row k is J_k^T F_k for force ``forces_in_world_n[k]`` at ``points_in_world_m[k]``, with
+    the same arithmetic (to the bit) and one product instead of one per point."""
+    levers = points_in_world_m[:, None, :] - dof_origins_in_world_m[None, :, :]
+    moments = cross_3d(levers, forces_in_world_n[:, None, :])
+    return np.einsum("dj,pdj->pd", dof_axes_in_world, moments) * dof_mask

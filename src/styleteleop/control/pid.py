@@ -7,6 +7,7 @@ eq 13's per-step error sum and error difference are weighted by ``Ki dt`` and ``
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -76,6 +77,7 @@ class JointPid:
             np.asarray(limits_nm, dtype=float) / np.maximum(self.ki_per_step, 1e-12),
             0.0,
         )
+        self._negative_sum_limit = -self._sum_limit
         self._error_sum = np.zeros_like(self.kp)
         self._previous_error: np.ndarray | None = None
 
@@ -98,7 +100,10 @@ class JointPid:
     def step(self, error: np.ndarray) -> np.ndarray:
         """One PID step: the torque (dofs,) [N m] for this step's error [rad]."""
         error = np.asarray(error, dtype=float)
-        self._error_sum = np.clip(self._error_sum + error, -self._sum_limit, self._sum_limit)
+        # np.clip's own arithmetic (max, then min) without its Python-level dispatch.
+        self._error_sum = np.minimum(
+            np.maximum(self._error_sum + error, self._negative_sum_limit), self._sum_limit
+        )
         previous = error if self._previous_error is None else self._previous_error
         self._previous_error = error.copy()
         return (
@@ -139,11 +144,20 @@ class DesiredJointPose:
         """q_d - q_f over the DoF vector [rad]: spherical joints as child-frame rotation
         vectors (``spherical_joint_errors_in_child``), revolute joints as angle differences."""
         error = [0.0] * self.dof_count
-        for name, start, desired_unit in self._spherical:
-            actual_unit = quaternion.normalized(_as_floats(actual[name]))
-            error[start : start + 3] = quaternion.as_rotvec(
-                quaternion.compose(quaternion.inverse(actual_unit), desired_unit)
-            )
+        as_rotvec = quaternion.as_rotvec
+        for name, start, (qx, qy, qz, qw) in self._spherical:
+            # quaternion.compose(quaternion.inverse(quaternion.normalized(q_f)), q_d) written
+            # out: the same operations in the same order (the same bits), without three
+            # calls and their tuples per joint at 600 Hz.
+            ax, ay, az, aw = _as_floats(actual[name])
+            norm = math.sqrt(ax * ax + ay * ay + az * az + aw * aw)
+            px, py, pz, pw = -(ax / norm), -(ay / norm), -(az / norm), aw / norm
+            x = pw * qx + qw * px + (py * qz - pz * qy)
+            y = pw * qy + qw * py + (pz * qx - px * qz)
+            z = pw * qz + qw * pz + (px * qy - py * qx)
+            w = pw * qw - px * qx - py * qy - pz * qz
+            norm = math.sqrt(x * x + y * y + z * z + w * w)
+            error[start : start + 3] = as_rotvec((x / norm, y / norm, z / norm, w / norm))
         for name, start, desired_rad in self._revolute:
             error[start] = desired_rad - _as_floats(actual[name])[0]
         return np.array(error)

@@ -72,3 +72,13 @@ def test_joint_positions_alone_equal_the_full_states(moved_character):
     assert set(alone) == set(state.joint_positions)
     for name, values in alone.items():
         assert type(values) is tuple and list(values) == state.joint_positions[name].tolist()
+
+
+def test_link_rotations_are_the_orientations_as_matrices(moved_character):
+    """The state's rotation matrices (shared by its users instead of recomputed) are scipy's
+    matrices of its quaternions, to the bit, and read-only like every state array."""
+    _, character = moved_character
+    state = character.read_state()
+    expected = Rotation.from_quat(state.link_orientations_in_world_xyzw).as_matrix()
+    assert np.array_equal(state.link_rotations_in_world, expected)
+    assert not state.link_rotations_in_world.flags.writeable

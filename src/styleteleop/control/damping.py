@@ -15,7 +15,6 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from styleteleop.control.jacobian import cross_3d
 from styleteleop.sim.character import CharacterModel, CharacterState
@@ -28,7 +27,7 @@ TWIST_SUFFIX = ".twist"
 
 def dof_subtree_inertias_kg_m2(
     link_com_positions_in_world_m: np.ndarray,
-    link_orientations_in_world_xyzw: np.ndarray,
+    link_rotations_in_world: np.ndarray,
     link_inertias_in_link_kg_m2: np.ndarray,
     link_masses_kg: np.ndarray,
     dof_axes_in_world: np.ndarray,
@@ -39,8 +38,9 @@ def dof_subtree_inertias_kg_m2(
 
     The rigid-body inertia [kg m^2] that DoF d turns when the rest of the body holds still
     (parallel-axis theorem on each link of its child subtree), vectorised over DoFs and links.
+    ``link_rotations_in_world`` (links, 3, 3) are the links' orientations as matrices.
     """
-    rotations = Rotation.from_quat(link_orientations_in_world_xyzw).as_matrix()
+    rotations = link_rotations_in_world
     inertias_in_world = rotations @ link_inertias_in_link_kg_m2 @ rotations.transpose(0, 2, 1)
     about_axis = np.einsum("di,lij,dj->dl", dof_axes_in_world, inertias_in_world, dof_axes_in_world)
     levers = link_com_positions_in_world_m[None, :, :] - dof_origins_in_world_m[:, None, :]
@@ -55,7 +55,7 @@ def character_dof_subtree_inertias_kg_m2(
     """`dof_subtree_inertias_kg_m2` of the character in ``state`` (its links and DoF axes)."""
     return dof_subtree_inertias_kg_m2(
         state.link_com_positions_in_world_m,
-        state.link_orientations_in_world_xyzw,
+        state.link_rotations_in_world,
         model.link_inertias_in_link_kg_m2,
         model.link_masses_kg,
         state.dof_axes_in_world,

@@ -135,6 +135,7 @@ class CharacterState:
     com_velocity_in_world_m_per_s: np.ndarray
     feet_in_contact: Mapping[str, bool]  # "right"/"left" -> touches the ground
     links_touching_ground: frozenset[str]
+    link_rotations_in_world: np.ndarray  # (links, 3, 3) the link orientations as matrices
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
@@ -367,7 +368,7 @@ class Character:
         positions = {name: flat_positions[span] for name, span in layout.position_spans}
         velocities = {name: flat_velocities[span] for name, span in layout.velocity_spans}
 
-        rotations = Rotation.from_quat(orientation).as_matrix()
+        rotations = _read_only(Rotation.from_quat(orientation).as_matrix())
         axes = np.empty((model.dof_count, 3))
         # Spherical DoFs turn about the child frame's axes; a revolute one about R_c * axis.
         axes[layout.spherical_dofs] = (
@@ -407,6 +408,7 @@ class Character:
             ),
             feet_in_contact={side: link in touching for side, link in FOOT_LINKS.items()},
             links_touching_ground=frozenset(touching),
+            link_rotations_in_world=rotations,
         )
 
 

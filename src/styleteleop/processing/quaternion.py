@@ -58,7 +58,10 @@ def inverse(q: Quaternion) -> Quaternion:
 
 def from_rotvec(rotvec: np.ndarray | Sequence[float]) -> Quaternion:
     """The rotation by ``|rotvec|`` [rad] about ``rotvec``: scipy's ``from_rotvec``."""
-    x, y, z = (float(v) for v in rotvec)
+    # A list or tuple (the hot callers' rows of Python floats) is unpacked as it is; an
+    # array (or NumPy scalars) is converted, as float() does it exactly.
+    x, y, z = rotvec if type(rotvec) in (list, tuple) else (float(v) for v in rotvec)
+    x, y, z = float(x), float(y), float(z)
     angle = math.sqrt(x * x + y * y + z * z)
     if angle <= _SMALL_ANGLE_RAD:
         angle2 = angle * angle

@@ -305,11 +305,16 @@ class Character:
                 raise ValueError(
                     f"torque for {spec.name} has shape {torque.shape}, expected ({spec.dof_count},)"
                 )
-            norm = math.sqrt(torque.dot(torque))  # np.linalg.norm's own sum, without its overhead
-            if norm > spec.torque_limit_nm:
-                torque = torque * (spec.torque_limit_nm / norm)
+            values = torque.tolist()
+            # The sum of |components| bounds the norm: clearly under the limit, the exact norm
+            # (and its BLAS dot) is not needed; otherwise it decides as before.
+            if sum(map(abs, values)) >= spec.torque_limit_nm * (1.0 - 1e-9):
+                norm = math.sqrt(torque.dot(torque))  # np.linalg.norm's own sum, no overhead
+                if norm > spec.torque_limit_nm:
+                    torque = torque * (spec.torque_limit_nm / norm)
+                    values = torque.tolist()
             held[spec.name] = torque
-            self._held_torques[position] = torque.tolist()
+            self._held_torques[position] = values
         return held
 
     def send_held_torques(self) -> None:

@@ -38,6 +38,7 @@ the foot's own ground forces about the ankle, which the sole can hold.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,6 +88,22 @@ class SoleGeometry:
         length, width = self.half_length_m, self.half_width_m
         return np.array([[-length, -width], [length, -width], [length, width], [-length, width]])
 
+    @functools.cached_property
+    def _arrays_in_foot(self) -> tuple[np.ndarray, ...]:
+        """The centre, the two axes and the corners' forward and lateral offsets as read-only
+        arrays, made once per geometry (the sole points are asked for every control tick)."""
+        offsets = self.corner_offsets_in_sole_m
+        arrays = (
+            np.asarray(self.centre_in_foot_m, dtype=float),
+            np.asarray(self.forward_axis_in_foot, dtype=float),
+            np.asarray(self.lateral_axis_in_foot, dtype=float),
+            offsets[:, :1].copy(),
+            offsets[:, 1:].copy(),
+        )
+        for array in arrays:
+            array.setflags(write=False)
+        return arrays
+
     def corners_in_foot_m(self) -> np.ndarray:
         """(4, 3) the corners in the foot link's frame [m], in `corner_offsets_in_sole_m`'s
         order."""
@@ -105,11 +122,11 @@ def sole_points_in_world_m(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(corners (4, 3), centre (3,), forward axis (3,), lateral axis (3,)) of the sole, world."""
     rotation = quaternion.as_matrix(quaternion.floats(foot_orientation_in_world_xyzw))
-    centre = np.asarray(foot_position_in_world_m, dtype=float) + rotation @ sole.centre_in_foot_m
-    forward = rotation @ sole.forward_axis_in_foot
-    lateral = rotation @ sole.lateral_axis_in_foot
-    offsets = sole.corner_offsets_in_sole_m
-    corners = centre + offsets[:, :1] * forward + offsets[:, 1:] * lateral
+    centre_in_foot, forward_in_foot, lateral_in_foot, along, across = sole._arrays_in_foot
+    centre = np.asarray(foot_position_in_world_m, dtype=float) + rotation @ centre_in_foot
+    forward = rotation @ forward_in_foot
+    lateral = rotation @ lateral_in_foot
+    corners = centre + along * forward + across * lateral
     return corners, centre, forward, lateral
 
 
@@ -122,8 +139,9 @@ def bilinear_corner_loads_n(
     loads are its bilinear weights on the corners (`SoleGeometry.corner_offsets_in_sole_m`'s
     order), so sum_i n_i x_i = load * cop.
     """
-    forward = np.clip(cop_in_sole_m[0], -sole.half_length_m, sole.half_length_m)
-    lateral = np.clip(cop_in_sole_m[1], -sole.half_width_m, sole.half_width_m)
+    # np.clip's value (max, then min) on two scalars, without its array dispatch.
+    forward = min(max(float(cop_in_sole_m[0]), -sole.half_length_m), sole.half_length_m)
+    lateral = min(max(float(cop_in_sole_m[1]), -sole.half_width_m), sole.half_width_m)
     s = 0.5 * (forward / sole.half_length_m + 1.0)
     t = 0.5 * (lateral / sole.half_width_m + 1.0)
     return load_n * np.array([(1 - s) * (1 - t), s * (1 - t), s * t, (1 - s) * t])

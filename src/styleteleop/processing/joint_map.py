@@ -466,6 +466,14 @@ def calibration_frames(
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
+    """A read-only float64 copy; an array nothing can write to any more (read-only, and at
+    most a view of a read-only array that owns its data) is already one and is kept."""
+    if type(array) is np.ndarray and array.dtype == np.float64 and not array.flags.writeable:
+        base = array.base
+        if base is None or (
+            type(base) is np.ndarray and not base.flags.writeable and base.base is None
+        ):
+            return array
     array = np.array(array, dtype=np.float64)
     array.flags.writeable = False
     return array

@@ -329,6 +329,9 @@ class ProcessingStage:
         self, t_s: float, rotations: np.ndarray, angles: np.ndarray, root_m: np.ndarray
     ) -> ReferencePose:
         last = self._last.pose
+        # One read-only copy whose rows the pose keeps as they are (not one copy per joint).
+        rotations = np.array(rotations, dtype=np.float64)
+        rotations.flags.writeable = False
         hold_s = {
             name: (t_s - (last.timestamp_s - held_s)) if held_s > 0 else 0.0
             for name, held_s in last.hold_s.items()

@@ -127,10 +127,13 @@ def rotation_one_euro_init(rotation_xyzw: np.ndarray) -> RotationOneEuroState:
     )
 
 
-def _normalized_or_identity(quaternions_xyzw: np.ndarray) -> np.ndarray:
-    """Unit quaternions with NaN rows replaced by identity (scipy refuses NaN rows)."""
-    safe = np.where(np.isfinite(quaternions_xyzw).all(axis=1, keepdims=True), quaternions_xyzw, 0)
-    safe[~np.isfinite(quaternions_xyzw).all(axis=1), 3] = 1.0
+def _normalized_or_identity(quaternions_xyzw: np.ndarray, finite_rows: np.ndarray) -> np.ndarray:
+    """Unit quaternions with NaN rows (``~finite_rows``) replaced by identity (scipy refuses
+    NaN rows)."""
+    if finite_rows.all():  # the usual case: the same division without the masking
+        return quaternions_xyzw / np.linalg.norm(quaternions_xyzw, axis=1, keepdims=True)
+    safe = np.where(finite_rows[:, None], quaternions_xyzw, 0)
+    safe[~finite_rows, 3] = 1.0
     return safe / np.linalg.norm(safe, axis=1, keepdims=True)
 
 
@@ -147,12 +150,15 @@ def rotation_one_euro_step(
     if not dt_s > 0:
         raise ValueError(f"dt_s must be > 0, got {dt_s}")
     rotation_xyzw = np.asarray(rotation_xyzw, dtype=np.float64).reshape(-1, 4)
+    seen = np.isfinite(rotation_xyzw).all(axis=1)
+    seen_before = np.isfinite(state.rotation_xyzw).all(axis=1)
     # Row by row in Python floats: faster than array arithmetic for ~10 rows (see
     # processing.quaternion), with scipy Rotation's arithmetic.
     previous = [
-        quaternion.normalized(q) for q in _normalized_or_identity(state.rotation_xyzw).tolist()
+        quaternion.normalized(q)
+        for q in _normalized_or_identity(state.rotation_xyzw, seen_before).tolist()
     ]
-    new = [quaternion.normalized(q) for q in _normalized_or_identity(rotation_xyzw).tolist()]
+    new = [quaternion.normalized(q) for q in _normalized_or_identity(rotation_xyzw, seen).tolist()]
     increment_rotvec = np.array(
         [
             quaternion.as_rotvec(quaternion.compose(q_new, quaternion.inverse(q_previous)))
@@ -176,13 +182,16 @@ def rotation_one_euro_step(
     # Keep the sign of the previous output so consumers see a continuous quaternion path.
     filtered *= np.where(np.sum(filtered * state.rotation_xyzw, axis=1) < 0, -1.0, 1.0)[:, None]
 
-    seen = np.isfinite(rotation_xyzw).all(axis=1)
-    first = seen & ~np.isfinite(state.rotation_xyzw).all(axis=1)
+    first = seen & ~seen_before
     held = ~seen
-    filtered[first] = rotation_xyzw[first] / np.linalg.norm(rotation_xyzw[first], axis=1)[:, None]
-    filtered[held] = state.rotation_xyzw[held]
-    velocity[first] = 0.0
-    velocity[held] = state.angular_speed_in_world_rad_per_s[held]
+    if first.any():
+        filtered[first] = (
+            rotation_xyzw[first] / np.linalg.norm(rotation_xyzw[first], axis=1)[:, None]
+        )
+        velocity[first] = 0.0
+    if held.any():
+        filtered[held] = state.rotation_xyzw[held]
+        velocity[held] = state.angular_speed_in_world_rad_per_s[held]
     return RotationOneEuroState(rotation_xyzw=filtered, angular_speed_in_world_rad_per_s=velocity)
 
 

@@ -98,6 +98,8 @@ def one_euro_step(
     filtered = state.value + alpha * (value - state.value)
     seen = np.isfinite(value)
     first = seen & ~np.isfinite(state.value)
+    if seen.all() and not first.any():  # the usual case: nothing to hold or start
+        return OneEuroState(value=filtered, speed_per_s=speed)
     filtered = np.where(first, value, np.where(seen, filtered, state.value))
     speed = np.where(first, 0.0, np.where(seen, speed, state.speed_per_s))
     return OneEuroState(value=filtered, speed_per_s=speed)

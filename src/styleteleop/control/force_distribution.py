@@ -203,8 +203,9 @@ def sole_forces_for_com_force(
     feet = corners.shape[0]
     if baseline.shape != (feet, 4) or (baseline < 0).any():
         raise ValueError(f"baseline corner loads must be (feet, 4) >= 0, got {baseline}")
-    # Moments in newtons: divided by the COM's mean height over the soles.
-    height_m = max(float(com[2] - corners[..., 2].mean()), 1e-3)
+    # Moments in newtons: divided by the COM's mean height over the soles (np.mean's value,
+    # the sum over the count, without its Python-level wrapper).
+    height_m = max(float(com[2] - corners[..., 2].sum() / (4 * feet)), 1e-3)
 
     # Columns: (feet*4) vertical corner loads, then per foot h_x, h_y; rows: the net force,
     # then the net moment about the COM / height. A vertical unit load at lever l = x - c
@@ -282,7 +283,10 @@ def regularised_bounded_least_squares(
     the iterate is feasible then; it never happened on the sole solves measured).
     """
     count = system.shape[1]
-    stacked = np.vstack([system, np.diag(damping)])
+    rows = system.shape[0]
+    stacked = np.zeros((rows + count, count))
+    stacked[:rows] = system
+    stacked[rows + np.arange(count), np.arange(count)] = damping  # [S; diag(D)]
     stacked_target = np.concatenate([target, damping * prior])
     x = np.zeros(count)  # every variable starts free: the first solve sets it
     on_bound = np.zeros(count)  # -1 at the lower bound, +1 at the upper, 0 free
@@ -293,7 +297,7 @@ def regularised_bounded_least_squares(
         minimiser = held.copy()
         # gels returns the solution in the first (free count) entries of its right side.
         solution = gels(stacked[:, free], stacked_target - stacked @ held)[1]
-        minimiser[free] = solution[: int(free.sum())]
+        minimiser[free] = solution[: np.count_nonzero(free)]
         return minimiser
 
     # Start as BVLS does: hold each free solve's violators at their bounds until feasible.

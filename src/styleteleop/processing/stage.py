@@ -216,6 +216,9 @@ class ProcessingStage:
         )
         self._calibration_buffer: list[OperatorFrame] = []
         self._body_frames: list[OperatorFrame] = []
+        # The virtual depth clouds of the first body frame: the provisional and the final
+        # measurement both take them (computing them costs ~10 ms).
+        self._first_frame_clouds: tuple[np.ndarray, np.ndarray] | None = None
         self._body: BodyMeasurement | None = None
         self._body_final = False
         self._held_positions_m = np.full((JOINT_COUNT, 3), np.nan)
@@ -282,7 +285,12 @@ class ProcessingStage:
             return
         clouds: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
         if self._link_radii_m is not None:
-            clouds = virtual_depth_camera_clouds(self._body_frames[0], self._link_radii_m)
+            if self._first_frame_clouds is None:
+                front, back = virtual_depth_camera_clouds(self._body_frames[0], self._link_radii_m)
+                front.setflags(write=False)
+                back.setflags(write=False)
+                self._first_frame_clouds = (front, back)
+            clouds = self._first_frame_clouds
         self._body = measure_body(
             self._body_frames,
             self._body_mass_kg,

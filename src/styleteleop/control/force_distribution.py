@@ -38,12 +38,13 @@ the foot's own ground forces about the ankle, which the sole can hold.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import lsq_linear
+from scipy.linalg.lapack import dgels as gels
 
-from styleteleop.control.jacobian import cross_3d, jacobian_transpose_torques
+from styleteleop.control.jacobian import jacobian_transpose_torques_of_points
 from styleteleop.processing import quaternion
 
 UP_IN_WORLD = np.array([0.0, 0.0, 1.0])
@@ -87,6 +88,22 @@ class SoleGeometry:
         length, width = self.half_length_m, self.half_width_m
         return np.array([[-length, -width], [length, -width], [length, width], [-length, width]])
 
+    @functools.cached_property
+    def _arrays_in_foot(self) -> tuple[np.ndarray, ...]:
+        """The centre, the two axes and the corners' forward and lateral offsets as read-only
+        arrays, made once per geometry (the sole points are asked for every control tick)."""
+        offsets = self.corner_offsets_in_sole_m
+        arrays = (
+            np.asarray(self.centre_in_foot_m, dtype=float),
+            np.asarray(self.forward_axis_in_foot, dtype=float),
+            np.asarray(self.lateral_axis_in_foot, dtype=float),
+            offsets[:, :1].copy(),
+            offsets[:, 1:].copy(),
+        )
+        for array in arrays:
+            array.setflags(write=False)
+        return arrays
+
     def corners_in_foot_m(self) -> np.ndarray:
         """(4, 3) the corners in the foot link's frame [m], in `corner_offsets_in_sole_m`'s
         order."""
@@ -105,11 +122,11 @@ def sole_points_in_world_m(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(corners (4, 3), centre (3,), forward axis (3,), lateral axis (3,)) of the sole, world."""
     rotation = quaternion.as_matrix(quaternion.floats(foot_orientation_in_world_xyzw))
-    centre = np.asarray(foot_position_in_world_m, dtype=float) + rotation @ sole.centre_in_foot_m
-    forward = rotation @ sole.forward_axis_in_foot
-    lateral = rotation @ sole.lateral_axis_in_foot
-    offsets = sole.corner_offsets_in_sole_m
-    corners = centre + offsets[:, :1] * forward + offsets[:, 1:] * lateral
+    centre_in_foot, forward_in_foot, lateral_in_foot, along, across = sole._arrays_in_foot
+    centre = np.asarray(foot_position_in_world_m, dtype=float) + rotation @ centre_in_foot
+    forward = rotation @ forward_in_foot
+    lateral = rotation @ lateral_in_foot
+    corners = centre + along * forward + across * lateral
     return corners, centre, forward, lateral
 
 
@@ -122,8 +139,9 @@ def bilinear_corner_loads_n(
     loads are its bilinear weights on the corners (`SoleGeometry.corner_offsets_in_sole_m`'s
     order), so sum_i n_i x_i = load * cop.
     """
-    forward = np.clip(cop_in_sole_m[0], -sole.half_length_m, sole.half_length_m)
-    lateral = np.clip(cop_in_sole_m[1], -sole.half_width_m, sole.half_width_m)
+    # np.clip's value (max, then min) on two scalars, without its array dispatch.
+    forward = min(max(float(cop_in_sole_m[0]), -sole.half_length_m), sole.half_length_m)
+    lateral = min(max(float(cop_in_sole_m[1]), -sole.half_width_m), sole.half_width_m)
     s = 0.5 * (forward / sole.half_length_m + 1.0)
     t = 0.5 * (lateral / sole.half_width_m + 1.0)
     return load_n * np.array([(1 - s) * (1 - t), s * (1 - t), s * t, (1 - s) * t])
@@ -166,7 +184,7 @@ def sole_forces_for_com_force(
     ``corners_in_world_m`` (feet, 4, 3), ``centres_in_world_m`` (feet, 3),
     ``baseline_corner_loads_n`` (feet, 4) >= 0: the loads the rest of the controller already
     puts on each corner (their sum per foot is the foot's share of the weight). Solved as a
-    bounded least squares (scipy's BVLS) on the total corner loads n0 + dn >= 0 and on the
+    bounded least squares (`regularised_bounded_least_squares`) on the total corner loads n0 + dn >= 0 and on the
     horizontal forces, each world axis within the friction pyramid inscribed in the cone of
     the foot's baseline load, |h_x|, |h_y| <= mu N0 / sqrt(2) (the load change is left out of
     the bound to keep it a box; N0 at least 1 % of the total, so an unloaded foot's box is
@@ -185,36 +203,36 @@ def sole_forces_for_com_force(
     feet = corners.shape[0]
     if baseline.shape != (feet, 4) or (baseline < 0).any():
         raise ValueError(f"baseline corner loads must be (feet, 4) >= 0, got {baseline}")
-    # Moments in newtons: divided by the COM's mean height over the soles.
-    height_m = max(float(com[2] - corners[..., 2].mean()), 1e-3)
-    row_weights = np.array([1.0, 1.0, 1.0, moment_weight, moment_weight, moment_weight])
+    # Moments in newtons: divided by the COM's mean height over the soles (np.mean's value,
+    # the sum over the count, without its Python-level wrapper).
+    height_m = max(float(com[2] - corners[..., 2].sum() / (4 * feet)), 1e-3)
 
-    # Columns: (feet*4) vertical corner loads, then per foot h_x, h_y.
-    lever_corners = (corners - com).reshape(-1, 3)
-    corner_columns = np.vstack(
-        [
-            np.ones(feet * 4) * UP_IN_WORLD[:, None],
-            cross_3d(lever_corners, UP_IN_WORLD).T / height_m,
-        ]
-    )
-    horizontal_units = np.eye(3)[:2]
-    horizontal_columns = [
-        np.vstack(
-            [
-                horizontal_units.T,
-                cross_3d(np.broadcast_to(centre - com, (2, 3)), horizontal_units).T / height_m,
-            ]
-        )
-        for centre in centres
-    ]
-    system = np.hstack([corner_columns, *horizontal_columns])
+    # Columns: (feet*4) vertical corner loads, then per foot h_x, h_y; rows: the net force,
+    # then the net moment about the COM / height. A vertical unit load at lever l = x - c
+    # has the moment l x z = (l_y, -l_x, 0); a unit h_x at the centre (0, l_z, -l_y), a
+    # unit h_y (-l_z, 0, l_x).
+    corner_levers = (corners - com).reshape(-1, 3) / height_m
+    centre_levers = (centres - com) / height_m
+    system = np.zeros((6, feet * 6))
+    system[2, : feet * 4] = 1.0
+    system[3, : feet * 4] = corner_levers[:, 1]
+    system[4, : feet * 4] = -corner_levers[:, 0]
+    x_columns = np.arange(feet * 4, feet * 6, 2)
+    system[0, x_columns] = 1.0
+    system[4, x_columns] = centre_levers[:, 2]
+    system[5, x_columns] = -centre_levers[:, 1]
+    system[1, x_columns + 1] = 1.0
+    system[3, x_columns + 1] = -centre_levers[:, 2]
+    system[5, x_columns + 1] = centre_levers[:, 0]
     # The request on the total loads: delta = total - baseline.
     moment = (
         np.zeros(3)
         if moment_about_com_in_world_nm is None
         else np.asarray(moment_about_com_in_world_nm, dtype=float)
     )
-    target = np.concatenate([force, moment / height_m]) + corner_columns @ baseline.ravel()
+    prior = np.concatenate([baseline.ravel(), np.zeros(feet * 2)])
+    target = np.concatenate([force, moment / height_m]) + system @ prior
+    row_weights = np.array([1.0, 1.0, 1.0, moment_weight, moment_weight, moment_weight])
 
     foot_loads_n = baseline.sum(axis=1)
     total_baseline_n = max(float(foot_loads_n.sum()), 1.0)
@@ -222,26 +240,102 @@ def sole_forces_for_com_force(
     damping = np.concatenate(
         [np.full(feet * 4, regularisation), np.repeat(regularisation / np.sqrt(share), 2)]
     )
-    stacked = np.vstack([row_weights[:, None] * system, np.diag(damping)])
-    stacked_target = np.concatenate(
-        [row_weights * target, damping * np.concatenate([baseline.ravel(), np.zeros(feet * 2)])]
-    )
     # A foot without baseline load still gets the 1 % floor (the box must not be empty).
     friction_n = np.repeat(friction_coefficient * share * total_baseline_n / np.sqrt(2.0), 2)
     lower = np.concatenate([np.zeros(feet * 4), -friction_n])
     upper = np.concatenate([np.full(feet * 4, np.inf), friction_n])
-    solution = lsq_linear(stacked, stacked_target, bounds=(lower, upper), method="bvls").x
+    solution = regularised_bounded_least_squares(
+        row_weights[:, None] * system, row_weights * target, damping, prior, lower, upper
+    )
 
     load_changes = solution[: feet * 4].reshape(feet, 4) - baseline
     horizontal = np.zeros((feet, 3))
     horizontal[:, :2] = solution[feet * 4 :].reshape(feet, 2)
-    delivered = system @ np.concatenate([load_changes.ravel(), horizontal[:, :2].ravel()])
+    delivered = system @ (solution - prior)
     return SoleForces(
         corner_load_changes_n=load_changes,
         horizontal_forces_in_world_n=horizontal,
         delivered_force_in_world_n=delivered[:3],
         delivered_moment_about_com_nm=delivered[3:] * height_m,
     )
+
+
+def regularised_bounded_least_squares(
+    system: np.ndarray,
+    target: np.ndarray,
+    damping: np.ndarray,
+    prior: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tolerance: float = 1e-10,
+) -> np.ndarray:
+    """argmin ||S x - t||^2 + ||D (x - p)||^2 subject to lower <= x <= upper, D = diag(damping).
+
+    ``system`` S (rows, n), ``damping`` > 0 (n,), so the problem is strictly convex and its
+    solution unique. The active-set method of BVLS (Stark and Parker 1995; the algorithm of
+    scipy's ``lsq_linear(method="bvls")``, which it replaces in the sole solve at a fraction
+    of its per-call overhead): variables are free or held at a bound; the free ones minimise
+    the cost with the others held, a least squares on the stacked [S; D] solved by QR
+    (LAPACK gels: backward stable, as the SVD lsq_linear uses, unlike normal equations,
+    which square the condition number); a free solve that leaves the box moves only to the
+    first bound it meets, and a held variable whose gradient points into the box (by more
+    than ``tolerance``) is freed. Stops after 3 n freeings at the latest (scipy's after n;
+    the iterate is feasible then; it never happened on the sole solves measured).
+    """
+    count = system.shape[1]
+    rows = system.shape[0]
+    stacked = np.zeros((rows + count, count))
+    stacked[:rows] = system
+    stacked[rows + np.arange(count), np.arange(count)] = damping  # [S; diag(D)]
+    stacked_target = np.concatenate([target, damping * prior])
+    x = np.zeros(count)  # every variable starts free: the first solve sets it
+    on_bound = np.zeros(count)  # -1 at the lower bound, +1 at the upper, 0 free
+
+    def free_minimiser(free: np.ndarray) -> np.ndarray:
+        """Every variable: the free ones at their minimiser, the held ones as in x."""
+        held = np.where(free, 0.0, x)
+        minimiser = held.copy()
+        # gels returns the solution in the first (free count) entries of its right side.
+        solution = gels(stacked[:, free], stacked_target - stacked @ held)[1]
+        minimiser[free] = solution[: np.count_nonzero(free)]
+        return minimiser
+
+    # Start as BVLS does: hold each free solve's violators at their bounds until feasible.
+    free = np.ones(count, dtype=bool)
+    while True:
+        z = free_minimiser(free)
+        below, above = free & (z < lower), free & (z > upper)
+        x = np.where(free, np.minimum(np.maximum(z, lower), upper), x)
+        if not (below | above).any():
+            break
+        on_bound[below], on_bound[above] = -1.0, 1.0
+        free = on_bound == 0
+        if not free.any():
+            break
+    for _ in range(3 * count):
+        gradient = stacked.T @ (stacked @ x - stacked_target)
+        violation = gradient * on_bound  # > 0: the cost falls by leaving the bound
+        freed = int(violation.argmax())
+        if not violation[freed] > tolerance:
+            break
+        on_bound[freed] = 0.0
+        while True:
+            free = on_bound == 0
+            z = free_minimiser(free)
+            below, above = free & (z < lower), free & (z > upper)
+            if not (below | above).any():
+                x = z
+                break
+            # Move towards z until the first variable meets its bound; hold it there.
+            with np.errstate(divide="ignore", invalid="ignore"):
+                fractions = np.where(
+                    below, (lower - x) / (z - x), np.where(above, (upper - x) / (z - x), np.inf)
+                )
+            first = int(fractions.argmin())
+            x = np.where(free, x + fractions[first] * (z - x), x)
+            x[first] = lower[first] if below[first] else upper[first]
+            on_bound[first] = -1.0 if below[first] else 1.0
+    return x
 
 
 def sole_forces_as_leg_torques(
@@ -260,15 +354,16 @@ def sole_forces_as_leg_torques(
     force F at the point x of the (fixed) foot needs tau_d = -a_d . ((x - o_d) x F) on every
     leg DoF d, the moment balance of the part of the leg below d.
     """
-    torques = -jacobian_transpose_torques(
-        centre_in_world_m,
-        horizontal_force_in_world_n,
-        dof_axes_in_world,
-        dof_origins_in_world_m,
-        leg_dof_mask,
+    # The friction force at the centre, then each corner's load: one product for the five,
+    # summed in the order the five single products were.
+    points = np.vstack([centre_in_world_m, corners_in_world_m])
+    forces = np.vstack(
+        [horizontal_force_in_world_n, np.asarray(corner_load_changes_n)[:, None] * UP_IN_WORLD]
     )
-    for corner, load in zip(corners_in_world_m, corner_load_changes_n, strict=True):
-        torques -= jacobian_transpose_torques(
-            corner, load * UP_IN_WORLD, dof_axes_in_world, dof_origins_in_world_m, leg_dof_mask
-        )
+    per_point = jacobian_transpose_torques_of_points(
+        points, forces, dof_axes_in_world, dof_origins_in_world_m, leg_dof_mask
+    )
+    torques = -per_point[0]
+    for point_torques in per_point[1:]:
+        torques -= point_torques
     return torques

@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from styleteleop.motion.balance import (
     BalanceStrategyConfig,
+    capture_point_step_shift_m,
     com_on_support_in_world_m,
     com_target_inside_sole_in_world_m,
     root_orientation_from_heading_xyzw,
@@ -165,3 +166,14 @@ def test_com_target_margin_is_validated():
         _inside([0.0, 0.0, 0.9], margin_m=0.05)
     with pytest.raises(ValueError):
         BalanceStrategyConfig(single_stance_com_margin_m=0.05)
+
+
+def test_capture_point_step_shift_by_hand():
+    # The operator's COM 0.1 m ahead of its stance ankle at 0.6 m/s (scaled), scale 0.8,
+    # omega 3: its capture point is 0.08 + 0.2 = 0.28 m ahead (scaled). The character's capture
+    # point is 0.18 m ahead and 0.02 m to the side: the swing foot moves 0.1 m back and
+    # 0.02 m sideways (a slower character takes the shorter step).
+    shift = capture_point_step_shift_m(
+        np.array([0.18, 0.02]), np.array([0.1, 0.0, -0.9]), np.array([0.6, 0.0, 0.0]), 0.8, 3.0
+    )
+    np.testing.assert_allclose(shift, [-0.1, 0.02], atol=1e-12)

@@ -29,12 +29,19 @@ class BalanceStrategyConfig:
             never (the target sat ~0.03 m inside the ankle, ~0.015 m from the inner edge,
             and the COM crept over that edge); 8 s with the default noise, seeds 0-2: 7/9,
             8/9 (0.02), 8/9 (0.03) stand; clip:walk 5 s mean fall 2.26 / 1.97 / 2.15 s.
+        capture_point_step_gain: in [0, 1]; above 0 it replaces eq 12 by
+            `capture_point_step_shift_m` times this gain (the swing foot put where the
+            operator's lands relative to their capture point). Opt-in, measured worse (session
+            3, clip:walk 5 s, 3 heights x seeds 0-2, with the stepping settings of
+            `MotionConfig.weight_shift_point`): mean fall 2.09 s without, 1.82 s at 0.5,
+            1.58 s at 1; eq 12's c_d/c_v 0.5/0.3 and 0/0.5 gave 1.88/1.85 s against 2.45 s.
     """
 
     stance_hip_weight_w0: float = 0.5
     swing_position_gain_cd: float = 0.0
     swing_velocity_gain_cv: float = 0.0
     single_stance_com_margin_m: float = 0.03
+    capture_point_step_gain: float = 0.0
 
     def __post_init__(self) -> None:
         if not (0.0 <= self.stance_hip_weight_w0 <= 1.0):
@@ -45,6 +52,10 @@ class BalanceStrategyConfig:
             raise ValueError(
                 "single_stance_com_margin_m must be in [0, 0.045) (half the sole's width), "
                 f"got {self.single_stance_com_margin_m}"
+            )
+        if not 0.0 <= self.capture_point_step_gain <= 1.0:
+            raise ValueError(
+                f"capture_point_step_gain must be in [0, 1], got {self.capture_point_step_gain}"
             )
         for name in ("swing_position_gain_cd", "swing_velocity_gain_cv"):
             if not np.isfinite(getattr(self, name)):
@@ -122,6 +133,31 @@ def swing_ankle_offset_m(
         swing_velocity_gain_cv,
     )
     return -leg_length_m * angle_rad
+
+
+def capture_point_step_shift_m(
+    character_capture_point_from_stance_ankle_m: np.ndarray,
+    operator_com_from_stance_ankle_m: np.ndarray,
+    operator_com_velocity_scaled_m_per_s: np.ndarray,
+    operator_to_character_scale: float,
+    omega_per_s: float,
+) -> np.ndarray:
+    """The swing ankle's horizontal shift [m, world] that puts it where the operator's is
+    relative to the operator's capture point, on the character's capture point.
+
+    The operator's step from its stance ankle, scaled, lands the character's swing foot as far
+    from the stance ankle as the operator's; measured from the capture points instead (LIPM:
+    p + v / omega) it lands as far from where the character's COM is heading as the operator's
+    lands from where theirs is: the shift is the character's capture point minus the
+    operator's (scaled), both from their stance ankles. A character slower than the operator
+    then takes a shorter step, one pushed sideways a wider one (SIMBICON's foot placement [2]
+    with the operator's gait as the desired one; eq 12 with c_d = 1/L, c_v = 1/(omega L)).
+    """
+    operator_capture_point_m = (
+        operator_to_character_scale * np.asarray(operator_com_from_stance_ankle_m)[:2]
+        + np.asarray(operator_com_velocity_scaled_m_per_s)[:2] / omega_per_s
+    )
+    return np.asarray(character_capture_point_from_stance_ankle_m)[:2] - operator_capture_point_m
 
 
 def com_on_support_in_world_m(

@@ -24,6 +24,7 @@ from styleteleop.capture.joints import Joint
 from styleteleop.control.targets import ControlTargets, HumanLipm
 from styleteleop.motion.balance import (
     BalanceStrategyConfig,
+    capture_point_step_shift_m,
     com_on_support_in_world_m,
     com_target_inside_sole_in_world_m,
     root_orientation_from_heading_xyzw,
@@ -499,7 +500,9 @@ class MotionStage:
             pelvis_shift = (shifted_com - desired_com)[:2]
             desired_com = shifted_com
             velocity = np.zeros(3)
-        swing_shift = self._swing_ankle_shift(stance, state, desired_com, velocity)
+        swing_shift = self._swing_ankle_shift(
+            stance, state, desired_com, velocity, positions, com, operator_velocity
+        )
         joints = self._joint_targets(
             reference, state, stance, positions, root_in_world_basis, pelvis_shift, swing_shift
         )
@@ -531,14 +534,32 @@ class MotionStage:
         state: CharacterState,
         desired_com_m: np.ndarray,
         desired_velocity_m_per_s: np.ndarray,
+        operator_positions_m: np.ndarray,
+        operator_com_m: np.ndarray,
+        operator_velocity_scaled_m_per_s: np.ndarray,
     ) -> np.ndarray | None:
-        """Eq 12's swing-foot feedback in single stance (None in DS or with zero gains)."""
+        """The swing-foot feedback in single stance: eq 12, or the capture-point step
+        (`BalanceStrategyConfig.capture_point_step_gain`); None in DS or with zero gains."""
         balance = self.config.balance
-        if stance.swing_side is None or (
-            balance.swing_position_gain_cd == 0 and balance.swing_velocity_gain_cv == 0
-        ):
+        if stance.swing_side is None:
             return None
-        ankle = self._ankle(state, stance.swing_side.other)
+        stance_side = stance.swing_side.other
+        ankle = self._ankle(state, stance_side)
+        if balance.capture_point_step_gain > 0:
+            com = state.com_position_in_world_m
+            omega_per_s = math.sqrt(self.gravity_m_per_s2 / com[2])
+            capture_point = capture_point_in_world_m(
+                com, state.com_velocity_in_world_m_per_s, self.gravity_m_per_s2
+            )
+            return balance.capture_point_step_gain * capture_point_step_shift_m(
+                capture_point[:2] - ankle[:2],
+                operator_com_m[:2] - operator_positions_m[_OPERATOR_ANKLE[stance_side]][:2],
+                operator_velocity_scaled_m_per_s,
+                self.geometry.leg_length_m / self.operator_leg_length_m,
+                omega_per_s,
+            )
+        if balance.swing_position_gain_cd == 0 and balance.swing_velocity_gain_cv == 0:
+            return None
         return swing_ankle_offset_m(
             self.geometry.leg_length_m,
             desired_com_m - ankle,

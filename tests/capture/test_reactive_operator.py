@@ -13,6 +13,7 @@ from styleteleop.capture.reactive_operator import (
     ReactiveOperatorConfig,
     character_looks_falling,
     fall_direction_in_heading,
+    horizontal_com_jolt_m_per_s2,
     min_jerk,
     stepping_leg,
     two_link_leg_rotations,
@@ -88,8 +89,8 @@ def test_fall_direction_is_in_the_characters_heading_frame(standing_state) -> No
 
 
 def test_what_the_operator_sees(standing_state) -> None:
-    assert not character_looks_falling(moving(standing_state, [0.1, 0.1, 0.0]), CLEAN)
-    assert character_looks_falling(moving(standing_state, [0.0, 0.19, 0.0]), CLEAN)
+    assert not character_looks_falling(moving(standing_state, [0.15, 0.15, 0.0]), CLEAN)
+    assert character_looks_falling(moving(standing_state, [0.0, 0.26, 0.0]), CLEAN)
     tilted = dataclasses.replace(
         standing_state,
         root_orientation_in_world_xyzw=(
@@ -97,6 +98,43 @@ def test_what_the_operator_sees(standing_state) -> None:
         ).as_quat(),
     )
     assert character_looks_falling(tilted, CLEAN)
+
+
+def test_the_com_jolt_is_the_horizontal_velocity_change_over_the_interval() -> None:
+    # (0.03, 0.04) m/s of horizontal change in 7.5 ms: 0.05 / 0.0075 = 6.67 m/s^2; z ignored.
+    jolt = horizontal_com_jolt_m_per_s2(
+        np.array([0.1, -0.2, 0.3]), np.array([0.13, -0.16, -0.5]), 0.0075
+    )
+    assert jolt == pytest.approx(0.05 / 0.0075)
+    with pytest.raises(ValueError, match="interval_s"):
+        horizontal_com_jolt_m_per_s2(np.zeros(3), np.zeros(3), 0.0)
+
+
+def test_a_jolt_is_seen_when_speed_and_tilt_are_not(standing_state) -> None:
+    slow = moving(standing_state, [0.1, 0.0, 0.0])  # under the 0.25 m/s speed threshold
+    assert not character_looks_falling(slow, CLEAN, jolt_m_per_s2=10.9)
+    assert character_looks_falling(slow, CLEAN, jolt_m_per_s2=11.1)
+
+
+def test_a_hit_is_seen_in_the_tick_of_its_velocity_jump_and_stepped_along_it(
+    standing_state,
+) -> None:
+    """A sway to the left at 0.1 m/s, then in one 133 Hz tick the COM velocity jumps by
+    0.1 m/s backwards (13.3 m/s^2, as a 5 N s ball from the front measured): the operator
+    sees it in that tick, and steps back (along the jump, not along the total velocity)."""
+    operator = ReactiveOperator(CLEAN)
+    tick_s = 1.0 / 133.0
+    sway = [0.0, 0.1, 0.0]
+    for k in range(400):  # 3 s of a steady sway: no speed, tilt or jolt over threshold
+        operator.frames_until(k * tick_s, moving(standing_state, sway))
+    assert not operator.reactions
+    hit_s = 400 * tick_s
+    operator.frames_until(hit_s, moving(standing_state, [-0.1, 0.1, 0.0]))
+    assert len(operator.reactions) == 1
+    reaction = operator.reactions[0]
+    assert reaction.seen_at_s == hit_s
+    np.testing.assert_allclose(reaction.direction_in_heading, [-1.0, 0.0, 0.0], atol=1e-12)
+    assert reaction.leg == CLEAN.preferred_leg
 
 
 def test_the_stepping_leg() -> None:
@@ -182,6 +220,7 @@ def test_the_sensor_model_is_seeded_and_drops_frames(standing_state) -> None:
         ("reaction_time_s", -0.1),
         ("step_length_m", 0.0),
         ("wave_cycles", 0),
+        ("com_jolt_threshold_m_per_s2", 0.0),
         ("operator_height_m", 3.0),
         ("preferred_leg", "middle"),
     ],

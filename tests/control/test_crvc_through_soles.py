@@ -74,3 +74,45 @@ def test_a_nearly_unloaded_foot_keeps_the_welded_realisation() -> None:
         assert default.sole_forces_min_share == 0.1
         np.testing.assert_array_equal(crvc_force(default, over_left), crvc_force(welded, over_left))
         assert not np.allclose(crvc_force(default, state), crvc_force(welded, state))
+
+
+def test_between_the_two_shares_the_realisations_are_blended() -> None:
+    """With the COM at 0.8 of the way to the left ankle (lever-rule shares 0.2 / 0.8) and
+    the soles handing over between shares 0.1 and 0.3, the CR-VC force torques are the
+    smoothstep blend (1/2 at 0.2) of the sole forces' and the welded feet's."""
+    from styleteleop.benchmarks.stand import standing_targets
+    from styleteleop.control.controller import BalanceController
+    from styleteleop.control.crvc import stance_leg_weights
+    from styleteleop.sim.character import Character
+    from styleteleop.sim.world import World
+
+    with World() as world:
+        character = Character(world)
+        state = character.read_state()
+        targets = standing_targets(character, state)
+        targets = dataclasses.replace(
+            targets, com_position_in_world_m=targets.com_position_in_world_m + [0.03, 0.02, 0.0]
+        )
+        model = character.model
+        ankles = {
+            side: state.link_frame_positions_in_world_m[model.link_index(f"{side}_ankle")]
+            for side in ("left", "right")
+        }
+        com = ankles["right"] + 0.8 * (ankles["left"] - ankles["right"])
+        shifted = dataclasses.replace(
+            state,
+            com_position_in_world_m=np.array([com[0], com[1], state.com_position_in_world_m[2]]),
+        )
+        weights = stance_leg_weights(targets.stance, shifted.com_position_in_world_m, ankles)
+        assert weights["right"] == pytest.approx(0.2)
+
+        def crvc_force(config: ControllerConfig) -> np.ndarray:
+            return BalanceController(model, config).update(shifted, targets).terms["crvc_force"]
+
+        blended = crvc_force(
+            ControllerConfig(sole_forces_min_share=0.1, sole_forces_full_share=0.3)
+        )
+        soles = crvc_force(ControllerConfig(sole_forces_min_share=0.0, sole_forces_full_share=0.0))
+        welded = crvc_force(ControllerConfig(crvc_force_through="welded_feet"))
+        assert not np.allclose(soles, welded)
+        np.testing.assert_allclose(blended, 0.5 * soles + 0.5 * welded, atol=1e-9)

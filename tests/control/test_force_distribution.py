@@ -11,6 +11,9 @@ from styleteleop.control.force_distribution import (
     SoleGeometry,
     bilinear_corner_loads_n,
     centre_of_pressure_shift_m,
+    friction_boxes_n,
+    load_change_damping,
+    sole_force_blend,
     sole_forces_as_leg_torques,
     sole_forces_for_com_force,
     sole_points_in_world_m,
@@ -254,3 +257,78 @@ def test_an_ankle_torque_shifts_the_centre_of_pressure_as_eq_20_says() -> None:
         [0.05, 0.0, 0.0]
     )
     assert centre_of_pressure_shift_m(np.array([0.0, 10.0, 0.0]), 0.0) == pytest.approx(np.zeros(3))
+
+
+def test_an_unloading_foot_keeps_its_centre_of_pressure() -> None:
+    """The character's own soles (centre 0.045 m ahead of the ankle), each foot's load at its
+    ankle, a 30 N sideways force: it is carried by moving load from the left foot to the
+    right, and each foot's load change has no moment about its ankle's lateral axis (its
+    CoP stays over the ankle; with equal weights per corner it moved the left one 0.05 m
+    towards the heel: 5.4 N m of ankle pitch, issue 5)."""
+    sole = SoleGeometry()
+    upright_xyzw = Rotation.from_euler("x", 90, degrees=True).as_quat()  # the foot, Y-up
+    ankles = [np.array([0.0, -HALF_STANCE_M, 0.05]), np.array([0.0, HALF_STANCE_M, 0.05])]
+    points = [sole_points_in_world_m(sole, ankle, upright_xyzw) for ankle in ankles]
+    corners = np.array([p[0] for p in points])
+    centres = np.array([p[1] for p in points])
+    baseline = np.array(
+        [
+            bilinear_corner_loads_n(WEIGHT_N / 2, np.array([(a - p[1]) @ p[2], 0.0]), sole)
+            for a, p in zip(ankles, points, strict=True)
+        ]
+    )
+    split = sole_forces_for_com_force(
+        np.array([0.0, 30.0, 0.0]), np.array([0.0, 0.0, COM_HEIGHT_M]), corners, centres, baseline
+    )
+    assert split.delivered_force_in_world_n == pytest.approx([0.0, 30.0, 0.0], abs=0.01)
+    shifted_n = split.corner_load_changes_n.sum(axis=1)
+    assert shifted_n[0] > 20.0 and shifted_n[1] < -20.0  # right foot (-y) loaded
+    for foot, ankle in enumerate(ankles):
+        pitch_nm = ((corners[foot] - ankle)[:, 0] * split.corner_load_changes_n[foot]).sum()
+        assert abs(pitch_nm) < 1e-3, (foot, pitch_nm)
+
+
+def test_load_change_damping_scales_with_the_load_each_unknown_acts_on() -> None:
+    """Corner loads 100, 100, 0, 300 N (total 500): corner shares 0.2, 0.2, 0.0025 (floor),
+    0.6 -> 1e-3 / sqrt(4 c); the foot's share 1 -> 1e-3 on h_x, h_y."""
+    damping = load_change_damping(np.array([[100.0, 100.0, 0.0, 300.0]]), 1e-3)
+    expected = 1e-3 / np.sqrt(4.0 * np.array([0.2, 0.2, 0.0025, 0.6]))
+    assert damping == pytest.approx([*expected, 1e-3, 1e-3])
+
+
+def test_friction_is_bounded_by_the_load_the_solution_leaves_on_each_foot() -> None:
+    """A request (40 N forward, 60 N towards -y) that moves all the weight onto the +y
+    foot: the -y foot is left at ~0 N, and each foot's friction force stays within the
+    pyramid of the load it is left with (1 % of the weight at least), not of the 220 N it
+    had before (the baseline's bound gave it 36 N; on clip:march 100-160 N, and it slid)."""
+    corners, centres, baseline = flat_soles(
+        WORLD_SOLE, [(0.0, -HALF_STANCE_M), (0.0, HALF_STANCE_M)], [WEIGHT_N / 2] * 2
+    )
+    split = sole_forces_for_com_force(
+        np.array([40.0, -60.0, 0.0]), np.array([0.0, 0.0, COM_HEIGHT_M]), corners, centres, baseline
+    )
+    loads_n = (baseline + split.corner_load_changes_n).sum(axis=1)
+    floor_n = 0.01 * WEIGHT_N
+    for foot in range(2):
+        bound_n = 0.9 * max(loads_n[foot], floor_n) / np.sqrt(2.0)
+        assert np.abs(split.horizontal_forces_in_world_n[foot, :2]).max() <= bound_n + 1e-6
+
+
+def test_friction_boxes_use_the_given_loads_with_a_floor() -> None:
+    baseline = np.array([[50.0] * 4, [0.0] * 4])  # 200 N and 0 N; floor 2 N
+    assert friction_boxes_n(baseline, 0.9) == pytest.approx(
+        0.9 * np.array([200.0, 2.0]) / np.sqrt(2.0)
+    )
+    assert friction_boxes_n(baseline, 0.9, np.array([10.0, 150.0])) == pytest.approx(
+        0.9 * np.array([10.0, 150.0]) / np.sqrt(2.0)
+    )
+
+
+def test_sole_force_blend_is_a_smoothstep_between_the_two_shares() -> None:
+    assert sole_force_blend(0.05, 0.1, 0.3) == 0.0
+    assert sole_force_blend(0.3, 0.1, 0.3) == 1.0
+    assert sole_force_blend(0.2, 0.1, 0.3) == pytest.approx(0.5)
+    assert sole_force_blend(0.15, 0.1, 0.3) == pytest.approx(0.25**2 * (3 - 0.5))  # u = 1/4
+    assert (sole_force_blend(0.0999, 0.1, 0.1), sole_force_blend(0.1, 0.1, 0.1)) == (0.0, 1.0)
+    with pytest.raises(ValueError, match="zero_share"):
+        sole_force_blend(0.2, 0.3, 0.1)

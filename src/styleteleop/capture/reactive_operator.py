@@ -2,9 +2,9 @@
 
 No human is in the loop of the tests and benches, so this operator stands in for one: it
 watches the character as a person watching the screen would (the character's horizontal COM
-speed and its root tilt, nothing the screen does not show), and when either leaves its
-threshold it reacts, after a human reaction time, with one of the paper's two patterns, on
-its own human-sized body (`VirtualHumanBody`, Table 2):
+motion and its root tilt, nothing the screen does not show: no contact forces), and when
+what it sees leaves its threshold it reacts, after a human reaction time, with one of the
+paper's two patterns, on its own human-sized body (`VirtualHumanBody`, Table 2):
 
 - ``step``: a recovery step towards the fall direction, then the other foot brought alongside
   (the paper's operator "lifts his left leg ... then lifts his right leg to achieve a more
@@ -14,6 +14,15 @@ its own human-sized body (`VirtualHumanBody`, Table 2):
 
 Then it stands again, and watches again. Its frames are sampled at the capture rate, passed
 through the sensor model (`sensor_noise`) and handed to the loop like any other source's.
+
+What it sees as a fall (`character_looks_falling`): a jolt, the horizontal COM velocity
+changing faster than ``com_jolt_threshold_m_per_s2`` between two watched ticks (a hit: the
+velocity jumps at once), or a COM moving faster than ``com_speed_threshold_m_per_s``, or a
+root tilted more than ``tilt_threshold_deg`` (a fall that builds up without a jolt). The
+standing character sways by itself (the operator's sensor noise goes through the pipeline):
+its horizontal COM speed reaches 0.21 m/s, more than the 0.17 m/s a 5 N s ball gives, so a
+speed threshold sees that hit only once the fall is under way (0.58 s late at 0.18 m/s,
+issue 6); the jolt sees it in the tick of the hit (see ``com_jolt_threshold_m_per_s2``).
 
 Frames: the operator stands at the origin of its own world facing +x. The fall direction is
 taken in the character's heading frame (its root yaw removed) and used in the operator's,
@@ -59,7 +68,15 @@ class ReactiveOperatorConfig:
         reaction_time_s: from seeing the fall to starting to move [s] (humans: 0.2-0.25 s).
         watch_from_s: the operator starts watching at this time [s] (after the engage blend,
             whose own motion is not a fall).
-        com_speed_threshold_m_per_s: horizontal COM speed of the character seen as a fall.
+        com_speed_threshold_m_per_s: horizontal COM speed of the character seen as a fall
+            [m/s]. Standing still (as above) the COM peaks at 0.10-0.21 m/s: 0.18 m/s saw a
+            fall at 1.55 m, seed 2 (6.5 s), and the operator stepped.
+        com_jolt_threshold_m_per_s2: horizontal COM acceleration, the velocity change
+            between two watched ticks over their interval, seen as a hit [m/s^2]. Measured
+            on the loop's 133 Hz control ticks, default noise, from 2 s on: this operator
+            standing still (20 s, no ball, 1.55/1.75/1.95 m x seeds 0-2) peaks at 8.7 m/s^2
+            (`clip:stand`'s operator at 6.1); the 5 N s ball of `scenarios.push` gives
+            13.3-15.5 m/s^2 in the tick of the hit; 11 is about their geometric mean.
         tilt_threshold_deg: root tilt from vertical seen as a fall [deg].
         preferred_leg: the leg that steps for a fall in the sagittal plane.
         step_length_m: how far the stepping foot moves along the fall direction [m].
@@ -79,7 +96,8 @@ class ReactiveOperatorConfig:
     capture_rate_hz: float = 16.0
     reaction_time_s: float = 0.22
     watch_from_s: float = 2.0
-    com_speed_threshold_m_per_s: float = 0.18
+    com_speed_threshold_m_per_s: float = 0.25
+    com_jolt_threshold_m_per_s2: float = 11.0
     tilt_threshold_deg: float = 5.0
     preferred_leg: str = "right"
     step_length_m: float = 0.30
@@ -101,6 +119,7 @@ class ReactiveOperatorConfig:
         positive = (
             "capture_rate_hz",
             "com_speed_threshold_m_per_s",
+            "com_jolt_threshold_m_per_s2",
             "tilt_threshold_deg",
             "step_length_m",
             "step_s",
@@ -142,16 +161,22 @@ def root_up_in_world(root_orientation_in_world_xyzw: np.ndarray) -> np.ndarray:
     return upright.apply(UP)
 
 
-def fall_direction_in_heading(state: CharacterState) -> np.ndarray:
+def fall_direction_in_heading(
+    state: CharacterState, motion_in_world: np.ndarray | None = None
+) -> np.ndarray:
     """The unit horizontal direction the character falls towards, in its heading frame.
 
-    The COM's horizontal velocity when it is moving; else the direction the root's up axis
-    leans to. The heading frame is the world turned by the root's yaw (x forward, z up).
+    ``motion_in_world`` (a jolt's velocity change) when given, else the COM's horizontal
+    velocity when it is moving; else the direction the root's up axis leans to. The heading
+    frame is the world turned by the root's yaw (x forward, z up).
     """
     root = Rotation.from_quat(state.root_orientation_in_world_xyzw)
     forward = root.apply(FORWARD_IN_HEADING)
     to_heading = Rotation.from_euler("z", -math.atan2(forward[1], forward[0]))
-    velocity = np.array(state.com_velocity_in_world_m_per_s, dtype=float)
+    velocity = np.array(
+        state.com_velocity_in_world_m_per_s if motion_in_world is None else motion_in_world,
+        dtype=float,
+    )
     velocity[2] = 0.0
     lean = root_up_in_world(state.root_orientation_in_world_xyzw)
     lean[2] = 0.0
@@ -161,12 +186,35 @@ def fall_direction_in_heading(state: CharacterState) -> np.ndarray:
     return np.array([1.0, 0.0, 0.0]) if norm < 1e-9 else np.array([*direction[:2] / norm, 0.0])
 
 
-def character_looks_falling(state: CharacterState, config: ReactiveOperatorConfig) -> bool:
-    """What the operator sees: horizontal COM speed or root tilt beyond its thresholds."""
+def horizontal_com_jolt_m_per_s2(
+    previous_velocity_in_world_m_per_s: np.ndarray,
+    velocity_in_world_m_per_s: np.ndarray,
+    interval_s: float,
+) -> float:
+    """|v_xy(t) - v_xy(t - dt)| / dt [m/s^2]: how fast the horizontal COM velocity changed
+    between two views of the character ``interval_s`` apart."""
+    if not interval_s > 0:
+        raise ValueError(f"interval_s must be > 0, got {interval_s}")
+    change = (
+        np.asarray(velocity_in_world_m_per_s)[:2]
+        - np.asarray(previous_velocity_in_world_m_per_s)[:2]
+    )
+    return float(np.linalg.norm(change)) / interval_s
+
+
+def character_looks_falling(
+    state: CharacterState, config: ReactiveOperatorConfig, jolt_m_per_s2: float = 0.0
+) -> bool:
+    """What the operator sees: a COM jolt (`horizontal_com_jolt_m_per_s2` since its last
+    view), horizontal COM speed or root tilt beyond its thresholds."""
     speed = float(np.linalg.norm(np.asarray(state.com_velocity_in_world_m_per_s)[:2]))
     up = root_up_in_world(state.root_orientation_in_world_xyzw)
     tilt_deg = math.degrees(math.acos(min(max(float(up[2]), -1.0), 1.0)))
-    return speed > config.com_speed_threshold_m_per_s or tilt_deg > config.tilt_threshold_deg
+    return (
+        jolt_m_per_s2 > config.com_jolt_threshold_m_per_s2
+        or speed > config.com_speed_threshold_m_per_s
+        or tilt_deg > config.tilt_threshold_deg
+    )
 
 
 def stepping_leg(direction_in_heading: np.ndarray, preferred_leg: str) -> str:
@@ -262,6 +310,8 @@ class ReactiveOperator:
         self.timeline: list[dict[str, Any]] = []  # per captured frame, the clean pose
         self._frames: list[OperatorFrame] = []
         self._handed_over = 0  # frames already returned by frames_until
+        # The previous view of the character: (time [s], COM velocity [m/s, world]).
+        self._last_view: tuple[float, np.ndarray] | None = None
         self._next_index = 0
         self._emit(0)  # the first frame exists before the loop starts (the stage needs one)
 
@@ -296,17 +346,25 @@ class ReactiveOperator:
 
     def _watch(self, time_s: float, state: CharacterState) -> None:
         config = self.config
+        velocity = np.array(state.com_velocity_in_world_m_per_s, dtype=float)
+        last_view, self._last_view = self._last_view, (time_s, velocity)
+        change, jolt = None, 0.0
+        if last_view is not None and time_s > last_view[0]:
+            change = velocity - last_view[1]
+            jolt = horizontal_com_jolt_m_per_s2(last_view[1], velocity, time_s - last_view[0])
         if config.strategy == "none" or time_s < config.watch_from_s:
             return
         if self.reactions:
             last = self.reactions[-1]
             if time_s < last.starts_at_s + config.reaction_duration_s + config.settle_s:
                 return
-        if not character_looks_falling(state, config):
+        if not character_looks_falling(state, config, jolt):
             return
         if self.reactions:  # the previous reaction's stance is the new standing place
             self._stand_offset_m = self._offset_after(self.reactions[-1])
-        direction = fall_direction_in_heading(state)
+        # A jolt falls the way the velocity jumped (a sway's velocity may point elsewhere).
+        jolted = jolt > config.com_jolt_threshold_m_per_s2
+        direction = fall_direction_in_heading(state, change if jolted else None)
         leg = stepping_leg(direction, config.preferred_leg) if config.strategy == "step" else None
         self.reactions.append(
             Reaction(

@@ -49,6 +49,7 @@ from styleteleop.control.force_distribution import (
     SoleGeometry,
     bilinear_corner_loads_n,
     centre_of_pressure_shift_m,
+    sole_force_blend,
     sole_forces_as_leg_torques,
     sole_forces_for_com_force,
     sole_points_in_world_m,
@@ -235,6 +236,7 @@ class ControllerConfig:
     root_torque_through_soles: bool = False
     sole_friction_coefficient: float = 0.9  # the ground's (sim/world.py, DESIGN.md)
     sole_forces_min_share: float = 0.1
+    sole_forces_full_share: float = 0.1
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True
@@ -299,6 +301,12 @@ class ControllerConfig:
             raise ValueError(
                 "ControllerConfig.sole_forces_min_share must be in [0, 0.5], "
                 f"got {self.sole_forces_min_share}"
+            )
+        if not self.sole_forces_min_share <= self.sole_forces_full_share <= 0.5:
+            raise ValueError(
+                "ControllerConfig.sole_forces_full_share must be in "
+                f"[sole_forces_min_share={self.sole_forces_min_share}, 0.5], "
+                f"got {self.sole_forces_full_share}"
             )
         if self.crvc_force_through not in CRVC_FORCE_REALISATIONS:
             raise ValueError(
@@ -528,7 +536,8 @@ class BalanceController:
                 # hips: the ground resists it by friction only (`root_gains_per_world_axis`);
                 # measured: through the soles, clip:stand slid backwards and fell (9/9).
                 sole_moment = np.array([root_torque[0], root_torque[1], 0.0])
-                hip_torque = np.array([0.0, 0.0, root_torque[2]])
+                # The soles carry the blend's part of it (`_sole_blend`), the hips the rest.
+                hip_torque = root_torque - self._sole_blend(targets.stance, weights) * sole_moment
                 terms["crvc_torque"] = self._crvc_force_torques(
                     force, state, targets, weights, ankles, sole_moment
                 ) - self._crvc_force_torques(force, state, targets, weights, ankles)
@@ -657,15 +666,22 @@ class BalanceController:
         requested_m = float(np.linalg.norm(offset[:2])) if clamped else None
         return np.array([horizontal[0], horizontal[1], offset[2]]), requested_m
 
+    def _sole_blend(self, stance: StanceState, weights: Mapping[str, float]) -> float:
+        """How much of a COM force in this stance, with these lever-rule shares of the
+        weight, goes through the soles' ground forces (the rest through welded feet), [0, 1]."""
+        config = self.config
+        if config.crvc_force_through == "stance_soles":
+            return 1.0
+        if config.crvc_force_through == "welded_feet" or stance is not StanceState.DOUBLE_STANCE:
+            return 0.0
+        return sole_force_blend(
+            min(weights.values()), config.sole_forces_min_share, config.sole_forces_full_share
+        )
+
     def _through_soles(self, stance: StanceState, weights: Mapping[str, float]) -> bool:
         """Whether a COM force in this stance, with these lever-rule shares of the weight,
-        goes through the soles' ground forces."""
-        through = self.config.crvc_force_through
-        return through == "stance_soles" or (
-            through == "double_stance_soles"
-            and stance is StanceState.DOUBLE_STANCE
-            and min(weights.values()) >= self.config.sole_forces_min_share
-        )
+        goes through the soles' ground forces at all."""
+        return self._sole_blend(stance, weights) > 0.0
 
     def _crvc_force_torques(
         self,
@@ -680,8 +696,26 @@ class BalanceController:
         by ground forces the stance soles can deliver (`force_distribution`), in double stance
         only or in every stance, as ``crvc_force_through`` says; the soles' forces can carry
         a moment about the COM as well (eq 16's tau_r, ``root_torque_through_soles``)."""
-        if not self._through_soles(targets.stance, weights):
+        blend = self._sole_blend(targets.stance, weights)
+        if blend == 0.0:
             return self._through_stance_legs(force, state, weights)
+        soles = self._sole_force_torques(
+            force, state, targets, weights, ankles, moment_about_com_nm
+        )
+        if blend == 1.0:
+            return soles
+        return blend * soles + (1.0 - blend) * self._through_stance_legs(force, state, weights)
+
+    def _sole_force_torques(
+        self,
+        force: np.ndarray,
+        state: CharacterState,
+        targets: ControlTargets,
+        weights: dict[str, float],
+        ankles: dict[str, np.ndarray],
+        moment_about_com_nm: np.ndarray | None,
+    ) -> np.ndarray:
+        """The COM force (and moment) delivered by the stance soles' ground forces alone."""
         double = targets.stance is StanceState.DOUBLE_STANCE
         model = self.model
         # Only a sole on the ground can push: the FSM's stance feet that touch it.

@@ -138,6 +138,27 @@ def centre_of_pressure_shift_m(ankle_torque_in_world_nm: np.ndarray, load_n: flo
     return np.array([ankle_torque_in_world_nm[1], -ankle_torque_in_world_nm[0], 0.0]) / load_n
 
 
+def sole_force_blend(least_share: float, zero_share: float, full_share: float) -> float:
+    """The weight in [0, 1] of the sole-force realisation of f_r against the welded-feet one
+    (eq 17 as printed), from the least lever-rule share of the weight on a stance foot.
+
+    0 up to ``zero_share``, 1 from ``full_share``, a smoothstep between (a plain switch
+    when the two are equal). The paper has welded feet only. A foot with almost no load
+    can deliver almost no sole force, so the soles hand f_r over to the welded feet as a
+    foot unloads; a hard switch at one share changed the stance legs' CR-VC torques in one
+    control tick (measured on `clip:march`: the CR-VC force term's norm jumps at each
+    switch, the loaded foot's normal force swings 150-650 N afterwards).
+    """
+    if not 0.0 <= zero_share <= full_share <= 1.0:
+        raise ValueError(f"need 0 <= zero_share <= full_share <= 1, got {zero_share}, {full_share}")
+    if least_share >= full_share:
+        return 1.0
+    if least_share < zero_share or full_share == zero_share:
+        return 0.0
+    u = (least_share - zero_share) / (full_share - zero_share)
+    return u * u * (3.0 - 2.0 * u)
+
+
 @dataclass(frozen=True)
 class SoleForces:
     """The ground-force change on each stance sole that realises a COM force."""
@@ -146,6 +167,41 @@ class SoleForces:
     horizontal_forces_in_world_n: np.ndarray  # (feet, 3), z = 0, at the sole centres
     delivered_force_in_world_n: np.ndarray  # (3,) the net force of those changes
     delivered_moment_about_com_nm: np.ndarray  # (3,) their net moment about the COM
+
+
+def load_change_damping(baseline_corner_loads_n: np.ndarray, regularisation: float) -> np.ndarray:
+    """The Tikhonov weights of `sole_forces_for_com_force`'s unknowns, (feet*4 + feet*2,):
+    the corner loads' in 1 / sqrt(4 c_i), c_i the corner's share of the total baseline load
+    (at least 1/400), then each foot's h_x, h_y in 1 / sqrt(s_k), s_k the foot's share (at
+    least 1/100); both times ``regularisation``.
+
+    A least squares weighted so keeps each corner's change in proportion to its load: a foot
+    that sheds load sheds it where it bears it, so its centre of pressure stays. With equal
+    weights the change went to the sole centre, 0.045 m ahead of the ankle, and an unloading
+    foot's CoP moved towards the heel: a 10-35 N m pitch torque on its ankle in the first
+    weight shift of `clip:march`, the foot pitched 22 deg (issue 5).
+    """
+    baseline = np.asarray(baseline_corner_loads_n, dtype=float)
+    total_n = max(float(baseline.sum()), 1.0)
+    corner_share = np.maximum(baseline.ravel(), 0.0025 * total_n) / total_n
+    foot_share = np.maximum(baseline.sum(axis=1), 0.01 * total_n) / total_n
+    return regularisation * np.concatenate(
+        [1.0 / np.sqrt(4.0 * corner_share), np.repeat(1.0 / np.sqrt(foot_share), 2)]
+    )
+
+
+def friction_boxes_n(
+    baseline_corner_loads_n: np.ndarray,
+    friction_coefficient: float,
+    foot_loads_n: np.ndarray | None = None,
+) -> np.ndarray:
+    """(feet,) the bound mu N / sqrt(2) on each world axis of a foot's friction force [N]:
+    the pyramid inscribed in the friction cone of its load N, ``foot_loads_n`` (default: the
+    baseline's), at least 1 % of the total baseline load (so the box is never empty)."""
+    baseline = np.asarray(baseline_corner_loads_n, dtype=float)
+    total_n = max(float(baseline.sum()), 1.0)
+    loads = baseline.sum(axis=1) if foot_loads_n is None else np.asarray(foot_loads_n, float)
+    return friction_coefficient * np.maximum(loads, 0.01 * total_n) / np.sqrt(2.0)
 
 
 def sole_forces_for_com_force(
@@ -168,11 +224,16 @@ def sole_forces_for_com_force(
     puts on each corner (their sum per foot is the foot's share of the weight). Solved as a
     bounded least squares (scipy's BVLS) on the total corner loads n0 + dn >= 0 and on the
     horizontal forces, each world axis within the friction pyramid inscribed in the cone of
-    the foot's baseline load, |h_x|, |h_y| <= mu N0 / sqrt(2) (the load change is left out of
-    the bound to keep it a box; N0 at least 1 % of the total, so an unloaded foot's box is
-    not empty). ``regularisation`` (dimensionless) weighs the load changes
-    and the horizontal forces (scaled by the total over each foot's baseline load, so
-    friction goes where the load is) against the residual in newtons; ``moment_weight``
+    the foot's load, |h_x|, |h_y| <= mu N / sqrt(2). N is the foot's load after the change,
+    which makes the bound depend on the unknowns; to keep a box, the problem is solved twice:
+    first with N = N0, the baseline load (at least 1 % of the total, so an unloaded foot's box
+    is not empty), then with N the load the first solve gave (`friction_boxes_n`). Measured
+    (issue 5, clip:march): with the baseline bound alone, a foot the solution had unloaded to
+    ~0 N still got 100-160 N of friction force and slid 8 cm.
+    ``regularisation`` (dimensionless) weighs the load changes and the horizontal forces
+    against the residual in newtons, each scaled by the load it acts on (the corner's baseline
+    load, the foot's), so load changes and friction go where the load is: a foot that unloads
+    keeps its centre of pressure (`load_change_damping`); ``moment_weight``
     weighs the moment rows against the force rows when the request is infeasible (1: a
     newton of force counts as much as h newton metres of moment; smaller gives up the
     zero moment about the COM before the force).
@@ -216,21 +277,21 @@ def sole_forces_for_com_force(
     )
     target = np.concatenate([force, moment / height_m]) + corner_columns @ baseline.ravel()
 
-    foot_loads_n = baseline.sum(axis=1)
-    total_baseline_n = max(float(foot_loads_n.sum()), 1.0)
-    share = np.maximum(foot_loads_n, 0.01 * total_baseline_n) / total_baseline_n
-    damping = np.concatenate(
-        [np.full(feet * 4, regularisation), np.repeat(regularisation / np.sqrt(share), 2)]
-    )
+    damping = load_change_damping(baseline, regularisation)
     stacked = np.vstack([row_weights[:, None] * system, np.diag(damping)])
     stacked_target = np.concatenate(
         [row_weights * target, damping * np.concatenate([baseline.ravel(), np.zeros(feet * 2)])]
     )
-    # A foot without baseline load still gets the 1 % floor (the box must not be empty).
-    friction_n = np.repeat(friction_coefficient * share * total_baseline_n / np.sqrt(2.0), 2)
-    lower = np.concatenate([np.zeros(feet * 4), -friction_n])
-    upper = np.concatenate([np.full(feet * 4, np.inf), friction_n])
-    solution = lsq_linear(stacked, stacked_target, bounds=(lower, upper), method="bvls").x
+
+    def solve(friction_n: np.ndarray) -> np.ndarray:
+        per_axis_n = np.repeat(friction_n, 2)
+        lower = np.concatenate([np.zeros(feet * 4), -per_axis_n])
+        upper = np.concatenate([np.full(feet * 4, np.inf), per_axis_n])
+        return lsq_linear(stacked, stacked_target, bounds=(lower, upper), method="bvls").x
+
+    first = solve(friction_boxes_n(baseline, friction_coefficient))
+    first_loads_n = first[: feet * 4].reshape(feet, 4).sum(axis=1)
+    solution = solve(friction_boxes_n(baseline, friction_coefficient, first_loads_n))
 
     load_changes = solution[: feet * 4].reshape(feet, 4) - baseline
     horizontal = np.zeros((feet, 3))

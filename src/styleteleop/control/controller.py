@@ -206,6 +206,21 @@ class ControllerConfig:
     `clip:one-leg`, 20 s: 0 -> falls at 4.30/5.32 s at 1.55/1.75 m; 0.1 -> stands at all three
     heights, 0.2 -> 1.55 m falls at 4.83 s); clip:walk 5 s (3 heights x seeds 0-2 / 3-5) with
     0.1: 2.53-4.46 s with one run up 5 s / 2.02-3.41 s with one up (0: 2.55-4.46 / 2.02-3.41).
+    ``sole_forces_full_share`` (session 3, issue 5's march and push regressions): the soles
+    hand f_r over to the welded feet gradually, a smoothstep of the least share from
+    ``sole_forces_min_share`` (all welded) to this (all soles), `force_distribution.
+    sole_force_blend`; equal to the min share it is the plain switch of before, which changed
+    the legs' CR-VC torques in one tick at every crossing (on clip:march the share crossed
+    0.1 back and forth at the end of each weight shift). Measured with the sole solver's
+    load-weighted damping and friction from the solved loads (`force_distribution`), the
+    march 12 s clean at 1.55/1.75/1.95 m, the walk 5 s at 3 heights x seeds 0-2 / 3-5:
+    switch at 0.1 (before this session): march falls at 3.60/4.27/4.62 s, walk 2.53-4.46 s
+    with one run up all 5 s / 2.02-3.41 s with one up; the new solver with the switch
+    (a first form, without the 1 % floor in the second solve): march 4.14/3.90/4.95 s,
+    walk 2.26-4.14 s, none up (worse); new solver, blend 0.1-0.3
+    (the default): march 3.99/3.77/7.08 s, walk 2.72-4.82 s with two up / 2.46-3.94 s with
+    two up; the old solver, blend 0.1-0.3: march 3.90/4.16/5.88 s; welded feet: march
+    10.51/5.22/5.12 s (the march regression is narrowed at 1.95 m only).
     ``root_torque_through_soles`` also puts eq 16's root roll and pitch torque on the soles
     (yaw stays at the hips): walk 2.46 / 2.08 s, but clip:stand falls 9/9 (3.6-14 s).
     """
@@ -236,7 +251,7 @@ class ControllerConfig:
     root_torque_through_soles: bool = False
     sole_friction_coefficient: float = 0.9  # the ground's (sim/world.py, DESIGN.md)
     sole_forces_min_share: float = 0.1
-    sole_forces_full_share: float = 0.1
+    sole_forces_full_share: float = 0.3
     use_pid: bool = True
     use_gravity: bool = True
     use_crvc: bool = True

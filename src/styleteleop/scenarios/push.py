@@ -47,15 +47,21 @@ from styleteleop.sim.pushes import BallHit
 from styleteleop.teleop import TeleopConfig
 
 OBSERVE_AFTER_HIT_S = 5.0  # the paper's success window
-QUICK_OBSERVE_AFTER_HIT_S = 2.0  # long enough for the standing-still run to fall (4.64 s)
+# The quick form checks the pipeline and the report, not the outcome: with the session-3
+# defaults the standing-still run falls 3 s after the hit (5.99 s), after its 2 s.
+QUICK_OBSERVE_AFTER_HIT_S = 2.0
 HIT_TIME_S = 3.0  # after the 1 s engage blend and the operator's watch start (2 s)
 # How soon after the hit the operator must be moving: its reaction time plus what seeing
-# takes (the COM speed crossing the threshold: a few control ticks after contact).
+# takes. It sees the jolt in the control tick the ball's impulse reaches the COM; the ball
+# touches the chest about 0.035 s before HIT_TIME_S (the time it would reach its aim point,
+# the chest's COM), so "seen at" reads about -0.03 s.
 SEEING_ALLOWANCE_S = 0.15
-WAVE_SHOULDER_MIN_DEG = 90.0
-# Measured, hit at 3 s from the front (seed 0): standing still falls at 4.64 s; the COM peaks
-# at 0.20 m/s, just over what the operator sees as a fall (0.18 m/s).
-BALL_IMPULSE_N_S = 5.0  # the character's arm swung at least this far from hanging
+WAVE_SHOULDER_MIN_DEG = 90.0  # the character's arm swung at least this far from hanging
+# Measured, hit at 3 s from the front (seed 0, session-3 defaults): standing still falls at
+# 5.99 s; in the tick of the hit the COM velocity jumps by ~0.1 m/s (13-15 m/s^2, over the
+# reactive operator's 11 m/s^2 jolt threshold); its speed peaks at 0.17 m/s then, under
+# what the operator sees as a fall by speed alone (0.25 m/s).
+BALL_IMPULSE_N_S = 5.0
 
 
 @dataclass(frozen=True)

@@ -69,14 +69,16 @@ class ReactiveOperatorConfig:
         watch_from_s: the operator starts watching at this time [s] (after the engage blend,
             whose own motion is not a fall).
         com_speed_threshold_m_per_s: horizontal COM speed of the character seen as a fall
-            [m/s]. Standing still (as above) the COM peaks at 0.10-0.21 m/s: 0.18 m/s saw a
-            fall at 1.55 m, seed 2 (6.5 s), and the operator stepped.
+            [m/s]. Standing still (as above, seeds 0-5) the COM peaks at 0.09-0.21 m/s:
+            0.18 m/s saw a fall at 1.55 m, seed 2 (6.5 s), and the operator stepped.
         com_jolt_threshold_m_per_s2: horizontal COM acceleration, the velocity change
             between two watched ticks over their interval, seen as a hit [m/s^2]. Measured
             on the loop's 133 Hz control ticks, default noise, from 2 s on: this operator
-            standing still (20 s, no ball, 1.55/1.75/1.95 m x seeds 0-2) peaks at 8.7 m/s^2
-            (`clip:stand`'s operator at 6.1); the 5 N s ball of `scenarios.push` gives
-            13.3-15.5 m/s^2 in the tick of the hit; 11 is about their geometric mean.
+            standing still (20 s, no ball, 1.55/1.75/1.95 m x seeds 0-2) peaks at 8.0 m/s^2
+            (8.7 under an earlier controller default; `clip:stand`'s operator at 6.1); the
+            5 N s ball of `scenarios.push` gives 13.3-15.5 m/s^2 in the tick of the hit; 11
+            is about their geometric mean. Checked on seeds 3-5 (not used to choose it):
+            peak 8.4 m/s^2, no reaction in 9 runs.
         tilt_threshold_deg: root tilt from vertical seen as a fall [deg].
         preferred_leg: the leg that steps for a fall in the sagittal plane.
         step_length_m: how far the stepping foot moves along the fall direction [m].

@@ -33,7 +33,7 @@ class BalanceStrategyConfig:
             `capture_point_step_shift_m` times this gain (the swing foot put where the
             operator's lands relative to their capture point). Opt-in, measured worse (session
             3, clip:walk 5 s, 3 heights x seeds 0-2, with the stepping settings of
-            `MotionConfig.weight_shift_point`): mean fall 2.09 s without, 1.82 s at 0.5,
+            `MotionConfig.lift_off_criterion`): mean fall 2.09 s without, 1.82 s at 0.5,
             1.58 s at 1; eq 12's c_d/c_v 0.5/0.3 and 0/0.5 gave 1.88/1.85 s against 2.45 s.
     """
 

@@ -52,8 +52,8 @@ LEG_JOINT_NAMES = {
     Side.RIGHT: ("right_hip", "right_knee", "right_ankle"),
 }
 _FOOT_TOES = np.array([1.0, 0.0, 0.0])  # a foot link's +X
-WEIGHT_SHIFT_POINTS = ("com", "capture_point", "capture_point_past_feet", "capture_point_on_foot")
-WEIGHT_SHIFT_POINTS = ("com", "capture_point", "capture_point_past_feet", "capture_point_on_foot")
+LIFT_OFF_CRITERIA = ("com_near_ankle", "capture_point_over_foot")
+SINGLE_STANCE_PELVIS = ("operator", "character")
 LATE_CONTACT_POLICIES = ("land", "hold")
 # A link orientation (Y-up URDF axes -> world) times this is the link in motion.pose's frames.
 _URDF_AXES_TO_MOTION = quaternion.inverse(quaternion.normalized(tuple(URDF_TO_WORLD_XYZW)))
@@ -101,18 +101,23 @@ class MotionConfig:
     min_pelvis_height_m: float = 0.7
     com_velocity_window_s: float = 0.1
     hold_planted_toes: bool = True
-    weight_shift_ramp_s: float = 0.5
+    weight_shift_ramp_s: float = 0.25
     flat_stance_feet: bool = False
     late_contact: str = "land"
     max_leg_extension: float | None = 0.98
-    weight_shift_point: str = "com"
-    single_stance_pelvis: str = "operator"
+    lift_off_criterion: str = "capture_point_over_foot"
+    single_stance_pelvis: str = "character"
 
     def __post_init__(self) -> None:
-        if self.weight_shift_point not in WEIGHT_SHIFT_POINTS:
+        if self.lift_off_criterion not in LIFT_OFF_CRITERIA:
             raise ValueError(
-                f"weight_shift_point must be one of {WEIGHT_SHIFT_POINTS}, "
-                f"got {self.weight_shift_point!r}"
+                f"lift_off_criterion must be one of {LIFT_OFF_CRITERIA}, "
+                f"got {self.lift_off_criterion!r}"
+            )
+        if self.single_stance_pelvis not in SINGLE_STANCE_PELVIS:
+            raise ValueError(
+                f"single_stance_pelvis must be one of {SINGLE_STANCE_PELVIS}, "
+                f"got {self.single_stance_pelvis!r}"
             )
         if self.late_contact not in LATE_CONTACT_POLICIES:
             raise ValueError(
@@ -281,22 +286,6 @@ def capture_point_in_world_m(
     return point
 
 
-def shift_remaining_along_feet_m(
-    point_in_world_m: np.ndarray,
-    stance_ankle_in_world_m: np.ndarray,
-    other_ankle_in_world_m: np.ndarray,
-) -> float:
-    """How far [m] a horizontal point is short of the stance ankle along the line from the
-    other ankle to it (0 at or past the ankle; the plain distance if the ankles coincide)."""
-    stance = np.asarray(stance_ankle_in_world_m, dtype=np.float64)[:2]
-    axis = stance - np.asarray(other_ankle_in_world_m, dtype=np.float64)[:2]
-    offset = np.asarray(point_in_world_m, dtype=np.float64)[:2] - stance
-    length_m = float(np.hypot(*axis))
-    if length_m < 1e-6:
-        return float(np.hypot(*offset))
-    return max(0.0, -float(offset @ axis) / length_m)
-
-
 def capture_point_off_foot_m(
     point_in_world_m: np.ndarray, ankle_in_world_m: np.ndarray, toes_in_world: np.ndarray
 ) -> float:
@@ -453,7 +442,7 @@ class MotionStage:
             right_height,
             state.feet_in_contact["left"],
             state.feet_in_contact["right"],
-            self._com_to_ankles_horizontal_m(state),
+            self._weight_still_to_shift_m(state),
         )
         self._features = extract_style_features(positions, com)
         root_in_world_basis = _from_quat(
@@ -580,40 +569,28 @@ class MotionStage:
     def _ankle(self, state: CharacterState, side: Side) -> np.ndarray:
         return state.link_frame_positions_in_world_m[self._ankle_links[side]]
 
-    def _com_to_ankles_horizontal_m(self, state: CharacterState) -> tuple[float, float]:
-        """(left, right): how far [m] the weight still has to shift towards each ankle.
-
-        `MotionConfig.weight_shift_point`: "com" is the horizontal distance from the COM to
-        the ankle; "capture_point" from the capture point; "capture_point_past_feet" how far
-        the capture point still is short of the ankle along the line from the other ankle
-        (0 once it has reached or passed it: walking forward, the capture point runs ahead
-        of the front foot before the rear one lifts, and a lateral sway carries it over the
-        stance foot).
-        """
-        point = self.config.weight_shift_point
-        com_xy = state.com_position_in_world_m[:2]
-        if point != "com":
-            com_xy = capture_point_in_world_m(
-                state.com_position_in_world_m,
-                state.com_velocity_in_world_m_per_s,
-                self.gravity_m_per_s2,
-            )[:2]
+    def _weight_still_to_shift_m(self, state: CharacterState) -> tuple[float, float]:
+        """(left, right): how far [m] the weight still is from each foot for a lift-off
+        (`MotionConfig.lift_off_criterion`): "com_near_ankle", the horizontal distance from
+        the COM to the ankle; "capture_point_over_foot", how far the capture point is from
+        being over the foot (`capture_point_off_foot_m`)."""
         ankles = {side: self._ankle(state, side)[:2] for side in Side}
-        if point == "capture_point_on_foot":
-            return tuple(
-                capture_point_off_foot_m(
-                    com_xy,
-                    ankles[side],
-                    toes_in_world(state.link_orientations_in_world_xyzw[self._ankle_links[side]]),
-                )
-                for side in (Side.LEFT, Side.RIGHT)
-            )
-        if point != "capture_point_past_feet":
+        if self.config.lift_off_criterion == "com_near_ankle":
+            com_xy = state.com_position_in_world_m[:2]
             return tuple(
                 float(np.hypot(*(ankles[side] - com_xy))) for side in (Side.LEFT, Side.RIGHT)
             )
+        capture_point = capture_point_in_world_m(
+            state.com_position_in_world_m,
+            state.com_velocity_in_world_m_per_s,
+            self.gravity_m_per_s2,
+        )
         return tuple(
-            shift_remaining_along_feet_m(com_xy, ankles[side], ankles[side.other])
+            capture_point_off_foot_m(
+                capture_point,
+                ankles[side],
+                toes_in_world(state.link_orientations_in_world_xyzw[self._ankle_links[side]]),
+            )
             for side in (Side.LEFT, Side.RIGHT)
         )
 

@@ -91,9 +91,9 @@ class StanceConfig:
 
     height_threshold_m: float = 0.03
     hysteresis_m: float = 0.01
-    max_reference_hold_s: float = 0.5
+    max_reference_hold_s: float = 0.15
     weight_shift_tolerance_m: float = 0.03
-    max_weight_shift_s: float = 0.8
+    max_weight_shift_s: float = 0.4
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.height_threshold_m) and self.height_threshold_m > 0):

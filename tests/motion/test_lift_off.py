@@ -1,5 +1,5 @@
-"""Where the weight shift before a lift-off is measured: the capture point (LIPM) and its
-progress along the line between the feet, against hand-computed cases."""
+"""The lift-off criterion after a weight shift: the capture point (LIPM) and how far it is from
+the stance foot, against hand-computed cases."""
 
 import math
 
@@ -10,7 +10,6 @@ from styleteleop.motion.stage import (
     MotionConfig,
     capture_point_in_world_m,
     capture_point_off_foot_m,
-    shift_remaining_along_feet_m,
 )
 
 
@@ -29,26 +28,11 @@ def test_capture_point_of_a_still_com_is_below_it():
     assert point == pytest.approx([0.3, -0.1, 0.0])
 
 
-def test_shift_remaining_along_feet():
-    stance, other = np.array([0.0, -0.1]), np.array([0.0, 0.1])
-    # Halfway between the feet: 0.1 m still to go towards the stance ankle.
-    assert shift_remaining_along_feet_m(np.array([0.0, 0.0]), stance, other) == pytest.approx(0.1)
-    # Ahead of the feet (walking forward) only the component along the feet counts.
-    assert shift_remaining_along_feet_m(np.array([0.4, -0.05]), stance, other) == pytest.approx(
-        0.05
-    )
-    # At or past the stance ankle: done.
-    assert shift_remaining_along_feet_m(np.array([0.0, -0.1]), stance, other) == 0.0
-    assert shift_remaining_along_feet_m(np.array([0.1, -0.3]), stance, other) == 0.0
-    # Feet together: the plain distance.
-    assert shift_remaining_along_feet_m(
-        np.array([0.3, 0.3]), stance, stance.copy()
-    ) == pytest.approx(0.5)
-
-
-def test_motion_config_rejects_an_unknown_weight_shift_point():
-    with pytest.raises(ValueError, match="weight_shift_point"):
-        MotionConfig(weight_shift_point="pelvis")
+def test_motion_config_rejects_unknown_choices():
+    with pytest.raises(ValueError, match="lift_off_criterion"):
+        MotionConfig(lift_off_criterion="pelvis")
+    with pytest.raises(ValueError, match="single_stance_pelvis"):
+        MotionConfig(single_stance_pelvis="both")
 
 
 def test_capture_point_off_foot_counts_sideways_and_behind_not_ahead():

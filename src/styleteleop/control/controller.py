@@ -199,7 +199,11 @@ class ControllerConfig:
     / 2.02-3.41 s with one up; stance_soles + 0.8/0.5: the same but a clean one-leg stand
     falls (soles in single stance); clip:stand 20 s 9/9. Known regression: the clean
     `clip:one-leg` (20 s) now falls at 4.3/5.3 s at 1.55/1.75 m (stands at 1.95 m): in its
-    double stance the unloaded foot, given no force by the soles, slides 15 cm.
+    double stance the unloaded foot, given no force by the soles, slides 15 cm. Caveat
+    (session 3): these walk fall times were measured while the weight shift waited for the
+    COM over the ankle, when the character rarely lifted a foot (1 step of the operator's 7
+    on the walk; `MotionConfig.lift_off_criterion`): they compare double-stance balance, not
+    walking.
     ``sole_forces_min_share``: with "double_stance_soles", the soles carry f_r only while
     each foot carries at least this lever-rule share of the weight (welded feet otherwise):
     a nearly unloaded foot gets no sole force and was dragged 15 cm by its leg (clean

@@ -89,8 +89,34 @@ class MotionConfig:
             target moves from where it was onto the coming stance ankle over this long [s]
             (smoothstep). The paper has no weight shift; a step of the target (0 s) kicks the
             feet from under the character (measured on the walk clip's start: both feet slid
-            0.06 m and left the ground within 0.05 s). 0.5 s with the 0.8 s timeout
-            (`StanceConfig.max_weight_shift_s`).
+            0.06 m and left the ground within 0.05 s). 0.25 s with the 0.4 s timeout
+            (`StanceConfig.max_weight_shift_s`); session 2's 0.5 s / 0.8 s outlasted most of
+            the walk's single stances (0.4-0.6 s), so the character never lifted a foot.
+        flat_stance_feet: opt-in, a stance foot's ankle target keeps the current shank
+            (measured no better, README).
+        late_contact: "land" puts a late swing foot down where it hovers; "hold" keeps the
+            reference (the paper's literal rule).
+        max_leg_extension: the pelvis is lowered until every planted ankle is within this
+            fraction of its leg's length (None: no limit).
+        lift_off_criterion: when a weight shift is done and the swing foot may lift (the
+            distance compared with `StanceConfig.weight_shift_tolerance_m`):
+            "capture_point_over_foot" (default) when the LIPM capture point p + v / omega is
+            over the coming stance foot: within the tolerance sideways, not behind its ankle
+            (`capture_point_off_foot_m`; ahead is free: the swing foot catches it);
+            "com_near_ankle" when the COM itself is within the tolerance of the ankle (the
+            default until session 3). Measured (session 3, clip:walk 5 s, 1.55/1.75/1.95 m x
+            seeds 0-2): with "com_near_ankle" the character took 1 step of the operator's 7
+            in 4.3 s and none on the shared BVH walks (a COM brought over an ankle from rest
+            takes longer than a walking single stance: it stood in double stance until it
+            fell, 3-5 s); with the capture point it takes the operator's steps (2-4 of 2-4)
+            and falls at a mean of 1.89 s.
+        single_stance_pelvis: "character" (default): in single stance the legs reach from
+            the character's own pelvis (horizontally), the swing ankle still going where the
+            operator's step from the stance ankle puts it; "operator": the pelvis target is
+            the operator's offset from the stance ankle (section 5.3 as printed), which the
+            stance leg tried to reach by pushing its planted foot back (measured: at the
+            walk's first lift-off the stance foot was kicked 0.35 m back and off the ground
+            within 0.15 s).
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)

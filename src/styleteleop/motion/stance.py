@@ -78,15 +78,21 @@ class StanceConfig:
             height_threshold_m - hysteresis_m [m]; 0 is the paper's plain threshold (at
             0.02 m it chatters on the proud walk: 40 changes for 13 swings, 30 with 0.01 m).
         max_reference_hold_s: the longest a late contact keeps the reference pose [s] before
-            the FSM goes to DS anyway; 0.5 s is longer than a walking swing phase (~0.4 s).
+            the FSM goes to DS anyway. 0.15 s (session 3; 0.5 s before): a swing foot that
+            has not landed by then hovers a few centimetres up and is put down by
+            `MotionConfig.late_contact`, and a longer hold let the operator's next single
+            stance start before the character's double stance (clip:walk 5 s, 3 heights x
+            seeds 0-2, measured with an earlier capture-point criterion and the sole-bounded
+            ankle: mean fall 2.05 s with 0.15 s, 1.92 s with 0.5 s; within the seed scatter).
         weight_shift_tolerance_m: the horizontal distance [m] from the character's COM to
             the coming stance ankle under which the weight shift is done and the swing foot
             may lift.
         max_weight_shift_s: the longest a weight shift may delay a lift-off [s]; 0 lifts
-            the swing foot at once (the paper). 0.8 s: a 69 mm shift from rest (the walk
-            clip's first) needs about 0.5 s at the ~1 m/s^2 a double stance can give, and at
-            0.4 s every walk run lifted off with its COM between the feet (issue 5; the
-            measurement is at `ControllerConfig.crvc_force_through`).
+            the swing foot at once (the paper). 0.4 s, with the capture-point lift-off
+            (`MotionConfig.lift_off_criterion`) that ends most shifts well before it: a
+            walking single stance lasts 0.4-0.6 s, and session 2's 0.8 s (chosen when the
+            shift waited for the COM itself over the ankle) outlasted it, so the character
+            stayed in double stance while the operator walked.
     """
 
     height_threshold_m: float = 0.03

@@ -28,6 +28,9 @@ RUN_KEYS = {
     "simulated_s",
     "sync_delay_max_s",
     "mpjpe_local_mm",
+    "character_steps",
+    "operator_steps",
+    "com_travel_ratio",
     "wall_s",
 }
 SUMMARY_KEYS = {"mean_fall_time_s", "min_fall_time_s", "stood", "runs"}

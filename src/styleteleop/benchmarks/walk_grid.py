@@ -137,8 +137,9 @@ def grid_cells(
 
 
 def run_cell(cell: GridCell) -> dict[str, Any]:
-    """Run one cell (in this process): fell?, fall time, simulated time, max sync delay and
-    local MPJPE (`falls.run_row`), with its variant, height, seed and wall time."""
+    """Run one cell (in this process): fell?, fall time, simulated time, max sync delay,
+    local MPJPE, the steps taken and the COM travel (`falls.run_row`), with its variant,
+    height, seed and wall time."""
     start = time.perf_counter()
     row = run_row(TeleopRun(cell.config(), cell.run_dir).run())
     return {
@@ -152,6 +153,9 @@ def run_cell(cell: GridCell) -> dict[str, Any]:
         "simulated_s": row["duration_s"],
         "sync_delay_max_s": row["sync_delay_max_s"],
         "mpjpe_local_mm": row["mpjpe_local_mm"],
+        "character_steps": row["character_steps"],
+        "operator_steps": row["operator_steps"],
+        "com_travel_ratio": row["com_travel_ratio"],
         "wall_s": time.perf_counter() - start,
     }
 
@@ -270,9 +274,15 @@ def format_walk_grid_table(result: dict[str, Any]) -> str:
     for name, variant in result["variants"].items():
         summary = variant["summary"]
         overrides = " ".join(variant["overrides"]) or "defaults"
+        steps = [(run.get("character_steps"), run.get("operator_steps")) for run in variant["runs"]]
+        stepped = (
+            f"  steps {sum(c for c, _ in steps)}/{sum(o for _, o in steps)}"
+            if all(c is not None and o is not None for c, o in steps)
+            else ""
+        )
         lines.append(
             f"{name:<16} mean {summary['mean_fall_time_s']:5.2f} s  min "
             f"{summary['min_fall_time_s']:5.2f} s  stood {summary['stood']}/{summary['runs']}"
-            f"  ({overrides})"
+            f"{stepped}  ({overrides})"
         )
     return "\n".join(lines)

@@ -132,7 +132,7 @@ def test_tiny_real_grid_prints_the_table_and_writes_the_json(tmp_path: Path, cap
     assert config["teleop"]["controller"]["pid_gains"]["ankle"]["kp_nm_per_rad"] == 300.0
     assert format_walk_grid_table(result) in printed
     assert re.search(r"^base +1\.75 m +-$", printed, re.MULTILINE)
-    assert "stood 1/1  (controller.pid.ankle=300:10)" in printed
+    assert "stood 1/1  steps 0/0  (controller.pid.ankle=300:10)" in printed
 
 
 def test_worker_processes_give_the_same_results_as_one(tmp_path: Path) -> None:

@@ -148,6 +148,12 @@ class ControllerConfig:
     ~0.05, correlation 0.69 -> 0.88) and the clean march in place lasts 3.26 -> 4.60 s, but
     with the default sensor noise the shift falls at 4.75 s (5.87 s) and clip:walk at 1.09 s
     (1.48 s): not the default until the noisy cases gain too.
+    ``root_kp_nm_per_rad`` (roll, pitch) stays Table 3's 5000. Measured in session 3 with
+    300: `clip:one-leg` 20 s (3 heights x seeds 0-1) stands 5 of 6 against 2 of 6, the walk
+    grid is unchanged (1.90 / 1.89 s), `bench stand` 10.00/11.88/16.41/16.41 N s against
+    10.16/12.19/40.00/14.69 with far less torque (PID RMS 16 vs 55 N m); but the static
+    double-stance shift (`tests/control/test_crvc_through_soles.py`) then moves the COM only
+    -0.019 m of a -0.060 m target in 1 s: the root gain is part of what shifts the weight.
     ``root_yaw_*``: eq 16's root gains about the world vertical (the paper has one gain;
     Table 3's 5000 N m/rad turned a +-0.05 rad heading jitter into several hundred N m that
     the feet's friction cannot hold, and the stance feet spun). Measured (tele_round4,

@@ -157,3 +157,18 @@ def test_same_seed_same_frames_different_seed_different_frames() -> None:
     for a, b in zip(stacked(first), stacked(again), strict=True):
         np.testing.assert_array_equal(a, b)
     assert len(first) != len(other) or not np.array_equal(stacked(first)[0], stacked(other)[0])
+
+
+def test_a_shorter_recording_gets_the_same_noise_on_its_frames():
+    """The noise of frame k does not depend on how many frames follow: a 3 s clip recording
+    is the start of a 20 s one (dropped frames included), so a short run is the start of a
+    long one with the same seed."""
+    short = read_deepmimic_clip("walk", duration_s=3.0, seed=6).frames
+    long = read_deepmimic_clip("walk", duration_s=20.0, seed=6).frames
+    assert len(long) > len(short) > 40
+    assert [f.timestamp_s for f in short] == [f.timestamp_s for f in long[: len(short)]]
+    assert len(short) < 3.0 * 16 + 1  # some frames were dropped: the draw order is exercised
+    for a, b in zip(short, long, strict=False):
+        np.testing.assert_array_equal(a.positions_in_world_m, b.positions_in_world_m)
+        np.testing.assert_array_equal(a.confidence, b.confidence)
+        np.testing.assert_array_equal(a.orientations_in_world_xyzw, b.orientations_in_world_xyzw)

@@ -84,35 +84,36 @@ def apply_sensor_noise(
     frames = tuple(frames)
     if config.is_off or not frames:
         return frames
-    kept = rng.random(len(frames)) >= config.dropped_frame_probability
-    kept[0] = True
-    frames = tuple(frame for frame, keep in zip(frames, kept, strict=True) if keep)
-
-    shape = (len(frames), *frames[0].positions_in_world_m.shape)
-    positions_m = np.stack([frame.positions_in_world_m for frame in frames])
-    confidence = np.stack([frame.confidence for frame in frames])
-    tracked = confidence > JointConfidence.NONE
-    low = (rng.random(shape[:2]) < config.low_confidence_probability) & tracked
-    jitter_m = rng.normal(0.0, config.position_jitter_std_m, shape)
-    extra_m = rng.normal(0.0, config.low_confidence_extra_position_std_m, shape) * low[..., None]
-    noisy_positions_m = positions_m + jitter_m + extra_m
-
     perturbed = config.position_jitter_std_m > 0 or config.orientation_jitter_std_deg > 0
-    if perturbed:
-        confidence = np.where(tracked, np.minimum(confidence, JointConfidence.MEDIUM), confidence)
-    confidence = np.where(low, JointConfidence.LOW, confidence)
-
-    orientation_noise_rad = rng.normal(0.0, math.radians(config.orientation_jitter_std_deg), shape)
+    orientation_std_rad = math.radians(config.orientation_jitter_std_deg)
     noisy = []
+    # Frame by frame, each frame's draws in a fixed order: a recording's first frames get the
+    # same noise whatever its length (a 3 s run is the start of a 20 s one).
     for index, frame in enumerate(frames):
+        shape = frame.positions_in_world_m.shape
+        keep = rng.random() >= config.dropped_frame_probability
+        low_draw = rng.random(shape[0])
+        jitter_m = rng.normal(0.0, config.position_jitter_std_m, shape)
+        extra_m = rng.normal(0.0, config.low_confidence_extra_position_std_m, shape)
+        orientation_noise_rad = rng.normal(0.0, orientation_std_rad, shape)
+        if not keep and index > 0:  # the first frame is always kept
+            continue
+        tracked = frame.confidence > JointConfidence.NONE
+        low = (low_draw < config.low_confidence_probability) & tracked
+        confidence = frame.confidence
+        if perturbed:
+            confidence = np.where(
+                tracked, np.minimum(confidence, JointConfidence.MEDIUM), confidence
+            )
+        confidence = np.where(low, JointConfidence.LOW, confidence)
         orientations = frame.orientations_in_world_xyzw
         if orientations is not None:
-            orientations = _rotate_finite(orientations, orientation_noise_rad[index])
+            orientations = _rotate_finite(orientations, orientation_noise_rad)
         noisy.append(
             OperatorFrame(
                 timestamp_s=frame.timestamp_s,
-                positions_in_world_m=noisy_positions_m[index],
-                confidence=confidence[index],
+                positions_in_world_m=frame.positions_in_world_m + jitter_m + extra_m * low[:, None],
+                confidence=confidence.astype(frame.confidence.dtype),
                 orientations_in_world_xyzw=orientations,
             )
         )

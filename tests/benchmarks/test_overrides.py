@@ -122,3 +122,17 @@ def test_sections_can_be_restricted() -> None:
     assert controller_only.controller(ControllerConfig()).use_crvc is False
     with pytest.raises(InputError, match="only controller overrides apply"):
         parse_overrides(["motion.engage_s=0"], sections=("controller",))
+
+
+def test_fields_that_depend_on_each_other_are_checked_together() -> None:
+    """sole_forces_full_share must not be below sole_forces_min_share: raising both passes
+    in either order, and the one that breaks the pair is the one named."""
+    for options in (
+        ["controller.sole_forces_min_share=0.4", "controller.sole_forces_full_share=0.45"],
+        ["controller.sole_forces_full_share=0.45", "controller.sole_forces_min_share=0.4"],
+    ):
+        config = parse_overrides(options).controller(ControllerConfig())
+        assert (config.sole_forces_min_share, config.sole_forces_full_share) == (0.4, 0.45)
+    with pytest.raises(InputError) as caught:
+        parse_overrides(["controller.com_kp_n_per_m=500", "controller.sole_forces_min_share=0.4"])
+    assert caught.value.place == "controller.sole_forces_min_share=0.4"

@@ -12,7 +12,9 @@ def test_single_stances_entered_counts_lift_offs_from_double_stance():
     # jump from LS straight to RS (no DS between) is not a lift-off from double stance.
     assert single_stances_entered(["DS", "LS", "LS", "DS", "RS", "RS", "LS", "DS"]) == 2
     assert single_stances_entered(["DS", "DS"]) == 0
-    assert single_stances_entered(["LS"]) == 0
+    # A sequence that starts mid-step counts that step.
+    assert single_stances_entered(["LS"]) == 1
+    assert single_stances_entered(["RS", "RS", "DS", "LS"]) == 2
 
 
 def test_com_travel_ratio_scales_the_operator_path():

@@ -177,3 +177,8 @@ def test_capture_point_step_shift_by_hand():
         np.array([0.18, 0.02]), np.array([0.1, 0.0, -0.9]), np.array([0.6, 0.0, 0.0]), 0.8, 3.0
     )
     np.testing.assert_allclose(shift, [-0.1, 0.02], atol=1e-12)
+
+
+def test_capture_point_step_gain_is_a_fraction() -> None:
+    with pytest.raises(ValueError, match="capture_point_step_gain"):
+        BalanceStrategyConfig(capture_point_step_gain=1.5)

@@ -257,3 +257,38 @@ def test_a_lifted_operator_foot_first_ramps_the_com_target_onto_the_stance_ankle
         )
         np.testing.assert_array_equal(output.targets.com_velocity_in_world_m_per_s, 0.0)
     np.testing.assert_allclose(target[:2], right_ankle[:2], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("criterion", "lifts"), [("capture_point_over_foot", True), ("com_near_ankle", False)]
+)
+def test_the_lift_off_criterion_decides_when_the_swing_foot_lifts(
+    rest_state, criterion: str, lifts: bool
+) -> None:
+    """The operator lifts the left foot; the character's COM is still between its feet but
+    moves towards the right ankle just fast enough for its capture point to be over it: the
+    capture-point criterion lets the left foot lift at once, the COM criterion waits."""
+    model, state = rest_state
+    reference = neutral_reference(model)
+    positions = np.array(reference.joint_positions_in_world_m)
+    positions[Joint.ANKLE_LEFT, 2] += 0.2
+    right_ankle = state.link_frame_positions_in_world_m[model.link_index("right_ankle")]
+    com = state.com_position_in_world_m
+    omega_per_s = np.sqrt(9.8 / com[2])
+    velocity = np.zeros(3)
+    velocity[1] = (right_ankle[1] - com[1]) * omega_per_s
+    assert abs(right_ankle[1] - com[1]) > 0.05  # the COM itself is far from the ankle
+    moving = dataclasses.replace(state, com_velocity_in_world_m_per_s=velocity)
+    stage = MotionStage(
+        model,
+        state,
+        1.75,
+        0.85,
+        1.0 / 133.0,
+        MotionConfig(engage_s=0.0, lift_off_criterion=criterion),
+    )
+    lifted = dataclasses.replace(reference, joint_positions_in_world_m=positions)
+    output = stage.update(lifted, moving)
+    assert output.operator_stance is StanceState.RIGHT_STANCE
+    expected = StanceState.RIGHT_STANCE if lifts else StanceState.DOUBLE_STANCE
+    assert output.stance is expected

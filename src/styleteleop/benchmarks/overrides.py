@@ -116,10 +116,21 @@ def parse_overrides(
                 option_name, option, f"not used here: only {', '.join(sections)} overrides apply"
             )
         by_section.setdefault(section, []).append(override)
-        try:  # the configs' own checks, option by option, so the error names the culprit
-            _overrides(by_section).teleop(TeleopConfig())
-        except (ValueError, TypeError) as error:
+    try:  # the configs' own checks on the whole set (two fields may depend on each other)
+        _overrides(by_section).teleop(TeleopConfig())
+    except (ValueError, TypeError) as error:
+        # Name the culprit: an option without which the rest passes; else the whole set.
+        for index, option in enumerate(options):
+            rest: dict[str, list[Override]] = {}
+            for other in options[:index] + options[index + 1 :]:
+                section, override = _parse_one(other, option_name)
+                rest.setdefault(section, []).append(override)
+            try:
+                _overrides(rest).teleop(TeleopConfig())
+            except (ValueError, TypeError):
+                continue
             raise InputError(option_name, option, str(error)) from None
+        raise InputError(option_name, " ".join(options), str(error)) from None
     return _overrides(by_section, tuple(options))
 
 

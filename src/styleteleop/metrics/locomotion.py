@@ -15,11 +15,13 @@ SINGLE_STANCES = ("LS", "RS")
 
 
 def single_stances_entered(stances: Sequence[str]) -> int:
-    """How many times a stance sequence ("LS", "RS", "DS" per tick) enters a single stance
-    from double stance (a step: one lift-off)."""
+    """How many single stances a stance sequence ("LS", "RS", "DS" per tick) enters from
+    double stance (a step: one lift-off); one it starts in counts too (a recording that begins
+    mid-step, as the walk clip does in right stance)."""
+    padded = ["DS", *stances]
     return sum(
         1
-        for previous, current in zip(stances[:-1], stances[1:], strict=True)
+        for previous, current in zip(padded[:-1], padded[1:], strict=True)
         if previous == "DS" and current in SINGLE_STANCES
     )
 

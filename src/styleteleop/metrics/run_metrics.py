@@ -129,7 +129,7 @@ def compute_run_metrics(
         metrics["character_steps"] = (
             single_stances_entered([tick["stance"] for tick in driven])
             if all("stance" in tick for tick in driven)
-            else 0
+            else None
         )
         metrics["operator_steps"] = single_stances_entered(
             [tick["operator_stance"] for tick in driven]

@@ -305,7 +305,8 @@ def capture_point_in_world_m(
 ) -> np.ndarray:
     """The linear inverted pendulum's instantaneous capture point on the ground [m, world]:
     p + v / omega horizontally, omega = sqrt(g / z) with z the COM height above the ground."""
-    omega_per_s = math.sqrt(gravity_m_per_s2 / com_position_in_world_m[2])
+    # A COM at or below the ground (a fallen character) is held 1 mm up: no domain error.
+    omega_per_s = math.sqrt(gravity_m_per_s2 / max(float(com_position_in_world_m[2]), 1e-3))
     point = np.asarray(com_position_in_world_m, dtype=np.float64).copy()
     point[:2] += np.asarray(com_velocity_in_world_m_per_s)[:2] / omega_per_s
     point[2] = 0.0
@@ -320,8 +321,11 @@ def capture_point_off_foot_m(
     the foot's toe direction; ahead of the ankle is free (walking, the swing foot catches a
     capture point that runs ahead; sideways only the stance foot can)."""
     toes = np.asarray(toes_in_world, dtype=np.float64)[:2]
-    toes = toes / np.hypot(*toes)
     offset = np.asarray(point_in_world_m, dtype=np.float64)[:2] - np.asarray(ankle_in_world_m)[:2]
+    length = float(np.hypot(*toes))
+    if length < 1e-6:  # a foot on its toes or heel has no heading: the plain distance
+        return float(np.hypot(*offset))
+    toes = toes / length
     forward_m = float(offset @ toes)
     sideways_m = float(offset[0] * toes[1] - offset[1] * toes[0])
     return float(np.hypot(sideways_m, min(0.0, forward_m)))
@@ -363,6 +367,8 @@ class MotionStage:
     ) -> None:
         self.model = model
         self.config = config or MotionConfig()
+        if not gravity_m_per_s2 > 0:
+            raise ValueError(f"gravity_m_per_s2 must be positive, got {gravity_m_per_s2}")
         self.gravity_m_per_s2 = float(gravity_m_per_s2)  # the world's, for the capture point
         if not operator_height_m > 0:
             raise ValueError(f"operator_height_m must be positive, got {operator_height_m}")
@@ -562,7 +568,7 @@ class MotionStage:
         ankle = self._ankle(state, stance_side)
         if balance.capture_point_step_gain > 0:
             com = state.com_position_in_world_m
-            omega_per_s = math.sqrt(self.gravity_m_per_s2 / com[2])
+            omega_per_s = math.sqrt(self.gravity_m_per_s2 / max(float(com[2]), 1e-3))
             capture_point = capture_point_in_world_m(
                 com, state.com_velocity_in_world_m_per_s, self.gravity_m_per_s2
             )

@@ -22,8 +22,9 @@ Where the paper is silent (stated here and in the README):
 - One transition per update: from a held single stance to the other one passes through DS
   for one control tick.
 - Weight shift before lift-off: from DS the character enters the operator's single stance
-  only once its own COM is within `weight_shift_tolerance_m` (horizontally) of the coming
-  stance ankle, or after `max_weight_shift_s`. Until then it stays in DS (both feet carry it)
+  only once its weight has shifted onto the coming stance foot, a distance the motion stage
+  measures (`MotionConfig.lift_off_criterion`: by default how far the capture point is from
+  being over that foot) within `weight_shift_tolerance_m`, or after `max_weight_shift_s`. Until then it stays in DS (both feet carry it)
   and `shifting_to` names the coming stance, so the motion stage can move the COM target onto
   that ankle. The paper lifts the swing foot at once; a human shifts their weight first, and
   a character lifted off a foot with its COM between the feet falls sideways (measured: the
@@ -84,9 +85,9 @@ class StanceConfig:
             stance start before the character's double stance (clip:walk 5 s, 3 heights x
             seeds 0-2, measured with an earlier capture-point criterion and the sole-bounded
             ankle: mean fall 2.05 s with 0.15 s, 1.92 s with 0.5 s; within the seed scatter).
-        weight_shift_tolerance_m: the horizontal distance [m] from the character's COM to
-            the coming stance ankle under which the weight shift is done and the swing foot
-            may lift.
+        weight_shift_tolerance_m: the distance [m] of the weight from the coming stance foot
+            (`MotionConfig.lift_off_criterion`) under which the weight shift is done and the
+            swing foot may lift.
         max_weight_shift_s: the longest a weight shift may delay a lift-off [s]; 0 lifts
             the swing foot at once (the paper). 0.4 s, with the capture-point lift-off
             (`MotionConfig.lift_off_criterion`) that ends most shifts well before it: a
@@ -210,12 +211,12 @@ class StanceStateMachine:
         operator_right_foot_height_m: float,
         character_left_contact: bool,
         character_right_contact: bool,
-        com_to_ankles_horizontal_m: tuple[float, float] | None = None,
+        weight_to_ankles_m: tuple[float, float] | None = None,
     ) -> StanceState:
         """Advance one control tick; returns the character's state.
 
-        ``com_to_ankles_horizontal_m``: the horizontal distances [m] from the character's COM
-        to its (left, right) ankles, for the weight shift; None skips the shift.
+        ``weight_to_ankles_m``: how far [m] the character's weight still is from its (left,
+        right) feet (`MotionConfig.lift_off_criterion`), for the weight shift; None skips it.
         """
         operator_state = operator_stance_state_with_hysteresis(
             operator_left_foot_height_m,
@@ -234,7 +235,7 @@ class StanceStateMachine:
         if swing_side is None:
             if self._pending is None:
                 self._end_weight_shift()
-            elif self._weight_shifted(self._pending, com_to_ankles_horizontal_m):
+            elif self._weight_shifted(self._pending, weight_to_ankles_m):
                 self._enter_single_stance(self._pending)
             return self.state
 
@@ -260,14 +261,14 @@ class StanceStateMachine:
         return self.state
 
     def _weight_shifted(
-        self, coming: StanceState, com_to_ankles_horizontal_m: tuple[float, float] | None
+        self, coming: StanceState, weight_to_ankles_m: tuple[float, float] | None
     ) -> bool:
         """Whether the character may lift off into ``coming`` now; counts the shift's ticks."""
-        if self._config.max_weight_shift_s == 0 or com_to_ankles_horizontal_m is None:
+        if self._config.max_weight_shift_s == 0 or weight_to_ankles_m is None:
             return True
         if self.shifting_to is not coming:  # a new shift (or towards the other foot)
             self.shifting_to, self._shift_ticks = coming, 0
-        left_m, right_m = com_to_ankles_horizontal_m
+        left_m, right_m = weight_to_ankles_m
         stance_distance_m = left_m if coming is StanceState.LEFT_STANCE else right_m
         if stance_distance_m <= self._config.weight_shift_tolerance_m:
             return True

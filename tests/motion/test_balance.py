@@ -182,3 +182,9 @@ def test_capture_point_step_shift_by_hand():
 def test_capture_point_step_gain_is_a_fraction() -> None:
     with pytest.raises(ValueError, match="capture_point_step_gain"):
         BalanceStrategyConfig(capture_point_step_gain=1.5)
+
+
+def test_step_length_scale_is_a_fraction_above_zero() -> None:
+    for bad in (0.0, 1.2):
+        with pytest.raises(ValueError, match="step_length_scale"):
+            BalanceStrategyConfig(step_length_scale=bad)

@@ -35,6 +35,13 @@ class BalanceStrategyConfig:
             3, clip:walk 5 s, 3 heights x seeds 0-2, with the stepping settings of
             `MotionConfig.lift_off_criterion`): mean fall 2.09 s without, 1.82 s at 0.5,
             1.58 s at 1; eq 12's c_d/c_v 0.5/0.3 and 0/0.5 gave 1.88/1.85 s against 2.45 s.
+        step_length_scale: in (0, 1]; below 1 the swing ankle lands this fraction of the
+            operator's scaled step from the stance ankle (a shorter step than the operator's:
+            a style change, for a character that walks slower than its operator). Opt-in;
+            measured (session 3, `styleteleop bench walk-grid`, clip:walk 5 s, 3 heights x
+            seeds 0-2 / 3-5, mean fall): 1.0 1.74 / 1.43 s, 0.8 1.76 s, 0.7 2.16 / 1.71 s,
+            0.6 2.04 s, 0.5 1.88 s: about 0.3 s longer at 0.6-0.7, not enough to make it the
+            default at the cost of the operator's step.
     """
 
     stance_hip_weight_w0: float = 0.5
@@ -42,6 +49,7 @@ class BalanceStrategyConfig:
     swing_velocity_gain_cv: float = 0.0
     single_stance_com_margin_m: float = 0.03
     capture_point_step_gain: float = 0.0
+    step_length_scale: float = 1.0
 
     def __post_init__(self) -> None:
         if not (0.0 <= self.stance_hip_weight_w0 <= 1.0):
@@ -53,6 +61,8 @@ class BalanceStrategyConfig:
                 "single_stance_com_margin_m must be in [0, 0.045) (half the sole's width), "
                 f"got {self.single_stance_com_margin_m}"
             )
+        if not 0.0 < self.step_length_scale <= 1.0:
+            raise ValueError(f"step_length_scale must be in (0, 1], got {self.step_length_scale}")
         if not 0.0 <= self.capture_point_step_gain <= 1.0:
             raise ValueError(
                 f"capture_point_step_gain must be in [0, 1], got {self.capture_point_step_gain}"

@@ -579,6 +579,16 @@ class MotionStage:
                 self.geometry.leg_length_m / self.operator_leg_length_m,
                 omega_per_s,
             )
+        if balance.step_length_scale != 1.0:
+            scale = self.geometry.leg_length_m / self.operator_leg_length_m
+            step = (
+                scale
+                * (
+                    operator_positions_m[_OPERATOR_ANKLE[stance.swing_side]]
+                    - operator_positions_m[_OPERATOR_ANKLE[stance_side]]
+                )[:2]
+            )
+            return (balance.step_length_scale - 1.0) * step
         if balance.swing_position_gain_cd == 0 and balance.swing_velocity_gain_cv == 0:
             return None
         return swing_ankle_offset_m(

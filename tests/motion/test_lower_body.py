@@ -210,12 +210,19 @@ def test_planted_feet_out_of_reach_lower_the_pelvis_until_both_reach():
     assert pose.left.reached and pose.right.reached
 
 
-def test_pelvis_and_swing_ankle_shifts_move_their_targets():
+def right_stance_case() -> tuple[dict[Side, np.ndarray], np.ndarray, tuple]:
+    """The character in right stance with its left foot up, the operator's left ankle raised:
+    (ankles, root orientation, the leading arguments of `optimise_lower_body_pose`)."""
     ankles = {Side.LEFT: np.array([0.0, 0.15, 0.2]), Side.RIGHT: np.array([0.0, -0.13, 0.07])}
     operator = operator_positions(left_ankle_raise_m=0.12)
     features = extract_style_features(operator, operator[Joint.PELVIS] - [0, 0, 0.05])
     root = root_orientation_from_heading_xyzw(features.heading_rad)
     args = (StanceState.RIGHT_STANCE, operator, features, OPERATOR_LEG_LENGTH_M, CHARACTER)
+    return ankles, root, args
+
+
+def test_pelvis_and_swing_ankle_shifts_move_their_targets():
+    ankles, root, args = right_stance_case()
     plain = optimise_lower_body_pose(*args, ankles, 0.0, root)
     shifted = optimise_lower_body_pose(
         *args,
@@ -243,11 +250,7 @@ def test_a_foot_in_contact_can_take_its_ankle_from_the_current_shank():
     """With the character's shank tilted 10 deg forward now, the contact foot's ankle is
     shank_now^-1 * flat foot (the foot stays flat whatever the leg does); the swing foot
     keeps the IK's shank."""
-    ankles = {Side.LEFT: np.array([0.0, 0.15, 0.2]), Side.RIGHT: np.array([0.0, -0.13, 0.07])}
-    operator = operator_positions(left_ankle_raise_m=0.12)
-    features = extract_style_features(operator, operator[Joint.PELVIS] - [0, 0, 0.05])
-    root = root_orientation_from_heading_xyzw(features.heading_rad)
-    args = (StanceState.RIGHT_STANCE, operator, features, OPERATOR_LEG_LENGTH_M, CHARACTER)
+    ankles, root, args = right_stance_case()
     tilted = Rotation.from_euler("y", 10, degrees=True)
     shanks = {side: tilted.as_quat() for side in Side}
     plain = optimise_lower_body_pose(*args, ankles, 0.0, root)
@@ -262,11 +265,7 @@ def test_a_foot_in_contact_can_take_its_ankle_from_the_current_shank():
 def test_single_stance_pelvis_from_the_character_keeps_the_operators_step():
     # The legs reach from the character's own pelvis; the swing ankle still lands where the
     # operator's step from the stance ankle puts it.
-    ankles = {Side.LEFT: np.array([0.0, 0.15, 0.2]), Side.RIGHT: np.array([0.0, -0.13, 0.07])}
-    operator = operator_positions(left_ankle_raise_m=0.12)
-    features = extract_style_features(operator, operator[Joint.PELVIS] - [0, 0, 0.05])
-    root = root_orientation_from_heading_xyzw(features.heading_rad)
-    args = (StanceState.RIGHT_STANCE, operator, features, OPERATOR_LEG_LENGTH_M, CHARACTER)
+    ankles, root, args = right_stance_case()
     plain = optimise_lower_body_pose(*args, ankles, 0.0, root)
     own = optimise_lower_body_pose(
         *args, ankles, 0.0, root, single_stance_pelvis_xy_in_world_m=np.array([-0.04, -0.06])

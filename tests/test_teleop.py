@@ -139,3 +139,32 @@ def test_the_noisy_standing_operator_stays_up_past_its_old_fall(tmp_path) -> Non
     metrics = TeleopRun(config, tmp_path, recording=recording).run()
     assert not metrics["fell"], metrics["fall_time_s"]
     assert metrics["duration_s"] >= 4.99
+
+
+def test_the_walking_character_steps_when_the_operator_does(tmp_path) -> None:
+    """Issue 5, session 3: with session 2's weight shift (the COM within 0.03 m of the ankle,
+    a 0.8 s timeout) the walk character stood in double stance while the operator walked (1
+    step of 7 in 4.3 s). Over the walk clip's first 1.5 s (before its fall) the character
+    takes every step of the operator's but at most one, and session 2's settings do not."""
+    from styleteleop.capture.source import SourceOptions
+    from styleteleop.motion.stance import StanceConfig
+
+    config = TeleopConfig(
+        source="clip:walk", duration_s=1.5, source_options=SourceOptions(operator_height_m=1.75)
+    )
+    metrics = TeleopRun(config, tmp_path / "walk").run()
+    assert not metrics["fell"]
+    assert metrics["operator_steps"] >= 2
+    assert metrics["character_steps"] >= metrics["operator_steps"] - 1
+    session_2 = dataclasses.replace(
+        config,
+        motion=dataclasses.replace(
+            config.motion,
+            lift_off_criterion="com_near_ankle",
+            single_stance_pelvis="operator",
+            weight_shift_ramp_s=0.5,
+            stance=StanceConfig(max_weight_shift_s=0.8, max_reference_hold_s=0.5),
+        ),
+    )
+    old = TeleopRun(session_2, tmp_path / "session_2").run()
+    assert old["character_steps"] < old["operator_steps"] - 1

@@ -10,11 +10,11 @@ import pytest
 
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT, Joint
+from styleteleop.metrics.locomotion import horizontal_travel_m
 from styleteleop.scenarios import kick_ball
 from styleteleop.scenarios.kick_ball import (
     Strike,
     ball_centre_for_strike,
-    horizontal_displacements_m,
     kick_of,
     strike_on_path,
     walk_specs,
@@ -71,7 +71,7 @@ def test_the_ball_goes_one_radius_ahead_along_the_toes_motion() -> None:
 
 def test_horizontal_displacement_ignores_height() -> None:
     track = np.array([[1.0, 1.0, 0.11], [4.0, 5.0, 0.11], [1.0, 1.0, 2.0]])
-    np.testing.assert_allclose(horizontal_displacements_m(track), [0.0, 5.0, 0.0])
+    np.testing.assert_allclose(horizontal_travel_m(track), [0.0, 5.0, 0.0])
 
 
 def test_walks_default_to_the_shared_ones_else_clip_walk(

@@ -26,6 +26,12 @@ def single_stances_entered(stances: Sequence[str]) -> int:
     )
 
 
+def horizontal_travel_m(positions_in_world_m: np.ndarray) -> np.ndarray:
+    """|(x, y) - (x0, y0)| [m] of (n, 3) world positions from the first one."""
+    positions = np.asarray(positions_in_world_m, dtype=float)
+    return np.linalg.norm(positions[:, :2] - positions[0, :2], axis=1)
+
+
 def com_travel_ratio(
     character_com_in_world_m: np.ndarray,
     operator_com_in_world_m: np.ndarray,
@@ -37,11 +43,9 @@ def com_travel_ratio(
     NaN when the operator went less than 0.1 m (scaled): marching or standing in place, where
     a ratio of two small displacements says nothing.
     """
-    character = np.asarray(character_com_in_world_m, dtype=float)[:, :2]
-    operator = np.asarray(operator_com_in_world_m, dtype=float)[:, :2]
     operator_travel_m = operator_to_character_scale * float(
-        np.linalg.norm(operator[-1] - operator[0])
+        horizontal_travel_m(operator_com_in_world_m)[-1]
     )
     if operator_travel_m < 0.1:
         return float("nan")
-    return float(np.linalg.norm(character[-1] - character[0])) / operator_travel_m
+    return float(horizontal_travel_m(character_com_in_world_m)[-1]) / operator_travel_m

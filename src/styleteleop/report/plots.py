@@ -21,6 +21,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from styleteleop.capture.joints import Joint  # noqa: E402
 from styleteleop.metrics.anomalies import ANOMALY_KINDS, Anomaly  # noqa: E402
+from styleteleop.metrics.locomotion import horizontal_travel_m  # noqa: E402
 from styleteleop.metrics.style_fidelity import StyleSeries  # noqa: E402
 from styleteleop.motion.features import leg_plane_normal_in_world  # noqa: E402
 from styleteleop.report.run_data import RunData, Series  # noqa: E402
@@ -290,12 +291,6 @@ def draw_torque_terms(run: RunData, notes: list[str]) -> Figure:
     axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     _mark_fall(run, [axis])
     return figure
-
-
-def horizontal_travel_m(positions_in_world_m: np.ndarray) -> np.ndarray:
-    """|(x, y) - (x0, y0)| [m] of (n, 3) world positions from the first one."""
-    positions = np.asarray(positions_in_world_m, dtype=float)
-    return np.linalg.norm(positions[:, :2] - positions[0, :2], axis=1)
 
 
 def draw_ball(run: RunData, notes: list[str]) -> Figure:

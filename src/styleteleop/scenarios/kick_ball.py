@@ -40,6 +40,7 @@ from styleteleop.capture.frame import Recording
 from styleteleop.capture.joints import Joint
 from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.capture.summary import operator_stature
+from styleteleop.metrics.locomotion import horizontal_travel_m
 from styleteleop.report.plots import (
     KickTrack,
     character_link_names,
@@ -141,12 +142,6 @@ def ball_centre_for_strike(strike: Strike, ball_radius_m: float) -> np.ndarray:
     return np.array([xy[0], xy[1], ball_radius_m])
 
 
-def horizontal_displacements_m(positions_m: np.ndarray) -> np.ndarray:
-    """|(x, y) - (x0, y0)| of (n, 3) positions [m] from the first."""
-    positions = np.asarray(positions_m, dtype=float)
-    return np.linalg.norm(positions[:, :2] - positions[0, :2], axis=1)
-
-
 def kick_recording(walk: str, walk_s: float, still_after_s: float) -> tuple[Recording, Kick]:
     """The operator: ``walk`` (a file or ``clip:walk``) for ``walk_s``, then the kick clip at
     the walk's stature and frame rate, then standing still; and the clip's kick."""
@@ -243,7 +238,7 @@ def _track(run_dir: Path, strike: Strike, side: str, toes: np.ndarray) -> KickTr
 
 
 def _checks(result: ScenarioResult, style: str, track: KickTrack) -> None:
-    travel = float(horizontal_displacements_m(track.ball_in_world_m)[-1])
+    travel = float(horizontal_travel_m(track.ball_in_world_m)[-1])
     centre_distance = np.linalg.norm(track.kicking_foot_in_world_m - track.ball_in_world_m, axis=1)
     fall = track.fall_time_s
     standing = fall is None or fall > track.strike_time_s

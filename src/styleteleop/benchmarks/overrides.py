@@ -108,35 +108,33 @@ def parse_overrides(
             field (the valid ones listed), a section not accepted here, a value of the wrong
             type, or one the config's own validation refuses.
     """
-    by_section: dict[str, list[Override]] = {}
-    for option in options:
-        section, override = _parse_one(option, option_name)
+    parsed = [_parse_one(option, option_name) for option in options]
+    for option, (section, _) in zip(options, parsed, strict=True):
         if section not in sections:
             raise InputError(
                 option_name, option, f"not used here: only {', '.join(sections)} overrides apply"
             )
-        by_section.setdefault(section, []).append(override)
     try:  # the configs' own checks on the whole set (two fields may depend on each other)
-        _overrides(by_section).teleop(TeleopConfig())
+        _overrides(parsed).teleop(TeleopConfig())
     except (ValueError, TypeError) as error:
         # Name the culprit: an option without which the rest passes; else the whole set.
         for index, option in enumerate(options):
-            rest: dict[str, list[Override]] = {}
-            for other in options[:index] + options[index + 1 :]:
-                section, override = _parse_one(other, option_name)
-                rest.setdefault(section, []).append(override)
             try:
-                _overrides(rest).teleop(TeleopConfig())
+                _overrides(parsed[:index] + parsed[index + 1 :]).teleop(TeleopConfig())
             except (ValueError, TypeError):
                 continue
             raise InputError(option_name, option, str(error)) from None
         raise InputError(option_name, " ".join(options), str(error)) from None
-    return _overrides(by_section, tuple(options))
+    return _overrides(parsed, tuple(options))
 
 
 def _overrides(
-    by_section: dict[str, list[Override]], options: tuple[str, ...] = ()
+    parsed: Sequence[tuple[str, Override]], options: tuple[str, ...] = ()
 ) -> ConfigOverrides:
+    """The parsed (section, override) pairs grouped by section, in their order."""
+    by_section: dict[str, list[Override]] = {}
+    for section, override in parsed:
+        by_section.setdefault(section, []).append(override)
     return ConfigOverrides({key: tuple(items) for key, items in by_section.items()}, options)
 
 

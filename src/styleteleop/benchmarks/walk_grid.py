@@ -80,9 +80,9 @@ def parse_variants(common: Sequence[str], variants: Sequence[str]) -> list[Varia
             folder name), a name given twice, or a bad option of a variant (named as
             ``--variant NAME``).
     """
-    parse_overrides(common)  # a bad common option is named as --set
+    base = parse_overrides(common)  # a bad common option is named as --set
     if not variants:
-        return [Variant(BASE_VARIANT, parse_overrides(common))]
+        return [Variant(BASE_VARIANT, base)]
     parsed: list[Variant] = []
     for text in variants:
         name, _, sets = text.partition(":")
@@ -104,8 +104,8 @@ def parse_variants(common: Sequence[str], variants: Sequence[str]) -> list[Varia
 
 def check_source(source: str, duration_s: float, heights_m: Sequence[float], seed: int) -> None:
     """Load the source once per height, here, so that bad input (an unknown clip, a height
-    out of a clip's range, a bad file) is an InputError before any worker starts (an
-    InputError raised in a worker process does not survive the way back)."""
+    out of a clip's range, a bad file) is an InputError before any worker starts, not one
+    per cell after the grid has begun."""
     for height in heights_m:
         load_recording(
             source, SourceOptions(operator_height_m=height, seed=seed, duration_s=duration_s)

@@ -298,15 +298,20 @@ def com_over_ankle_in_world_m(
     return np.array([ankle_in_world_m[0], ankle_in_world_m[1], com_target_in_world_m[2]])
 
 
+def lipm_omega_per_s(com_height_m: float, gravity_m_per_s2: float) -> float:
+    """The linear inverted pendulum's natural frequency sqrt(g / z) [1/s], z the COM height
+    above the ground; a COM at or below the ground (a fallen character) is held 1 mm up."""
+    return math.sqrt(gravity_m_per_s2 / max(float(com_height_m), 1e-3))
+
+
 def capture_point_in_world_m(
     com_position_in_world_m: np.ndarray,
     com_velocity_in_world_m_per_s: np.ndarray,
     gravity_m_per_s2: float,
 ) -> np.ndarray:
     """The linear inverted pendulum's instantaneous capture point on the ground [m, world]:
-    p + v / omega horizontally, omega = sqrt(g / z) with z the COM height above the ground."""
-    # A COM at or below the ground (a fallen character) is held 1 mm up: no domain error.
-    omega_per_s = math.sqrt(gravity_m_per_s2 / max(float(com_position_in_world_m[2]), 1e-3))
+    p + v / omega horizontally (`lipm_omega_per_s`)."""
+    omega_per_s = lipm_omega_per_s(com_position_in_world_m[2], gravity_m_per_s2)
     point = np.asarray(com_position_in_world_m, dtype=np.float64).copy()
     point[:2] += np.asarray(com_velocity_in_world_m_per_s)[:2] / omega_per_s
     point[2] = 0.0
@@ -566,9 +571,11 @@ class MotionStage:
             return None
         stance_side = stance.swing_side.other
         ankle = self._ankle(state, stance_side)
+        # H_C / H_H of eq 9, as 5.3's leg IK scales the operator's steps (lower_body.py).
+        leg_scale = self.geometry.leg_length_m / self.operator_leg_length_m
         if balance.capture_point_step_gain > 0:
             com = state.com_position_in_world_m
-            omega_per_s = math.sqrt(self.gravity_m_per_s2 / max(float(com[2]), 1e-3))
+            omega_per_s = lipm_omega_per_s(com[2], self.gravity_m_per_s2)
             capture_point = capture_point_in_world_m(
                 com, state.com_velocity_in_world_m_per_s, self.gravity_m_per_s2
             )
@@ -576,19 +583,15 @@ class MotionStage:
                 capture_point[:2] - ankle[:2],
                 operator_com_m[:2] - operator_positions_m[_OPERATOR_ANKLE[stance_side]][:2],
                 operator_velocity_scaled_m_per_s,
-                self.geometry.leg_length_m / self.operator_leg_length_m,
+                leg_scale,
                 omega_per_s,
             )
         if balance.step_length_scale != 1.0:
-            scale = self.geometry.leg_length_m / self.operator_leg_length_m
             step = (
-                scale
-                * (
-                    operator_positions_m[_OPERATOR_ANKLE[stance.swing_side]]
-                    - operator_positions_m[_OPERATOR_ANKLE[stance_side]]
-                )[:2]
-            )
-            return (balance.step_length_scale - 1.0) * step
+                operator_positions_m[_OPERATOR_ANKLE[stance.swing_side]]
+                - operator_positions_m[_OPERATOR_ANKLE[stance_side]]
+            )[:2]
+            return (balance.step_length_scale - 1.0) * leg_scale * step
         if balance.swing_position_gain_cd == 0 and balance.swing_velocity_gain_cv == 0:
             return None
         return swing_ankle_offset_m(

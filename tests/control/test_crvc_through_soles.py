@@ -41,28 +41,41 @@ def test_config_rejects_unknown_realisations_and_negative_friction() -> None:
         ControllerConfig(sole_friction_coefficient=-0.1)
 
 
+def standing_with_an_offset_com_target(world):
+    """The standing character in ``world``, its state, and standing targets whose COM target
+    is 3 cm ahead and 2 cm to the left of the standing COM."""
+    from styleteleop.benchmarks.stand import standing_targets
+    from styleteleop.sim.character import Character
+
+    character = Character(world)
+    state = character.read_state()
+    targets = standing_targets(character, state)
+    targets = dataclasses.replace(
+        targets, com_position_in_world_m=targets.com_position_in_world_m + [0.03, 0.02, 0.0]
+    )
+    return character, state, targets
+
+
+def with_com_over(state, point_in_world_m: np.ndarray):
+    """``state`` with its COM moved horizontally over ``point_in_world_m``, height kept."""
+    return dataclasses.replace(
+        state,
+        com_position_in_world_m=np.array(
+            [point_in_world_m[0], point_in_world_m[1], state.com_position_in_world_m[2]]
+        ),
+    )
+
+
 def test_a_nearly_unloaded_foot_keeps_the_welded_realisation() -> None:
     """With the COM over the left ankle (lever-rule share of the right foot 0 < 0.1), the
     default double-stance realisation is the welded one; between the feet it is not."""
-    from styleteleop.benchmarks.stand import standing_targets
     from styleteleop.control.controller import BalanceController
-    from styleteleop.sim.character import Character
     from styleteleop.sim.world import World
 
     with World() as world:
-        character = Character(world)
-        state = character.read_state()
-        targets = standing_targets(character, state)
-        targets = dataclasses.replace(
-            targets, com_position_in_world_m=targets.com_position_in_world_m + [0.03, 0.02, 0.0]
-        )
+        character, state, targets = standing_with_an_offset_com_target(world)
         left_ankle = state.link_frame_positions_in_world_m[character.model.link_index("left_ankle")]
-        over_left = dataclasses.replace(
-            state,
-            com_position_in_world_m=np.array(
-                [left_ankle[0], left_ankle[1], state.com_position_in_world_m[2]]
-            ),
-        )
+        over_left = with_com_over(state, left_ankle)
 
         def crvc_force(config: ControllerConfig, at) -> np.ndarray:
             return (
@@ -80,29 +93,19 @@ def test_between_the_two_shares_the_realisations_are_blended() -> None:
     """With the COM at 0.8 of the way to the left ankle (lever-rule shares 0.2 / 0.8) and
     the soles handing over between shares 0.1 and 0.3, the CR-VC force torques are the
     smoothstep blend (1/2 at 0.2) of the sole forces' and the welded feet's."""
-    from styleteleop.benchmarks.stand import standing_targets
     from styleteleop.control.controller import BalanceController
     from styleteleop.control.crvc import stance_leg_weights
-    from styleteleop.sim.character import Character
     from styleteleop.sim.world import World
 
     with World() as world:
-        character = Character(world)
-        state = character.read_state()
-        targets = standing_targets(character, state)
-        targets = dataclasses.replace(
-            targets, com_position_in_world_m=targets.com_position_in_world_m + [0.03, 0.02, 0.0]
-        )
+        character, state, targets = standing_with_an_offset_com_target(world)
         model = character.model
         ankles = {
             side: state.link_frame_positions_in_world_m[model.link_index(f"{side}_ankle")]
             for side in ("left", "right")
         }
         com = ankles["right"] + 0.8 * (ankles["left"] - ankles["right"])
-        shifted = dataclasses.replace(
-            state,
-            com_position_in_world_m=np.array([com[0], com[1], state.com_position_in_world_m[2]]),
-        )
+        shifted = with_com_over(state, com)
         weights = stance_leg_weights(targets.stance, shifted.com_position_in_world_m, ankles)
         assert weights["right"] == pytest.approx(0.2)
 

@@ -161,7 +161,7 @@ SHIFT = StanceConfig(
 
 
 def shift_run(machine, operator, contacts, com_to_ankles):
-    return machine.update(*OPERATOR[operator], *contacts, com_to_ankles)
+    return machine.update(*OPERATOR[operator], *contacts, lambda: com_to_ankles)
 
 
 def test_lift_off_waits_until_the_com_is_over_the_stance_ankle():

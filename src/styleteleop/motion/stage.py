@@ -479,7 +479,7 @@ class MotionStage:
             right_height,
             state.feet_in_contact["left"],
             state.feet_in_contact["right"],
-            self._weight_still_to_shift_m(state),
+            lambda: self._weight_still_to_shift_m(state),
         )
         self._features = extract_style_features(positions, com)
         root_in_world_basis = _from_quat(

@@ -34,6 +34,7 @@ Where the paper is silent (stated here and in the README):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
@@ -211,12 +212,13 @@ class StanceStateMachine:
         operator_right_foot_height_m: float,
         character_left_contact: bool,
         character_right_contact: bool,
-        weight_to_ankles_m: tuple[float, float] | None = None,
+        weight_to_ankles_m: Callable[[], tuple[float, float]] | None = None,
     ) -> StanceState:
         """Advance one control tick; returns the character's state.
 
-        ``weight_to_ankles_m``: how far [m] the character's weight still is from its (left,
-        right) feet (`MotionConfig.lift_off_criterion`), for the weight shift; None skips it.
+        ``weight_to_ankles_m``: gives how far [m] the character's weight still is from its
+        (left, right) feet (`MotionConfig.lift_off_criterion`), for the weight shift; called
+        only while a lift-off waits on it (most ticks need no such measure); None skips it.
         """
         operator_state = operator_stance_state_with_hysteresis(
             operator_left_foot_height_m,
@@ -261,14 +263,14 @@ class StanceStateMachine:
         return self.state
 
     def _weight_shifted(
-        self, coming: StanceState, weight_to_ankles_m: tuple[float, float] | None
+        self, coming: StanceState, weight_to_ankles_m: Callable[[], tuple[float, float]] | None
     ) -> bool:
         """Whether the character may lift off into ``coming`` now; counts the shift's ticks."""
         if self._config.max_weight_shift_s == 0 or weight_to_ankles_m is None:
             return True
         if self.shifting_to is not coming:  # a new shift (or towards the other foot)
             self.shifting_to, self._shift_ticks = coming, 0
-        left_m, right_m = weight_to_ankles_m
+        left_m, right_m = weight_to_ankles_m()
         stance_distance_m = left_m if coming is StanceState.LEFT_STANCE else right_m
         if stance_distance_m <= self._config.weight_shift_tolerance_m:
             return True

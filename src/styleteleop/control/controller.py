@@ -563,9 +563,10 @@ class BalanceController:
                 sole_moment = np.array([root_torque[0], root_torque[1], 0.0])
                 # The soles carry the blend's part of it (`_sole_blend`), the hips the rest.
                 hip_torque = root_torque - self._sole_blend(targets.stance, weights) * sole_moment
-                terms["crvc_torque"] = self._crvc_force_torques(
-                    force, state, targets, weights, ankles, sole_moment
-                ) - self._crvc_force_torques(force, state, targets, weights, ankles)
+                terms["crvc_torque"] = (
+                    self._crvc_force_torques(force, state, targets, weights, ankles, sole_moment)
+                    - terms["crvc_force"]
+                )
             for side in self._stance_sides:
                 hip = f"{side}_hip"
                 thigh = state.link_orientations_in_world_xyzw[model.link_index(hip)]

@@ -16,7 +16,6 @@ from styleteleop.metrics.anomalies import (
     AnomalyConfig,
     active_intervals,
     anomaly_summary,
-    character_sole_geometry,
     detect_anomalies,
     distance_outside_convex_hull_m,
     foot_yaw_rate_rad_per_s,
@@ -365,11 +364,12 @@ def test_config_is_validated() -> None:
 
 
 def test_the_characters_sole_rests_on_the_ground() -> None:
-    """The measured sole against the model's foot box, and its corners on z = 0 as placed."""
+    """The default sole (`SoleGeometry`, checked against PyBullet in test_force_distribution)
+    against the model's foot box, and its corners on z = 0 as placed."""
     from styleteleop.sim.character import Character
     from styleteleop.sim.world import World
 
-    sole = character_sole_geometry()
+    sole = SoleGeometry()
     with World() as world:
         character = Character(world)
         state = character.read_state()

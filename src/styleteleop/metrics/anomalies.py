@@ -92,32 +92,6 @@ class AnomalyConfig:
 
 
 @functools.cache
-def character_sole_geometry() -> SoleGeometry:
-    """The humanoid's sole, measured from its URDF in a throwaway DIRECT world: the foot box
-    (extents in the foot frame) sits on the link's centre of mass."""
-    from styleteleop.sim.character import Character
-    from styleteleop.sim.world import World
-
-    with World() as world:
-        character = Character(world)
-        foot = character.model.link_index(ANKLE_LINKS["right"])
-        state = character.read_state()
-        to_world = Rotation.from_quat(state.link_orientations_in_world_xyzw[foot])
-        com_in_foot = to_world.inv().apply(
-            state.link_com_positions_in_world_m[foot] - state.link_frame_positions_in_world_m[foot]
-        )
-        shape = world.bullet.getCollisionShapeData(
-            character.body_id, foot, physicsClientId=world.client_id
-        )[0]
-    extents = np.asarray(shape[3], dtype=float)  # full box sizes along the foot's x, y, z
-    centre = com_in_foot - np.array([0.0, extents[1] / 2, 0.0])
-    return SoleGeometry(
-        tuple(float(c) for c in centre),
-        half_length_m=float(extents[0] / 2),
-        half_width_m=float(extents[2] / 2),
-    )
-
-
 @dataclass(frozen=True)
 class Anomaly:
     """One episode of one kind at one place (a foot, a joint, the COM, the root): from

@@ -12,9 +12,9 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from styleteleop.control.force_distribution import SoleGeometry
 from styleteleop.metrics.anomalies import (
     anomaly_summary,
-    character_sole_geometry,
     detect_anomalies,
 )
 from styleteleop.metrics.com_lag import com_lag_s
@@ -158,9 +158,7 @@ def compute_run_metrics(
             else float("nan")
         )
     if link_names is not None and ticks:
-        anomalies = detect_anomalies(
-            ticks, events, link_names=link_names, sole=character_sole_geometry()
-        )
+        anomalies = detect_anomalies(ticks, events, link_names=link_names, sole=SoleGeometry())
         metrics["anomalies"] = anomaly_summary(anomalies, metrics["fall_time_s"])
     metrics["mpjpe_local_mm"] = float("nan")
     metrics["mpjpe_global_mm"] = float("nan")

@@ -11,6 +11,7 @@ import html
 from collections.abc import Sequence
 from pathlib import Path
 
+from styleteleop.control.force_distribution import SoleGeometry
 from styleteleop.errors import InputError
 from styleteleop.metrics.anomalies import (
     ANOMALY_KINDS,
@@ -18,7 +19,6 @@ from styleteleop.metrics.anomalies import (
     Anomaly,
     AnomalyConfig,
     anomaly_summary,
-    character_sole_geometry,
     detect_anomalies,
     format_anomaly_sequence,
     format_peak,
@@ -54,7 +54,7 @@ def run_anomalies(run: RunData, config: AnomalyConfig | None = None) -> list[Ano
         if "torque_over_limit" in tick:
             _check_ratios(run, line, tick["torque_over_limit"])
     return detect_anomalies(
-        run.ticks, run.events, link_names=names, sole=character_sole_geometry(), config=config
+        run.ticks, run.events, link_names=names, sole=SoleGeometry(), config=config
     )
 
 

@@ -63,7 +63,13 @@ from styleteleop.control.pid import DesiredJointPose, JointPid, PidGains
 from styleteleop.control.targets import ControlTargets
 from styleteleop.motion.stance import StanceState
 from styleteleop.processing import quaternion
-from styleteleop.sim.character import FOOT_LINKS, LEG_JOINTS, CharacterModel, CharacterState
+from styleteleop.sim.character import (
+    FOOT_FORWARD_IN_FOOT,
+    FOOT_LINKS,
+    LEG_JOINTS,
+    CharacterModel,
+    CharacterState,
+)
 
 # Table 3 of the paper, per joint kind (both sides share a kind's gains): Kp, Ki, Kd.
 TABLE3_PID_GAINS: dict[str, PidGains] = {
@@ -89,8 +95,6 @@ IPM_OFFSET_SOURCES = ("measured", "desired")
 ANKLE_FLIP_BOUNDS = ("whole_body", "load_share")
 WEIGHT_SUPPORT_POINTS = ("com", "feet")
 CRVC_FORCE_REALISATIONS = ("welded_feet", "double_stance_soles", "stance_soles")
-# The foot link's forward axis (URDF authored Y up: x forward, y up, z sideways).
-FOOT_FORWARD_IN_FOOT = np.array([1.0, 0.0, 0.0])
 
 
 def double_stance_leg_pid_scale(load_share: float, full_pid_share: float) -> float:

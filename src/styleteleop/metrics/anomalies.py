@@ -42,14 +42,11 @@ from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 from styleteleop.control.force_distribution import SoleGeometry
+from styleteleop.sim.character import FOOT_FORWARD_IN_FOOT, FOOT_LEFT_IN_FOOT, FOOT_UP_IN_FOOT
 
 SIDES = ("left", "right")
 ANKLE_LINKS = {"left": "left_ankle", "right": "right_ankle"}
 FEET_ON_GROUND = {"DS": SIDES, "LS": ("left",), "RS": ("right",), "FL": ()}
-# Foot link axes (URDF, Y up): x forward, y up, z towards the character's right.
-FOOT_FORWARD_IN_FOOT = np.array([1.0, 0.0, 0.0])
-FOOT_LEFT_IN_FOOT = np.array([0.0, 0.0, -1.0])
-FOOT_UP_IN_FOOT = np.array([0.0, 1.0, 0.0])  # the sole's normal
 # kind -> (unit of its peak, what the peak is): the report's table and legend.
 ANOMALY_KINDS: dict[str, tuple[str, str]] = {
     "foot_slide": ("m", "ankle distance from its plant point"),

@@ -43,7 +43,12 @@ from styleteleop.processing.joint_map import (
 )
 from styleteleop.processing.quaternion import Quaternion
 from styleteleop.processing.stage import ProcessedReference
-from styleteleop.sim.character import URDF_TO_WORLD_XYZW, CharacterModel, CharacterState
+from styleteleop.sim.character import (
+    FOOT_FORWARD_IN_FOOT,
+    URDF_TO_WORLD_XYZW,
+    CharacterModel,
+    CharacterState,
+)
 from styleteleop.sim.world import WorldConfig
 
 CHARACTER_HEIGHT_M = 1.62  # DeepMimic's humanoid (DESIGN.md), H_C of eq 9
@@ -51,7 +56,6 @@ LEG_JOINT_NAMES = {
     Side.LEFT: ("left_hip", "left_knee", "left_ankle"),
     Side.RIGHT: ("right_hip", "right_knee", "right_ankle"),
 }
-_FOOT_TOES = np.array([1.0, 0.0, 0.0])  # a foot link's +X
 LIFT_OFF_CRITERIA = ("com_near_ankle", "capture_point_over_foot")
 SINGLE_STANCE_PELVIS = ("operator", "character")
 LATE_CONTACT_POLICIES = ("land", "hold")
@@ -252,7 +256,7 @@ def held_while_planted(
 def toes_in_world(foot_orientation_in_world_xyzw: np.ndarray) -> np.ndarray:
     """The toe direction of a character foot link [world]: its +X (the URDF foot frame is
     x forward, y up, z sideways; PyBullet gives the link orientation in our Z-up world)."""
-    return quaternion.apply(_from_quat(foot_orientation_in_world_xyzw), _FOOT_TOES)
+    return quaternion.apply(_from_quat(foot_orientation_in_world_xyzw), FOOT_FORWARD_IN_FOOT)
 
 
 def velocity_over_window_m_per_s(times_s: np.ndarray, positions_m: np.ndarray) -> np.ndarray:

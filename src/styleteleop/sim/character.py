@@ -41,6 +41,11 @@ TORQUE_LIMITS_NM: dict[str, float] = {
     "left_elbow": 60.0,
 }
 FOOT_LINKS = {"right": "right_ankle", "left": "left_ankle"}
+# Foot link axes (the URDF is authored Y up): x forward (the toes), y up (the sole's
+# normal), z towards the character's right.
+FOOT_FORWARD_IN_FOOT = np.array([1.0, 0.0, 0.0])
+FOOT_UP_IN_FOOT = np.array([0.0, 1.0, 0.0])
+FOOT_LEFT_IN_FOOT = np.array([0.0, 0.0, -1.0])
 LEG_JOINTS = {
     "right": ("right_hip", "right_knee", "right_ankle"),
     "left": ("left_hip", "left_knee", "left_ankle"),

@@ -20,3 +20,21 @@ def test_reset_on_fall_flag(tmp_path: Path, capsys, flag: list[str], expected: b
     assert metrics["fall_count"] == 0 and metrics["fall_times_s"] == []
     summary = capsys.readouterr().out
     assert any(line.split() == ["falls", "0"] for line in summary.splitlines())
+
+
+def test_set_reaches_the_runs_config_and_wins_over_no_compensation(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    args = ["run", "clip:stand", "--duration", "0.2", "--out", str(out), "--no-compensation"]
+    sets = ["--set", "controller.use_compensation=true", "--set", "motion.stance.hysteresis_m=0.02"]
+    assert main([*args, *sets]) == 0
+    config = json.loads((out / "config.json").read_text())["teleop"]
+    assert config["controller"]["use_compensation"] is True
+    assert config["motion"]["stance"]["hysteresis_m"] == 0.02
+
+
+def test_a_bad_set_is_one_error_line_and_writes_no_run(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "run"
+    assert main(["run", "clip:stand", "--out", str(out), "--set", "controller.nope=1"]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "controller.nope=1" in error[0] and "unknown field" in error[0]
+    assert not out.exists()

@@ -167,8 +167,10 @@ def _cmd_record(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from styleteleop.benchmarks.overrides import parse_overrides
     from styleteleop.teleop import TeleopConfig, TeleopRun, format_run_summary
 
+    overrides = parse_overrides(args.set)
     config = TeleopConfig(
         source=args.source,
         source_options=_source_options(args, None),
@@ -181,6 +183,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         reset_on_fall=args.reset_on_fall,
         operator_height_m=args.operator_height,
     )
+    # --no-compensation and --gui are applied first, so a --set of the same field wins.
+    config = overrides.teleop(config)
     out = Path(args.out) if args.out else _default_run_dir(args.source)
     run = TeleopRun(config, out)
     # Ctrl-C and SIGTERM stop the loop at the next step; the run folder is closed whole.
@@ -552,6 +556,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-compensation",
         action="store_true",
         help="switch off the model-based torque compensation of section 6.3",
+    )
+    _add_set_option(
+        run,
+        "controller.FIELD, motion[.stance|.balance].FIELD, processing[.joint_filter|"
+        ".position_filter|.side_swap].FIELD, world.FIELD; written to config.json",
     )
     _add_source_options(run)
     run.set_defaults(handler=_cmd_run)

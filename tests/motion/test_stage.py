@@ -292,3 +292,33 @@ def test_the_lift_off_criterion_decides_when_the_swing_foot_lifts(
     assert output.operator_stance is StanceState.RIGHT_STANCE
     expected = StanceState.RIGHT_STANCE if lifts else StanceState.DOUBLE_STANCE
     assert output.stance is expected
+
+
+def test_the_swing_hip_from_the_reference_replaces_only_the_swing_hip(rest_state) -> None:
+    """In single stance (the lift-off set-up above) the option gives the swing hip the
+    reference's own hip rotation; every other joint target is the IK's, as without it."""
+    model, state = rest_state
+    reference = neutral_reference(model)
+    positions = np.array(reference.joint_positions_in_world_m)
+    positions[Joint.ANKLE_LEFT, 2] += 0.2
+    right_ankle = state.link_frame_positions_in_world_m[model.link_index("right_ankle")]
+    com = state.com_position_in_world_m
+    velocity = np.array([0.0, (right_ankle[1] - com[1]) * np.sqrt(9.8 / com[2]), 0.0])
+    moving = dataclasses.replace(state, com_velocity_in_world_m_per_s=velocity)
+    lifted = dataclasses.replace(reference, joint_positions_in_world_m=positions)
+    targets = {}
+    for option in (False, True):
+        config = MotionConfig(engage_s=0.0, swing_hip_from_reference=option)
+        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+        output = stage.update(lifted, moving)
+        assert output.stance is StanceState.RIGHT_STANCE
+        targets[option] = output.targets.joint_positions
+    np.testing.assert_array_equal(
+        targets[True]["left_hip"], reference.pose.joint_rotations_xyzw["left_hip"]
+    )
+    ik_to_reference = Rotation.from_quat(targets[False]["left_hip"]).inv() * Rotation.from_quat(
+        targets[True]["left_hip"]
+    )
+    assert ik_to_reference.magnitude() > 1e-3  # the IK's hip differs: the option changes it
+    for name in set(targets[False]) - {"left_hip"}:
+        np.testing.assert_array_equal(targets[True][name], targets[False][name])

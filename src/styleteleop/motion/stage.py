@@ -96,6 +96,9 @@ class MotionConfig:
             0.06 m and left the ground within 0.05 s). 0.25 s with the 0.4 s timeout
             (`StanceConfig.max_weight_shift_s`); session 2's 0.5 s / 0.8 s outlasted most of
             the walk's single stances (0.4-0.6 s), so the character never lifted a foot.
+        swing_hip_from_reference: opt-in: in single stance the swing hip takes the operator's
+            hip rotation (the joint map's, relative to the pelvis) instead of 5.3's leg IK;
+            the swing knee and ankle stay the IK's (measured in the README, "Session 5").
         flat_stance_feet: opt-in, a stance foot's ankle target keeps the current shank
             (measured no better, README).
         late_contact: "land" puts a late swing foot down where it hovers; "hold" keeps the
@@ -132,6 +135,7 @@ class MotionConfig:
     com_velocity_window_s: float = 0.1
     hold_planted_toes: bool = True
     weight_shift_ramp_s: float = 0.25
+    swing_hip_from_reference: bool = False
     flat_stance_feet: bool = False
     late_contact: str = "land"
     max_leg_extension: float | None = 0.98
@@ -712,6 +716,9 @@ class MotionStage:
                     swing_ankle_shift_in_world_m,
                 )
             )
+        if self.config.swing_hip_from_reference and stance.swing_side is not None and not landing:
+            hip = LEG_JOINT_NAMES[stance.swing_side][0]
+            joints[hip] = np.asarray(pose.joint_rotations_xyzw[hip])
         if self._was_landing and not landing and stance.swing_side is None:
             # Landed: both feet are planted where they are now, not where the landing aimed.
             self._planted_ankles = dict.fromkeys(Side)

@@ -45,6 +45,17 @@ def test_quick_scenario_writes_its_folder_and_report(
         assert (tmp_path / run / "metrics.json").is_file()
     if name == "sync":
         assert len(embedded_images(page)) == 2  # Figure 11 for both runs
+    if name == "operators":
+        # The squat is followed by the settle stand, and the 1.75 m one stands it (measured,
+        # session 5): its run lasts both.
+        from styleteleop.capture.source import load_recording
+        from styleteleop.scenarios.operators import SETTLE_S
+
+        squat_s = load_recording(str(dev_kinect_files[0])).duration_s
+        metrics = json.loads((tmp_path / "squat_1.75m" / "metrics.json").read_text())
+        assert not metrics["fell"]
+        assert metrics["duration_s"] == pytest.approx(squat_s + SETTLE_S, abs=0.1)
+        assert result["parameters"]["settle_s"] == SETTLE_S
     if name.startswith("push-"):
         assert len(embedded_images(page)) == 1  # Figure 12 style
         assert set(result["runs"]) == {name.removeprefix("push-"), "standing_still"}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -27,3 +28,22 @@ def scaled_operator(recording: Recording, stature_m: float, from_stature_m: floa
     metadata = {**recording.metadata, "operator_height_m": float(stature_m)}
     metadata["scaled_from_stature_m"] = float(from_stature_m)
     return dataclasses.replace(recording, frames=frames, metadata=metadata)
+
+
+def held_at_end(recording: Recording, hold_s: float) -> Recording:
+    """The same recording followed by the person standing still in its last pose for
+    ``hold_s`` [s]: the last frame repeated at the recording's median frame rate (so the
+    loop's input watch sees no gap), ``metadata["held_at_end_s"]`` saying how long."""
+    if not hold_s >= 0:
+        raise ValueError(f"hold_s must be >= 0, got {hold_s}")
+    if len(recording.frames) < 2:
+        raise ValueError("holding the end needs at least two frames (a frame rate)")
+    last = recording.frames[-1]
+    period_s = 1.0 / recording.rate_hz
+    count = int(math.floor(hold_s / period_s + 1e-9))
+    held = tuple(
+        dataclasses.replace(last, timestamp_s=last.timestamp_s + (index + 1) * period_s)
+        for index in range(count)
+    )
+    metadata = {**recording.metadata, "held_at_end_s": count * period_s}
+    return dataclasses.replace(recording, frames=recording.frames + held, metadata=metadata)

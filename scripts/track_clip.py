@@ -7,8 +7,8 @@ No capture, processing or motion stage: each 133 Hz control tick hands the contr
 clip's joint rotations at that instant (the clip is this character's own motion, so nothing
 needs retargeting), the clip's root orientation, a COM target equal to the measured COM (no
 COM force unless the gains are changed) and the stance from the character's contacts. The
-character starts in the clip's first pose, moving with the clip's root velocity (an initial
-condition set before the first step; nothing is reset afterwards). It prints the fall time
+character starts in the clip's first pose, moving with the clip's root and joint velocities
+(an initial condition set before the first step; nothing is reset afterwards). It prints the fall time
 and, for every swing foot that lands, where it landed against where the clip's foot is at
 that instant, which shows whether the tracking itself keeps up with the motion.
 """
@@ -44,6 +44,13 @@ def clip_targets(clip, time_s: float, revolute: set[str]) -> tuple[np.ndarray, n
         joints[name] = np.array([in_urdf.as_rotvec()[2]]) if name in revolute else in_urdf.as_quat()
     root_orientation = (pose.root_rotations_in_world[0] * to_world).as_quat()
     return pose.root_positions_in_world_m[0], root_orientation, joints
+
+
+def heading_deg(root_orientation_in_world_xyzw) -> float:
+    """The root link's heading [deg]: the yaw of its rotation from the rest pose's."""
+    rest = DEEPMIMIC_TO_WORLD  # the root link's orientation at rest (URDF Y up to Z up)
+    in_rest_frame = Rotation.from_quat(root_orientation_in_world_xyzw) * rest.inv()
+    return float(np.degrees(in_rest_frame.as_euler("ZYX")[0]))
 
 
 def stance_from_contacts(feet_in_contact) -> StanceState:
@@ -86,16 +93,29 @@ def main() -> None:
             return {side: state.link_frame_positions_in_world_m[ankles[side]] for side in FEET}
 
         bullet, client, body = world.bullet, world.client_id, character.body_id
+        step_s = world.config.timestep_s
         position, orientation, joints = clip_targets(clip, 0.0, revolute)
-        next_position, next_orientation, _ = clip_targets(clip, world.config.timestep_s, revolute)
-        character.set_pose(joints)
+        next_position, next_orientation, next_joints = clip_targets(clip, step_s, revolute)
+        for name, value in joints.items():
+            if name in revolute:
+                velocity = [(float(next_joints[name][0]) - float(value[0])) / step_s]
+            else:  # the child frame's angular velocity, as PyBullet reads spherical joints
+                change = Rotation.from_quat(value).inv() * Rotation.from_quat(next_joints[name])
+                velocity = (change.as_rotvec() / step_s).tolist()
+            bullet.resetJointStateMultiDof(
+                body,
+                model.joint(name).link_index,
+                [float(v) for v in value],
+                targetVelocity=velocity,
+                physicsClientId=client,
+            )
         bullet.resetBasePositionAndOrientation(
             body, position.tolist(), orientation.tolist(), physicsClientId=client
         )
         angular = (
             Rotation.from_quat(next_orientation) * Rotation.from_quat(orientation).inv()
-        ).as_rotvec() / world.config.timestep_s
-        linear = (next_position - position) / world.config.timestep_s
+        ).as_rotvec() / step_s
+        linear = (next_position - position) / step_s
         bullet.resetBaseVelocity(body, linear.tolist(), angular.tolist(), physicsClientId=client)
         loop = ControlLoop(world, character, BalanceController(model, config))
 
@@ -129,10 +149,16 @@ def main() -> None:
                 if lifted_at[side] is not None and state.time_s - lifted_at[side] >= 0.05:
                     landed = state.link_frame_positions_in_world_m[ankles[side]]
                     wanted = clip_ankles(state.time_s)[side]
+                    _, clip_root, _ = clip_targets(clip, state.time_s, revolute)
+                    yaws = [
+                        heading_deg(orientation)
+                        for orientation in (state.root_orientation_in_world_xyzw, clip_root)
+                    ]
                     print(
                         f"{state.time_s:6.3f} s  {side:5} foot lands at x {landed[0]:+.3f} "
                         f"y {landed[1]:+.3f} m; the clip's is at x {wanted[0]:+.3f} "
-                        f"y {wanted[1]:+.3f} z {wanted[2]:+.3f} m"
+                        f"y {wanted[1]:+.3f} z {wanted[2]:+.3f} m; pelvis heading "
+                        f"{yaws[0]:+.0f} deg, the clip's {yaws[1]:+.0f} deg"
                     )
                 lifted_at[side] = None
         print(f"fall at {fall_s:.2f} s" if fall_s is not None else f"stood {args.duration} s")

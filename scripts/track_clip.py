@@ -8,9 +8,10 @@ clip's joint rotations at that instant (the clip is this character's own motion,
 needs retargeting), the clip's root orientation, a COM target equal to the measured COM (no
 COM force unless the gains are changed) and the stance from the character's contacts. The
 character starts in the clip's first pose, moving with the clip's root and joint velocities
-(an initial condition set before the first step; nothing is reset afterwards). It prints the fall time
-and, for every swing foot that lands, where it landed against where the clip's foot is at
-that instant, which shows whether the tracking itself keeps up with the motion.
+(an initial condition set before the first step; nothing is reset afterwards). It prints the
+fall time and, for every swing foot that lands, where it landed against where the clip's foot
+is at that instant and the pelvis heading against the clip's, which shows whether the tracking
+itself keeps up with the motion (README, "Session 5").
 """
 
 from __future__ import annotations

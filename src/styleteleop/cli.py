@@ -370,14 +370,17 @@ def _cmd_bench_speed(args: argparse.Namespace) -> int:
 
 def _cmd_bench_falls(args: argparse.Namespace) -> int:
     from styleteleop.benchmarks.falls import format_falls_table, run_falls_bench
+    from styleteleop.benchmarks.overrides import parse_overrides
 
     recordings = Path(args.recordings) if args.recordings else None
     if recordings is not None and not recordings.is_dir():
         raise InputError(str(recordings), "", "no such folder (--recordings)")
+    overrides = parse_overrides(args.set)
     result = run_falls_bench(
         clip_duration_s=args.duration,
         recordings_dir=recordings,
         progress=lambda message: print(message, file=sys.stderr),
+        overrides=overrides,
     )
     print(format_falls_table(result))
     _write_bench_json(args.json, result)
@@ -792,6 +795,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--recordings",
         metavar="DIR",
         help="also run every .bvh and .json under DIR (e.g. ../shared/eval/dev)",
+    )
+    _add_set_option(
+        falls,
+        "controller.FIELD, motion[.stance|.balance].FIELD, processing[.joint_filter|"
+        ".position_filter|.side_swap].FIELD, world.FIELD: every run (the walk without "
+        "compensation still switches it off); the JSON gets an overrides key",
     )
     _add_json_option(falls, "falls")
     falls.set_defaults(handler=_cmd_bench_falls)

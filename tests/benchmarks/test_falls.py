@@ -24,3 +24,31 @@ def test_reduced_falls_bench() -> None:
     assert set(result["walk_sync"]) == {"with_compensation_s", "without_compensation_s"}
     table = format_falls_table(result)
     assert "clip:walk 1.75 m" in table and "issue 5's fall and sync targets met" in table
+
+
+def test_overrides_reach_every_run_and_the_result(monkeypatch) -> None:
+    import styleteleop.benchmarks.falls as falls
+    from styleteleop.benchmarks.overrides import parse_overrides
+
+    configs = {}
+    real_run = falls.TeleopRun
+
+    class RecordingRun(real_run):
+        def __init__(self, config, out_dir, *args, **kwargs):
+            configs[out_dir.name] = config
+            super().__init__(config, out_dir, *args, **kwargs)
+
+    monkeypatch.setattr(falls, "TeleopRun", RecordingRun)
+    overrides = parse_overrides(["controller.com_kp_n_per_m=900", "motion.engage_s=0.5"])
+    result = run_falls_bench(
+        clip_duration_s=0.3, clips=("walk",), heights_m=(1.75,), overrides=overrides
+    )
+    assert len(configs) == 2
+    for name, config in configs.items():
+        assert config.controller.com_kp_n_per_m == 900.0 and config.motion.engage_s == 0.5
+        # The walk without compensation keeps the overrides and switches compensation off.
+        assert config.controller.use_compensation is ("no compensation" not in name)
+    assert result["overrides"] == ["controller.com_kp_n_per_m=900", "motion.engage_s=0.5"]
+    assert "overrides: controller.com_kp_n_per_m=900 motion.engage_s=0.5" in format_falls_table(
+        result
+    )

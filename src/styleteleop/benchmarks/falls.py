@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from styleteleop.benchmarks.overrides import NO_OVERRIDES, ConfigOverrides
 from styleteleop.capture.source import SourceOptions
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
@@ -53,8 +54,11 @@ def run_falls_bench(
     clips: tuple[str, ...] = CLIPS,
     heights_m: tuple[float, ...] = HEIGHTS_M,
     progress: Callable[[str], None] | None = None,
+    overrides: ConfigOverrides = NO_OVERRIDES,
 ) -> dict[str, Any]:
-    """``{"runs": {name: row}, "walk_sync": {...}, "targets_met": bool}``."""
+    """``{"runs": {name: row}, "walk_sync": {...}, "targets_met": bool, "overrides": [...]}``;
+    ``overrides``
+    (``--set``) apply to every run, the walk without compensation switching it off on top."""
     runs: dict[str, dict[str, Any]] = {}
     with tempfile.TemporaryDirectory(prefix="styleteleop-falls-") as scratch:
 
@@ -70,10 +74,12 @@ def run_falls_bench(
         walk_with = None
         for clip in clips:
             for height in heights_m:
-                config = TeleopConfig(
-                    source=f"clip:{clip}",
-                    duration_s=clip_duration_s,
-                    source_options=SourceOptions(operator_height_m=height),
+                config = overrides.teleop(
+                    TeleopConfig(
+                        source=f"clip:{clip}",
+                        duration_s=clip_duration_s,
+                        source_options=SourceOptions(operator_height_m=height),
+                    )
                 )
                 metrics = run(f"clip:{clip} {height:.2f} m", config)
                 if clip == "walk" and height == 1.75:
@@ -84,7 +90,7 @@ def run_falls_bench(
             for path in (recordings_dir.rglob(pattern) if recordings_dir else ())
         )
         for path in files:
-            run(path.name, TeleopConfig(source=str(path), duration_s=None))
+            run(path.name, overrides.teleop(TeleopConfig(source=str(path), duration_s=None)))
         walk_sync: dict[str, Any] = {}
         if walk_with is not None:
             config, metrics = walk_with
@@ -108,7 +114,12 @@ def run_falls_bench(
         and with_s <= PAPER_MAX_SYNC_DELAY_S
         and (without_s is None or without_s > with_s or runs[WALK_WITHOUT]["fell"])
     )
-    return {"runs": runs, "walk_sync": walk_sync, "targets_met": bool(targets_met)}
+    return {
+        "runs": runs,
+        "walk_sync": walk_sync,
+        "targets_met": bool(targets_met),
+        "overrides": list(overrides.options),
+    }
 
 
 def format_falls_table(result: dict[str, Any]) -> str:
@@ -139,5 +150,7 @@ def format_falls_table(result: dict[str, Any]) -> str:
             f"compensation, {shown(sync['without_compensation_s'], '{:.3f} s')} without "
             f"(paper: < {PAPER_MAX_SYNC_DELAY_S} s with, 0.798 s without)"
         )
+    if result.get("overrides"):
+        lines.append("overrides: " + " ".join(result["overrides"]))
     lines.append(f"issue 5's fall and sync targets met: {'yes' if result['targets_met'] else 'no'}")
     return "\n".join(lines)

@@ -5,8 +5,10 @@ Run: ``PYTHONPATH=src python scripts/track_clip.py [--clip walk] [--duration 10]
 
 No capture, processing or motion stage: each 133 Hz control tick hands the controller the
 clip's joint rotations at that instant (the clip is this character's own motion, so nothing
-needs retargeting), the clip's root orientation, a COM target equal to the measured COM (no
-COM force unless the gains are changed) and the stance from the character's contacts. The
+needs retargeting), the clip's root orientation (eq 16's angular velocity target is zero, so
+its damping also works against the clip's own root rotation), a COM target equal to the
+measured COM and velocity (no COM force, whatever the gains) and the stance from the
+character's contacts (both feet or neither: double stance, as the controller takes it). The
 character starts in the clip's first pose, moving with the clip's root and joint velocities
 (an initial condition set before the first step; nothing is reset afterwards). It prints the
 fall time and, for every swing foot that lands, where it landed against where the clip's foot
@@ -17,6 +19,7 @@ itself keeps up with the motion (README, "Session 5").
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -26,7 +29,9 @@ from styleteleop.capture.deepmimic_clip import DEEPMIMIC_TO_WORLD, clip_pose_at,
 from styleteleop.control.controller import BalanceController, ControllerConfig
 from styleteleop.control.loop import ControlLoop
 from styleteleop.control.targets import ControlTargets
+from styleteleop.errors import InputError
 from styleteleop.motion.stance import StanceState
+from styleteleop.processing.joint_map import character_root_orientation, to_pybullet_joint_frame
 from styleteleop.sim.character import Character
 from styleteleop.sim.fall import detect_fall
 from styleteleop.sim.world import World, WorldConfig
@@ -34,23 +39,29 @@ from styleteleop.sim.world import World, WorldConfig
 FEET = ("left", "right")
 
 
-def clip_targets(clip, time_s: float, revolute: set[str]) -> tuple[np.ndarray, np.ndarray, dict]:
+def clip_targets(
+    clip, time_s: float, revolute_axes: dict[str, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, dict]:
     """The clip at ``time_s``: root position [m], root link orientation (xyzw, PyBullet's
-    world) and the joint positions in the character's convention (URDF child frames)."""
+    world) and the joint positions in the character's convention (URDF child frames; a
+    revolute joint's angle about its axis)."""
     pose = clip_pose_at(clip, np.array([max(time_s, 0.0)]))
-    to_world = DEEPMIMIC_TO_WORLD
     joints = {}
     for name, rotation in pose.joint_rotations_in_parent.items():
-        in_urdf = to_world.inv() * rotation[0] * to_world
-        joints[name] = np.array([in_urdf.as_rotvec()[2]]) if name in revolute else in_urdf.as_quat()
-    root_orientation = (pose.root_rotations_in_world[0] * to_world).as_quat()
+        in_urdf = to_pybullet_joint_frame(rotation[0])
+        joints[name] = (
+            np.array([in_urdf.as_rotvec() @ revolute_axes[name]])
+            if name in revolute_axes
+            else in_urdf.as_quat()
+        )
+    root_orientation = character_root_orientation(pose.root_rotations_in_world[0]).as_quat()
     return pose.root_positions_in_world_m[0], root_orientation, joints
 
 
 def heading_deg(root_orientation_in_world_xyzw) -> float:
-    """The root link's heading [deg]: the yaw of its rotation from the rest pose's."""
-    rest = DEEPMIMIC_TO_WORLD  # the root link's orientation at rest (URDF Y up to Z up)
-    in_rest_frame = Rotation.from_quat(root_orientation_in_world_xyzw) * rest.inv()
+    """The root link's heading [deg]: the yaw of its rotation from the rest pose's (the URDF's
+    Y-up root frame turned up by `DEEPMIMIC_TO_WORLD`)."""
+    in_rest_frame = Rotation.from_quat(root_orientation_in_world_xyzw) * DEEPMIMIC_TO_WORLD.inv()
     return float(np.degrees(in_rest_frame.as_euler("ZYX")[0]))
 
 
@@ -72,13 +83,23 @@ def main() -> None:
     )
     parser.add_argument("--set", action="append", default=[], metavar="controller.FIELD=VALUE")
     args = parser.parse_args()
-    clip = load_deepmimic_clip(args.clip)
-    config = parse_overrides(args.set, sections=("controller",)).controller(ControllerConfig())
+    try:
+        clip = load_deepmimic_clip(args.clip)
+        overrides = parse_overrides(args.set, sections=("controller",))
+    except InputError as error:
+        print(f"track_clip: error: {error}", file=sys.stderr)
+        sys.exit(2)
+    config = overrides.controller(ControllerConfig())
     with World(WorldConfig(gravity_m_per_s2=0.0)) as reference_world, World() as world:
         reference = Character(reference_world, (0.0, 0.0, 1.0), fixed_base=True)
         character = Character(world)
         model = character.model
-        revolute = {spec.name for spec in model.actuated_joints if spec.dof_count == 1}
+        # Each revolute joint's axis in its URDF frame, as PyBullet reads its angle.
+        revolute = {
+            spec.name: np.array(spec.axis_in_child)
+            for spec in model.actuated_joints
+            if spec.dof_count == 1
+        }
         ankles = {side: model.link_index(f"{side}_ankle") for side in FEET}
 
         def clip_ankles(time_s: float) -> dict[str, np.ndarray]:
@@ -145,7 +166,8 @@ def main() -> None:
             for side in FEET:
                 touching = state.feet_in_contact[side]
                 if not touching:
-                    lifted_at[side] = lifted_at[side] or state.time_s
+                    if lifted_at[side] is None:
+                        lifted_at[side] = state.time_s
                     continue
                 if lifted_at[side] is not None and state.time_s - lifted_at[side] >= 0.05:
                     landed = state.link_frame_positions_in_world_m[ankles[side]]

@@ -55,6 +55,8 @@ def test_quick_scenario_writes_its_folder_and_report(
         metrics = json.loads((tmp_path / "squat_1.75m" / "metrics.json").read_text())
         assert not metrics["fell"]
         assert metrics["duration_s"] == pytest.approx(squat_s + SETTLE_S, abs=0.1)
+        (squat_check,) = [c for c in result["checks"] if c["description"].startswith("squat")]
+        assert squat_check["passed"] and squat_check["measured"] == "ends in double stance"
         assert result["parameters"]["settle_s"] == SETTLE_S
     if name.startswith("push-"):
         assert len(embedded_images(page)) == 1  # Figure 12 style
@@ -105,3 +107,16 @@ def test_quick_styles_scenario_measures_every_style(tmp_path: Path, dev_bvh_file
     assert len(images) == 3
     for image in images:
         assert image.std() > 5, "a blank image"
+
+
+def test_operators_heights_choose_the_runs(tmp_path: Path) -> None:
+    result = run_scenario("operators", tmp_path, quick=True, heights_m=(1.6,))
+    assert set(result["runs"]) == {"jump_1.60m"}
+    assert list(result["parameters"]["heights_m"]) == [1.6]
+
+
+def test_only_operators_takes_heights(capsys) -> None:
+    from styleteleop.cli import main
+
+    assert main(["scenario", "sync", "--heights", "1.6"]) == 2
+    assert "only the operators scenario takes heights" in capsys.readouterr().err

@@ -38,3 +38,10 @@ def test_a_bad_set_is_one_error_line_and_writes_no_run(tmp_path: Path, capsys) -
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and "controller.nope=1" in error[0] and "unknown field" in error[0]
     assert not out.exists()
+
+
+def test_bench_falls_refuses_to_set_the_compensation_it_compares(capsys) -> None:
+    assert main(["bench", "falls", "--set", "controller.use_compensation=false"]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "controller.use_compensation=false" in error[0]
+    assert "not settable here" in error[0]

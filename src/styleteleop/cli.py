@@ -260,6 +260,12 @@ def _cmd_scenario(args: argparse.Namespace) -> int:
         if args.name not in ("styles", "kick-ball"):
             raise InputError("--bvh", "", "only the styles and kick-ball scenarios take walks")
         options["bvh_files"] = [Path(path) for path in args.bvh]
+    if args.heights is not None:
+        if args.name != "operators":
+            raise InputError("--heights", "", "only the operators scenario takes heights")
+        if not all(0.5 <= height <= 2.5 for height in args.heights):
+            raise InputError("--heights", "", "operator heights must be within 0.5-2.5 m")
+        options["heights_m"] = tuple(args.heights)
     out = Path(args.out) if args.out else Path("runs") / "scenarios" / args.name
     result = run_scenario(
         args.name,
@@ -338,6 +344,13 @@ def _positive_int(text: str) -> int:
     return value
 
 
+# The --set sections every teleoperation run takes (benchmarks.overrides.SECTIONS).
+ALL_SET_SECTIONS = (
+    "controller.FIELD, motion[.stance|.balance].FIELD, "
+    "processing[.joint_filter|.position_filter|.side_swap].FIELD, world.FIELD"
+)
+
+
 def _add_set_option(parser: argparse.ArgumentParser, sections: str) -> None:
     parser.add_argument(
         "--set",
@@ -375,7 +388,13 @@ def _cmd_bench_falls(args: argparse.Namespace) -> int:
     recordings = Path(args.recordings) if args.recordings else None
     if recordings is not None and not recordings.is_dir():
         raise InputError(str(recordings), "", "no such folder (--recordings)")
-    overrides = parse_overrides(args.set)
+    overrides = parse_overrides(
+        args.set,
+        refused={
+            "controller.use_compensation": "the bench runs the walk with and without the "
+            "compensation itself"
+        },
+    )
     result = run_falls_bench(
         clip_duration_s=args.duration,
         recordings_dir=recordings,
@@ -562,8 +581,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_set_option(
         run,
-        "controller.FIELD, motion[.stance|.balance].FIELD, processing[.joint_filter|"
-        ".position_filter|.side_swap].FIELD, world.FIELD; written to config.json",
+        f"{ALL_SET_SECTIONS}; written to config.json",
     )
     _add_source_options(run)
     run.set_defaults(handler=_cmd_run)
@@ -602,11 +620,16 @@ def build_parser() -> argparse.ArgumentParser:
         "sneaky/not-confident, swagger/proud; else its own name; default: ../shared/eval/dev/"
         "bvh's three Bandai walks; kick-ball falls back to clip:walk without them)",
     )
+    scenario.add_argument(
+        "--heights",
+        type=_distinct_list(float, "heights [m]"),
+        default=None,
+        metavar="M,M,...",
+        help="operators: the operator heights [m] (default 1.55,1.75,1.95; --quick 1.75)",
+    )
     _add_set_option(
         scenario,
-        "controller.FIELD, motion[.stance|.balance].FIELD, processing[.joint_filter|"
-        ".position_filter|.side_swap].FIELD, world.FIELD: every run of the scenario, "
-        "recorded in scenario.json",
+        f"{ALL_SET_SECTIONS}: every run of the scenario, recorded in scenario.json",
     )
     scenario.set_defaults(handler=_cmd_scenario)
 
@@ -734,8 +757,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_set_option(
         walk_grid,
-        "controller.FIELD, motion[.stance|.balance].FIELD, processing[.joint_filter|"
-        ".position_filter|.side_swap].FIELD, world.FIELD; applied to every variant",
+        f"{ALL_SET_SECTIONS}; applied to every variant",
     )
     walk_grid.add_argument(
         "--variant",
@@ -798,9 +820,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_set_option(
         falls,
-        "controller.FIELD, motion[.stance|.balance].FIELD, processing[.joint_filter|"
-        ".position_filter|.side_swap].FIELD, world.FIELD: every run (the walk without "
-        "compensation still switches it off); the JSON gets an overrides key",
+        f"{ALL_SET_SECTIONS}: every run (the walk without compensation still switches it "
+        "off); the JSON gets an overrides key",
     )
     _add_json_option(falls, "falls")
     falls.set_defaults(handler=_cmd_bench_falls)

@@ -26,7 +26,7 @@ def test_reduced_falls_bench() -> None:
     assert "clip:walk 1.75 m" in table and "issue 5's fall and sync targets met" in table
 
 
-def test_overrides_reach_every_run_and_the_result(monkeypatch) -> None:
+def test_overrides_reach_every_run_and_the_result(monkeypatch, tmp_path) -> None:
     import styleteleop.benchmarks.falls as falls
     from styleteleop.benchmarks.overrides import parse_overrides
 
@@ -38,12 +38,24 @@ def test_overrides_reach_every_run_and_the_result(monkeypatch) -> None:
             configs[out_dir.name] = config
             super().__init__(config, out_dir, *args, **kwargs)
 
+    from styleteleop.cli import main
+
+    recordings = tmp_path / "recordings"
+    recordings.mkdir()
+    assert (
+        main(["record", "clip:stand", "--duration", "0.3", "--out", str(recordings / "a.json")])
+        == 0
+    )
     monkeypatch.setattr(falls, "TeleopRun", RecordingRun)
     overrides = parse_overrides(["controller.com_kp_n_per_m=900", "motion.engage_s=0.5"])
     result = run_falls_bench(
-        clip_duration_s=0.3, clips=("walk",), heights_m=(1.75,), overrides=overrides
+        clip_duration_s=0.3,
+        recordings_dir=recordings,
+        clips=("walk",),
+        heights_m=(1.75,),
+        overrides=overrides,
     )
-    assert len(configs) == 2
+    assert len(configs) == 3 and "a.json" in configs  # the clip, the recording, no compensation
     for name, config in configs.items():
         assert config.controller.com_kp_n_per_m == 900.0 and config.motion.engage_s == 0.5
         # The walk without compensation keeps the overrides and switches compensation off.

@@ -33,11 +33,13 @@ def test_held_at_end_repeats_the_last_pose_at_the_frame_rate(standing) -> None:
     assert held.frames[: len(standing.frames)] == standing.frames
     assert held.metadata["held_at_end_s"] == pytest.approx(0.5)
     assert held_at_end(standing, 0.0).frames == standing.frames
+    assert len(held_at_end(standing, 0.2).frames) == len(standing.frames) + 3  # whole frames
 
 
 def test_held_at_end_refuses_a_negative_hold_or_a_single_frame(standing) -> None:
-    with pytest.raises(ValueError, match="hold_s"):
-        held_at_end(standing, -0.1)
+    for bad in (-0.1, float("inf"), float("nan")):
+        with pytest.raises(ValueError, match="hold_s"):
+            held_at_end(standing, bad)
     single = type(standing)(standing.source, standing.format, standing.frames[:1])
     with pytest.raises(ValueError, match="two frames"):
         held_at_end(single, 1.0)

@@ -322,3 +322,36 @@ def test_the_swing_hip_from_the_reference_replaces_only_the_swing_hip(rest_state
     assert ik_to_reference.magnitude() > 1e-3  # the IK's hip differs: the option changes it
     for name in set(targets[False]) - {"left_hip"}:
         np.testing.assert_array_equal(targets[True][name], targets[False][name])
+
+
+def test_a_late_swing_foot_is_landed_by_the_ik_even_with_the_swing_hip_option(rest_state) -> None:
+    """The operator puts the lifted foot down while the character's is still in the air (a
+    late contact, landed by `late_contact="land"`): the legs are the landing's double-stance
+    IK, the option's reference hip is not used."""
+    model, state = rest_state
+    reference = neutral_reference(model)
+    positions = np.array(reference.joint_positions_in_world_m)
+    positions[Joint.ANKLE_LEFT, 2] += 0.2
+    right_ankle = state.link_frame_positions_in_world_m[model.link_index("right_ankle")]
+    com = state.com_position_in_world_m
+    velocity = np.array([0.0, (right_ankle[1] - com[1]) * np.sqrt(9.8 / com[2]), 0.0])
+    lifted_state = dataclasses.replace(
+        state,
+        com_velocity_in_world_m_per_s=velocity,
+        feet_in_contact={"left": False, "right": True},
+    )
+    lifted = dataclasses.replace(reference, joint_positions_in_world_m=positions)
+    hips = {}
+    for option in (False, True):
+        config = MotionConfig(engage_s=0.0, swing_hip_from_reference=option)
+        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+        assert stage.update(lifted, lifted_state).stance is StanceState.RIGHT_STANCE
+        down = dataclasses.replace(reference, time_s=1.0 / 133.0)  # the operator's foot down
+        output = stage.update(down, lifted_state)
+        assert output.holding_reference  # late: the character's left foot is still up
+        hips[option] = output.targets.joint_positions["left_hip"]
+    np.testing.assert_array_equal(hips[True], hips[False])
+    assert (
+        Rotation.from_quat(hips[True]).inv()
+        * Rotation.from_quat(reference.pose.joint_rotations_xyzw["left_hip"])
+    ).magnitude() > 1e-3  # and it is not the reference's hip

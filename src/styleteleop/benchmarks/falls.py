@@ -56,9 +56,10 @@ def run_falls_bench(
     progress: Callable[[str], None] | None = None,
     overrides: ConfigOverrides = NO_OVERRIDES,
 ) -> dict[str, Any]:
-    """``{"runs": {name: row}, "walk_sync": {...}, "targets_met": bool, "overrides": [...]}``;
-    ``overrides``
-    (``--set``) apply to every run, the walk without compensation switching it off on top."""
+    """``{"runs": {name: row}, "walk_sync": {...}, "targets_met": bool, "overrides": [...]}``.
+
+    ``overrides`` (``--set``) apply to every run; the walk without compensation switches it
+    off on top of them."""
     runs: dict[str, dict[str, Any]] = {}
     with tempfile.TemporaryDirectory(prefix="styleteleop-falls-") as scratch:
 

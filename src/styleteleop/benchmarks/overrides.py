@@ -152,16 +152,24 @@ def _replace(config: Any, overrides: Sequence[Override]) -> Any:
 
 
 def parse_overrides(
-    options: Sequence[str], option_name: str = OPTION, sections: Sequence[str] = tuple(SECTIONS)
+    options: Sequence[str],
+    option_name: str = OPTION,
+    sections: Sequence[str] = tuple(SECTIONS),
+    refused: Mapping[str, str] | None = None,
 ) -> ConfigOverrides:
     """Parse ``SECTION.FIELD=VALUE`` options (see the module docstring); only ``sections``
-    are accepted (a bench without a motion stage takes ``("controller",)``).
+    are accepted (a bench without a motion stage takes ``("controller",)``); ``refused`` maps
+    ``SECTION.FIELD`` to why a caller sets that field itself.
 
     Raises:
         InputError: naming ``option_name`` and the option: no ``=``, an unknown section or
-            field (the valid ones listed), a section not accepted here, a value of the wrong
-            type, or one the config's own validation refuses.
+            field (the valid ones listed), a section not accepted here, a refused field, a
+            value of the wrong type, or one the config's own validation refuses.
     """
+    for option in options:
+        reason = (refused or {}).get(option.partition("=")[0].strip())
+        if reason is not None:
+            raise InputError(option_name, option, f"not settable here: {reason}")
     parsed = [_parse_one(option, option_name) for option in options]
     for option, (section, _) in zip(options, parsed, strict=True):
         if section not in sections:

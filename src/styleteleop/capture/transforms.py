@@ -32,14 +32,16 @@ def scaled_operator(recording: Recording, stature_m: float, from_stature_m: floa
 
 def held_at_end(recording: Recording, hold_s: float) -> Recording:
     """The same recording followed by the person standing still in its last pose for
-    ``hold_s`` [s]: the last frame repeated at the recording's median frame rate (so the
-    loop's input watch sees no gap), ``metadata["held_at_end_s"]`` saying how long."""
-    if not hold_s >= 0:
-        raise ValueError(f"hold_s must be >= 0, got {hold_s}")
+    ``hold_s`` [s]: the last frame repeated as it is (its untracked joints and confidences
+    too; a sensor's noise stops) at the recording's median frame rate, so the loop's input
+    watch sees no gap; ``metadata["held_at_end_s"]`` says how long (whole frames)."""
+    if not (math.isfinite(hold_s) and hold_s >= 0):
+        raise ValueError(f"hold_s must be finite and >= 0, got {hold_s}")
     if len(recording.frames) < 2:
         raise ValueError("holding the end needs at least two frames (a frame rate)")
     last = recording.frames[-1]
     period_s = 1.0 / recording.rate_hz
+    # Whole frames; the 1e-9 keeps a hold of an exact number of periods from losing one.
     count = int(math.floor(hold_s / period_s + 1e-9))
     held = tuple(
         dataclasses.replace(last, timestamp_s=last.timestamp_s + (index + 1) * period_s)

@@ -96,9 +96,13 @@ class MotionConfig:
             0.06 m and left the ground within 0.05 s). 0.25 s with the 0.4 s timeout
             (`StanceConfig.max_weight_shift_s`); session 2's 0.5 s / 0.8 s outlasted most of
             the walk's single stances (0.4-0.6 s), so the character never lifted a foot.
-        swing_hip_from_reference: opt-in: in single stance the swing hip takes the operator's
-            hip rotation (the joint map's, relative to the pelvis) instead of 5.3's leg IK;
-            the swing knee and ankle stay the IK's (measured in the README, "Session 5").
+        swing_hip_from_reference: opt-in: in single stance (not while a late swing foot is
+            being landed) the swing hip takes the operator's hip joint rotation, the joint
+            map's, relative to the pelvis as every upper-body joint is copied, instead of
+            5.3's leg IK; the swing knee and ankle stay the IK's, so the foot goes neither
+            exactly where the IK aimed nor where the operator's is, and eq 12's swing shift
+            reaches the knee and ankle only. Measured in the README ("Session 5"), also
+            against aiming the thigh in the world from the level target root.
         flat_stance_feet: opt-in, a stance foot's ankle target keeps the current shank
             (measured no better, README).
         late_contact: "land" puts a late swing foot down where it hovers; "hold" keeps the

@@ -25,7 +25,7 @@ HEIGHTS_M = (1.55, 1.75, 1.95)
 ENDS_IN_DOUBLE_STANCE_S = 0.5
 # How long the operator stands still after the motion [s]: long enough for a character that
 # is still tipping at the motion's end to fall within the run (measured, session 5: the
-# 1.55 m squat's character, drifting backward after the rise, falls 1.45 s after the end).
+# 1.55 m squat's character, drifting backward after the rise, falls 1.48 s after the end).
 SETTLE_S = 2.0
 
 
@@ -42,8 +42,10 @@ def run_operators(
     quick: bool = False,
     progress: Progress | None = None,
     squat_file: Path | None = None,
+    heights_m: tuple[float, ...] | None = None,
 ) -> ScenarioResult:
-    heights = (1.75,) if quick else HEIGHTS_M
+    """The runs and checks; ``heights_m`` replaces `HEIGHTS_M` (``--quick``: 1.75 m)."""
+    heights = heights_m if heights_m is not None else ((1.75,) if quick else HEIGHTS_M)
     result = ScenarioResult(
         "operators",
         parameters={

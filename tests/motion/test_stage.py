@@ -167,6 +167,20 @@ def neutral_reference(model):
     return processing.sample(0.0)
 
 
+def left_foot_lifting(model, state):
+    """The neutral operator with the left foot 0.2 m up, and the character moving its COM
+    towards the right ankle just fast enough for its capture point to be over it (so the
+    capture-point lift-off lets the left foot lift at once): (reference, moving state)."""
+    reference = neutral_reference(model)
+    positions = np.array(reference.joint_positions_in_world_m)
+    positions[Joint.ANKLE_LEFT, 2] += 0.2
+    right_ankle = state.link_frame_positions_in_world_m[model.link_index("right_ankle")]
+    com = state.com_position_in_world_m
+    velocity = np.array([0.0, (right_ankle[1] - com[1]) * np.sqrt(9.8 / com[2]), 0.0])
+    moving = dataclasses.replace(state, com_velocity_in_world_m_per_s=velocity)
+    return dataclasses.replace(reference, joint_positions_in_world_m=positions), moving
+
+
 def test_the_com_velocity_target_is_the_operator_velocity_on_uneven_ticks(rest_state) -> None:
     """A COM moving at a constant 0.3 m/s, sampled on the loop's real tick times (4 or 5
     physics steps apart), gives a constant target h_C/h_H * 0.3 m/s on every tick once the
@@ -299,13 +313,7 @@ def test_the_swing_hip_from_the_reference_replaces_only_the_swing_hip(rest_state
     reference's own hip rotation; every other joint target is the IK's, as without it."""
     model, state = rest_state
     reference = neutral_reference(model)
-    positions = np.array(reference.joint_positions_in_world_m)
-    positions[Joint.ANKLE_LEFT, 2] += 0.2
-    right_ankle = state.link_frame_positions_in_world_m[model.link_index("right_ankle")]
-    com = state.com_position_in_world_m
-    velocity = np.array([0.0, (right_ankle[1] - com[1]) * np.sqrt(9.8 / com[2]), 0.0])
-    moving = dataclasses.replace(state, com_velocity_in_world_m_per_s=velocity)
-    lifted = dataclasses.replace(reference, joint_positions_in_world_m=positions)
+    lifted, moving = left_foot_lifting(model, state)
     targets = {}
     for option in (False, True):
         config = MotionConfig(engage_s=0.0, swing_hip_from_reference=option)
@@ -330,17 +338,8 @@ def test_a_late_swing_foot_is_landed_by_the_ik_even_with_the_swing_hip_option(re
     IK, the option's reference hip is not used."""
     model, state = rest_state
     reference = neutral_reference(model)
-    positions = np.array(reference.joint_positions_in_world_m)
-    positions[Joint.ANKLE_LEFT, 2] += 0.2
-    right_ankle = state.link_frame_positions_in_world_m[model.link_index("right_ankle")]
-    com = state.com_position_in_world_m
-    velocity = np.array([0.0, (right_ankle[1] - com[1]) * np.sqrt(9.8 / com[2]), 0.0])
-    lifted_state = dataclasses.replace(
-        state,
-        com_velocity_in_world_m_per_s=velocity,
-        feet_in_contact={"left": False, "right": True},
-    )
-    lifted = dataclasses.replace(reference, joint_positions_in_world_m=positions)
+    lifted, moving = left_foot_lifting(model, state)
+    lifted_state = dataclasses.replace(moving, feet_in_contact={"left": False, "right": True})
     hips = {}
     for option in (False, True):
         config = MotionConfig(engage_s=0.0, swing_hip_from_reference=option)

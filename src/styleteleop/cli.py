@@ -263,8 +263,11 @@ def _cmd_scenario(args: argparse.Namespace) -> int:
     if args.heights is not None:
         if args.name != "operators":
             raise InputError("--heights", "", "only the operators scenario takes heights")
-        if not all(0.5 <= height <= 2.5 for height in args.heights):
-            raise InputError("--heights", "", "operator heights must be within 0.5-2.5 m")
+        from styleteleop.capture.virtual_body import STATURE_RANGE_M
+
+        low, high = STATURE_RANGE_M  # the virtual operator's (the jump runs on it)
+        if not all(low <= height <= high for height in args.heights):
+            raise InputError("--heights", "", f"operator heights must be within {low}-{high} m")
         options["heights_m"] = tuple(args.heights)
     out = Path(args.out) if args.out else Path("runs") / "scenarios" / args.name
     result = run_scenario(

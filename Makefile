@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: demo test lint bench-stand tune-stand scenarios clean-venv
+.PHONY: demo test lint bench-stand tune-stand tune-walk scenarios clean-venv
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,11 @@ bench-stand: $(STAMP)
 # Re-derives the controller deviations of the README (section 6), about 2 minutes.
 tune-stand: $(STAMP)
 	$(BIN)/python scripts/tune_stand.py
+
+# CMA-ES over the loop's balance gains (scripts/tune_walk.py), about 1-2 min per generation.
+tune-walk: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[dev,tune]'
+	$(BIN)/python scripts/tune_walk.py --out runs/tune_walk
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests

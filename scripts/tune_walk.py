@@ -1,0 +1,259 @@
+"""CMA-ES over the loop's balance gains: how long can the defaults' structure walk if tuned?
+
+Run: ``make tune-walk`` or ``PYTHONPATH=src python scripts/tune_walk.py [--generations 30]
+[--popsize 12] [--jobs 2] [--out runs/tune_walk] [--set SECTION.FIELD=VALUE ...]``
+(needs the ``tune`` extra, `cma`; about 1 min per generation on 2 cores).
+
+§7.2 tunes the paper's gains by a procedure (ramp responses, the COM difference while
+standing); this is the same idea for walking, done offline and written down as a script, not
+a part of the method: the run itself stays a fixed controller. Each candidate is a set of
+``--set`` overrides (`benchmarks.overrides`, the same options `styleteleop run` takes) drawn
+from `PARAMETERS`, each searched between its bounds (gains on a log scale) from the
+defaults. A candidate's score is the fraction of the simulated time it stayed up over the
+training runs (`TRAINING_RUNS`), weighted by group: walking, then the one-leg and standing
+operators (so a walk bought by falling while standing scores low). The training runs use
+noise seeds (10, 11) that no bench uses, so `styleteleop bench walk-grid` and `bench falls`
+(seeds 0-2 and 0) measure the result on runs it was not tuned on.
+
+Writes OUT/tune_walk.json after every generation (each candidate's overrides and score, the
+best so far) and prints the best candidate's ``--set`` options at the end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from styleteleop.benchmarks.overrides import parse_overrides
+from styleteleop.benchmarks.walk_grid import GridCell, Variant, run_cell
+from styleteleop.control.controller import ControllerConfig
+from styleteleop.errors import InputError
+from styleteleop.teleop import TeleopConfig
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One searched value: its ``--set`` option (``controller.pid.KIND.kp`` and ``.kd`` are
+    joined into one ``controller.pid.KIND=KP:KD``), its bounds and scale. Its start is the
+    default config's value (`default_value`)."""
+
+    option: str
+    low: float
+    high: float
+    log: bool = False
+
+    def to_unit(self, value: float) -> float:
+        if self.log:
+            return math.log(value / self.low) / math.log(self.high / self.low)
+        return (value - self.low) / (self.high - self.low)
+
+    def from_unit(self, unit: float) -> float:
+        unit = min(max(unit, 0.0), 1.0)
+        if self.log:
+            return self.low * (self.high / self.low) ** unit
+        return self.low + unit * (self.high - self.low)
+
+
+def default_value(option: str) -> float:
+    """The default config's value of a searched option (``controller.pid.hip.kp`` read from
+    ``ControllerConfig().pid_gains``)."""
+    section, _, name = option.rpartition(".")
+    if section.startswith("controller.pid."):
+        gains = ControllerConfig().pid_gains[section.removeprefix("controller.pid.")]
+        return {"kp": gains.kp_nm_per_rad, "kd": gains.kd_nm_s_per_rad}[name]
+    config: object = TeleopConfig(source="clip:walk")
+    for part in section.split("."):
+        config = getattr(config, part)
+    return float(getattr(config, name))
+
+
+def _pid(kind: str, low: tuple[float, float], high: tuple[float, float]) -> list[Parameter]:
+    return [
+        Parameter(f"controller.pid.{kind}.kp", low[0], high[0], log=True),
+        Parameter(f"controller.pid.{kind}.kd", low[1], high[1], log=True),
+    ]
+
+
+PARAMETERS: tuple[Parameter, ...] = (
+    Parameter("controller.com_kp_n_per_m", 50.0, 5000.0, log=True),
+    Parameter("controller.com_kd_n_s_per_m", 10.0, 1000.0, log=True),
+    Parameter("controller.root_kp_nm_per_rad", 200.0, 10000.0, log=True),
+    Parameter("controller.root_kd_nm_s_per_rad", 2.0, 400.0, log=True),
+    Parameter("controller.root_yaw_kp_nm_per_rad", 20.0, 3000.0, log=True),
+    Parameter("controller.root_yaw_kd_nm_s_per_rad", 1.0, 200.0, log=True),
+    *_pid("hip", (100.0, 5.0), (2000.0, 80.0)),
+    *_pid("knee", (100.0, 5.0), (2000.0, 80.0)),
+    *_pid("ankle", (10.0, 0.5), (400.0, 10.0)),
+    Parameter("controller.double_stance_full_pid_share", 0.05, 1.0),
+    Parameter("motion.balance.stance_hip_weight_w0", 0.0, 1.0),
+    Parameter("motion.balance.swing_position_gain_cd", -0.5, 1.5),
+    Parameter("motion.balance.swing_velocity_gain_cv", -0.5, 1.0),
+    Parameter("motion.balance.single_stance_com_margin_m", 0.0, 0.044),
+    Parameter("motion.weight_shift_ramp_s", 0.05, 0.6),
+    Parameter("motion.stance.weight_shift_tolerance_m", 0.005, 0.08),
+    Parameter("motion.stance.max_weight_shift_s", 0.1, 0.8),
+    Parameter("motion.max_leg_extension", 0.9, 1.0),
+)
+
+# (group, source, duration [s], operator height [m], noise seed); the groups' weights below.
+TRAINING_RUNS: tuple[tuple[str, str, float, float, int], ...] = (
+    *(
+        ("walk", "clip:walk", 6.0, height, seed)
+        for height in (1.55, 1.75, 1.95)
+        for seed in (10, 11)
+    ),
+    ("walk", "clip:kick", 6.0, 1.75, 10),
+    ("stand", "clip:one-leg", 8.0, 1.75, 10),
+    ("stand", "clip:one-leg", 8.0, 1.55, 11),
+    ("stand", "clip:stand", 8.0, 1.95, 10),
+)
+GROUP_WEIGHTS = {"walk": 0.65, "stand": 0.35}
+
+
+def candidate_options(parameters: tuple[Parameter, ...], values: list[float]) -> list[str]:
+    """The ``--set`` options of one candidate (PID gains as KIND=KP:KD)."""
+    options, pid = [], {}
+    for parameter, value in zip(parameters, values, strict=True):
+        if parameter.option.startswith("controller.pid."):
+            kind, gain = parameter.option.removeprefix("controller.pid.").split(".")
+            pid.setdefault(kind, {})[gain] = value
+        else:
+            options.append(f"{parameter.option}={value:.6g}")
+    for kind, gains in pid.items():
+        options.append(f"controller.pid.{kind}={gains['kp']:.6g}:{gains['kd']:.6g}")
+    return options
+
+
+def score(rows: list[dict], runs: tuple) -> float:
+    """The weighted fraction of the simulated time stood, in [0, 1] (higher is better)."""
+    by_group: dict[str, list[float]] = {}
+    for row, (group, _, duration_s, _, _) in zip(rows, runs, strict=True):
+        up_s = duration_s if row["fall_time_s"] is None else row["fall_time_s"]
+        by_group.setdefault(group, []).append(min(up_s, duration_s) / duration_s)
+    return sum(GROUP_WEIGHTS[group] * float(np.mean(values)) for group, values in by_group.items())
+
+
+def _run(cell: GridCell) -> dict:
+    return run_cell(cell)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--generations", type=int, default=30)
+    parser.add_argument("--popsize", type=int, default=12)
+    parser.add_argument("--sigma", type=float, default=0.15, help="initial step, unit bounds")
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=1, help="the CMA-ES sampler's seed")
+    parser.add_argument("--out", type=Path, default=Path("runs/tune_walk"))
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.FIELD=VALUE",
+        help="fixed overrides under every candidate (not searched)",
+    )
+    args = parser.parse_args()
+    try:
+        import cma
+    except ImportError:
+        print(
+            "tune_walk: error: needs the 'tune' extra (pip install -e '.[tune]')", file=sys.stderr
+        )
+        sys.exit(2)
+    try:
+        parse_overrides(args.set)
+        parse_overrides(
+            [
+                *args.set,
+                *candidate_options(PARAMETERS, [default_value(p.option) for p in PARAMETERS]),
+            ]
+        )
+    except InputError as error:
+        print(f"tune_walk: error: {error}", file=sys.stderr)
+        sys.exit(2)
+    args.out.mkdir(parents=True, exist_ok=True)
+    start = [p.to_unit(default_value(p.option)) for p in PARAMETERS]
+    strategy = cma.CMAEvolutionStrategy(
+        start,
+        args.sigma,
+        {"bounds": [0.0, 1.0], "popsize": args.popsize, "seed": args.seed, "verbose": -9},
+    )
+    log: dict = {
+        "fixed": args.set,
+        "runs": [list(run) for run in TRAINING_RUNS],
+        "weights": GROUP_WEIGHTS,
+        "generations": [],
+        "best": None,
+    }
+    best = (-1.0, None)
+    context = multiprocessing.get_context("spawn")
+    with (
+        tempfile.TemporaryDirectory(prefix="tune-walk-") as scratch,
+        context.Pool(args.jobs) as pool,
+    ):
+        # Generation 0 scores the defaults alone, the baseline every candidate is read against.
+        for generation in range(args.generations + 1):
+            began = time.perf_counter()
+            units = [start] if generation == 0 else strategy.ask()
+            candidates = [
+                [
+                    *args.set,
+                    *candidate_options(
+                        PARAMETERS, [p.from_unit(u) for p, u in zip(PARAMETERS, unit, strict=True)]
+                    ),
+                ]
+                for unit in units
+            ]
+            cells = [
+                GridCell(
+                    Variant(f"g{generation}c{index}", parse_overrides(options)),
+                    source,
+                    duration_s,
+                    height,
+                    seed,
+                    Path(scratch) / f"g{generation}c{index}_{run_index}",
+                )
+                for index, options in enumerate(candidates)
+                for run_index, (_, source, duration_s, height, seed) in enumerate(TRAINING_RUNS)
+            ]
+            rows = pool.map(_run, cells)
+            per = len(TRAINING_RUNS)
+            scores = [
+                score(rows[i * per : (i + 1) * per], TRAINING_RUNS) for i in range(len(candidates))
+            ]
+            if generation > 0:
+                strategy.tell(units, [-s for s in scores])
+            for candidate, value in zip(candidates, scores, strict=True):
+                if value > best[0]:
+                    best = (value, candidate)
+            log["generations"].append(
+                {
+                    "generation": generation,
+                    "wall_s": time.perf_counter() - began,
+                    "candidates": [
+                        {"score": s, "overrides": c}
+                        for s, c in zip(scores, candidates, strict=True)
+                    ],
+                }
+            )
+            log["best"] = {"score": best[0], "overrides": best[1]}
+            (args.out / "tune_walk.json").write_text(json.dumps(log, indent=1))
+            print(
+                f"generation {generation}: best {max(scores):.3f} mean {np.mean(scores):.3f} "
+                f"(so far {best[0]:.3f}) {time.perf_counter() - began:.0f} s",
+                flush=True,
+            )
+    print("best:", " ".join(f"--set {option}" for option in best[1]))
+
+
+if __name__ == "__main__":
+    main()

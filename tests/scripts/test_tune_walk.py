@@ -1,0 +1,74 @@
+"""scripts/tune_walk.py: the search starts at the defaults, its scale maps and its score."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+import pytest
+
+from styleteleop.benchmarks.overrides import parse_overrides
+from styleteleop.teleop import TeleopConfig
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "tune_walk.py"
+
+
+@pytest.fixture(scope="module")
+def tune_walk():
+    spec = importlib.util.spec_from_file_location("tune_walk", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["tune_walk"] = module  # its dataclass looks its module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_defaults_candidate_is_the_default_config(tune_walk) -> None:
+    values = [tune_walk.default_value(p.option) for p in tune_walk.PARAMETERS]
+    options = tune_walk.candidate_options(tune_walk.PARAMETERS, values)
+    base = TeleopConfig(source="clip:walk")
+    assert parse_overrides(options).teleop(base) == base
+    # Every searched option is set by the candidate (PID gains two to an option).
+    assert len(options) == len(tune_walk.PARAMETERS) - 3
+
+
+def test_a_changed_value_reaches_its_field(tune_walk) -> None:
+    values = [tune_walk.default_value(p.option) for p in tune_walk.PARAMETERS]
+    names = [p.option for p in tune_walk.PARAMETERS]
+    values[names.index("controller.pid.knee.kd")] = 33.0
+    values[names.index("motion.stance.max_weight_shift_s")] = 0.55
+    config = parse_overrides(tune_walk.candidate_options(tune_walk.PARAMETERS, values)).teleop(
+        TeleopConfig(source="clip:walk")
+    )
+    assert config.controller.pid_gains["knee"].kd_nm_s_per_rad == 33.0
+    assert config.controller.pid_gains["knee"].kp_nm_per_rad == 360.0
+    assert config.motion.stance.max_weight_shift_s == 0.55
+
+
+def test_every_default_lies_inside_its_bounds(tune_walk) -> None:
+    for parameter in tune_walk.PARAMETERS:
+        unit = parameter.to_unit(tune_walk.default_value(parameter.option))
+        assert 0.0 < unit < 1.0, parameter.option
+
+
+def test_unit_scale_round_trips_and_log_scale_is_geometric(tune_walk) -> None:
+    gain = tune_walk.Parameter("x", 10.0, 1000.0, log=True)
+    assert gain.from_unit(0.5) == pytest.approx(100.0)
+    assert gain.to_unit(100.0) == pytest.approx(0.5)
+    linear = tune_walk.Parameter("y", -0.5, 1.5)
+    assert linear.from_unit(0.25) == pytest.approx(0.0)
+    assert linear.from_unit(1.7) == 1.5  # clipped to the bounds
+    assert math.isclose(linear.to_unit(linear.from_unit(0.3)), 0.3)
+
+
+def test_score_weights_the_groups_time_up(tune_walk) -> None:
+    runs = (
+        ("walk", "clip:walk", 6.0, 1.75, 10),
+        ("walk", "clip:walk", 6.0, 1.55, 10),
+        ("stand", "clip:stand", 8.0, 1.75, 10),
+    )
+    rows = [{"fall_time_s": 3.0}, {"fall_time_s": None}, {"fall_time_s": 2.0}]
+    # walk: (0.5 + 1) / 2 = 0.75; stand: 0.25.
+    expected = tune_walk.GROUP_WEIGHTS["walk"] * 0.75 + tune_walk.GROUP_WEIGHTS["stand"] * 0.25
+    assert tune_walk.score(rows, runs) == pytest.approx(expected)

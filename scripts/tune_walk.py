@@ -240,8 +240,15 @@ def main() -> None:
                     "generation": generation,
                     "wall_s": time.perf_counter() - began,
                     "candidates": [
-                        {"score": s, "overrides": c}
-                        for s, c in zip(scores, candidates, strict=True)
+                        {
+                            "score": s,
+                            "overrides": c,
+                            # Each training run's fall time [s] (None: stood), in TRAINING_RUNS' order.
+                            "fall_times_s": [
+                                row["fall_time_s"] for row in rows[i * per : (i + 1) * per]
+                            ],
+                        }
+                        for i, (s, c) in enumerate(zip(scores, candidates, strict=True))
                     ],
                 }
             )

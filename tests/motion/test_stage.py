@@ -24,6 +24,7 @@ from styleteleop.motion.stage import (
     character_lower_body_geometry,
     com_over_ankle_in_world_m,
     held_while_planted,
+    lift_off_offset_remaining_m,
     lower_body_joint_positions,
     rotate_points,
     smoothstep,
@@ -354,3 +355,58 @@ def test_a_late_swing_foot_is_landed_by_the_ik_even_with_the_swing_hip_option(re
         Rotation.from_quat(hips[True]).inv()
         * Rotation.from_quat(reference.pose.joint_rotations_xyzw["left_hip"])
     ).magnitude() > 1e-3  # and it is not the reference's hip
+
+
+def test_the_lift_off_offset_is_handed_over_by_smoothstep() -> None:
+    offset = np.array([0.2, -0.1])
+    np.testing.assert_allclose(lift_off_offset_remaining_m(offset, 0.0, 0.3), offset)
+    # smoothstep(0.5) = 0.5, smoothstep(0.25) = 0.15625: 1 - that of the offset is kept.
+    np.testing.assert_allclose(lift_off_offset_remaining_m(offset, 0.15, 0.3), 0.5 * offset)
+    np.testing.assert_allclose(lift_off_offset_remaining_m(offset, 0.075, 0.3), 0.84375 * offset)
+    np.testing.assert_array_equal(lift_off_offset_remaining_m(offset, 0.3, 0.3), [0.0, 0.0])
+    np.testing.assert_array_equal(lift_off_offset_remaining_m(offset, 1.0, 0.3), [0.0, 0.0])
+
+
+def test_a_swing_starts_where_the_foot_lifted_and_reaches_the_step_target(rest_state) -> None:
+    """The operator lifts the left foot 0.3 m behind: 5.3's step target for the character's
+    swing ankle is that far behind its stance ankle, so without the blend the first swing tick
+    aims the foot well away from where it stands; with it the first tick aims it where it is,
+    and once the blend is over the legs are the same as without it."""
+    model, state = rest_state
+    lifted, moving = left_foot_lifting(model, state)
+    positions = np.array(lifted.joint_positions_in_world_m)
+    positions[Joint.ANKLE_LEFT, 0] -= 0.3
+    behind = dataclasses.replace(lifted, joint_positions_in_world_m=positions)
+    ankle = state.link_frame_positions_in_world_m[model.link_index("left_ankle")]
+    blend_s, tick_s = 0.2, 1.0 / 133.0
+
+    def aimed_ankle(output):
+        posed, names = posed_link_positions_m(
+            [moving.root_position_in_world_m],
+            [output.targets.root_orientation_in_world_xyzw],
+            [output.targets.joint_positions],
+        )
+        return posed[0, names.index("left_ankle")]
+
+    outputs = {}
+    for blend in (0.0, blend_s):
+        stage = MotionStage(
+            model,
+            state,
+            1.75,
+            0.85,
+            tick_s,
+            MotionConfig(engage_s=0.0, swing_lift_off_blend_s=blend),
+        )
+        ticks = []
+        for tick in range(int(blend_s / tick_s) + 3):
+            ticks.append(stage.update(dataclasses.replace(behind, time_s=tick * tick_s), moving))
+            assert ticks[-1].stance is StanceState.RIGHT_STANCE
+        outputs[blend] = ticks
+    without, with_blend = aimed_ankle(outputs[0.0][0]), aimed_ankle(outputs[blend_s][0])
+    assert np.linalg.norm((without - ankle)[:2]) > 0.15
+    assert np.linalg.norm((with_blend - ankle)[:2]) < 0.01
+    for name, value in outputs[0.0][-1].targets.joint_positions.items():
+        np.testing.assert_allclose(
+            outputs[blend_s][-1].targets.joint_positions[name], value, atol=1e-12
+        )

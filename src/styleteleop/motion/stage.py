@@ -128,6 +128,9 @@ class MotionConfig:
             stance leg tried to reach by pushing its planted foot back (measured: at the
             walk's first lift-off the stance foot was kicked 0.35 m back and off the ground
             within 0.15 s).
+        swing_lift_off_blend_s: opt-in (0: off): a swing starts from where the foot lifted
+            and is handed over to 5.3's step target over this long [s]
+            (`lift_off_offset_remaining_m`).
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
@@ -145,6 +148,7 @@ class MotionConfig:
     max_leg_extension: float | None = 0.98
     lift_off_criterion: str = "capture_point_over_foot"
     single_stance_pelvis: str = "character"
+    swing_lift_off_blend_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.lift_off_criterion not in LIFT_OFF_CRITERIA:
@@ -160,6 +164,10 @@ class MotionConfig:
         if self.late_contact not in LATE_CONTACT_POLICIES:
             raise ValueError(
                 f"late_contact must be one of {LATE_CONTACT_POLICIES}, got {self.late_contact!r}"
+            )
+        if not self.swing_lift_off_blend_s >= 0:
+            raise ValueError(
+                f"swing_lift_off_blend_s must be >= 0, got {self.swing_lift_off_blend_s}"
             )
         if not self.weight_shift_ramp_s >= 0:
             raise ValueError(f"weight_shift_ramp_s must be >= 0, got {self.weight_shift_ramp_s}")
@@ -354,6 +362,22 @@ def smoothstep(x: float) -> float:
     return x * x * (3.0 - 2.0 * x)
 
 
+def lift_off_offset_remaining_m(
+    offset_at_lift_off_m: np.ndarray, elapsed_s: float, blend_s: float
+) -> np.ndarray:
+    """The part of the swing ankle's horizontal offset from its step target at lift-off that
+    is still kept ``elapsed_s`` into the swing: (1 - smoothstep(elapsed / blend)) of it [m].
+
+    The step target is the operator's swing ankle from their stance ankle, scaled, put at the
+    character's stance ankle (5.3). At the operator's lift-off their foot is a whole step
+    behind; a character whose last step was shorter (or that lifts later) has its foot
+    elsewhere, and aiming the swing at that target first swings the foot back, where it
+    touches down behind (an early contact ends the step). Starting the swing from where the
+    foot lifted and handing it over to the target over ``blend_s`` keeps the landing the
+    operator's (the paper is silent; MotionConfig.swing_lift_off_blend_s)."""
+    return (1.0 - smoothstep(elapsed_s / blend_s)) * np.asarray(offset_at_lift_off_m, float)
+
+
 def blend_joint_positions(
     start: dict[str, np.ndarray], end: dict[str, np.ndarray], weight: float
 ) -> dict[str, np.ndarray]:
@@ -427,6 +451,8 @@ class MotionStage:
         # The COM target [m, world] when the current weight shift began (None when not shifting).
         self._shift_start_com: np.ndarray | None = None
         self._held_legs: dict[str, np.ndarray] | None = None
+        # The current swing (side, lift-off time [s], ankle offset from its step target [m]).
+        self._swing_lift_off: tuple[Side, float, np.ndarray] | None = None
         self._was_landing = False
         # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
         # it swings. Both feet stand at the start.
@@ -541,6 +567,9 @@ class MotionStage:
         swing_shift = self._swing_ankle_shift(
             stance, state, desired_com, velocity, positions, com, operator_velocity
         )
+        lift_off_shift = self._lift_off_shift(stance, state, positions, reference.time_s)
+        if lift_off_shift is not None:
+            swing_shift = lift_off_shift if swing_shift is None else swing_shift + lift_off_shift
         joints = self._joint_targets(
             reference, state, stance, positions, root_in_world_basis, pelvis_shift, swing_shift
         )
@@ -615,6 +644,27 @@ class MotionStage:
             balance.swing_position_gain_cd,
             balance.swing_velocity_gain_cv,
         )
+
+    def _lift_off_shift(
+        self, stance: StanceState, state: CharacterState, positions: np.ndarray, time_s: float
+    ) -> np.ndarray | None:
+        """`lift_off_offset_remaining_m` of this swing (None in DS or when it is off); the
+        offset is taken on the swing's first tick."""
+        blend_s = self.config.swing_lift_off_blend_s
+        if blend_s == 0 or stance.swing_side is None:
+            self._swing_lift_off = None
+            return None
+        swing = stance.swing_side
+        if self._swing_lift_off is None or self._swing_lift_off[0] is not swing:
+            leg_scale = self.geometry.leg_length_m / self.operator_leg_length_m
+            step_target = (
+                self._ankle(state, swing.other)[:2]
+                + leg_scale
+                * (positions[_OPERATOR_ANKLE[swing]] - positions[_OPERATOR_ANKLE[swing.other]])[:2]
+            )
+            self._swing_lift_off = (swing, time_s, self._ankle(state, swing)[:2] - step_target)
+        _, lifted_s, offset = self._swing_lift_off
+        return lift_off_offset_remaining_m(offset, time_s - lifted_s, blend_s)
 
     def _shank_in_motion_frames(self, state: CharacterState, side: Side) -> np.ndarray:
         """The character's shank orientation now in `motion.pose`'s frames: a PyBullet link

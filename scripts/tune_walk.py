@@ -9,9 +9,11 @@ standing); this is the same idea for walking, done offline and written down as a
 a part of the method: the run itself stays a fixed controller. Each candidate is a set of
 ``--set`` overrides (`benchmarks.overrides`, the same options `styleteleop run` takes) drawn
 from `PARAMETERS`, each searched between its bounds (gains on a log scale) from the
-defaults. A candidate's score is the fraction of the simulated time it stayed up over the
+defaults. A candidate's score is the fraction of the simulated time it stayed up times how
+much of the operator's motion it followed (steps and COM travel, `following`) over the
 training runs (`TRAINING_RUNS`), weighted by group: walking, then the one-leg and standing
-operators (so a walk bought by falling while standing scores low). The training runs use
+operators (so a walk bought by falling while standing scores low, and standing still while
+the operator walks scores nothing). The training runs use
 noise seeds (10, 11) that no bench uses, so `styleteleop bench walk-grid` and `bench falls`
 (seeds 0-2 and 0) measure the result on runs it was not tuned on.
 
@@ -133,12 +135,28 @@ def candidate_options(parameters: tuple[Parameter, ...], values: list[float]) ->
     return options
 
 
+def following(row: dict) -> float:
+    """How much of the operator's motion a run followed, in [0, 1]: the character's steps over
+    the operator's (capped at 1) times its COM travel over theirs (capped at 1; not counted
+    when the operator went nowhere, `metrics.locomotion.com_travel_ratio` NaN). 1 when the
+    operator took no step either. A character that stands still while the operator walks
+    stays up and follows nothing (the first search found exactly that: 0 steps of 70)."""
+    steps = 1.0
+    if row["operator_steps"]:
+        steps = min(1.0, row["character_steps"] / row["operator_steps"])
+    travel = row["com_travel_ratio"]
+    if travel is None or math.isnan(travel):
+        return steps
+    return steps * min(1.0, max(0.0, travel))
+
+
 def score(rows: list[dict], runs: tuple) -> float:
-    """The weighted fraction of the simulated time stood, in [0, 1] (higher is better)."""
+    """The weighted mean over the training runs of the fraction of the simulated time stood
+    times `following`, in [0, 1] (higher is better)."""
     by_group: dict[str, list[float]] = {}
     for row, (group, _, duration_s, _, _) in zip(rows, runs, strict=True):
         up_s = duration_s if row["fall_time_s"] is None else row["fall_time_s"]
-        by_group.setdefault(group, []).append(min(up_s, duration_s) / duration_s)
+        by_group.setdefault(group, []).append(min(up_s, duration_s) / duration_s * following(row))
     return sum(GROUP_WEIGHTS[group] * float(np.mean(values)) for group, values in by_group.items())
 
 

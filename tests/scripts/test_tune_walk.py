@@ -62,13 +62,30 @@ def test_unit_scale_round_trips_and_log_scale_is_geometric(tune_walk) -> None:
     assert math.isclose(linear.to_unit(linear.from_unit(0.3)), 0.3)
 
 
-def test_score_weights_the_groups_time_up(tune_walk) -> None:
+def test_score_weights_the_groups_time_up_times_what_was_followed(tune_walk) -> None:
     runs = (
         ("walk", "clip:walk", 6.0, 1.75, 10),
         ("walk", "clip:walk", 6.0, 1.55, 10),
         ("stand", "clip:stand", 8.0, 1.75, 10),
     )
-    rows = [{"fall_time_s": 3.0}, {"fall_time_s": None}, {"fall_time_s": 2.0}]
-    # walk: (0.5 + 1) / 2 = 0.75; stand: 0.25.
-    expected = tune_walk.GROUP_WEIGHTS["walk"] * 0.75 + tune_walk.GROUP_WEIGHTS["stand"] * 0.25
+    rows = [
+        # Up half the time, 3 of 4 steps, 0.8 of the travel: 0.5 * 0.75 * 0.8 = 0.3.
+        {"fall_time_s": 3.0, "character_steps": 3, "operator_steps": 4, "com_travel_ratio": 0.8},
+        # Stood, but never stepped while the operator walked: 0.
+        {"fall_time_s": None, "character_steps": 0, "operator_steps": 8, "com_travel_ratio": 0.05},
+        # A standing operator (no steps, no travel): a quarter of the time up, 0.25.
+        {
+            "fall_time_s": 2.0,
+            "character_steps": 0,
+            "operator_steps": 0,
+            "com_travel_ratio": float("nan"),
+        },
+    ]
+    expected = tune_walk.GROUP_WEIGHTS["walk"] * 0.15 + tune_walk.GROUP_WEIGHTS["stand"] * 0.25
     assert tune_walk.score(rows, runs) == pytest.approx(expected)
+
+
+def test_following_caps_steps_and_travel_at_the_operators(tune_walk) -> None:
+    row = {"character_steps": 9, "operator_steps": 6, "com_travel_ratio": 1.4}
+    assert tune_walk.following(row) == 1.0
+    assert tune_walk.following({**row, "com_travel_ratio": -0.2}) == 0.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from styleteleop.body.links import link_lengths_m
 from styleteleop.capture.frame import Recording
 from styleteleop.capture.joints import Joint
 from styleteleop.capture.virtual_body import VirtualHumanBody
-from styleteleop.motion.balance import root_orientation_from_heading_xyzw
+from styleteleop.motion.balance import BalanceStrategyConfig, root_orientation_from_heading_xyzw
 from styleteleop.motion.features import extract_style_features
 from styleteleop.motion.geometry import Side
 from styleteleop.motion.lower_body import LegTarget, LowerBodyPose, optimise_lower_body_pose
@@ -367,18 +368,46 @@ def test_the_lift_off_offset_is_handed_over_by_smoothstep() -> None:
     np.testing.assert_array_equal(lift_off_offset_remaining_m(offset, 1.0, 0.3), [0.0, 0.0])
 
 
-def test_a_swing_starts_where_the_foot_lifted_and_reaches_the_step_target(rest_state) -> None:
-    """The operator lifts the left foot 0.3 m behind: 5.3's step target for the character's
-    swing ankle is that far behind its stance ankle, so without the blend the first swing tick
-    aims the foot well away from where it stands; with it the first tick aims it where it is,
-    and once the blend is over the legs are the same as without it."""
+def test_the_lift_off_blend_needs_a_positive_time() -> None:
+    with pytest.raises(ValueError, match="blend_s"):
+        lift_off_offset_remaining_m(np.zeros(2), 0.1, 0.0)
+    for bad in (-0.1, math.inf, math.nan):
+        with pytest.raises(ValueError, match="swing_lift_off_blend_s"):
+            MotionConfig(swing_lift_off_blend_s=bad)
+
+
+@pytest.mark.parametrize(
+    "balance",
+    [
+        BalanceStrategyConfig(),
+        BalanceStrategyConfig(swing_position_gain_cd=1.0, swing_velocity_gain_cv=0.5),
+    ],
+    ids=["no feedback", "eq 12 feedback"],
+)
+def test_a_swing_starts_where_the_foot_lifted_and_reaches_the_step_target(
+    rest_state, balance
+) -> None:
+    """The operator lifts the left foot 0.3 m behind (after standing for a few ticks): 5.3's
+    step target for the character's swing ankle is that far behind its stance ankle, so
+    without the blend the first swing tick aims the foot well away from where it stands; with
+    it the first tick aims it where it is, also when the stance foot has slipped since it was
+    planted and with eq 12's shift on the target; halfway through the blend it aims halfway;
+    once the blend is over the legs are the same as without it; after a double stance the
+    next swing starts from where its foot is again."""
     model, state = rest_state
+    reference = neutral_reference(model)
     lifted, moving = left_foot_lifting(model, state)
     positions = np.array(lifted.joint_positions_in_world_m)
     positions[Joint.ANKLE_LEFT, 0] -= 0.3
     behind = dataclasses.replace(lifted, joint_positions_in_world_m=positions)
+    # The stance (right) foot 4 cm from where the standing ticks planted it.
+    links = np.array(moving.link_frame_positions_in_world_m)
+    links[model.link_index("right_ankle"), 0] -= 0.04
+    slipped = dataclasses.replace(moving, link_frame_positions_in_world_m=links)
+    standing = dataclasses.replace(state, feet_in_contact={"left": True, "right": True})
     ankle = state.link_frame_positions_in_world_m[model.link_index("left_ankle")]
-    blend_s, tick_s = 0.2, 1.0 / 133.0
+    blend_s, tick_s, standing_ticks = 0.2, 1.0 / 133.0, 5
+    swing_ticks = int(blend_s / tick_s) + 3
 
     def aimed_ankle(output):
         posed, names = posed_link_positions_m(
@@ -390,23 +419,34 @@ def test_a_swing_starts_where_the_foot_lifted_and_reaches_the_step_target(rest_s
 
     outputs = {}
     for blend in (0.0, blend_s):
-        stage = MotionStage(
-            model,
-            state,
-            1.75,
-            0.85,
-            tick_s,
-            MotionConfig(engage_s=0.0, swing_lift_off_blend_s=blend),
-        )
-        ticks = []
-        for tick in range(int(blend_s / tick_s) + 3):
-            ticks.append(stage.update(dataclasses.replace(behind, time_s=tick * tick_s), moving))
-            assert ticks[-1].stance is StanceState.RIGHT_STANCE
+        config = MotionConfig(engage_s=0.0, swing_lift_off_blend_s=blend, balance=balance)
+        stage = MotionStage(model, state, 1.75, 0.85, tick_s, config)
+        ticks, tick = [], 0
+        for _ in range(2):  # two swings, each after standing
+            for _ in range(standing_ticks):
+                stood = stage.update(dataclasses.replace(reference, time_s=tick * tick_s), standing)
+                assert stood.stance is StanceState.DOUBLE_STANCE
+                tick += 1
+            for swing_tick in range(swing_ticks):
+                output = stage.update(
+                    dataclasses.replace(behind, time_s=tick * tick_s),
+                    slipped if swing_tick == 0 else moving,
+                )
+                assert output.stance is StanceState.RIGHT_STANCE
+                ticks.append(output)
+                tick += 1
         outputs[blend] = ticks
-    without, with_blend = aimed_ankle(outputs[0.0][0]), aimed_ankle(outputs[blend_s][0])
-    assert np.linalg.norm((without - ankle)[:2]) > 0.15
-    assert np.linalg.norm((with_blend - ankle)[:2]) < 0.01
-    for name, value in outputs[0.0][-1].targets.joint_positions.items():
+    for first in (0, swing_ticks):
+        without = aimed_ankle(outputs[0.0][first])
+        assert np.linalg.norm((without - ankle)[:2]) > 0.15
+        np.testing.assert_allclose(aimed_ankle(outputs[blend_s][first])[:2], ankle[:2], atol=0.005)
+    half = round(0.5 * blend_s / tick_s)  # smoothstep(0.5) = 0.5: halfway between the two
+    np.testing.assert_allclose(
+        aimed_ankle(outputs[blend_s][half])[:2],
+        0.5 * (ankle[:2] + aimed_ankle(outputs[0.0][half])[:2]),
+        atol=0.01,
+    )
+    for name, value in outputs[0.0][swing_ticks - 1].targets.joint_positions.items():
         np.testing.assert_allclose(
-            outputs[blend_s][-1].targets.joint_positions[name], value, atol=1e-12
+            outputs[blend_s][swing_ticks - 1].targets.joint_positions[name], value, atol=1e-12
         )

@@ -129,8 +129,9 @@ class MotionConfig:
             walk's first lift-off the stance foot was kicked 0.35 m back and off the ground
             within 0.15 s).
         swing_lift_off_blend_s: opt-in (0: off): a swing starts from where the foot lifted
-            and is handed over to 5.3's step target over this long [s]
-            (`lift_off_offset_remaining_m`).
+            and is handed over to its target (5.3's step with the balance feedback's shift)
+            over this long [s] (`lift_off_offset_remaining_m`). Measured no better on the walk
+            grid (README, "Session 6").
     """
 
     stance: StanceConfig = field(default_factory=StanceConfig)
@@ -165,9 +166,9 @@ class MotionConfig:
             raise ValueError(
                 f"late_contact must be one of {LATE_CONTACT_POLICIES}, got {self.late_contact!r}"
             )
-        if not self.swing_lift_off_blend_s >= 0:
+        if not (math.isfinite(self.swing_lift_off_blend_s) and self.swing_lift_off_blend_s >= 0):
             raise ValueError(
-                f"swing_lift_off_blend_s must be >= 0, got {self.swing_lift_off_blend_s}"
+                f"swing_lift_off_blend_s must be finite and >= 0, got {self.swing_lift_off_blend_s}"
             )
         if not self.weight_shift_ramp_s >= 0:
             raise ValueError(f"weight_shift_ramp_s must be >= 0, got {self.weight_shift_ramp_s}")
@@ -365,16 +366,20 @@ def smoothstep(x: float) -> float:
 def lift_off_offset_remaining_m(
     offset_at_lift_off_m: np.ndarray, elapsed_s: float, blend_s: float
 ) -> np.ndarray:
-    """The part of the swing ankle's horizontal offset from its step target at lift-off that
-    is still kept ``elapsed_s`` into the swing: (1 - smoothstep(elapsed / blend)) of it [m].
+    """The part of the swing ankle's horizontal offset from its target at lift-off that is
+    still kept ``elapsed_s`` into the swing: (1 - smoothstep(elapsed / blend)) of it [m, world
+    x, y]; ``blend_s`` > 0.
 
-    The step target is the operator's swing ankle from their stance ankle, scaled, put at the
-    character's stance ankle (5.3). At the operator's lift-off their foot is a whole step
-    behind; a character whose last step was shorter (or that lifts later) has its foot
-    elsewhere, and aiming the swing at that target first swings the foot back, where it
-    touches down behind (an early contact ends the step). Starting the swing from where the
-    foot lifted and handing it over to the target over ``blend_s`` keeps the landing the
-    operator's (the paper is silent; MotionConfig.swing_lift_off_blend_s)."""
+    The target is 5.3's step (the operator's swing ankle from their stance ankle, scaled, put
+    at the character's planted stance ankle) with the balance feedback's shift on it. At the
+    operator's lift-off their foot is a whole step behind; a character whose last step was
+    shorter (or that lifts later) has its foot elsewhere, and aiming the swing at that target
+    first swings the foot back, where it touches down behind (an early contact ends the
+    step). Starting the swing from where the foot lifted and handing it over to the target
+    over ``blend_s`` keeps the landing the operator's (the paper is silent;
+    MotionConfig.swing_lift_off_blend_s)."""
+    if not blend_s > 0:
+        raise ValueError(f"blend_s must be > 0, got {blend_s}")
     return (1.0 - smoothstep(elapsed_s / blend_s)) * np.asarray(offset_at_lift_off_m, float)
 
 
@@ -451,7 +456,8 @@ class MotionStage:
         # The COM target [m, world] when the current weight shift began (None when not shifting).
         self._shift_start_com: np.ndarray | None = None
         self._held_legs: dict[str, np.ndarray] | None = None
-        # The current swing (side, lift-off time [s], ankle offset from its step target [m]).
+        # The current swing: (side, lift-off time [s], the swing ankle's offset from its target
+        # at lift-off [m, world x, y]); None in DS.
         self._swing_lift_off: tuple[Side, float, np.ndarray] | None = None
         self._was_landing = False
         # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
@@ -567,7 +573,9 @@ class MotionStage:
         swing_shift = self._swing_ankle_shift(
             stance, state, desired_com, velocity, positions, com, operator_velocity
         )
-        lift_off_shift = self._lift_off_shift(stance, state, positions, reference.time_s)
+        lift_off_shift = self._lift_off_shift(
+            stance, state, positions, reference.time_s, swing_shift
+        )
         if lift_off_shift is not None:
             swing_shift = lift_off_shift if swing_shift is None else swing_shift + lift_off_shift
         joints = self._joint_targets(
@@ -646,23 +654,34 @@ class MotionStage:
         )
 
     def _lift_off_shift(
-        self, stance: StanceState, state: CharacterState, positions: np.ndarray, time_s: float
+        self,
+        stance: StanceState,
+        state: CharacterState,
+        positions: np.ndarray,
+        time_s: float,
+        feedback_shift_m: np.ndarray | None,
     ) -> np.ndarray | None:
-        """`lift_off_offset_remaining_m` of this swing (None in DS or when it is off); the
-        offset is taken on the swing's first tick."""
+        """`lift_off_offset_remaining_m` of this swing [m, world x, y] (None in DS or when it
+        is off). The offset is taken on the swing's first tick against the target the legs
+        are then given: the step from the stance ankle as it was planted (what
+        `_optimised_legs` holds it at) plus ``feedback_shift_m`` (`_swing_ankle_shift`)."""
         blend_s = self.config.swing_lift_off_blend_s
         if blend_s == 0 or stance.swing_side is None:
             self._swing_lift_off = None
             return None
         swing = stance.swing_side
         if self._swing_lift_off is None or self._swing_lift_off[0] is not swing:
+            planted = self._planted_ankles[swing.other]
+            stance_ankle = self._ankle(state, swing.other) if planted is None else planted
             leg_scale = self.geometry.leg_length_m / self.operator_leg_length_m
-            step_target = (
-                self._ankle(state, swing.other)[:2]
+            target = (
+                stance_ankle[:2]
                 + leg_scale
                 * (positions[_OPERATOR_ANKLE[swing]] - positions[_OPERATOR_ANKLE[swing.other]])[:2]
             )
-            self._swing_lift_off = (swing, time_s, self._ankle(state, swing)[:2] - step_target)
+            if feedback_shift_m is not None:
+                target = target + feedback_shift_m
+            self._swing_lift_off = (swing, time_s, self._ankle(state, swing)[:2] - target)
         _, lifted_s, offset = self._swing_lift_off
         return lift_off_offset_remaining_m(offset, time_s - lifted_s, blend_s)
 

@@ -2,7 +2,7 @@
 
 Run: ``make tune-walk`` or ``PYTHONPATH=src python scripts/tune_walk.py [--generations 30]
 [--popsize 12] [--jobs 2] [--out runs/tune_walk] [--set SECTION.FIELD=VALUE ...]``
-(needs the ``tune`` extra, `cma`; about 1 min per generation on 2 cores).
+(needs the ``tune`` extra, `cma`; 1-2 min per generation of 10-12 on 2 cores).
 
 §7.2 tunes the paper's gains by a procedure (ramp responses, the COM difference while
 standing); this is the same idea for walking, done offline and written down as a script, not
@@ -15,7 +15,8 @@ training runs (`TRAINING_RUNS`), weighted by group: walking, then the one-leg an
 operators (so a walk bought by falling while standing scores low, and standing still while
 the operator walks scores nothing). The training runs use
 noise seeds (10, 11) that no bench uses, so `styleteleop bench walk-grid` and `bench falls`
-(seeds 0-2 and 0) measure the result on runs it was not tuned on.
+(seeds 0-2 and 0) measure the result on other noise (the clips and heights are the same;
+the one-leg and standing runs are shorter than the benches' 20 s).
 
 Writes OUT/tune_walk.json after every generation (each candidate's overrides and score, the
 best so far) and prints the best candidate's ``--set`` options at the end.
@@ -54,11 +55,13 @@ class Parameter:
     log: bool = False
 
     def to_unit(self, value: float) -> float:
+        """``value`` on the search's [0, 1] scale (0 at ``low``, 1 at ``high``)."""
         if self.log:
             return math.log(value / self.low) / math.log(self.high / self.low)
         return (value - self.low) / (self.high - self.low)
 
     def from_unit(self, unit: float) -> float:
+        """The value at ``unit`` of the search's scale, clipped to [low, high]."""
         unit = min(max(unit, 0.0), 1.0)
         if self.log:
             return self.low * (self.high / self.low) ** unit
@@ -79,6 +82,7 @@ def default_value(option: str) -> float:
 
 
 def _pid(kind: str, low: tuple[float, float], high: tuple[float, float]) -> list[Parameter]:
+    """A PID kind's Kp and Kd as two log-scaled parameters ((Kp, Kd) bounds)."""
     return [
         Parameter(f"controller.pid.{kind}.kp", low[0], high[0], log=True),
         Parameter(f"controller.pid.{kind}.kd", low[1], high[1], log=True),
@@ -119,6 +123,8 @@ TRAINING_RUNS: tuple[tuple[str, str, float, float, int], ...] = (
     ("stand", "clip:stand", 8.0, 1.95, 10),
 )
 GROUP_WEIGHTS = {"walk": 0.65, "stand": 0.35}
+# What the log keeps of each training run (the score's inputs).
+LOGGED_KEYS = ("fall_time_s", "character_steps", "operator_steps", "com_travel_ratio")
 
 
 def candidate_options(parameters: tuple[Parameter, ...], values: list[float]) -> list[str]:
@@ -136,11 +142,14 @@ def candidate_options(parameters: tuple[Parameter, ...], values: list[float]) ->
 
 
 def following(row: dict) -> float:
-    """How much of the operator's motion a run followed, in [0, 1]: the character's steps over
-    the operator's (capped at 1) times its COM travel over theirs (capped at 1; not counted
-    when the operator went nowhere, `metrics.locomotion.com_travel_ratio` NaN). 1 when the
-    operator took no step either. A character that stands still while the operator walks
-    stays up and follows nothing (the first search found exactly that: 0 steps of 70)."""
+    """How much of the operator's motion a run followed up to its end (the fall or the
+    duration), in [0, 1]: the character's steps over the operator's (capped at 1) times its
+    COM travel over theirs (capped at 1). A character that stands still while the operator
+    walks stays up and follows nothing (the first search found exactly that: 0 steps of 70).
+    A factor the operator gives nothing to compare with by then (no step; under 0.1 m of
+    travel, `metrics.locomotion.com_travel_ratio` NaN) is 1: the standing and one-leg
+    operators, the kick in place. A walk that falls before its operator went 0.1 m (about
+    0.1 s in) scores under 0.02 of a full run whatever this says."""
     steps = 1.0
     if row["operator_steps"]:
         steps = min(1.0, row["character_steps"] / row["operator_steps"])
@@ -160,8 +169,46 @@ def score(rows: list[dict], runs: tuple) -> float:
     return sum(GROUP_WEIGHTS[group] * float(np.mean(values)) for group, values in by_group.items())
 
 
-def _run(cell: GridCell) -> dict:
-    return run_cell(cell)
+def searched_key(option: str) -> str:
+    """The part of a ``--set`` option a candidate sets: ``SECTION.FIELD`` (the PID's
+    ``controller.pid.KIND``)."""
+    return option.partition("=")[0].strip()
+
+
+SEARCHED_KEYS = frozenset(
+    parameter.option.rpartition(".")[0]
+    if parameter.option.startswith("controller.pid.")
+    else parameter.option
+    for parameter in PARAMETERS
+)
+
+
+def argument_error(args: argparse.Namespace) -> str | None:
+    """What is wrong with the command line (one line), or None."""
+    if args.generations < 0:
+        return f"--generations must be >= 0, got {args.generations}"
+    if args.popsize < 2:
+        return f"--popsize must be >= 2, got {args.popsize}"
+    if args.jobs < 1:
+        return f"--jobs must be >= 1, got {args.jobs}"
+    if not (math.isfinite(args.sigma) and args.sigma > 0):
+        return f"--sigma must be a positive number, got {args.sigma}"
+    if args.seed < 1:  # cma takes 0 as "seed from the clock": not reproducible
+        return f"--seed must be >= 1, got {args.seed}"
+    for option in args.set:
+        if searched_key(option) in SEARCHED_KEYS:
+            return f"--set {option}: {searched_key(option)} is searched; it cannot be fixed too"
+    try:
+        parse_overrides(args.set)
+        parse_overrides(
+            [
+                *args.set,
+                *candidate_options(PARAMETERS, [default_value(p.option) for p in PARAMETERS]),
+            ]
+        )
+    except InputError as error:
+        return str(error)
+    return None
 
 
 def main() -> None:
@@ -180,23 +227,16 @@ def main() -> None:
         help="fixed overrides under every candidate (not searched)",
     )
     args = parser.parse_args()
+    error = argument_error(args)
+    if error is not None:
+        print(f"tune_walk: error: {error}", file=sys.stderr)
+        sys.exit(2)
     try:
         import cma
     except ImportError:
         print(
             "tune_walk: error: needs the 'tune' extra (pip install -e '.[tune]')", file=sys.stderr
         )
-        sys.exit(2)
-    try:
-        parse_overrides(args.set)
-        parse_overrides(
-            [
-                *args.set,
-                *candidate_options(PARAMETERS, [default_value(p.option) for p in PARAMETERS]),
-            ]
-        )
-    except InputError as error:
-        print(f"tune_walk: error: {error}", file=sys.stderr)
         sys.exit(2)
     args.out.mkdir(parents=True, exist_ok=True)
     start = [p.to_unit(default_value(p.option)) for p in PARAMETERS]
@@ -243,7 +283,7 @@ def main() -> None:
                 for index, options in enumerate(candidates)
                 for run_index, (_, source, duration_s, height, seed) in enumerate(TRAINING_RUNS)
             ]
-            rows = pool.map(_run, cells)
+            rows = pool.map(run_cell, cells)
             per = len(TRAINING_RUNS)
             scores = [
                 score(rows[i * per : (i + 1) * per], TRAINING_RUNS) for i in range(len(candidates))
@@ -261,9 +301,10 @@ def main() -> None:
                         {
                             "score": s,
                             "overrides": c,
-                            # Each training run's fall time [s] (None: stood), in TRAINING_RUNS' order.
-                            "fall_times_s": [
-                                row["fall_time_s"] for row in rows[i * per : (i + 1) * per]
+                            # Per training run, in TRAINING_RUNS' order: what the score reads.
+                            "runs": [
+                                {key: row[key] for key in LOGGED_KEYS}
+                                for row in rows[i * per : (i + 1) * per]
                             ],
                         }
                         for i, (s, c) in enumerate(zip(scores, candidates, strict=True))

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -89,3 +91,50 @@ def test_following_caps_steps_and_travel_at_the_operators(tune_walk) -> None:
     row = {"character_steps": 9, "operator_steps": 6, "com_travel_ratio": 1.4}
     assert tune_walk.following(row) == 1.0
     assert tune_walk.following({**row, "com_travel_ratio": -0.2}) == 0.0
+    # An operator that kicks in place: no travel to compare, the steps alone.
+    assert tune_walk.following({**row, "character_steps": 1, "com_travel_ratio": math.nan}) == (
+        pytest.approx(1 / 6)
+    )
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--generations", "-1"], "--generations must be >= 0"),
+        (["--popsize", "1"], "--popsize must be >= 2"),
+        (["--jobs", "0"], "--jobs must be >= 1"),
+        (["--sigma", "0"], "--sigma must be a positive number"),
+        (["--seed", "0"], "--seed must be >= 1"),
+        (["--set", "controller.com_kp_n_per_m=777"], "is searched; it cannot be fixed too"),
+        (["--set", "controller.pid.hip=100:5"], "is searched; it cannot be fixed too"),
+        (["--set", "controller.no_such_field=1"], "no_such_field"),
+    ],
+)
+def test_a_bad_command_line_is_one_error_line_and_exit_2(arguments, message) -> None:
+    # Checked before cma is imported: this holds where the tune extra is not installed too.
+    result = subprocess.run(
+        [sys.executable, str(SCRIPT), *arguments],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(SCRIPT.parents[1] / "src")},
+        timeout=60,
+    )
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("tune_walk: error: ")
+    assert message in lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_a_fixed_option_that_is_not_searched_is_accepted(tune_walk) -> None:
+    import argparse
+
+    args = argparse.Namespace(
+        generations=1,
+        popsize=4,
+        jobs=1,
+        sigma=0.1,
+        seed=1,
+        set=["controller.stance_ankle_cop_on_sole=true"],
+    )
+    assert tune_walk.argument_error(args) is None

@@ -363,6 +363,13 @@ def smoothstep(x: float) -> float:
     return x * x * (3.0 - 2.0 * x)
 
 
+def operator_step_m(operator_positions_in_world_m: np.ndarray, swing: Side) -> np.ndarray:
+    """The operator's swing ankle from their stance ankle [m, world x, y]: the step 5.3 scales
+    onto the character's stance ankle (`lower_body.optimise_lower_body_pose`)."""
+    positions = operator_positions_in_world_m
+    return (positions[_OPERATOR_ANKLE[swing]] - positions[_OPERATOR_ANKLE[swing.other]])[:2]
+
+
 def lift_off_offset_remaining_m(
     offset_at_lift_off_m: np.ndarray, elapsed_s: float, blend_s: float
 ) -> np.ndarray:
@@ -636,10 +643,7 @@ class MotionStage:
                 omega_per_s,
             )
         if balance.step_length_scale != 1.0:
-            step = (
-                operator_positions_m[_OPERATOR_ANKLE[stance.swing_side]]
-                - operator_positions_m[_OPERATOR_ANKLE[stance_side]]
-            )[:2]
+            step = operator_step_m(operator_positions_m, stance.swing_side)
             return (balance.step_length_scale - 1.0) * leg_scale * step
         if balance.swing_position_gain_cd == 0 and balance.swing_velocity_gain_cv == 0:
             return None
@@ -674,11 +678,7 @@ class MotionStage:
             planted = self._planted_ankles[swing.other]
             stance_ankle = self._ankle(state, swing.other) if planted is None else planted
             leg_scale = self.geometry.leg_length_m / self.operator_leg_length_m
-            target = (
-                stance_ankle[:2]
-                + leg_scale
-                * (positions[_OPERATOR_ANKLE[swing]] - positions[_OPERATOR_ANKLE[swing.other]])[:2]
-            )
+            target = stance_ankle[:2] + leg_scale * operator_step_m(positions, swing)
             if feedback_shift_m is not None:
                 target = target + feedback_shift_m
             self._swing_lift_off = (swing, time_s, self._ankle(state, swing)[:2] - target)

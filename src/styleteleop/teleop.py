@@ -484,6 +484,7 @@ def _tick_record(
         "com_velocity_m_per_s": state.com_velocity_in_world_m_per_s,
         "link_positions_m": state.link_frame_positions_in_world_m,
         "contact": contact_state(state),
+        "foot_normal_forces_n": dict(state.foot_normal_forces_n),
         # The feet's orientations (the other links' are not needed): the ankle twist T.
         "foot_orientations_xyzw": {
             side: state.link_orientations_in_world_xyzw[model.link_index(f"{side}_ankle")]

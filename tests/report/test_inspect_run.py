@@ -29,6 +29,7 @@ def _run_folder(folder: Path) -> Path:
                 "link_positions_m": links,
                 "foot_orientations_xyzw": {"left": LEVEL_FOOT, "right": LEVEL_FOOT},
                 "com_position_m": [0.03, 0.0, 0.85],
+                "foot_normal_forces_n": {"left": 200.0 + k, "right": 241.0 - k},
             }
         )
     folder.mkdir()
@@ -79,11 +80,12 @@ def test_the_timeline_prints_every_nth_tick_with_the_capture_point(tmp_path, cap
     first = [cell.strip() for cell in out[1].split("|")]
     # p + v / omega, omega = sqrt(9.8 / 0.85): 0.03 + 0.3 * 0.2945 = 0.1184, -0.0294
     omega = (9.8 / 0.85) ** 0.5
-    assert first[5] == f"{0.03 + 0.3 / omega:+.3f} {-0.1 / omega:+.3f}"
+    assert first[6] == f"{0.03 + 0.3 / omega:+.3f} {-0.1 / omega:+.3f}"
     assert first[1] == "-" and first[3] == "DS"  # no operator stance recorded
-    assert first[8] == "+0.000 -0.085 +0.050"
+    assert first[4] == "201  240"  # the feet's normal forces, left then right
+    assert first[9] == "+0.000 -0.085 +0.050"
     second = [cell.strip() for cell in out[2].split("|")]
-    assert second[5] == "-" and second[6] == "-"  # no velocity, so no capture point
+    assert second[6] == "-" and second[7] == "-"  # no velocity, so no capture point
 
 
 def test_the_timeline_names_a_malformed_field_and_its_line(tmp_path, capsys) -> None:
@@ -105,6 +107,7 @@ def test_the_timeline_names_a_malformed_field_and_its_line(tmp_path, capsys) -> 
         ("stance", "XS", "stance"),
         ("torque_terms_norm_nm", [1.0, 2.0], "torque_terms_norm_nm"),
         ("torque_terms_norm_nm", {"pid": "x"}, "torque_terms_norm_nm"),
+        ("foot_normal_forces_n", {"left": "heavy", "right": 2.0}, "foot_normal_forces_n"),
         ("root_orientation_xyzw", [0.0, 0.0, 1.0], "root_orientation_xyzw"),
     ],
 )
@@ -132,4 +135,4 @@ def test_a_zero_root_quaternion_has_no_heading(tmp_path, capsys) -> None:
     (folder / "trajectory.jsonl").write_text("\n".join(lines) + "\n")
     assert main(["inspect-run", str(folder), "--timeline", "--to", "0.01"]) == 0
     row = [cell.strip() for cell in capsys.readouterr().out.splitlines()[1].split("|")]
-    assert row[10] == "- / -"
+    assert row[11] == "- / -"

@@ -82,3 +82,27 @@ def test_link_rotations_are_the_orientations_as_matrices(moved_character):
     expected = Rotation.from_quat(state.link_orientations_in_world_xyzw).as_matrix()
     assert np.array_equal(state.link_rotations_in_world, expected)
     assert not state.link_rotations_in_world.flags.writeable
+
+
+def test_the_feet_carry_the_standing_characters_weight():
+    """Standing still under the controller for 1 s, the ground's normal forces on the two feet
+    (`CharacterState.foot_normal_forces_n`) add up to m g, shared about evenly, and nothing
+    else touches the ground; a foot in the air carries nothing."""
+    from styleteleop.benchmarks.stand import standing_targets
+    from styleteleop.control.controller import BalanceController
+    from styleteleop.control.loop import ControlLoop
+
+    with World() as world:
+        character = Character(world)
+        loop = ControlLoop(world, character, BalanceController(character.model))
+        targets = standing_targets(character, character.read_state())
+        for _ in range(600):
+            loop.step(targets)
+        state = character.read_state()
+        weight_n = character.model.total_mass_kg * world.config.gravity_m_per_s2
+        forces = state.foot_normal_forces_n
+        assert forces["left"] + forces["right"] == pytest.approx(weight_n, rel=0.03)
+        assert 0.35 < forces["left"] / weight_n < 0.65
+        assert state.links_touching_ground == {"left_ankle", "right_ankle"}
+    with World() as world:  # the first read: no physics step, no contact yet
+        assert Character(world).read_state().foot_normal_forces_n == {"right": 0.0, "left": 0.0}

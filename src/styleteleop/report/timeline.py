@@ -1,7 +1,8 @@
 """``inspect-run RUN_DIR --timeline``: a run's ticks as text, one line per tick.
 
 What to read first when a run falls: the operator's and the character's stance and actual
-contact, the COM and its capture point against the ankles (sideways and forward), the COM
+contact and how the ground's push is shared between the feet, the COM and its capture point
+against the ankles (sideways and forward), the COM
 velocity against its target, the pelvis heading against its target and the size of each
 torque term. Values a run did not record print as ``-``.
 """
@@ -36,6 +37,7 @@ COLUMNS = (
     "op",
     "char",
     "contact",
+    "load L R [N]",
     "COM x y z [m]",
     "CP x y [m]",
     "v x y [m/s]",
@@ -65,8 +67,8 @@ def timeline_rows(
     run: RunData, start_s: float = 0.0, end_s: float = math.inf, every: int = 1
 ) -> list[dict[str, Any]]:
     """One row per ``every``-th tick with ``start_s <= time_s <= end_s``: the tick's stance,
-    contact, COM, capture point (`capture_point_in_world_m`), velocities, ankles, heading
-    and torque-term norms (None where the tick lacks the field).
+    contact, the feet's normal forces, COM, capture point (`capture_point_in_world_m`),
+    velocities, ankles, heading and torque-term norms (None where the tick lacks the field).
 
     Raises:
         InputError: a tick field of the wrong shape or type (`RunData.series`).
@@ -78,6 +80,7 @@ def timeline_rows(
     for key in ("stance", "operator_stance"):
         run.labels(key, STANCES)
     run.check_number_maps("torque_terms_norm_nm", "expected a map of term names to numbers [N m]")
+    run.check_number_maps("foot_normal_forces_n", "expected a map of feet to normal forces [N]")
     gravity_m_per_s2 = _world_gravity_m_per_s2(run.config)
     names = character_link_names()
     ankle = {side: names.index(f"{side}_ankle") for side in ("right", "left")}
@@ -93,6 +96,7 @@ def timeline_rows(
                 "operator_stance": tick.get("operator_stance"),
                 "stance": tick.get("stance"),
                 "contact": tick.get("contact"),
+                "foot_normal_forces_n": tick.get("foot_normal_forces_n"),
                 "com_m": com,
                 "capture_point_m": None
                 if com is None or velocity is None
@@ -125,6 +129,7 @@ def format_timeline(rows: Sequence[Mapping[str, Any]]) -> str:
                     f"{row['operator_stance'] or '-':2}",
                     f"{row['stance'] or '-':2}",
                     f"{row['contact'] or '-':2}",
+                    _numbers(_feet(row["foot_normal_forces_n"]), "{:4.0f}"),
                     _numbers(row["com_m"], "{:+.3f}"),
                     _numbers(row["capture_point_m"], "{:+.3f}"),
                     _numbers(row["velocity_m_per_s"], "{:+.2f}", 2),
@@ -142,6 +147,13 @@ def format_timeline(rows: Sequence[Mapping[str, Any]]) -> str:
             )
         )
     return "\n".join(lines)
+
+
+def _feet(forces_n: Mapping[str, float] | None) -> list[float] | None:
+    """(left, right) of a per-foot map; None when the run did not record it (older runs)."""
+    if forces_n is None or not {"left", "right"} <= set(forces_n):
+        return None
+    return [float(forces_n["left"]), float(forces_n["right"])]
 
 
 def _first(value: Any) -> float | None:

@@ -141,6 +141,9 @@ class CharacterState:
     feet_in_contact: Mapping[str, bool]  # "right"/"left" -> touches the ground
     links_touching_ground: frozenset[str]
     link_rotations_in_world: np.ndarray  # (links, 3, 3) the link orientations as matrices
+    # "right"/"left" -> the ground's normal force on that foot [N], summed over its contact
+    # points at the last physics step (0 off the ground): how the weight is shared.
+    foot_normal_forces_n: Mapping[str, float]
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
@@ -393,11 +396,14 @@ class Character:
         origins.setflags(write=False)
 
         masses = model.link_masses_kg
-        touching = {
-            model.link_names[c[3]]
-            for c in p.getContactPoints(bodyA=body, bodyB=self.world.ground_id, physicsClientId=cid)
-            if c[3] >= 0
-        }
+        contacts = p.getContactPoints(bodyA=body, bodyB=self.world.ground_id, physicsClientId=cid)
+        touching = {model.link_names[c[3]] for c in contacts if c[3] >= 0}
+        # The ground's push on each foot: the normal forces (item 9) of its contact points.
+        foot_links = {model.link_index(link): side for side, link in FOOT_LINKS.items()}
+        foot_forces = dict.fromkeys(FOOT_LINKS, 0.0)
+        for c in contacts:
+            if c[3] in foot_links:
+                foot_forces[foot_links[c[3]]] += c[9]
         root = layout.root_link
         return CharacterState(
             time_s=self.world.time_s,
@@ -419,6 +425,7 @@ class Character:
             ),
             feet_in_contact={side: link in touching for side, link in FOOT_LINKS.items()},
             links_touching_ground=frozenset(touching),
+            foot_normal_forces_n=foot_forces,
             link_rotations_in_world=rotations,
         )
 

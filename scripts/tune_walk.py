@@ -124,7 +124,7 @@ TRAINING_RUNS: tuple[tuple[str, str, float, float, int], ...] = (
 )
 GROUP_WEIGHTS = {"walk": 0.65, "stand": 0.35}
 # What the log keeps of each training run (the score's inputs).
-LOGGED_KEYS = ("fall_time_s", "character_steps", "operator_steps", "com_travel_ratio")
+LOGGED_KEYS = ("fall_time_s", "character_steps", "operator_steps", "com_travel_ratio", "error")
 
 
 def candidate_options(parameters: tuple[Parameter, ...], values: list[float]) -> list[str]:
@@ -167,6 +167,21 @@ def score(rows: list[dict], runs: tuple) -> float:
         up_s = duration_s if row["fall_time_s"] is None else row["fall_time_s"]
         by_group.setdefault(group, []).append(min(up_s, duration_s) / duration_s * following(row))
     return sum(GROUP_WEIGHTS[group] * float(np.mean(values)) for group, values in by_group.items())
+
+
+def run_or_failure(cell: GridCell) -> dict:
+    """`run_cell`, or, when the run raises, a row that scores 0 and names the error (one
+    candidate's bad values must not end a search of hours; the log and the output say it)."""
+    try:
+        return run_cell(cell)
+    except Exception as error:  # any failure of one run is that run's score
+        return {
+            "fall_time_s": 0.0,
+            "character_steps": 0,
+            "operator_steps": 0,
+            "com_travel_ratio": math.nan,
+            "error": f"{type(error).__name__}: {error}",
+        }
 
 
 def searched_key(option: str) -> str:
@@ -283,7 +298,10 @@ def main() -> None:
                 for index, options in enumerate(candidates)
                 for run_index, (_, source, duration_s, height, seed) in enumerate(TRAINING_RUNS)
             ]
-            rows = pool.map(run_cell, cells)
+            rows = pool.map(run_or_failure, cells)
+            for cell, row in zip(cells, rows, strict=True):
+                if "error" in row:
+                    print(f"{cell.variant.name}: a run failed: {row['error']}", flush=True)
             per = len(TRAINING_RUNS)
             scores = [
                 score(rows[i * per : (i + 1) * per], TRAINING_RUNS) for i in range(len(candidates))
@@ -303,7 +321,7 @@ def main() -> None:
                             "overrides": c,
                             # Per training run, in TRAINING_RUNS' order: what the score reads.
                             "runs": [
-                                {key: row[key] for key in LOGGED_KEYS}
+                                {key: row[key] for key in LOGGED_KEYS if key in row}
                                 for row in rows[i * per : (i + 1) * per]
                             ],
                         }

@@ -138,3 +138,14 @@ def test_a_fixed_option_that_is_not_searched_is_accepted(tune_walk) -> None:
         set=["controller.stance_ankle_cop_on_sole=true"],
     )
     assert tune_walk.argument_error(args) is None
+
+
+def test_a_run_that_raises_scores_zero_and_says_why(tune_walk, monkeypatch) -> None:
+    def broken(cell):
+        raise ValueError("a bad gain")
+
+    monkeypatch.setattr(tune_walk, "run_cell", broken)
+    row = tune_walk.run_or_failure(None)
+    assert row["error"] == "ValueError: a bad gain"
+    runs = (("walk", "clip:walk", 6.0, 1.75, 10),)
+    assert tune_walk.score([row], runs) == 0.0

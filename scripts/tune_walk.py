@@ -42,6 +42,8 @@ from styleteleop.control.controller import ControllerConfig
 from styleteleop.errors import InputError
 from styleteleop.teleop import TeleopConfig
 
+PID_PREFIX = "controller.pid."
+
 
 @dataclass(frozen=True)
 class Parameter:
@@ -53,6 +55,20 @@ class Parameter:
     low: float
     high: float
     log: bool = False
+
+    @property
+    def pid_gain(self) -> tuple[str, str] | None:
+        """(KIND, "kp" or "kd") of a PID gain (``controller.pid.KIND.GAIN``), else None."""
+        if not self.option.startswith(PID_PREFIX):
+            return None
+        kind, gain = self.option.removeprefix(PID_PREFIX).split(".")
+        return kind, gain
+
+    @property
+    def set_key(self) -> str:
+        """The ``--set`` key that sets it: the option, or ``controller.pid.KIND`` for a gain."""
+        pid = self.pid_gain
+        return self.option if pid is None else PID_PREFIX + pid[0]
 
     def to_unit(self, value: float) -> float:
         """``value`` on the search's [0, 1] scale (0 at ``low``, 1 at ``high``)."""
@@ -68,13 +84,14 @@ class Parameter:
         return self.low + unit * (self.high - self.low)
 
 
-def default_value(option: str) -> float:
-    """The default config's value of a searched option (``controller.pid.hip.kp`` read from
+def default_value(parameter: Parameter) -> float:
+    """The default config's value of a searched parameter (a PID gain read from
     ``ControllerConfig().pid_gains``)."""
-    section, _, name = option.rpartition(".")
-    if section.startswith("controller.pid."):
-        gains = ControllerConfig().pid_gains[section.removeprefix("controller.pid.")]
-        return {"kp": gains.kp_nm_per_rad, "kd": gains.kd_nm_s_per_rad}[name]
+    pid = parameter.pid_gain
+    if pid is not None:
+        gains = ControllerConfig().pid_gains[pid[0]]
+        return {"kp": gains.kp_nm_per_rad, "kd": gains.kd_nm_s_per_rad}[pid[1]]
+    section, _, name = parameter.option.rpartition(".")
     config: object = TeleopConfig(source="clip:walk")
     for part in section.split("."):
         config = getattr(config, part)
@@ -84,8 +101,8 @@ def default_value(option: str) -> float:
 def _pid(kind: str, low: tuple[float, float], high: tuple[float, float]) -> list[Parameter]:
     """A PID kind's Kp and Kd as two log-scaled parameters ((Kp, Kd) bounds)."""
     return [
-        Parameter(f"controller.pid.{kind}.kp", low[0], high[0], log=True),
-        Parameter(f"controller.pid.{kind}.kd", low[1], high[1], log=True),
+        Parameter(f"{PID_PREFIX}{kind}.kp", low[0], high[0], log=True),
+        Parameter(f"{PID_PREFIX}{kind}.kd", low[1], high[1], log=True),
     ]
 
 
@@ -131,13 +148,13 @@ def candidate_options(parameters: tuple[Parameter, ...], values: list[float]) ->
     """The ``--set`` options of one candidate (PID gains as KIND=KP:KD)."""
     options, pid = [], {}
     for parameter, value in zip(parameters, values, strict=True):
-        if parameter.option.startswith("controller.pid."):
-            kind, gain = parameter.option.removeprefix("controller.pid.").split(".")
-            pid.setdefault(kind, {})[gain] = value
-        else:
+        if parameter.pid_gain is None:
             options.append(f"{parameter.option}={value:.6g}")
+        else:
+            kind, gain = parameter.pid_gain
+            pid.setdefault(kind, {})[gain] = value
     for kind, gains in pid.items():
-        options.append(f"controller.pid.{kind}={gains['kp']:.6g}:{gains['kd']:.6g}")
+        options.append(f"{PID_PREFIX}{kind}={gains['kp']:.6g}:{gains['kd']:.6g}")
     return options
 
 
@@ -190,12 +207,7 @@ def searched_key(option: str) -> str:
     return option.partition("=")[0].strip()
 
 
-SEARCHED_KEYS = frozenset(
-    parameter.option.rpartition(".")[0]
-    if parameter.option.startswith("controller.pid.")
-    else parameter.option
-    for parameter in PARAMETERS
-)
+SEARCHED_KEYS = frozenset(parameter.set_key for parameter in PARAMETERS)
 
 
 def argument_error(args: argparse.Namespace) -> str | None:
@@ -218,7 +230,7 @@ def argument_error(args: argparse.Namespace) -> str | None:
         parse_overrides(
             [
                 *args.set,
-                *candidate_options(PARAMETERS, [default_value(p.option) for p in PARAMETERS]),
+                *candidate_options(PARAMETERS, [default_value(p) for p in PARAMETERS]),
             ]
         )
     except InputError as error:
@@ -254,7 +266,7 @@ def main() -> None:
         )
         sys.exit(2)
     args.out.mkdir(parents=True, exist_ok=True)
-    start = [p.to_unit(default_value(p.option)) for p in PARAMETERS]
+    start = [p.to_unit(default_value(p)) for p in PARAMETERS]
     strategy = cma.CMAEvolutionStrategy(
         start,
         args.sigma,
@@ -303,9 +315,8 @@ def main() -> None:
                 if "error" in row:
                     print(f"{cell.variant.name}: a run failed: {row['error']}", flush=True)
             per = len(TRAINING_RUNS)
-            scores = [
-                score(rows[i * per : (i + 1) * per], TRAINING_RUNS) for i in range(len(candidates))
-            ]
+            candidate_rows = [rows[i * per : (i + 1) * per] for i in range(len(candidates))]
+            scores = [score(runs, TRAINING_RUNS) for runs in candidate_rows]
             if generation > 0:
                 strategy.tell(units, [-s for s in scores])
             for candidate, value in zip(candidates, scores, strict=True):
@@ -321,11 +332,10 @@ def main() -> None:
                             "overrides": c,
                             # Per training run, in TRAINING_RUNS' order: what the score reads.
                             "runs": [
-                                {key: row[key] for key in LOGGED_KEYS if key in row}
-                                for row in rows[i * per : (i + 1) * per]
+                                {key: row[key] for key in LOGGED_KEYS if key in row} for row in runs
                             ],
                         }
-                        for i, (s, c) in enumerate(zip(scores, candidates, strict=True))
+                        for s, c, runs in zip(scores, candidates, candidate_rows, strict=True)
                     ],
                 }
             )

@@ -27,7 +27,7 @@ def tune_walk():
 
 
 def test_the_defaults_candidate_is_the_default_config(tune_walk) -> None:
-    values = [tune_walk.default_value(p.option) for p in tune_walk.PARAMETERS]
+    values = [tune_walk.default_value(p) for p in tune_walk.PARAMETERS]
     options = tune_walk.candidate_options(tune_walk.PARAMETERS, values)
     base = TeleopConfig(source="clip:walk")
     assert parse_overrides(options).teleop(base) == base
@@ -36,7 +36,7 @@ def test_the_defaults_candidate_is_the_default_config(tune_walk) -> None:
 
 
 def test_a_changed_value_reaches_its_field(tune_walk) -> None:
-    values = [tune_walk.default_value(p.option) for p in tune_walk.PARAMETERS]
+    values = [tune_walk.default_value(p) for p in tune_walk.PARAMETERS]
     names = [p.option for p in tune_walk.PARAMETERS]
     values[names.index("controller.pid.knee.kd")] = 33.0
     values[names.index("motion.stance.max_weight_shift_s")] = 0.55
@@ -50,7 +50,7 @@ def test_a_changed_value_reaches_its_field(tune_walk) -> None:
 
 def test_every_default_lies_inside_its_bounds(tune_walk) -> None:
     for parameter in tune_walk.PARAMETERS:
-        unit = parameter.to_unit(tune_walk.default_value(parameter.option))
+        unit = parameter.to_unit(tune_walk.default_value(parameter))
         assert 0.0 < unit < 1.0, parameter.option
 
 

@@ -431,6 +431,8 @@ class MotionStage:
         self.operator_leg_length_m = float(operator_leg_length_m)
         self.scale = self.config.character_height_m / self.operator_height_m
         self.geometry = character_lower_body_geometry(rest_state, model)
+        # H_C / H_H of eq 9, as 5.3's leg IK scales the operator's steps (lower_body.py).
+        self._leg_scale = self.geometry.leg_length_m / self.operator_leg_length_m
         self.fsm = StanceStateMachine(self.config.stance, control_period_s)
         # The operator's start COM is put on the character's (horizontally).
         self._character_start_xy = np.array(rest_state.com_position_in_world_m[:2])
@@ -627,8 +629,7 @@ class MotionStage:
             return None
         stance_side = stance.swing_side.other
         ankle = self._ankle(state, stance_side)
-        # H_C / H_H of eq 9, as 5.3's leg IK scales the operator's steps (lower_body.py).
-        leg_scale = self.geometry.leg_length_m / self.operator_leg_length_m
+        leg_scale = self._leg_scale
         if balance.capture_point_step_gain > 0:
             com = state.com_position_in_world_m
             omega_per_s = lipm_omega_per_s(com[2], self.gravity_m_per_s2)
@@ -677,8 +678,7 @@ class MotionStage:
         if self._swing_lift_off is None or self._swing_lift_off[0] is not swing:
             planted = self._planted_ankles[swing.other]
             stance_ankle = self._ankle(state, swing.other) if planted is None else planted
-            leg_scale = self.geometry.leg_length_m / self.operator_leg_length_m
-            target = stance_ankle[:2] + leg_scale * operator_step_m(positions, swing)
+            target = stance_ankle[:2] + self._leg_scale * operator_step_m(positions, swing)
             if feedback_shift_m is not None:
                 target = target + feedback_shift_m
             self._swing_lift_off = (swing, time_s, self._ankle(state, swing)[:2] - target)

@@ -399,11 +399,11 @@ class Character:
         contacts = p.getContactPoints(bodyA=body, bodyB=self.world.ground_id, physicsClientId=cid)
         touching = {model.link_names[c[3]] for c in contacts if c[3] >= 0}
         # The ground's push on each foot: the normal forces (item 9) of its contact points.
-        foot_links = {model.link_index(link): side for side, link in FOOT_LINKS.items()}
         foot_forces = dict.fromkeys(FOOT_LINKS, 0.0)
         for c in contacts:
-            if c[3] in foot_links:
-                foot_forces[foot_links[c[3]]] += c[9]
+            side = layout.foot_sides.get(c[3])
+            if side is not None:
+                foot_forces[side] += c[9]
         root = layout.root_link
         return CharacterState(
             time_s=self.world.time_s,
@@ -453,6 +453,8 @@ class _StateLayout:
         )
         self.root_link = model.link_index("root")
         self.total_link_mass_kg = model.link_masses_kg.sum()
+        # Foot link index -> "right"/"left": whose normal force a contact point adds to.
+        self.foot_sides = {model.link_index(link): side for side, link in FOOT_LINKS.items()}
 
 
 def _spans(joints: tuple[JointSpec, ...], sizes: list[int]) -> tuple[tuple[str, slice], ...]:

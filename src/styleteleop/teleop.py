@@ -34,6 +34,7 @@ from styleteleop.control.targets import ControlTargets
 from styleteleop.metrics.anomalies import torque_over_limit
 from styleteleop.motion.input_watch import InputFallback, InputStatus, InputWatchConfig
 from styleteleop.motion.stage import MotionConfig, MotionOutput, MotionStage
+from styleteleop.processing.quaternion import vector_norm
 from styleteleop.processing.stage import ProcessingConfig, stage_for_recording
 from styleteleop.run_folder import RunFolder, to_jsonable
 from styleteleop.sim.character import Character, CharacterState
@@ -490,7 +491,8 @@ def _tick_record(
             side: state.link_orientations_in_world_xyzw[model.link_index(f"{side}_ankle")]
             for side in ("left", "right")
         },
-        "joint_positions": {name: np.atleast_1d(q) for name, q in state.joint_positions.items()},
+        # Already one row per joint (revolute ones of length 1): no np.atleast_1d needed.
+        "joint_positions": dict(state.joint_positions),
     }
     if motion is not None:
         targets = targets if targets is not None else motion.targets
@@ -527,7 +529,7 @@ def _tick_record(
         record["input_fallback_weight"] = input_status.fallback_weight
     if loop.last_output is not None:
         record["torque_terms_norm_nm"] = {
-            name: float(np.linalg.norm(term)) for name, term in loop.last_output.terms.items()
+            name: vector_norm(term) for name, term in loop.last_output.terms.items()
         }
         # Only joints asking for more than their limit (requested / limit): usually none.
         over = torque_over_limit(loop.last_output.total, model)

@@ -42,6 +42,7 @@ from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 from styleteleop.control.force_distribution import SoleGeometry
+from styleteleop.processing.quaternion import vector_norm
 from styleteleop.sim.character import FOOT_FORWARD_IN_FOOT, FOOT_LEFT_IN_FOOT, FOOT_UP_IN_FOOT
 
 SIDES = ("left", "right")
@@ -196,9 +197,8 @@ def torque_over_limit(total_nm: np.ndarray, model: Any) -> dict[str, float]:
     over = {}
     for spec in model.actuated_joints:
         limit = spec.torque_limit_nm
-        requested = float(
-            np.linalg.norm(total_nm[spec.dof_start : spec.dof_start + spec.dof_count])
-        )
+        # np.linalg.norm's own arithmetic without its ~2 us of dispatch (once per joint per tick).
+        requested = vector_norm(total_nm[spec.dof_start : spec.dof_start + spec.dof_count])
         if limit > 0 and requested > limit:
             over[spec.name] = requested / limit
     return over

@@ -23,13 +23,14 @@ are given, else the anthropometric fallback), so the COM is available from the f
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from styleteleop.body.links import LINK_NAMES, com_position_in_world_m
+from styleteleop.body.links import LINK_NAMES, com_position_in_world_m, measure_link_lengths_m
 from styleteleop.body.measurement import BodyMeasurement, measure_body
 from styleteleop.body.point_cloud import virtual_depth_camera_clouds
 from styleteleop.capture.deepmimic_clip import CLIP_FORMAT
@@ -219,9 +220,6 @@ class ProcessingStage:
         )
         self._calibration_buffer: list[OperatorFrame] = []
         self._body_frames: list[OperatorFrame] = []
-        # The virtual depth clouds of the first body frame: the provisional and the final
-        # measurement both take them (computing them costs ~10 ms).
-        self._first_frame_clouds: tuple[np.ndarray, np.ndarray] | None = None
         self._body: BodyMeasurement | None = None
         self._body_final = False
         self._held_positions_m = np.full((JOINT_COUNT, 3), np.nan)
@@ -290,26 +288,34 @@ class ProcessingStage:
         self._body_frames.append(frame)
         window_end_s = self._body_frames[0].timestamp_s + self.config.body_window_s
         final = frame.timestamp_s >= window_end_s
-        if self._body is not None and not final:
-            return
+        if self._body is None:
+            self._body = self._first_frame_measurement()
+        elif final:
+            # The volumes (eq 3-5) are the first frame's, as the provisional measurement took
+            # them: only the lengths (eq 1) change at the window's end (~12 ms saved).
+            self._body = dataclasses.replace(
+                self._body,
+                link_lengths_m=measure_link_lengths_m(
+                    self._body_frames, window_s=self.config.body_window_s, source=self.source
+                ),
+            )
+        if final:
+            self._body_final = True
+            self._body_frames = []
+
+    def _first_frame_measurement(self) -> BodyMeasurement:
+        """The provisional body: lengths and volumes (on virtual depth clouds when link
+        radii are given) of the first frame."""
         clouds: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
         if self._link_radii_m is not None:
-            if self._first_frame_clouds is None:
-                front, back = virtual_depth_camera_clouds(self._body_frames[0], self._link_radii_m)
-                front.setflags(write=False)
-                back.setflags(write=False)
-                self._first_frame_clouds = (front, back)
-            clouds = self._first_frame_clouds
-        self._body = measure_body(
+            clouds = virtual_depth_camera_clouds(self._body_frames[0], self._link_radii_m)
+        return measure_body(
             self._body_frames,
             self._body_mass_kg,
             *clouds,
             window_s=self.config.body_window_s,
             source=self.source,
         )
-        if final:
-            self._body_final = True
-            self._body_frames = []
 
     def _process(self, frame: OperatorFrame) -> MappedFrame:
         frame = self._side_swap(frame, self._held_positions_m)

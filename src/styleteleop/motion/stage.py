@@ -725,7 +725,9 @@ class MotionStage:
         history.append((time_s, com_m))
         while history[0][0] < time_s - self.config.com_velocity_window_s - 1e-9:
             history.popleft()
-        times, positions = zip(*history, strict=True)
+        # Only the window's ends enter the velocity: no array of the whole history per tick.
+        ends = (history[0], history[-1]) if len(history) > 1 else (history[0],)
+        times, positions = zip(*ends, strict=True)
         return velocity_over_window_m_per_s(np.array(times), np.array(positions))
 
     def _com_on_support(self, stance: StanceState, state: CharacterState) -> np.ndarray:
@@ -750,7 +752,7 @@ class MotionStage:
         return com_target_inside_sole_in_world_m(
             target,
             state.link_com_positions_in_world_m[foot],
-            Rotation.from_quat(state.link_orientations_in_world_xyzw[foot]).apply([1.0, 0.0, 0.0]),
+            toes_in_world(state.link_orientations_in_world_xyzw[foot]),
             self.model.foot_length_m / 2,
             self.model.foot_width_m / 2,
             margin_m,

@@ -13,6 +13,7 @@ timing it reports): a paced run and a headless run give the same results.
 from __future__ import annotations
 
 import dataclasses
+import gc
 import signal
 import threading
 import time
@@ -300,7 +301,7 @@ class TeleopRun:
 
             steps = int(round(duration_s * clock.physics_hz))
             try:
-                with _stop_requests() as stop:
+                with _stop_requests() as stop, _setup_out_of_collections():
                     for _ in range(steps):
                         if stop.requested:  # Ctrl-C or SIGTERM: end between physics steps
                             interrupted = True
@@ -414,6 +415,19 @@ def operator_leg_length_m(body: BodyMeasurement) -> float:
     """H_H of eq 9: thigh + shank [m] (eq 1's lengths), the mean of the two legs."""
     lengths = body.link_lengths_m
     return 0.5 * sum(lengths[f"{side}_hip"] + lengths[f"{side}_knee"] for side in ("left", "right"))
+
+
+@contextmanager
+def _setup_out_of_collections() -> Iterator[None]:
+    """The objects alive before the loop (modules, the world, the stages: ~50 000) are left
+    out of the garbage collector's scans while it runs (`gc.freeze`), so a full collection
+    in the loop scans only what the loop made: on clip:walk one took 15 ms, two control
+    ticks' budget (timed with gc.callbacks). Collection itself goes on as before."""
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 class _StopRequest:

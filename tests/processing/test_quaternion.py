@@ -63,6 +63,8 @@ def test_matrix_apply_match_scipy(rotations):
         assert_same(matrix, rotation.as_matrix())
         assert_same(quaternion.apply(q, vector), rotation.apply(vector))
         assert_same(quaternion.from_matrix(matrix), _bits(Rotation.from_matrix(matrix)))
+        # The same quaternion, to the bit, from the matrix's columns.
+        assert quaternion.from_columns(*matrix.T) == quaternion.from_matrix(matrix)
 
 
 def test_from_matrix_covers_every_shepperd_branch():

@@ -76,7 +76,7 @@ def stance_leg_weights(
     length2 = float(foot_axis @ foot_axis)
     # Project the COM on the line between the ankles: 0 at the right ankle, 1 at the left.
     along = 0.5 if length2 < 1e-12 else float((com_in_world_m[:2] - right) @ foot_axis / length2)
-    left_share = float(np.clip(along, 0.0, 1.0))
+    left_share = min(max(along, 0.0), 1.0)  # np.clip's value without its array dispatch
     return {"right": 1.0 - left_share, "left": left_share}
 
 

@@ -65,7 +65,7 @@ def _frame_from_x_and_z(x_axis: np.ndarray, z_axis: np.ndarray) -> Quaternion:
     z_axis = unit_vector(z_axis)
     x_axis = unit_vector(x_axis - np.dot(x_axis, z_axis) * z_axis)
     # Orthonormal columns by construction: scipy's orthogonality repair would not fire.
-    return quaternion.from_matrix(np.column_stack([x_axis, cross(z_axis, x_axis), z_axis]))
+    return quaternion.from_columns(x_axis, cross(z_axis, x_axis), z_axis)
 
 
 def character_pelvis_height_m(
@@ -251,20 +251,19 @@ def solve_leg_ik(
     cos_interior = (thigh_length_m**2 + shank_length_m**2 - reach_m**2) / (
         2.0 * thigh_length_m * shank_length_m
     )
-    knee_flexion_rad = float(np.pi - np.arccos(np.clip(cos_interior, -1.0, 1.0)))
+    # np.clip's value (max, then min) on a scalar, without its array dispatch (~4 us a call).
+    knee_flexion_rad = float(np.pi - np.arccos(min(max(cos_interior, -1.0), 1.0)))
     if reach_m > DEGENERATE_LENGTH:
         cos_thigh = (thigh_length_m**2 + reach_m**2 - shank_length_m**2) / (
             2.0 * thigh_length_m * reach_m
         )
-        thigh_angle_rad = float(np.arccos(np.clip(cos_thigh, -1.0, 1.0)))
+        thigh_angle_rad = float(np.arccos(min(max(cos_thigh, -1.0), 1.0)))
     else:  # equal segments folded onto the hip: the thigh is perpendicular to the line
         thigh_angle_rad = np.pi / 2.0
     knee_forward = cross(direction, normal)
     thigh_direction = np.cos(thigh_angle_rad) * direction + np.sin(thigh_angle_rad) * knee_forward
     # Orthonormal columns (normal is a unit vector normal to the unit thigh direction).
-    thigh = quaternion.from_matrix(
-        np.column_stack([cross(normal, -thigh_direction), normal, -thigh_direction])
-    )
+    thigh = quaternion.from_columns(cross(normal, -thigh_direction), normal, -thigh_direction)
     hip_rotation = np.array(quaternion.compose(quaternion.inverse(pelvis), thigh))
     chain = leg_forward_kinematics(
         hip, np.array(pelvis), hip_rotation, knee_flexion_rad, thigh_length_m, shank_length_m

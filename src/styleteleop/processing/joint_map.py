@@ -111,9 +111,7 @@ def _frame_quaternion(primary: np.ndarray, secondary: np.ndarray) -> Quaternion:
     x_axis = quaternion.unit_vector(primary)
     y_axis = quaternion.unit_vector(secondary - secondary.dot(x_axis) * x_axis)
     # Orthonormal columns by construction: scipy's orthogonality repair would not fire.
-    return quaternion.from_matrix(
-        np.column_stack([x_axis, y_axis, quaternion.cross(x_axis, y_axis)])
-    )
+    return quaternion.from_columns(x_axis, y_axis, quaternion.cross(x_axis, y_axis))
 
 
 def frame_from_directions(primary: np.ndarray, secondary: np.ndarray) -> Rotation:

@@ -111,7 +111,17 @@ def from_matrix(matrix: np.ndarray) -> Quaternion:
     four candidate components first): scipy's ``from_matrix`` for a matrix that passes its
     orthogonality check (Gram matrix within 1e-12 of identity), which callers guarantee by
     building the matrix from orthonormal columns."""
-    m = matrix.tolist()
+    return _from_matrix_rows(matrix.tolist())
+
+
+def from_columns(x_axis: np.ndarray, y_axis: np.ndarray, z_axis: np.ndarray) -> Quaternion:
+    """`from_matrix` of the matrix whose columns are these (3,) axes, without building it
+    (np.column_stack alone costs ~4 us)."""
+    rows = tuple(zip(x_axis.tolist(), y_axis.tolist(), z_axis.tolist(), strict=True))
+    return _from_matrix_rows(rows)
+
+
+def _from_matrix_rows(m: Sequence[Sequence[float]]) -> Quaternion:
     trace = m[0][0] + m[1][1] + m[2][2]
     decision = (m[0][0], m[1][1], m[2][2], trace)
     choice = 0

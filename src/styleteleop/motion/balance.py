@@ -192,7 +192,9 @@ def com_on_support_in_world_m(
             character_support_ankles_in_world_m, operator_com_to_support_ankles_m, strict=True
         )
     ]
-    return np.mean(points, axis=0)
+    # np.mean's value over the one or two ankles (its sum in order, over the count), without
+    # its ~5 us of Python-level dispatch.
+    return sum(points[1:], start=points[0]) / len(points)
 
 
 def com_target_inside_sole_in_world_m(

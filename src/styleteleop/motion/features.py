@@ -45,6 +45,8 @@ _LEG_JOINTS = {
     Side.LEFT: (Joint.HIP_LEFT, Joint.KNEE_LEFT, Joint.ANKLE_LEFT, Joint.FOOT_LEFT),
     Side.RIGHT: (Joint.HIP_RIGHT, Joint.KNEE_RIGHT, Joint.ANKLE_RIGHT, Joint.FOOT_RIGHT),
 }
+# The joints F reads (hip, knee, ankle, foot of each leg).
+_NEEDED_JOINTS = [joint for joints in _LEG_JOINTS.values() for joint in joints]
 
 
 def pelvis_left_axis_in_world(positions_in_world_m: np.ndarray) -> np.ndarray:
@@ -172,9 +174,10 @@ def extract_style_features(
             or the COM is not finite; the processing stage fills untracked joints first.
     """
     positions = np.asarray(positions_in_world_m, dtype=np.float64)
-    needed = [joint for joints in _LEG_JOINTS.values() for joint in joints]
-    missing = [joint.name for joint in needed if not np.isfinite(positions[joint]).all()]
-    if missing:
+    # One finiteness test over the needed rows (per joint: 8 NumPy calls on every tick).
+    tracked = np.isfinite(positions[_NEEDED_JOINTS]).all(axis=1)
+    if not tracked.all():
+        missing = [joint.name for joint, ok in zip(_NEEDED_JOINTS, tracked, strict=True) if not ok]
         raise ValueError(f"style features need tracked joints, missing: {', '.join(missing)}")
     if not np.isfinite(com_in_world_m).all():
         raise ValueError("style features need a finite COM")

@@ -146,7 +146,8 @@ def optimise_lower_body_pose(
         )
         for side in Side
     }
-    character_support_z = np.mean([grounded[side][2] for side in support])
+    # np.mean's value (the sum in order over the count) without its dispatch.
+    character_support_z = sum(grounded[side][2] for side in support) / len(support)
     operator_hip_line_z = 0.5 * (operator[Joint.HIP_LEFT, 2] + operator[Joint.HIP_RIGHT, 2])
     pelvis_z = (
         character_support_z

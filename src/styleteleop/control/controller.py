@@ -441,6 +441,15 @@ class BalanceController:
             self.config.max_damping_per_step,
             self.config.max_damping_per_step_overrides,
         )
+        # Per-run constants the control tick reads, made once here.
+        self._damping_capped = bool(np.isfinite(self._damping_caps).any())
+        self._actuated_joints = model.actuated_joints
+        self._root_kp_per_world_axis = root_gains_per_world_axis(
+            self.config.root_kp_nm_per_rad, self.config.root_yaw_kp_nm_per_rad
+        )
+        self._root_kd_per_world_axis = root_gains_per_world_axis(
+            self.config.root_kd_nm_s_per_rad, self.config.root_yaw_kd_nm_s_per_rad
+        )
         self._pid = JointPid(
             gains["kp"], gains["ki"], gains["kd"], limits, 1.0 / self.config.pid_rate_hz
         )
@@ -525,11 +534,11 @@ class BalanceController:
         }
         self._desired = targets.joint_positions
         self._desired_pose = DesiredJointPose(
-            targets.joint_positions, model.actuated_joints, model.dof_count
+            targets.joint_positions, self._actuated_joints, model.dof_count
         )
         if not config.pid_differentiates_target_steps and self._last_pid_positions is not None:
             self._pid.rebase_previous_error(self._desired_pose.errors(self._last_pid_positions))
-        if np.isfinite(self._damping_caps).any():
+        if self._damping_capped:
             self._pid.set_derivative_gains(
                 capped_derivative_gains(
                     self._kd_nm_s_per_rad,
@@ -576,10 +585,8 @@ class BalanceController:
             )
             terms["crvc_force"] = self._crvc_force_torques(force, state, targets, weights, ankles)
             root_torque = root_virtual_torque_nm(
-                root_gains_per_world_axis(config.root_kp_nm_per_rad, config.root_yaw_kp_nm_per_rad),
-                root_gains_per_world_axis(
-                    config.root_kd_nm_s_per_rad, config.root_yaw_kd_nm_s_per_rad
-                ),
+                self._root_kp_per_world_axis,
+                self._root_kd_per_world_axis,
                 orientation_error_in_world(
                     targets.root_orientation_in_world_xyzw, state.root_orientation_in_world_xyzw
                 ),

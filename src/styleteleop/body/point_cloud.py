@@ -170,9 +170,16 @@ def _distance_to_segments_m(points: np.ndarray, starts: np.ndarray, ends: np.nda
     axis = ends - starts
     length_sq = np.maximum(np.sum(axis**2, axis=1), 1e-12)
     relative = points[:, None, :] - starts[None, :, :]
-    along = np.clip(np.sum(relative * axis[None], axis=2) / length_sq, 0.0, 1.0)
+    along = np.clip(_sum_over_xyz(relative * axis[None]) / length_sq, 0.0, 1.0)
     closest = starts[None] + along[..., None] * axis[None]
-    return np.linalg.norm(points[:, None, :] - closest, axis=2)
+    offset = points[:, None, :] - closest
+    return np.sqrt(_sum_over_xyz(offset * offset))  # np.linalg.norm(offset, axis=2)
+
+
+def _sum_over_xyz(values: np.ndarray) -> np.ndarray:
+    """``np.sum(values, axis=-1)`` of (..., 3) values: NumPy's additions in its order,
+    (x + y) + z, without its reduction along a length-3 axis (10x slower on (N, L, 3))."""
+    return (values[..., 0] + values[..., 1]) + values[..., 2]
 
 
 def _link_ends_in_body_m(frame: OperatorFrame, axes: BodyAxes) -> tuple[np.ndarray, np.ndarray]:
@@ -244,6 +251,30 @@ def _ray_capsule_interval(
     return np.fmin.reduce(entries), np.fmax.reduce(exits)
 
 
+def _ray_capsule_interval_on_grid(
+    lateral_m: np.ndarray,
+    vertical_m: np.ndarray,
+    start: np.ndarray,
+    end: np.ndarray,
+    radius_m: float,
+    cell_size_m: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """`_ray_capsule_interval` on a (rows, cols) meshgrid, cast only on the block of rays
+    that can meet the capsule (its bounding box, one cell wider): every other ray misses
+    (NaN). The same values, cell by cell, for a fraction of the rays (a limb covers a few
+    percent of the body's grid; casting all of them cost ~20 ms in the first control tick)."""
+    low = np.minimum(start, end) - radius_m - cell_size_m
+    high = np.maximum(start, end) + radius_m + cell_size_m
+    columns = (lateral_m[0] >= low[1]) & (lateral_m[0] <= high[1])
+    rows = (vertical_m[:, 0] >= low[2]) & (vertical_m[:, 0] <= high[2])
+    block = np.ix_(rows, columns)
+    entry, exit_ = np.full(lateral_m.shape, np.nan), np.full(lateral_m.shape, np.nan)
+    entry[block], exit_[block] = _ray_capsule_interval(
+        lateral_m[block], vertical_m[block], start, end, radius_m
+    )
+    return entry, exit_
+
+
 def virtual_depth_camera_clouds(
     frame: OperatorFrame,
     link_radii_m: dict[str, float],
@@ -276,7 +307,8 @@ def virtual_depth_camera_clouds(
         + 0.5 * cell_size_m,
     )
     intervals = [
-        _ray_capsule_interval(lateral_m, vertical_m, starts[i], ends[i], r) for i, r in drawn
+        _ray_capsule_interval_on_grid(lateral_m, vertical_m, starts[i], ends[i], r, cell_size_m)
+        for i, r in drawn
     ]
     back_m = np.fmin.reduce([entry for entry, _ in intervals])
     front_m = np.fmax.reduce([exit_ for _, exit_ in intervals])

@@ -77,6 +77,8 @@ LINK_NAMES: tuple[str, ...] = tuple(LINK_SEGMENTS)
 LINK_PROXIMAL_JOINTS = np.array([segment.proximal for segment in LINK_SEGMENTS.values()])
 LINK_DISTAL_JOINTS = np.array([segment.distal for segment in LINK_SEGMENTS.values()])
 _COM_FRACTION = np.array([s.com_fraction_from_proximal for s in LINK_SEGMENTS.values()])
+# The links whose distal joint may be untracked (the hands): a constant, not per frame.
+_OPTIONAL_DISTAL = ~np.isin(LINK_DISTAL_JOINTS, np.array(REQUIRED_JOINTS))
 
 
 def anthropometric_volume_proportions() -> dict[str, float]:
@@ -138,8 +140,7 @@ def link_com_points_in_world_m(frame: OperatorFrame) -> np.ndarray:
     """
     positions = frame.positions_in_world_m
     proximal, distal = positions[LINK_PROXIMAL_JOINTS], positions[LINK_DISTAL_JOINTS]
-    optional = ~np.isin(LINK_DISTAL_JOINTS, np.array(REQUIRED_JOINTS))
-    distal = np.where(optional[:, None] & ~np.isfinite(distal), proximal, distal)
+    distal = np.where(_OPTIONAL_DISTAL[:, None] & ~np.isfinite(distal), proximal, distal)
     return proximal + _COM_FRACTION[:, None] * (distal - proximal)
 
 

@@ -223,7 +223,8 @@ def com_target_inside_sole_in_world_m(
     forward /= np.linalg.norm(forward)
     left = np.array([-forward[1], forward[0], 0.0])
     offset = target - centre
-    along = np.clip(offset @ forward, margin_m - sole_half_length_m, sole_half_length_m - margin_m)
-    across = np.clip(offset @ left, margin_m - sole_half_width_m, sole_half_width_m - margin_m)
+    # np.clip's value (max, then min) on scalars, without its array dispatch.
+    along = min(max(offset @ forward, margin_m - sole_half_length_m), sole_half_length_m - margin_m)
+    across = min(max(offset @ left, margin_m - sole_half_width_m), sole_half_width_m - margin_m)
     inside = centre + along * forward + across * left
     return np.array([inside[0], inside[1], target[2]])

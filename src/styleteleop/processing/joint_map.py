@@ -660,8 +660,9 @@ class JointMap:
                         _direction(frame, spec.bone),
                         quaternion.apply(parent, joint.axis_in_parent),
                     )
+                    # np.clip's value (max, then min) without its array dispatch.
                     self._angles[spec.joint] = float(
-                        np.clip(angle, joint.lower_rad, joint.upper_rad)
+                        min(max(angle, joint.lower_rad), joint.upper_rad)
                     )
                 world[spec.joint] = quaternion.compose(
                     parent, quaternion.from_rotvec(self._angles[spec.joint] * joint.axis_in_parent)

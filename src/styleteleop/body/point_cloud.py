@@ -21,6 +21,7 @@ method (like the paper's) ignores. Measure in a pose where the limbs do not hide
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -165,6 +166,9 @@ def grid_from_point_clouds(
     )
 
 
+_POINT_BLOCK = 512  # grid points per block of the link segmentation (`link_volumes_m3`)
+
+
 def _distance_to_segments_m(points: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """(N, L) distance [m] from each point (N, 3) to each segment (L, 3)-(L, 3)."""
     axis = ends - starts
@@ -206,7 +210,12 @@ def link_volumes_m3(
         axis=1,
     )
     starts, ends = _link_ends_in_body_m(frame, axes)
-    nearest = np.argmin(_distance_to_segments_m(mid_m, starts, ends), axis=1)
+    # In blocks of points: each block's (points, links, 3) temporaries stay in the CPU cache
+    # (the whole grid's, ~2.4 MB each, took twice as long); a point's nearest link is its own.
+    blocks = np.array_split(mid_m, max(1, math.ceil(len(mid_m) / _POINT_BLOCK)))
+    nearest = np.concatenate(
+        [np.argmin(_distance_to_segments_m(block, starts, ends), axis=1) for block in blocks]
+    )
     per_link = np.bincount(nearest, weights=volumes_m3[body], minlength=len(LINK_NAMES))
     return dict(zip(LINK_NAMES, per_link.tolist(), strict=True))
 

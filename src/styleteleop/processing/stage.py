@@ -292,7 +292,7 @@ class ProcessingStage:
             self._body = self._first_frame_measurement()
         elif final:
             # The volumes (eq 3-5) are the first frame's, as the provisional measurement took
-            # them: only the lengths (eq 1) change at the window's end (~12 ms saved).
+            # them: only the lengths (eq 1) change at the window's end (no second volume pass).
             self._body = dataclasses.replace(
                 self._body,
                 link_lengths_m=measure_link_lengths_m(

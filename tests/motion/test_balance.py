@@ -10,6 +10,7 @@ from styleteleop.motion.balance import (
     BalanceStrategyConfig,
     capture_point_step_shift_m,
     com_on_support_in_world_m,
+    com_support_point_in_world_m,
     com_target_inside_sole_in_world_m,
     root_orientation_from_heading_xyzw,
     stance_hip_blend_xyzw,
@@ -188,3 +189,19 @@ def test_step_length_scale_is_a_fraction_above_zero() -> None:
     for bad in (0.0, 1.2):
         with pytest.raises(ValueError, match="step_length_scale"):
             BalanceStrategyConfig(step_length_scale=bad)
+
+
+def test_the_com_support_point_is_ahead_of_the_ankle_along_the_level_toes() -> None:
+    # Toes turned 30 deg to the left and pitched 10 deg up: the point is 0.03 m ahead of the
+    # ankle along (cos 30, sin 30, 0), at the ankle's height.
+    toes = np.array([np.cos(np.radians(30)), np.sin(np.radians(30)), 0.0]) * np.cos(
+        np.radians(10)
+    ) + np.array([0.0, 0.0, np.sin(np.radians(10))])
+    point = com_support_point_in_world_m(np.array([0.1, 0.2, 0.05]), toes, 0.03)
+    np.testing.assert_allclose(point, [0.1 + 0.03 * 0.8660254037844386, 0.2 + 0.015, 0.05])
+
+
+@pytest.mark.parametrize("bad", [-0.01, 0.2, np.nan])
+def test_the_com_support_offset_stays_on_the_sole(bad: float) -> None:
+    with pytest.raises(ValueError, match="com_support_ahead_of_ankle_m"):
+        BalanceStrategyConfig(com_support_ahead_of_ankle_m=bad)

@@ -215,6 +215,23 @@ def test_the_com_velocity_target_is_the_operator_velocity_on_uneven_ticks(rest_s
     assert gaps == {4, 5}
 
 
+def test_the_com_target_moves_ahead_of_the_ankles_by_the_support_offset(rest_state) -> None:
+    """With `com_support_ahead_of_ankle_m` the double-stance COM target is the same map on
+    points 0.03 m ahead of the ankles: at rest the feet face +x, so it moves 0.03 m along x."""
+    model, state = rest_state
+    reference = neutral_reference(model)
+    targets = {}
+    for ahead_m in (0.0, 0.03):
+        config = MotionConfig(
+            engage_s=0.0, balance=BalanceStrategyConfig(com_support_ahead_of_ankle_m=ahead_m)
+        )
+        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+        output = stage.update(reference, state)
+        assert output.stance is StanceState.DOUBLE_STANCE
+        targets[ahead_m] = output.targets.com_position_in_world_m
+    np.testing.assert_allclose(targets[0.03] - targets[0.0], [0.03, 0.0, 0.0], atol=1e-9)
+
+
 @pytest.mark.parametrize("count", [1, 32])
 def test_rotate_points_is_scipys_apply(count):
     # Written as scipy 1.17's apply (bit-identical with it); 1e-14 for another scipy's rounding.

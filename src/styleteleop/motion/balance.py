@@ -42,6 +42,20 @@ class BalanceStrategyConfig:
             seeds 0-2 / 3-5, mean fall): 1.0 1.74 / 1.43 s, 0.8 1.76 s, 0.7 2.16 / 1.71 s,
             0.6 2.04 s, 0.5 1.88 s: about 0.3 s longer at 0.6-0.7, not enough to make it the
             default at the cost of the operator's step.
+        com_support_ahead_of_ankle_m: opt-in (0, the paper's map: the ankle). The COM target
+            (section 6.3's IPM/LIPM map, `com_on_support_in_world_m`) is built on a point this
+            far ahead of each support ankle along its foot (`com_support_point_in_world_m`)
+            instead of on the ankle, in [0, 0.1] m. The virtual operators stand with their COM
+            over their ankles, and this character's heel is only 4.35 cm behind its ankle (the
+            sole's centre 4.5 cm ahead): a small backward drift tips its feet onto their heels.
+            The weight shift before a lift-off still aims over the ankle. Measured at 0.03 m
+            against 0 (session 7; `styleteleop bench walk-grid SOURCE --variant
+            ahead:motion.balance.com_support_ahead_of_ankle_m=0.03`, 3 heights x seeds 0-2):
+            clip:walk 5 s 2.30 / 1.98 s, clip:one-leg 20 s 16.79 / 14.79 s (5 of 9 stand
+            both), clip:stand 20 s 9 / 8 of 9 stand, clip:march 12 s 4.82 / 4.59 s; the
+            operators scenario's 7-height squat sweep 6 / 5 of 7. But `styleteleop bench falls
+            --recordings ../shared/eval/dev --set ...` gives clip:kick 0.84-1.19 s against
+            1.47-1.81 s and the walk's max sync delay 0.452 s against 0.053 s: not the default.
     """
 
     stance_hip_weight_w0: float = 0.5
@@ -50,6 +64,7 @@ class BalanceStrategyConfig:
     single_stance_com_margin_m: float = 0.03
     capture_point_step_gain: float = 0.0
     step_length_scale: float = 1.0
+    com_support_ahead_of_ankle_m: float = 0.0
 
     def __post_init__(self) -> None:
         if not (0.0 <= self.stance_hip_weight_w0 <= 1.0):
@@ -66,6 +81,11 @@ class BalanceStrategyConfig:
         if not 0.0 <= self.capture_point_step_gain <= 1.0:
             raise ValueError(
                 f"capture_point_step_gain must be in [0, 1], got {self.capture_point_step_gain}"
+            )
+        if not 0.0 <= self.com_support_ahead_of_ankle_m <= 0.1:
+            raise ValueError(
+                "com_support_ahead_of_ankle_m must be in [0, 0.1] m (the sole reaches 0.13 m "
+                f"ahead of the ankle), got {self.com_support_ahead_of_ankle_m}"
             )
         for name in ("swing_position_gain_cd", "swing_velocity_gain_cv"):
             if not np.isfinite(getattr(self, name)):
@@ -195,6 +215,18 @@ def com_on_support_in_world_m(
     # np.mean's value over the one or two ankles (its sum in order, over the count), without
     # its ~5 us of Python-level dispatch.
     return sum(points[1:], start=points[0]) / len(points)
+
+
+def com_support_point_in_world_m(
+    ankle_in_world_m: np.ndarray, toes_in_world: np.ndarray, ahead_of_ankle_m: float
+) -> np.ndarray:
+    """The point a support foot carries the COM target on [m, world]: ``ahead_of_ankle_m``
+    ahead of its ankle along the foot's toe direction, level (the toes' horizontal part), at
+    the ankle's height (`BalanceStrategyConfig.com_support_ahead_of_ankle_m`; 0: the ankle)."""
+    forward = np.array([toes_in_world[0], toes_in_world[1], 0.0])
+    return np.asarray(ankle_in_world_m, dtype=np.float64) + ahead_of_ankle_m * forward / (
+        np.linalg.norm(forward)
+    )
 
 
 def com_target_inside_sole_in_world_m(

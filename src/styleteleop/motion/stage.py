@@ -26,6 +26,7 @@ from styleteleop.motion.balance import (
     BalanceStrategyConfig,
     capture_point_step_shift_m,
     com_on_support_in_world_m,
+    com_support_point_in_world_m,
     com_target_inside_sole_in_world_m,
     root_orientation_from_heading_xyzw,
     stance_hip_blend_xyzw,
@@ -731,17 +732,25 @@ class MotionStage:
         return velocity_over_window_m_per_s(np.array(times), np.array(positions))
 
     def _com_on_support(self, stance: StanceState, state: CharacterState) -> np.ndarray:
-        """The desired COM on the character's support ankles (`com_on_support_in_world_m`)."""
+        """The desired COM on the character's support ankles (`com_on_support_in_world_m`), or
+        on points ahead of them (`BalanceStrategyConfig.com_support_ahead_of_ankle_m`)."""
         support = [stance.swing_side.other] if stance.swing_side is not None else list(Side)
         features = self._features
         segments = {
             Side.LEFT: features.com_to_left_ankle_m,
             Side.RIGHT: features.com_to_right_ankle_m,
         }
+        ahead_m = self.config.balance.com_support_ahead_of_ankle_m
         ankles = []
         for side in support:  # on the ground, as section 5.3 puts a foot in contact
-            ankle = state.link_frame_positions_in_world_m[self._ankle_links[side]]
-            ankles.append(np.array([ankle[0], ankle[1], self.geometry.leg(side).ankle_height_m]))
+            link = self._ankle_links[side]
+            ankle = state.link_frame_positions_in_world_m[link]
+            point = np.array([ankle[0], ankle[1], self.geometry.leg(side).ankle_height_m])
+            if ahead_m > 0.0:
+                point = com_support_point_in_world_m(
+                    point, toes_in_world(state.link_orientations_in_world_xyzw[link]), ahead_m
+                )
+            ankles.append(point)
         target = com_on_support_in_world_m(
             ankles, [segments[side] for side in support], self._com_height_ratio
         )

@@ -419,10 +419,11 @@ def operator_leg_length_m(body: BodyMeasurement) -> float:
 
 @contextmanager
 def _setup_out_of_collections() -> Iterator[None]:
-    """The objects alive before the loop (modules, the world, the stages: ~50 000) are left
-    out of the garbage collector's scans while it runs (`gc.freeze`), so a full collection
-    in the loop scans only what the loop made: on clip:walk one took 15 ms, two control
-    ticks' budget (timed with gc.callbacks). Collection itself goes on as before."""
+    """The objects alive before the loop (modules, the world, the controller, the processing
+    stage: ~50 000) are left out of the garbage collector's scans while it runs (`gc.freeze`),
+    so a full collection in the loop scans only what the loop made: on clip:walk one took
+    15 ms, two control ticks' budget (timed with gc.callbacks). Collection itself goes on as
+    before."""
     gc.freeze()
     try:
         yield

@@ -232,6 +232,41 @@ def test_the_com_target_moves_ahead_of_the_ankles_by_the_support_offset(rest_sta
     np.testing.assert_allclose(targets[0.03] - targets[0.0], [0.03, 0.0, 0.0], atol=1e-9)
 
 
+@pytest.mark.parametrize(
+    ("stance", "turn_deg", "expected_shift_m"),
+    [
+        (StanceState.DOUBLE_STANCE, 90.0, [0.0, 0.03, 0.0]),
+        (StanceState.RIGHT_STANCE, 0.0, [0.03, 0.0, 0.0]),
+    ],
+)
+def test_the_support_offset_follows_each_foots_own_direction(
+    rest_state, stance, turn_deg, expected_shift_m
+) -> None:
+    """The offset is taken along each support foot's own toes: both feet turned 90 deg to the
+    left (their orientations only) move the double-stance target along +y. In single stance
+    the shifted target still passes the sole margin along the foot (the neutral operator's
+    target lies 0.015 m behind the sole's centre there, 0.045 m before the shift), so the
+    shift survives the bound along x (across the foot both are held at the margin)."""
+    model, state = rest_state
+    turned = np.array(state.link_orientations_in_world_xyzw)
+    for side in ("left", "right"):
+        link = model.link_index(f"{side}_ankle")
+        turned[link] = (
+            Rotation.from_euler("z", turn_deg, degrees=True) * Rotation.from_quat(turned[link])
+        ).as_quat()
+    turned_state = dataclasses.replace(state, link_orientations_in_world_xyzw=turned)
+    reference = neutral_reference(model)
+    targets = {}
+    for ahead_m in (0.0, 0.03):
+        config = MotionConfig(
+            engage_s=0.0, balance=BalanceStrategyConfig(com_support_ahead_of_ankle_m=ahead_m)
+        )
+        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+        stage.update(reference, state)  # the operator's features for the target
+        targets[ahead_m] = stage._com_on_support(stance, turned_state)
+    np.testing.assert_allclose(targets[0.03] - targets[0.0], expected_shift_m, atol=1e-9)
+
+
 @pytest.mark.parametrize("count", [1, 32])
 def test_rotate_points_is_scipys_apply(count):
     # Written as scipy 1.17's apply (bit-identical with it); 1e-14 for another scipy's rounding.

@@ -42,8 +42,9 @@ class BalanceStrategyConfig:
             seeds 0-2 / 3-5, mean fall): 1.0 1.74 / 1.43 s, 0.8 1.76 s, 0.7 2.16 / 1.71 s,
             0.6 2.04 s, 0.5 1.88 s: about 0.3 s longer at 0.6-0.7, not enough to make it the
             default at the cost of the operator's step.
-        com_support_ahead_of_ankle_m: opt-in (0, the paper's map: the ankle). The COM target
-            (section 6.3's IPM/LIPM map, `com_on_support_in_world_m`) is built on a point this
+        com_support_ahead_of_ankle_m: opt-in (0, the paper's map: the ankle). The motion
+            stage's COM target (section 6.3's IPM/LIPM map, `com_on_support_in_world_m`; the
+            input fallback's standing target stays between the feet) is built on a point this
             far ahead of each support ankle along its foot (`com_support_point_in_world_m`)
             instead of on the ankle, in [0, 0.1] m. The virtual operators stand with their COM
             over their ankles, and this character's heel is only 4.35 cm behind its ankle (the

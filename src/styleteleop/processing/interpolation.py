@@ -181,7 +181,8 @@ class _ArrivalInterpolator:
         """The interpolated value at control time ``t_s`` [s] (NaN rows never seen yet)."""
         if self._target is None:
             raise RuntimeError("sample() before the first push()")
-        # np.clip's arithmetic (max, then min) without its Python-level dispatch.
+        # np.clip's arithmetic (max, then min) without its Python-level dispatch; equal to it
+        # but for the sign of a zero fraction, which t_s - start (equal floats: +0.0) never gives.
         fraction = np.minimum(np.maximum((t_s - self._start_time_s) / self._duration_s, 0.0), 1.0)
         return self._blend(self._start, self._target, fraction)
 

@@ -157,8 +157,8 @@ def floats(values: np.ndarray | Sequence[float]) -> tuple[float, ...]:
 
 
 def vector_norm(vector: np.ndarray) -> float:
-    """|v| of a 3-vector as ``np.linalg.norm`` computes it (sqrt of the dot), without its
-    per-call overhead."""
+    """|v| of a flat vector (a 3-vector, a torque term over the DoFs) as ``np.linalg.norm``
+    computes it (sqrt of the dot), without its per-call overhead."""
     return math.sqrt(vector.dot(vector))
 
 

@@ -14,6 +14,7 @@ from styleteleop.capture.scripted_operators import read_standing_operator
 from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noise
 from styleteleop.capture.virtual_body import VirtualHumanBody, humanoid_skeleton
 from styleteleop.control.controller import ANKLE_FLIP_BOUNDS, ControllerConfig
+from styleteleop.control.force_distribution import SoleGeometry, sole_torque_share
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
 SHIFT_SETTLE_S, SHIFT_PERIOD_S, SHIFT_AMPLITUDE_M = 1.5, 4.0, 0.06
@@ -98,11 +99,26 @@ def test_the_character_follows_a_weight_shift_under_either_ankle_bound(tmp_path)
 
 
 def test_a_standing_operator_keeps_the_character_standing(tmp_path) -> None:
-    """Before eq 9 was read on leg lengths this fell at 1.1-1.6 s (the legs sank to 60 deg)."""
+    """Before eq 9 was read on leg lengths this fell at 1.1-1.6 s (the legs sank to 60 deg).
+    Its ankles' recorded torques (in the foot frames) stay well within what the soles hold
+    under the feet's loads (measured: at most 0.24 of it, median 0.10)."""
     config = TeleopConfig(duration_s=3.0, operator_height_m=1.75)
     metrics = TeleopRun(config, tmp_path, recording=standing_recording(1.75, 3.5)).run()
     assert not metrics["fell"]
     assert metrics["duration_s"] >= 2.99
+    ticks = [json.loads(line) for line in (tmp_path / "trajectory.jsonl").read_text().splitlines()]
+    shares = [
+        sole_torque_share(
+            np.array(tick["ankle_torques_in_foot_nm"][side]),
+            tick["foot_normal_forces_n"][side],
+            SoleGeometry(),
+        )
+        for tick in ticks
+        if tick["time_s"] >= 0.1  # at 0 s the character is put on the ground, unloaded
+        for side in ("left", "right")
+    ]
+    assert all(share is not None for share in shares)  # both feet carry load throughout
+    assert max(shares) < 0.5
 
 
 def test_a_noisy_standing_operator_keeps_the_character_standing(tmp_path) -> None:

@@ -546,6 +546,11 @@ def _tick_record(
         record["torque_terms_norm_nm"] = {
             name: vector_norm(term) for name, term in loop.last_output.terms.items()
         }
+        # Each ankle's joint torque, in its foot's frame (x forward, y up, z sideways): what
+        # the timeline weighs against the sole under the foot's load.
+        record["ankle_torques_in_foot_nm"] = {
+            side: loop.last_output.torques_by_joint[f"{side}_ankle"] for side in ("left", "right")
+        }
         # Only joints asking for more than their limit (requested / limit): usually none.
         over = torque_over_limit(loop.last_output.total, model)
         if over:

@@ -17,6 +17,7 @@ from styleteleop.control.force_distribution import (
     sole_forces_as_leg_torques,
     sole_forces_for_com_force,
     sole_points_in_world_m,
+    sole_torque_share,
 )
 from styleteleop.sim.character import FOOT_LINKS, Character
 from styleteleop.sim.world import World, WorldConfig
@@ -388,3 +389,30 @@ def test_sole_force_blend_is_a_smoothstep_between_the_two_shares() -> None:
     assert (sole_force_blend(0.0999, 0.1, 0.1), sole_force_blend(0.1, 0.1, 0.1)) == (0.0, 1.0)
     with pytest.raises(ValueError, match="zero_share"):
         sole_force_blend(0.2, 0.3, 0.1)
+
+
+@pytest.mark.parametrize(
+    ("torque_in_foot_nm", "share"),
+    [
+        # Roll about the foot's x: the centre of pressure 9 / 400 = 0.0225 m to the side, half
+        # the sole's 0.045 m half width, either way.
+        ((9.0, 0.0, 0.0), 0.5),
+        ((-9.0, 0.0, 0.0), 0.5),
+        # Toe-up torque (+z, the foot's sideways axis): the CoP 17.4 / 400 = 0.0435 m behind
+        # the ankle, the whole heel (the sole's centre 0.045 m ahead, half length 0.0885 m).
+        ((0.0, 0.0, 17.4), 1.0),
+        # Toe-down: 26.7 / 400 = 0.06675 m ahead, half the 0.1335 m to the toe.
+        ((0.0, 0.0, -26.7), 0.5),
+        # The larger of the two fractions; the twist (y) is friction's and not counted.
+        ((9.0, 5.0, -26.7 * 1.5), 0.75),
+        ((0.0, 5.0, 0.0), 0.0),
+    ],
+)
+def test_the_sole_torque_share_by_hand(torque_in_foot_nm, share) -> None:
+    assert sole_torque_share(np.array(torque_in_foot_nm), 400.0, SoleGeometry()) == pytest.approx(
+        share, abs=1e-12
+    )
+
+
+def test_an_unloaded_foot_has_no_sole_torque_share() -> None:
+    assert sole_torque_share(np.array([1.0, 0.0, 0.0]), 0.0, SoleGeometry()) is None

@@ -30,6 +30,7 @@ def _run_folder(folder: Path) -> Path:
                 "foot_orientations_xyzw": {"left": LEVEL_FOOT, "right": LEVEL_FOOT},
                 "com_position_m": [0.03, 0.0, 0.85],
                 "foot_normal_forces_n": {"left": 200.0 + k, "right": 241.0 - k},
+                "ankle_torques_in_foot_nm": {"left": [4.5, 0.0, 0.0], "right": [0.0, 0.0, 10.44]},
             }
         )
     folder.mkdir()
@@ -80,12 +81,15 @@ def test_the_timeline_prints_every_nth_tick_with_the_capture_point(tmp_path, cap
     first = [cell.strip() for cell in out[1].split("|")]
     # p + v / omega, omega = sqrt(9.8 / 0.85): 0.03 + 0.3 * 0.2945 = 0.1184, -0.0294
     omega = (9.8 / 0.85) ** 0.5
-    assert first[6] == f"{0.03 + 0.3 / omega:+.3f} {-0.1 / omega:+.3f}"
+    assert first[7] == f"{0.03 + 0.3 / omega:+.3f} {-0.1 / omega:+.3f}"
     assert first[1] == "-" and first[3] == "DS"  # no operator stance recorded
     assert first[4] == "201  240"  # the feet's normal forces, left then right
-    assert first[9] == "+0.000 -0.085 +0.050"
+    # Of each sole: left 4.5 N m of roll on 201 N, a CoP 0.0224 m to the side, ~half of 0.045 m;
+    # right 10.44 N m toe-up on 240 N, 0.0435 m behind the ankle, the whole heel.
+    assert first[5] == "0.50 1.00"
+    assert first[10] == "+0.000 -0.085 +0.050"
     second = [cell.strip() for cell in out[2].split("|")]
-    assert second[6] == "-" and second[7] == "-"  # no velocity, so no capture point
+    assert second[7] == "-" and second[8] == "-"  # no velocity, so no capture point
 
 
 def test_the_timeline_names_a_malformed_field_and_its_line(tmp_path, capsys) -> None:
@@ -108,6 +112,11 @@ def test_the_timeline_names_a_malformed_field_and_its_line(tmp_path, capsys) -> 
         ("torque_terms_norm_nm", [1.0, 2.0], "torque_terms_norm_nm"),
         ("torque_terms_norm_nm", {"pid": "x"}, "torque_terms_norm_nm"),
         ("foot_normal_forces_n", {"left": "heavy", "right": 2.0}, "foot_normal_forces_n"),
+        (
+            "ankle_torques_in_foot_nm",
+            {"left": [1.0, 2.0], "right": [0.0, 0.0, 0.0]},
+            "ankle_torques_in_foot_nm.left",
+        ),
         ("root_orientation_xyzw", [0.0, 0.0, 1.0], "root_orientation_xyzw"),
     ],
 )
@@ -135,4 +144,4 @@ def test_a_zero_root_quaternion_has_no_heading(tmp_path, capsys) -> None:
     (folder / "trajectory.jsonl").write_text("\n".join(lines) + "\n")
     assert main(["inspect-run", str(folder), "--timeline", "--to", "0.01"]) == 0
     row = [cell.strip() for cell in capsys.readouterr().out.splitlines()[1].split("|")]
-    assert row[11] == "- / -"
+    assert row[12] == "- / -"

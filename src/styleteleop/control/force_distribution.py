@@ -156,6 +156,32 @@ def centre_of_pressure_shift_m(ankle_torque_in_world_nm: np.ndarray, load_n: flo
     return np.array([ankle_torque_in_world_nm[1], -ankle_torque_in_world_nm[0], 0.0]) / load_n
 
 
+def sole_torque_share(
+    ankle_torque_in_foot_nm: np.ndarray, normal_force_n: float, sole: SoleGeometry
+) -> float | None:
+    """How much of its sole a stance ankle's torque uses under the foot's load: the centre of
+    pressure that holds the torque, r = (tau x n) / N from the ankle (n the sole's normal, the
+    moment balance of `centre_of_pressure_shift_m` in the foot frame), over the sole's reach
+    from the ankle that way, the larger of the lengthwise and the sideways fraction. Above 1 no
+    ground force under this foot can hold the torque and the foot tips about an edge (sooner
+    with shear, which this leaves out; the twist is held by friction and not counted). None
+    for an unloaded foot."""
+    if not normal_force_n > 0:
+        return None
+    forward, lateral = (
+        np.asarray(axis) for axis in (sole.forward_axis_in_foot, sole.lateral_axis_in_foot)
+    )
+    normal = np.cross(lateral, forward)
+    offset = np.cross(np.asarray(ankle_torque_in_foot_nm, dtype=float), normal) / normal_force_n
+    centre = np.asarray(sole.centre_in_foot_m)
+    share = 0.0
+    for axis, half_m in ((forward, sole.half_length_m), (lateral, sole.half_width_m)):
+        along_m, centre_m = float(offset @ axis), float(centre @ axis)
+        reach_m = centre_m + half_m if along_m >= 0 else half_m - centre_m
+        share = max(share, abs(along_m) / reach_m)
+    return share
+
+
 def sole_force_blend(least_share: float, zero_share: float, full_share: float) -> float:
     """The weight in [0, 1] of the sole-force realisation of f_r against the welded-feet one
     (eq 17 as printed), from the least lever-rule share of the weight on a stance foot.

@@ -1,7 +1,8 @@
 """``inspect-run RUN_DIR --timeline``: a run's ticks as text, one line per tick.
 
 What to read first when a run falls: the operator's and the character's stance and actual
-contact and how the ground's push is shared between the feet, the COM and its capture point
+contact, how the ground's push is shared between the feet and how much of each sole its
+ankle's torque needs (`sole_torque_share`: above 1 the foot tips), the COM and its capture point
 against the ankles (sideways and forward), the COM
 velocity against its target, the pelvis heading against its target and the size of each
 torque term. Values a run did not record print as ``-``.
@@ -15,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from styleteleop.control.force_distribution import SoleGeometry, sole_torque_share
 from styleteleop.metrics.run_metrics import heading_of_root_rad
 from styleteleop.motion.stage import capture_point_in_world_m
 from styleteleop.motion.stance import StanceState
@@ -38,6 +40,7 @@ COLUMNS = (
     "char",
     "contact",
     "load L R [N]",
+    "sole use L R",
     "COM x y z [m]",
     "CP x y [m]",
     "v x y [m/s]",
@@ -50,6 +53,8 @@ COLUMNS = (
 
 
 STANCES = tuple(state.value for state in StanceState)
+FEET = ("left", "right")
+SOLE = SoleGeometry()  # the character's sole (the controller's `SoleGeometry` default)
 
 
 def heading_deg(root_orientation_in_world_xyzw: Sequence[float] | None) -> float | None:
@@ -81,6 +86,8 @@ def timeline_rows(
         run.labels(key, STANCES)
     run.check_number_maps("torque_terms_norm_nm", "expected a map of term names to numbers [N m]")
     run.check_number_maps("foot_normal_forces_n", "expected a map of feet to normal forces [N]")
+    for side in FEET:
+        run.series("ankle_torques_in_foot_nm", side, shape=(3,))
     gravity_m_per_s2 = _world_gravity_m_per_s2(run.config)
     names = character_link_names()
     ankle = {side: names.index(f"{side}_ankle") for side in ("right", "left")}
@@ -97,6 +104,9 @@ def timeline_rows(
                 "stance": tick.get("stance"),
                 "contact": tick.get("contact"),
                 "foot_normal_forces_n": tick.get("foot_normal_forces_n"),
+                "sole_torque_share": _sole_shares(
+                    tick.get("ankle_torques_in_foot_nm"), tick.get("foot_normal_forces_n")
+                ),
                 "com_m": com,
                 "capture_point_m": None
                 if com is None or velocity is None
@@ -130,6 +140,10 @@ def format_timeline(rows: Sequence[Mapping[str, Any]]) -> str:
                     f"{row['stance'] or '-':2}",
                     f"{row['contact'] or '-':2}",
                     _numbers(_feet(row["foot_normal_forces_n"]), "{:4.0f}"),
+                    " ".join(
+                        "-" if share is None else f"{share:4.2f}"
+                        for share in row["sole_torque_share"]
+                    ),
                     _numbers(row["com_m"], "{:+.3f}"),
                     _numbers(row["capture_point_m"], "{:+.3f}"),
                     _numbers(row["velocity_m_per_s"], "{:+.2f}", 2),
@@ -147,6 +161,22 @@ def format_timeline(rows: Sequence[Mapping[str, Any]]) -> str:
             )
         )
     return "\n".join(lines)
+
+
+def _sole_shares(
+    ankle_torques_in_foot_nm: Mapping[str, Sequence[float]] | None,
+    forces_n: Mapping[str, float] | None,
+) -> tuple[float | None, float | None]:
+    """(left, right) `sole_torque_share` of a tick; None for a foot without a load or a run
+    that did not record the torques."""
+    if ankle_torques_in_foot_nm is None or forces_n is None:
+        return None, None
+    return tuple(
+        sole_torque_share(np.asarray(ankle_torques_in_foot_nm[side]), forces_n[side], SOLE)
+        if side in ankle_torques_in_foot_nm and side in forces_n
+        else None
+        for side in FEET
+    )
 
 
 def _feet(forces_n: Mapping[str, float] | None) -> list[float] | None:

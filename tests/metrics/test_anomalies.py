@@ -264,6 +264,24 @@ def test_torque_saturation_from_the_tick_records() -> None:
     assert anomalies[0].end_s == pytest.approx(_t(4))
 
 
+def test_sole_overload_when_the_ankle_torque_needs_more_sole_than_there_is() -> None:
+    """400 N on each foot; the left ankle's toe-up torque grows 0.5 N m a tick from 15 N m: it
+    needs more than the heel (400 N x 0.0435 m = 17.4 N m) from tick 5 (17.5 N m) on; the
+    right one's roll of 9 N m needs half its sole and never fires. Peak 24.5 / 17.4."""
+
+    def loads_and_torques(k, tick):
+        tick["foot_normal_forces_n"] = {"left": 400.0, "right": 400.0}
+        tick["ankle_torques_in_foot_nm"] = {
+            "left": [0.0, 0.0, 15.0 + 0.5 * k],
+            "right": [9.0, 0.0, 0.0],
+        }
+
+    found = [a for a in _detect(_ticks(20, loads=loads_and_torques)) if a.kind == "sole_overload"]
+    assert [(a.where, a.start_s) for a in found] == [("left", pytest.approx(_t(5)))]
+    assert found[0].peak == pytest.approx(24.5 / 17.4)
+    assert found[0].peak_time_s == pytest.approx(_t(19))
+
+
 def test_root_orientation_and_pelvis_height_errors() -> None:
     def turn(degrees):
         def change(k, tick):

@@ -30,7 +30,7 @@ def _run_folder(folder: Path) -> Path:
                 "foot_orientations_xyzw": {"left": LEVEL_FOOT, "right": LEVEL_FOOT},
                 "com_position_m": [0.03, 0.0, 0.85],
                 "foot_normal_forces_n": {"left": 200.0 + k, "right": 241.0 - k},
-                "ankle_torques_in_foot_nm": {"left": [4.5, 0.0, 0.0], "right": [0.0, 0.0, 10.44]},
+                "ankle_torques_in_foot_nm": {"left": [4.5, 0.0, 0.0], "right": [0.0, 0.0, 5.22]},
             }
         )
     folder.mkdir()
@@ -85,8 +85,8 @@ def test_the_timeline_prints_every_nth_tick_with_the_capture_point(tmp_path, cap
     assert first[1] == "-" and first[3] == "DS"  # no operator stance recorded
     assert first[4] == "201  240"  # the feet's normal forces, left then right
     # Of each sole: left 4.5 N m of roll on 201 N, a CoP 0.0224 m to the side, ~half of 0.045 m;
-    # right 10.44 N m toe-up on 240 N, 0.0435 m behind the ankle, the whole heel.
-    assert first[5] == "0.50 1.00"
+    # right 5.22 N m toe-up on 240 N, 0.02175 m behind the ankle, half the heel.
+    assert first[5] == "0.50 0.50"
     assert first[10] == "+0.000 -0.085 +0.050"
     second = [cell.strip() for cell in out[2].split("|")]
     assert second[7] == "-" and second[8] == "-"  # no velocity, so no capture point

@@ -22,6 +22,9 @@ events.jsonl) and marks the ticks where one thing is outside what a balanced cha
 - ``pelvis_height_error``: |root height - the reference pelvis height| [m].
 - ``ankle_flip_bound``: the §6.4 ankle flip bound binding (events ``ankle_flip``); peak
   requested / limit.
+- ``sole_overload``: a foot touching the ground whose ankle torque needs more of its sole
+  than there is under the foot's load (`control.force_distribution.sole_torque_share`
+  above 1: the foot must tip about an edge); peak share.
 
 Active ticks become anomalies (one per kind and place): runs of active ticks, with gaps up to
 ``merge_gap_s`` bridged so that contact chatter reads as one episode; an anomaly ends at the
@@ -41,7 +44,7 @@ import numpy as np
 from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
-from styleteleop.control.force_distribution import SoleGeometry
+from styleteleop.control.force_distribution import SoleGeometry, sole_torque_share
 from styleteleop.processing.quaternion import vector_norm
 from styleteleop.sim.character import FOOT_FORWARD_IN_FOOT, FOOT_LEFT_IN_FOOT, FOOT_UP_IN_FOOT
 
@@ -61,6 +64,7 @@ ANOMALY_KINDS: dict[str, tuple[str, str]] = {
     "root_orientation_error": ("rad", "root angle from its target"),
     "pelvis_height_error": ("m", "|root height - reference pelvis height|"),
     "ankle_flip_bound": ("", "requested ankle torque norm / flip bound"),
+    "sole_overload": ("", "ankle torque / what the sole holds under the foot's load"),
 }
 
 
@@ -314,6 +318,9 @@ def detect_anomalies(
             *_over(_com_outside_support_m(ticks, on_ground, corners), config.com_outside_limit_m),
         )
     _add_torque_saturation(ticks, add)
+    for side in SIDES:
+        share = _sole_torque_shares(ticks, side, sole)
+        add("sole_overload", side, on_ground[side] & (share > 1.0), share)
     _add_tracking_errors(ticks, config, add)
     _add_bound_events(times_s, events, add)
     order = list(ANOMALY_KINDS)
@@ -359,6 +366,21 @@ def _com_outside_support_m(
                 np.asarray(tick["com_position_m"][:2], dtype=float), np.concatenate(down)
             )
     return outside
+
+
+def _sole_torque_shares(
+    ticks: Sequence[Mapping[str, Any]], side: str, sole: SoleGeometry
+) -> np.ndarray:
+    """(T,) `sole_torque_share` of one foot per tick; 0 where the foot is unloaded or the tick
+    lacks the ankle torques or the loads (runs recorded before session 7)."""
+    shares = np.zeros(len(ticks))
+    for k, tick in enumerate(ticks):
+        torques = tick.get("ankle_torques_in_foot_nm") or {}
+        loads = tick.get("foot_normal_forces_n") or {}
+        if side in torques and side in loads:
+            share = sole_torque_share(np.asarray(torques[side], dtype=float), loads[side], sole)
+            shares[k] = 0.0 if share is None else share
+    return shares
 
 
 def _add_torque_saturation(ticks: Sequence[Mapping[str, Any]], add: Any) -> None:

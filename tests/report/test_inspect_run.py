@@ -67,6 +67,25 @@ def test_a_malformed_foot_orientation_names_its_line(tmp_path, capsys, bad) -> N
     assert "line 7: foot_orientations_xyzw.left" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    ("field", "value", "place"),
+    [
+        ("ankle_torques_in_foot_nm", {"left": "x", "right": [0.0, 0.0, 0.0]}, "ankle_torques"),
+        ("foot_normal_forces_n", {"left": None, "right": 2.0}, "foot_normal_forces_n"),
+    ],
+)
+def test_the_anomalies_refuse_a_malformed_sole_field(tmp_path, capsys, field, value, place) -> None:
+    folder = _run_folder(tmp_path / "run")
+    lines = (folder / "trajectory.jsonl").read_text().splitlines()
+    tick = json.loads(lines[4])
+    tick[field] = value
+    lines[4] = json.dumps(tick)
+    (folder / "trajectory.jsonl").write_text("\n".join(lines) + "\n")
+    assert main(["inspect-run", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert "line 5" in err and place in err and "Traceback" not in err
+
+
 def test_the_timeline_prints_every_nth_tick_with_the_capture_point(tmp_path, capsys) -> None:
     folder = _run_folder(tmp_path / "run")
     lines = (folder / "trajectory.jsonl").read_text().splitlines()

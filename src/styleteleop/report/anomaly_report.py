@@ -33,6 +33,7 @@ CHECKED_FIELDS: tuple[tuple[tuple[str, ...], tuple[int, ...]], ...] = (
     (("target_root_position_m",), (3,)),
     (("target_root_orientation_xyzw",), (4,)),
     *((("foot_orientations_xyzw", side), (4,)) for side in SIDES),
+    *((("ankle_torques_in_foot_nm", side), (3,)) for side in SIDES),
 )
 
 
@@ -50,6 +51,7 @@ def run_anomalies(run: RunData, config: AnomalyConfig | None = None) -> list[Ano
     for key in ("contact", "stance"):
         run.labels(key, CONTACT_STATES)
     run.check_number_maps("torque_over_limit", "expected a joint -> number object")
+    run.check_number_maps("foot_normal_forces_n", "expected a map of feet to normal forces [N]")
     return detect_anomalies(
         run.ticks, run.events, link_names=names, sole=SoleGeometry(), config=config
     )

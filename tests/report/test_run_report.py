@@ -105,8 +105,8 @@ def test_report_is_self_contained_html(report) -> None:
     html = path.read_text(encoding="utf-8")
     assert path.name == "report.html" and html.startswith("<!DOCTYPE html>")
     sources = re.findall(r'<img\s[^>]*src="([^"]*)"', html)
-    # The GIF, the anomaly timeline, five plots (every field recorded); no ball, no input loss.
-    assert len(sources) == 7
+    # The GIF, the anomaly timeline, six plots (every field recorded); no ball, no input loss.
+    assert len(sources) == 8
     assert all(
         src.startswith(("data:image/png;base64,", "data:image/gif;base64,")) for src in sources
     )
@@ -119,7 +119,7 @@ def test_report_is_self_contained_html(report) -> None:
 
 def test_every_embedded_image_decodes_and_is_not_blank(report) -> None:
     images = _embedded_images(report[0].read_text(encoding="utf-8"))
-    assert [mime for mime, _ in images] == ["gif"] + ["png"] * 6
+    assert [mime for mime, _ in images] == ["gif"] + ["png"] * 7
     for mime, image in images:
         image.load()
         frames = (
@@ -142,9 +142,9 @@ def test_gif_has_frames_that_differ_at_10_fps(report) -> None:
 
 def test_progress_counts_plots_and_frames_to_the_end(report) -> None:
     _, calls = report
-    # 11 frames, the anomaly timeline, 7 plots (two of them skipped)
-    assert [done for done, _ in calls] == list(range(1, 20))
-    assert {total for _, total in calls} == {19.0}
+    # 11 frames, the anomaly timeline, 8 plots (two of them skipped)
+    assert [done for done, _ in calls] == list(range(1, 21))
+    assert {total for _, total in calls} == {20.0}
 
 
 def test_a_run_without_ball_or_input_loss_says_so(report) -> None:
@@ -197,7 +197,7 @@ def test_without_operator_fields_the_report_renders_with_notes(run_dir, tmp_path
     assert "target COM: not recorded (target_com_position_m)" in html
     assert "operator ankles: no operator.k4a.json" in html
     images = _embedded_images(html)
-    assert len(images) == 6  # the GIF, the anomaly timeline and four plots
+    assert len(images) == 7  # the GIF, the anomaly timeline and five plots
     assert all(_grey_std(image) > BLANK_STD for _, image in images)
 
 
@@ -206,7 +206,7 @@ def test_without_character_poses_the_video_is_left_out_with_a_note(run_dir, tmp_
     _rewrite_ticks(copy, lambda _, tick: {k: v for k, v in tick.items() if k != "joint_positions"})
     html = build_report(copy).read_text(encoding="utf-8")
     assert "Note: no video: the ticks do not all record the character" in html
-    assert [mime for mime, _ in _embedded_images(html)] == ["png"] * 6
+    assert [mime for mime, _ in _embedded_images(html)] == ["png"] * 7
 
 
 def test_state_intervals_by_hand() -> None:
@@ -340,3 +340,14 @@ def test_a_malformed_torque_over_limit_names_its_line(run_dir, tmp_path) -> None
     _rewrite_ticks(copy, lambda k, t: {**t, "torque_over_limit": [1.2]} if k == 2 else t)
     with pytest.raises(InputError, match=r"line 3: torque_over_limit: expected a joint"):
         build_report(copy, video=False)
+
+
+def test_the_feet_plot_notes_a_run_without_ankle_torques(run_dir, tmp_path) -> None:
+    """A run recorded before the ankle torques were: the loads are drawn, the sole use is
+    named as not recorded."""
+    copy = _copy_run(run_dir, tmp_path)
+    _rewrite_ticks(
+        copy, lambda _, tick: {k: v for k, v in tick.items() if k != "ankle_torques_in_foot_nm"}
+    )
+    html = build_report(copy, video=False).read_text(encoding="utf-8")
+    assert "sole use: no ankle_torques_in_foot_nm recorded" in html

@@ -319,7 +319,7 @@ def detect_anomalies(
         )
     _add_torque_saturation(ticks, add)
     for side in SIDES:
-        share = _sole_torque_shares(ticks, side, sole)
+        share = np.nan_to_num(sole_torque_shares(ticks, side, sole), nan=0.0)
         add("sole_overload", side, on_ground[side] & (share > 1.0), share)
     _add_tracking_errors(ticks, config, add)
     _add_bound_events(times_s, events, add)
@@ -368,18 +368,20 @@ def _com_outside_support_m(
     return outside
 
 
-def _sole_torque_shares(
+def sole_torque_shares(
     ticks: Sequence[Mapping[str, Any]], side: str, sole: SoleGeometry
 ) -> np.ndarray:
-    """(T,) `sole_torque_share` of one foot per tick; 0 where the foot is unloaded or the tick
-    lacks the ankle torques or the loads (runs recorded before session 7)."""
-    shares = np.zeros(len(ticks))
+    """(T,) `sole_torque_share` of one foot per tick record (the recorded ankle torque in the
+    foot's frame and the foot's normal force); NaN where the foot is unloaded or the tick
+    lacks either field (runs recorded before session 7)."""
+    shares = np.full(len(ticks), np.nan)
     for k, tick in enumerate(ticks):
         torques = tick.get("ankle_torques_in_foot_nm") or {}
         loads = tick.get("foot_normal_forces_n") or {}
         if side in torques and side in loads:
             share = sole_torque_share(np.asarray(torques[side], dtype=float), loads[side], sole)
-            shares[k] = 0.0 if share is None else share
+            if share is not None:
+                shares[k] = share
     return shares
 
 

@@ -20,7 +20,8 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from styleteleop.capture.joints import Joint  # noqa: E402
-from styleteleop.metrics.anomalies import ANOMALY_KINDS, Anomaly  # noqa: E402
+from styleteleop.control.force_distribution import SoleGeometry  # noqa: E402
+from styleteleop.metrics.anomalies import ANOMALY_KINDS, Anomaly, sole_torque_shares  # noqa: E402
 from styleteleop.metrics.locomotion import horizontal_travel_m  # noqa: E402
 from styleteleop.metrics.style_fidelity import StyleSeries  # noqa: E402
 from styleteleop.motion.features import leg_plane_normal_in_world  # noqa: E402
@@ -290,6 +291,35 @@ def draw_torque_terms(run: RunData, notes: list[str]) -> Figure:
     axis.grid(alpha=0.3)
     axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     _mark_fall(run, [axis])
+    return figure
+
+
+def draw_feet_load_and_sole_use(run: RunData, notes: list[str]) -> Figure:
+    """Each foot's normal force [N] and how much of its sole its ankle's torque needs under
+    that load (`metrics.anomalies.sole_torque_shares`; above 1 the foot must tip)."""
+    feet = ("left", "right")
+    loaded = [tick for tick in run.ticks if isinstance(tick.get("foot_normal_forces_n"), dict)]
+    if not loaded:
+        raise PlotSkipped("no foot_normal_forces_n recorded")
+    times_s = np.array([tick["time_s"] for tick in loaded], dtype=float)
+    figure, (top, bottom) = plt.subplots(
+        2, 1, figsize=(9.0, 5.5), sharex=True, layout="constrained"
+    )
+    for side, colour in zip(feet, ("tab:blue", "tab:orange"), strict=True):
+        load = [float(tick["foot_normal_forces_n"].get(side, np.nan)) for tick in loaded]
+        top.plot(times_s, load, color=colour, lw=1.0, label=f"{side} foot")
+        share = sole_torque_shares(loaded, side, SoleGeometry())
+        bottom.plot(times_s, share, color=colour, lw=1.0, label=f"{side} foot")
+    if not any("ankle_torques_in_foot_nm" in tick for tick in loaded):
+        notes.append("sole use: no ankle_torques_in_foot_nm recorded")
+    bottom.axhline(1.0, color="red", lw=1.0, ls="--", label="the sole's edge")
+    bottom.set_yscale("symlog", linthresh=1.0)
+    top.set_ylabel("normal force [N]")
+    bottom.set(xlabel="time [s]", ylabel="sole use")
+    for axis in (top, bottom):
+        axis.grid(alpha=0.3)
+        axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    _mark_fall(run, [top, bottom])
     return figure
 
 
@@ -663,6 +693,14 @@ PLOTS: tuple[PlotSpec, ...] = (
         "Norm of each controller torque term per tick (PID, gravity compensation, CR-VC "
         "force and torque, model-based compensation).",
         draw_torque_terms,
+    ),
+    PlotSpec(
+        "Feet: load and sole use",
+        "The ground's normal force on each foot, and how much of each sole its ankle's torque "
+        "needs under that load: the centre of pressure that would hold the torque over the "
+        "sole's reach from the ankle that way. Above 1 (dashed) no ground force under the foot "
+        "can hold it and the foot tips about an edge.",
+        draw_feet_load_and_sole_use,
     ),
     PlotSpec(
         "Input fallback",

@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from styleteleop.control.force_distribution import SoleGeometry, sole_torque_share
+from styleteleop.control.force_distribution import SoleGeometry
+from styleteleop.metrics.anomalies import sole_torque_shares
 from styleteleop.metrics.run_metrics import heading_of_root_rad
 from styleteleop.motion.stage import capture_point_in_world_m
 from styleteleop.motion.stance import StanceState
@@ -92,8 +93,9 @@ def timeline_rows(
     names = character_link_names()
     ankle = {side: names.index(f"{side}_ankle") for side in ("right", "left")}
     rows = []
-    ticks = [t for t in run.ticks if start_s <= float(t["time_s"]) <= end_s]
-    for tick in ticks[::every]:
+    ticks = [t for t in run.ticks if start_s <= float(t["time_s"]) <= end_s][::every]
+    shares = {side: sole_torque_shares(ticks, side, SOLE) for side in FEET}
+    for k, tick in enumerate(ticks):
         com = _vector(tick.get("com_position_m"))
         velocity = _vector(tick.get("com_velocity_m_per_s"))
         links = tick.get("link_positions_m")
@@ -104,8 +106,8 @@ def timeline_rows(
                 "stance": tick.get("stance"),
                 "contact": tick.get("contact"),
                 "foot_normal_forces_n": tick.get("foot_normal_forces_n"),
-                "sole_torque_share": _sole_shares(
-                    tick.get("ankle_torques_in_foot_nm"), tick.get("foot_normal_forces_n")
+                "sole_torque_share": tuple(
+                    None if math.isnan(shares[side][k]) else float(shares[side][k]) for side in FEET
                 ),
                 "com_m": com,
                 "capture_point_m": None
@@ -161,22 +163,6 @@ def format_timeline(rows: Sequence[Mapping[str, Any]]) -> str:
             )
         )
     return "\n".join(lines)
-
-
-def _sole_shares(
-    ankle_torques_in_foot_nm: Mapping[str, Sequence[float]] | None,
-    forces_n: Mapping[str, float] | None,
-) -> tuple[float | None, float | None]:
-    """(left, right) `sole_torque_share` of a tick; None for a foot without a load or a run
-    that did not record the torques."""
-    if ankle_torques_in_foot_nm is None or forces_n is None:
-        return None, None
-    return tuple(
-        sole_torque_share(np.asarray(ankle_torques_in_foot_nm[side]), forces_n[side], SOLE)
-        if side in ankle_torques_in_foot_nm and side in forces_n
-        else None
-        for side in FEET
-    )
 
 
 def _feet(forces_n: Mapping[str, float] | None) -> list[float] | None:

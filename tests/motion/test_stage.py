@@ -215,18 +215,23 @@ def test_the_com_velocity_target_is_the_operator_velocity_on_uneven_ticks(rest_s
     assert gaps == {4, 5}
 
 
+def _stage_with_support_offset(model, state, ahead_m: float):
+    """(stage, output) after one update on the neutral operator (the operator's features the
+    COM target reads), with `com_support_ahead_of_ankle_m` = ``ahead_m``."""
+    config = MotionConfig(
+        engage_s=0.0, balance=BalanceStrategyConfig(com_support_ahead_of_ankle_m=ahead_m)
+    )
+    stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+    return stage, stage.update(neutral_reference(model), state)
+
+
 def test_the_com_target_moves_ahead_of_the_ankles_by_the_support_offset(rest_state) -> None:
     """With `com_support_ahead_of_ankle_m` the double-stance COM target is the same map on
     points 0.03 m ahead of the ankles: at rest the feet face +x, so it moves 0.03 m along x."""
     model, state = rest_state
-    reference = neutral_reference(model)
     targets = {}
     for ahead_m in (0.0, 0.03):
-        config = MotionConfig(
-            engage_s=0.0, balance=BalanceStrategyConfig(com_support_ahead_of_ankle_m=ahead_m)
-        )
-        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
-        output = stage.update(reference, state)
+        _, output = _stage_with_support_offset(model, state, ahead_m)
         assert output.stance is StanceState.DOUBLE_STANCE
         targets[ahead_m] = output.targets.com_position_in_world_m
     np.testing.assert_allclose(targets[0.03] - targets[0.0], [0.03, 0.0, 0.0], atol=1e-9)
@@ -255,14 +260,9 @@ def test_the_support_offset_follows_each_foots_own_direction(
             Rotation.from_euler("z", turn_deg, degrees=True) * Rotation.from_quat(turned[link])
         ).as_quat()
     turned_state = dataclasses.replace(state, link_orientations_in_world_xyzw=turned)
-    reference = neutral_reference(model)
     targets = {}
     for ahead_m in (0.0, 0.03):
-        config = MotionConfig(
-            engage_s=0.0, balance=BalanceStrategyConfig(com_support_ahead_of_ankle_m=ahead_m)
-        )
-        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
-        stage.update(reference, state)  # the operator's features for the target
+        stage, _ = _stage_with_support_offset(model, state, ahead_m)
         targets[ahead_m] = stage._com_on_support(stance, turned_state)
     np.testing.assert_allclose(targets[0.03] - targets[0.0], expected_shift_m, atol=1e-9)
 

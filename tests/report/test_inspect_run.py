@@ -39,6 +39,16 @@ def _run_folder(folder: Path) -> Path:
     return folder
 
 
+def _set_tick_field(folder: Path, index: int, field: str, value) -> None:
+    """Set one field of tick ``index`` (0-based) in the folder's trajectory.jsonl."""
+    path = folder / "trajectory.jsonl"
+    lines = path.read_text().splitlines()
+    tick = json.loads(lines[index])
+    tick[field] = value
+    lines[index] = json.dumps(tick)
+    path.write_text("\n".join(lines) + "\n")
+
+
 def test_inspect_run_prints_the_first_anomalies(tmp_path, capsys) -> None:
     folder = _run_folder(tmp_path / "run")
     assert main(["inspect-run", str(folder)]) == 0
@@ -76,11 +86,7 @@ def test_a_malformed_foot_orientation_names_its_line(tmp_path, capsys, bad) -> N
 )
 def test_the_anomalies_refuse_a_malformed_sole_field(tmp_path, capsys, field, value, place) -> None:
     folder = _run_folder(tmp_path / "run")
-    lines = (folder / "trajectory.jsonl").read_text().splitlines()
-    tick = json.loads(lines[4])
-    tick[field] = value
-    lines[4] = json.dumps(tick)
-    (folder / "trajectory.jsonl").write_text("\n".join(lines) + "\n")
+    _set_tick_field(folder, 4, field, value)
     assert main(["inspect-run", str(folder)]) == 2
     err = capsys.readouterr().err
     assert "line 5" in err and place in err and "Traceback" not in err
@@ -88,11 +94,7 @@ def test_the_anomalies_refuse_a_malformed_sole_field(tmp_path, capsys, field, va
 
 def test_the_timeline_prints_every_nth_tick_with_the_capture_point(tmp_path, capsys) -> None:
     folder = _run_folder(tmp_path / "run")
-    lines = (folder / "trajectory.jsonl").read_text().splitlines()
-    tick = json.loads(lines[0])
-    tick["com_velocity_m_per_s"] = [0.3, -0.1, 0.0]
-    lines[0] = json.dumps(tick)
-    (folder / "trajectory.jsonl").write_text("\n".join(lines) + "\n")
+    _set_tick_field(folder, 0, "com_velocity_m_per_s", [0.3, -0.1, 0.0])
     assert main(["inspect-run", str(folder), "--timeline", "--every", "10"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("t [s] | op | char | contact")
@@ -113,11 +115,7 @@ def test_the_timeline_prints_every_nth_tick_with_the_capture_point(tmp_path, cap
 
 def test_the_timeline_names_a_malformed_field_and_its_line(tmp_path, capsys) -> None:
     folder = _run_folder(tmp_path / "run")
-    lines = (folder / "trajectory.jsonl").read_text().splitlines()
-    tick = json.loads(lines[3])
-    tick["com_velocity_m_per_s"] = [1.0, 2.0]
-    lines[3] = json.dumps(tick)
-    (folder / "trajectory.jsonl").write_text("\n".join(lines) + "\n")
+    _set_tick_field(folder, 3, "com_velocity_m_per_s", [1.0, 2.0])
     assert main(["inspect-run", str(folder), "--timeline"]) == 2
     err = capsys.readouterr().err
     assert "line 4" in err and "com_velocity_m_per_s" in err and "Traceback" not in err
@@ -143,11 +141,7 @@ def test_the_timeline_refuses_malformed_text_and_term_fields(
     tmp_path, capsys, field, value, place
 ) -> None:
     folder = _run_folder(tmp_path / "run")
-    lines = (folder / "trajectory.jsonl").read_text().splitlines()
-    tick = json.loads(lines[2])
-    tick[field] = value
-    lines[2] = json.dumps(tick)
-    (folder / "trajectory.jsonl").write_text("\n".join(lines) + "\n")
+    _set_tick_field(folder, 2, field, value)
     (folder / "config.json").write_text('{"teleop": []}')  # a config without a world: 9.8
     assert main(["inspect-run", str(folder), "--timeline"]) == 2
     err = capsys.readouterr().err
@@ -156,11 +150,7 @@ def test_the_timeline_refuses_malformed_text_and_term_fields(
 
 def test_a_zero_root_quaternion_has_no_heading(tmp_path, capsys) -> None:
     folder = _run_folder(tmp_path / "run")
-    lines = (folder / "trajectory.jsonl").read_text().splitlines()
-    tick = json.loads(lines[0])
-    tick["root_orientation_xyzw"] = [0.0, 0.0, 0.0, 0.0]
-    lines[0] = json.dumps(tick)
-    (folder / "trajectory.jsonl").write_text("\n".join(lines) + "\n")
+    _set_tick_field(folder, 0, "root_orientation_xyzw", [0.0, 0.0, 0.0, 0.0])
     assert main(["inspect-run", str(folder), "--timeline", "--to", "0.01"]) == 0
     row = [cell.strip() for cell in capsys.readouterr().out.splitlines()[1].split("|")]
     assert row[12] == "- / -"

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from styleteleop.capture.joints import Joint  # noqa: E402
 from styleteleop.control.force_distribution import SoleGeometry  # noqa: E402
-from styleteleop.metrics.anomalies import ANOMALY_KINDS, Anomaly, sole_torque_shares  # noqa: E402
+from styleteleop.metrics.anomalies import ANOMALY_KINDS, SIDES, Anomaly, sole_torque_shares  # noqa: E402
 from styleteleop.metrics.locomotion import horizontal_travel_m  # noqa: E402
 from styleteleop.metrics.style_fidelity import StyleSeries  # noqa: E402
 from styleteleop.motion.features import leg_plane_normal_in_world  # noqa: E402
@@ -297,7 +297,6 @@ def draw_torque_terms(run: RunData, notes: list[str]) -> Figure:
 def draw_feet_load_and_sole_use(run: RunData, notes: list[str]) -> Figure:
     """Each foot's normal force [N] and how much of its sole its ankle's torque needs under
     that load (`metrics.anomalies.sole_torque_shares`; above 1 the foot must tip)."""
-    feet = ("left", "right")
     loaded = [tick for tick in run.ticks if isinstance(tick.get("foot_normal_forces_n"), dict)]
     if not loaded:
         raise PlotSkipped("no foot_normal_forces_n recorded")
@@ -305,7 +304,7 @@ def draw_feet_load_and_sole_use(run: RunData, notes: list[str]) -> Figure:
     figure, (top, bottom) = plt.subplots(
         2, 1, figsize=(9.0, 5.5), sharex=True, layout="constrained"
     )
-    for side, colour in zip(feet, ("tab:blue", "tab:orange"), strict=True):
+    for side, colour in zip(SIDES, ("tab:blue", "tab:orange"), strict=True):
         load = [float(tick["foot_normal_forces_n"].get(side, np.nan)) for tick in loaded]
         top.plot(times_s, load, color=colour, lw=1.0, label=f"{side} foot")
         share = sole_torque_shares(loaded, side, SoleGeometry())

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from styleteleop.control.force_distribution import SoleGeometry
-from styleteleop.metrics.anomalies import sole_torque_shares
+from styleteleop.metrics.anomalies import SIDES, sole_torque_shares
 from styleteleop.metrics.run_metrics import heading_of_root_rad
 from styleteleop.motion.stage import capture_point_in_world_m
 from styleteleop.motion.stance import StanceState
@@ -54,7 +54,6 @@ COLUMNS = (
 
 
 STANCES = tuple(state.value for state in StanceState)
-FEET = ("left", "right")
 SOLE = SoleGeometry()  # the character's sole (the controller's `SoleGeometry` default)
 
 
@@ -87,14 +86,14 @@ def timeline_rows(
         run.labels(key, STANCES)
     run.check_number_maps("torque_terms_norm_nm", "expected a map of term names to numbers [N m]")
     run.check_number_maps("foot_normal_forces_n", "expected a map of feet to normal forces [N]")
-    for side in FEET:
+    for side in SIDES:
         run.series("ankle_torques_in_foot_nm", side, shape=(3,))
     gravity_m_per_s2 = _world_gravity_m_per_s2(run.config)
     names = character_link_names()
     ankle = {side: names.index(f"{side}_ankle") for side in ("right", "left")}
     rows = []
     ticks = [t for t in run.ticks if start_s <= float(t["time_s"]) <= end_s][::every]
-    shares = {side: sole_torque_shares(ticks, side, SOLE) for side in FEET}
+    shares = {side: sole_torque_shares(ticks, side, SOLE) for side in SIDES}
     for k, tick in enumerate(ticks):
         com = _vector(tick.get("com_position_m"))
         velocity = _vector(tick.get("com_velocity_m_per_s"))
@@ -107,7 +106,8 @@ def timeline_rows(
                 "contact": tick.get("contact"),
                 "foot_normal_forces_n": tick.get("foot_normal_forces_n"),
                 "sole_torque_share": tuple(
-                    None if math.isnan(shares[side][k]) else float(shares[side][k]) for side in FEET
+                    None if math.isnan(shares[side][k]) else float(shares[side][k])
+                    for side in SIDES
                 ),
                 "com_m": com,
                 "capture_point_m": None

@@ -1,0 +1,519 @@
+"""Reference walking controllers on this character, with no operator: can it walk at all?
+
+Run: ``PYTHONPATH=src python scripts/reference_walk.py --controller simbicon --candidate 155``
+(a few seconds), or ``--search 300 [--jobs 2] [--fix NAME=VALUE ...]`` (about 10 minutes on
+two cores).
+
+No capture, processing or motion stage and none of section 6's terms: a textbook balance
+controller alone, to measure whether this character, on the paper's ground, walks under plain
+joint torques, and at which cadence (docs/walk-investigation.md, "Session 8"). Per physics step
+(600 Hz), both controllers:
+- hold the pelvis upright, facing +x, by a world-frame PD whose torque the stance hip alone
+  delivers (tau_stance = -tau_pelvis - tau_swing: SIMBICON's torso rule);
+- hold every other joint by a PD in its own child frame, the swing foot level in the world.
+
+They differ in where the swing foot goes:
+- ``simbicon`` (Yin, Loken, van de Panne 2007): a four-state machine per step, the swing leg
+  lifting for ``swing_s`` (hip flexed, knee bent) and then reaching until its foot touches (at
+  least 0.02 s); the swing thigh's world angle is its nominal angle plus c_d d + c_v v, sagittal
+  and lateral, with d the COM's offset from the stance ankle and v its velocity (the paper's
+  eq 12 without the operator's terms);
+- ``dcm``: each single stance lasts at least ``single_stance_s`` and ends when the swing foot
+  touches, then ``double_stance_s`` of double stance; the swing ankle follows a path from where
+  it lifted to the linear inverted pendulum's foot placement (`dcm_foot_placement_m`: the
+  capture point predicted at the touchdown, plus the offsets of a steady gait of the given
+  width and speed), lifted by ``clearance_m``, through a two-link leg IK (`leg_ik`).
+
+The character starts standing, moving sideways at ``lateral_speed0`` (an initial condition
+set before the first step, towards the first stance foot; nothing is reset afterwards). A
+search draws candidate parameter sets uniformly from the controller's `RANGES`, candidate k
+with its own seed k, so a controller and a candidate number name one set on every machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing
+import sys
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from styleteleop.sim.character import URDF_TO_WORLD_XYZW, Character
+from styleteleop.sim.fall import detect_fall
+from styleteleop.sim.world import World
+
+URDF_TO_WORLD = Rotation.from_quat(URDF_TO_WORLD_XYZW)
+# (low, high) of each searched parameter; the order is the draw order of a candidate's
+# generator. Gains: Kp [N m/rad], Kd [N m s/rad]; the stance ankle's Kp is 3 times ankle_kp.
+RANGES: dict[str, dict[str, tuple[float, float]]] = {
+    "simbicon": {
+        "cd_sagittal": (0.0, 1.0),  # c_d [rad/m]
+        "cv_sagittal": (0.0, 0.6),  # c_v [rad s/m]
+        "cd_lateral": (0.0, 1.0),
+        "cv_lateral": (0.0, 0.6),
+        "swing_s": (0.2, 0.4),  # the lifting state's length [s]
+        "swing_hip_rad": (0.2, 0.7),  # its thigh flexion from the vertical
+        "swing_knee_rad": (-1.4, -0.5),
+        "reach_hip_rad": (-0.3, 0.2),  # the reaching state's
+        "stance_knee_rad": (-0.3, 0.0),
+        "pelvis_lean_rad": (-0.05, 0.15),  # forward
+        "pelvis_kp": (500.0, 3000.0),
+        "pelvis_kd": (50.0, 300.0),
+        "hip_kp": (300.0, 1200.0),
+        "hip_kd": (10.0, 60.0),
+        "knee_kp": (300.0, 1000.0),
+        "knee_kd": (10.0, 50.0),
+        "ankle_kp": (10.0, 100.0),
+        "lateral_speed0": (0.1, 0.35),  # [m/s]
+    },
+    "dcm": {
+        "step_width_m": (0.1, 0.25),
+        "speed_m_per_s": (0.0, 0.5),
+        "clearance_m": (0.03, 0.1),
+        "pelvis_kp": (500.0, 3000.0),
+        "pelvis_kd": (50.0, 300.0),
+        "hip_kp": (200.0, 1000.0),
+        "hip_kd": (5.0, 40.0),
+        "knee_kp": (300.0, 1000.0),
+        "knee_kd": (10.0, 40.0),
+        "ankle_kp": (10.0, 100.0),
+        "stance_knee_rad": (-0.3, 0.0),
+        "lateral_speed0": (0.1, 0.3),
+        "pelvis_lean_rad": (-0.05, 0.1),
+        "min_step_width_m": (0.05, 0.15),  # the swing ankle at least this far out of the stance
+        "time_constant_scale": (0.8, 1.3),  # on the pendulum's sqrt(z / g)
+    },
+}
+# Parameters a search holds (``--fix`` may change them).
+HELD: dict[str, dict[str, float]] = {
+    "simbicon": {},
+    "dcm": {"single_stance_s": 0.45, "double_stance_s": 0.0},
+}
+REACH_KNEE_RAD = -0.05
+ANKLE_KD = 0.3  # the foot's inertia is ~0.0009 kg m^2: Kd dt / I = 0.56 at 600 Hz
+UPPER_BODY_GAINS = {  # (Kp, Kd), each joint held at its rest rotation
+    "chest": (600.0, 10.0),
+    "neck": (30.0, 0.5),
+    "right_shoulder": (60.0, 1.0),
+    "left_shoulder": (60.0, 1.0),
+}
+ELBOW_TARGET_RAD, ELBOW_KP, ELBOW_KD = 0.2, 30.0, 0.5
+OTHER_SIDE = {"left": "right", "right": "left"}
+LEFT_IN_WORLD_SIGN = {"left": 1.0, "right": -1.0}  # the character faces +x, its left is +y
+THIGH_M, SHANK_M = 0.421, 0.41  # hip to knee, knee to ankle (sim/character.py's link frames)
+ANKLE_HEIGHT_M = 0.05  # over the ground, standing
+COM_HEIGHT_OVER_ANKLE_M = 0.82
+GRAVITY_M_PER_S2 = 9.8
+DCM_MAX_STEP_WIDTH_M, DCM_MAX_STEP_LENGTH_M = 0.4, 0.45
+DCM_MIN_SINGLE_STANCE_S = 0.2  # a touch before this does not end the single stance
+DCM_LANDING_DEPTH_M = 0.02  # after single_stance_s the swing ankle is aimed this far down
+
+
+def candidate(controller: str, number: int) -> dict[str, float]:
+    """The search's parameter set ``number``: each value uniform in its range, then the held
+    ones."""
+    rng = np.random.default_rng(number)
+    drawn = {
+        name: float(rng.uniform(low, high)) for name, (low, high) in RANGES[controller].items()
+    }
+    return {**drawn, **HELD[controller]}
+
+
+def swing_thigh_in_world(
+    flexion_rad: float,
+    com_offset_from_stance_ankle_m: np.ndarray,
+    com_velocity_m_per_s: np.ndarray,
+    params: dict[str, float],
+) -> Rotation:
+    """SIMBICON's swing thigh target in the world (facing +x): flexed forward by
+    ``flexion_rad`` + c_d d_x + c_v v_x, swung sideways (towards +y) by c_d d_y + c_v v_y."""
+    d, v = com_offset_from_stance_ankle_m, com_velocity_m_per_s
+    sagittal = flexion_rad + params["cd_sagittal"] * d[0] + params["cv_sagittal"] * v[0]
+    lateral = params["cd_lateral"] * d[1] + params["cv_lateral"] * v[1]
+    # A rotation about world -y moves the foot forward, about +x towards +y.
+    swing = Rotation.from_rotvec([lateral, 0.0, 0.0]) * Rotation.from_rotvec([0.0, -sagittal, 0.0])
+    return swing * URDF_TO_WORLD
+
+
+def predicted_capture_point_m(
+    com_from_ankle_m: np.ndarray,
+    com_velocity_m_per_s: np.ndarray,
+    horizon_s: float,
+    time_constant_s: float,
+) -> np.ndarray:
+    """The linear inverted pendulum's capture point, x + T_c v, ``horizon_s`` from now, about
+    the ankle it stands on [m, horizontal, from that ankle]: x(t) = x cosh(t / T_c) + T_c v
+    sinh(t / T_c), v(t) = x / T_c sinh(t / T_c) + v cosh(t / T_c), so the capture point grows
+    as x + T_c v times exp(t / T_c)."""
+    x, v = np.asarray(com_from_ankle_m), np.asarray(com_velocity_m_per_s)
+    return (x + time_constant_s * v) * math.exp(horizon_s / time_constant_s)
+
+
+def dcm_foot_placement_m(
+    capture_point_at_touchdown_m: np.ndarray,
+    swing_side: str,
+    step_period_s: float,
+    time_constant_s: float,
+    step_width_m: float,
+    speed_m_per_s: float,
+) -> np.ndarray:
+    """Where the swing ankle lands [m, horizontal, from the stance ankle] for a steady gait
+    (the divergent component of motion's step-to-step map, capture-point walking): a step of
+    length L = speed x period repeats when the foot lands L / (exp(T / T_c) - 1) behind the
+    capture point, and alternating steps of width w when it lands w / (exp(T / T_c) + 1) out
+    to its own side of it."""
+    growth = math.exp(step_period_s / time_constant_s)
+    offset = np.array(
+        [
+            -speed_m_per_s * step_period_s / (growth - 1.0),
+            LEFT_IN_WORLD_SIGN[swing_side] * step_width_m / (growth + 1.0),
+        ]
+    )
+    return np.asarray(capture_point_at_touchdown_m) + offset
+
+
+def leg_ik(hip_in_world_m: np.ndarray, ankle_in_world_m: np.ndarray) -> tuple[Rotation, float]:
+    """(thigh link orientation in the world, knee angle [rad, <= 0]) that put the ankle at
+    ``ankle_in_world_m`` (or as far towards it as the leg reaches), the leg in the plane
+    through the hip-ankle line and the world's +x, the knee bent forward."""
+    reach = np.asarray(ankle_in_world_m, dtype=float) - np.asarray(hip_in_world_m, dtype=float)
+    along = reach / np.linalg.norm(reach)
+    distance = min(float(np.linalg.norm(reach)), THIGH_M + SHANK_M - 1e-4)
+    cos_knee = (THIGH_M**2 + SHANK_M**2 - distance**2) / (2 * THIGH_M * SHANK_M)
+    knee_rad = -(math.pi - math.acos(np.clip(cos_knee, -1.0, 1.0)))
+    cos_hip = (THIGH_M**2 + distance**2 - SHANK_M**2) / (2 * THIGH_M * distance)
+    opening_rad = math.acos(np.clip(cos_hip, -1.0, 1.0))
+    axis = np.cross(along, [1.0, 0.0, 0.0])
+    axis /= np.linalg.norm(axis)
+    # Of the two ways to open the thigh from the hip-ankle line, the one with the knee forward.
+    thigh_down = max(
+        (Rotation.from_rotvec(sign * opening_rad * axis).apply(along) for sign in (-1.0, 1.0)),
+        key=lambda direction: direction[0],
+    )
+    # The knee turns about the thigh's z axis: the leg's plane's normal, near the world's -y.
+    y_axis, z_axis = -thigh_down, axis
+    return Rotation.from_matrix(
+        np.column_stack([np.cross(y_axis, z_axis), y_axis, z_axis])
+    ), knee_rad
+
+
+def stance_hip_torque_in_world(
+    pelvis_torque_in_world: np.ndarray, swing_hip_torque_in_world: np.ndarray
+) -> np.ndarray:
+    """SIMBICON's torso rule: a hip's torque acts as -tau on the pelvis, so the stance hip's
+    -tau_pelvis - tau_swing makes the two hips together put tau_pelvis on it [N m, world]."""
+    return -np.asarray(pelvis_torque_in_world) - np.asarray(swing_hip_torque_in_world)
+
+
+def spherical_pd_torque_in_child(
+    rotation_xyzw, target: Rotation, velocity_in_child, kp: float, kd: float
+) -> np.ndarray:
+    """Kp log(q^-1 q_target) - Kd omega, in the joint's child frame [N m]."""
+    error_in_child = (Rotation.from_quat(rotation_xyzw).inv() * target).as_rotvec()
+    return kp * error_in_child - kd * np.asarray(velocity_in_child)
+
+
+class _Pose:
+    """One physics step's reads of the character, and the PD helpers on them."""
+
+    def __init__(self, state, links: dict[str, int]) -> None:
+        self.state, self.links = state, links
+        self.joints = state.joint_positions
+        self.velocities = state.joint_velocities_in_child_rad_per_s
+
+    def link_in_world(self, name: str) -> Rotation:
+        return Rotation.from_quat(self.state.link_orientations_in_world_xyzw[self.links[name]])
+
+    def link_position_m(self, name: str) -> np.ndarray:
+        return self.state.link_frame_positions_in_world_m[self.links[name]]
+
+    def pd(self, name: str, target: Rotation, kp: float, kd: float) -> np.ndarray:
+        return spherical_pd_torque_in_child(
+            self.joints[name], target, self.velocities[name], kp, kd
+        )
+
+    def knee_pd(self, name: str, target_rad: float, kp: float, kd: float) -> np.ndarray:
+        return np.array([kp * (target_rad - self.joints[name][0]) - kd * self.velocities[name][0]])
+
+    def pelvis_torque_in_world(self, target: Rotation, params: dict[str, float]) -> np.ndarray:
+        pelvis = Rotation.from_quat(self.state.root_orientation_in_world_xyzw)
+        error = (target * pelvis.inv()).as_rotvec()
+        return params["pelvis_kp"] * error - params["pelvis_kd"] * np.asarray(
+            self.state.root_angular_velocity_in_world_rad_per_s
+        )
+
+    def upper_body_torques(self) -> dict[str, np.ndarray]:
+        torques = {
+            name: self.pd(name, Rotation.identity(), kp, kd)
+            for name, (kp, kd) in UPPER_BODY_GAINS.items()
+        }
+        for name in ("right_elbow", "left_elbow"):
+            torques[name] = self.knee_pd(name, ELBOW_TARGET_RAD, ELBOW_KP, ELBOW_KD)
+        return torques
+
+    def stance_and_swing_hips(
+        self, stance: str, swing_thigh_in_world: Rotation, pelvis_torque, params
+    ) -> dict[str, np.ndarray]:
+        """The swing hip's PD to its world-frame thigh target, the stance hip's torso rule."""
+        swing = OTHER_SIDE[stance]
+        pelvis = Rotation.from_quat(self.state.root_orientation_in_world_xyzw)
+        swing_hip = self.pd(
+            f"{swing}_hip", pelvis.inv() * swing_thigh_in_world, params["hip_kp"], params["hip_kd"]
+        )
+        swing_hip_in_world = self.link_in_world(f"{swing}_hip").apply(swing_hip)
+        stance_hip = (
+            self.link_in_world(f"{stance}_hip")
+            .inv()
+            .apply(stance_hip_torque_in_world(pelvis_torque, swing_hip_in_world))
+        )
+        return {f"{swing}_hip": swing_hip, f"{stance}_hip": stance_hip}
+
+    def level_swing_ankle(self, swing: str, params) -> np.ndarray:
+        level_foot_in_shank = self.link_in_world(f"{swing}_knee").inv() * URDF_TO_WORLD
+        return self.pd(f"{swing}_ankle", level_foot_in_shank, params["ankle_kp"], ANKLE_KD)
+
+    def stance_ankle(self, side: str, params) -> np.ndarray:
+        return self.pd(f"{side}_ankle", Rotation.identity(), 3.0 * params["ankle_kp"], ANKLE_KD)
+
+
+class _Simbicon:
+    def __init__(self, params: dict[str, float]) -> None:
+        self.params = params
+        self.stance, self.lifting, self.state_time_s, self.steps = "left", True, 0.0, 0
+
+    def step(self, pose: _Pose, dt: float) -> dict[str, np.ndarray]:
+        params, swing = self.params, OTHER_SIDE[self.stance]
+        self.state_time_s += dt
+        if self.lifting and self.state_time_s >= params["swing_s"]:
+            self.lifting = False
+        elif (
+            not self.lifting
+            and pose.state.feet_in_contact[swing]
+            and self.state_time_s > params["swing_s"] + 0.02
+        ):
+            self.stance, swing = swing, self.stance
+            self.lifting, self.state_time_s, self.steps = True, 0.0, self.steps + 1
+        stance, state = self.stance, pose.state
+        pelvis_target = Rotation.from_rotvec([0.0, params["pelvis_lean_rad"], 0.0]) * URDF_TO_WORLD
+        pelvis_torque = pose.pelvis_torque_in_world(pelvis_target, params)
+        stance_ankle = pose.link_position_m(f"{stance}_ankle")
+        thigh = swing_thigh_in_world(
+            params["swing_hip_rad"] if self.lifting else params["reach_hip_rad"],
+            state.com_position_in_world_m[:2] - stance_ankle[:2],
+            state.com_velocity_in_world_m_per_s[:2],
+            params,
+        )
+        torques = pose.stance_and_swing_hips(stance, thigh, pelvis_torque, params)
+        swing_knee_rad = params["swing_knee_rad"] if self.lifting else REACH_KNEE_RAD
+        for side, target in ((swing, swing_knee_rad), (stance, params["stance_knee_rad"])):
+            torques[f"{side}_knee"] = pose.knee_pd(
+                f"{side}_knee", target, params["knee_kp"], params["knee_kd"]
+            )
+        torques[f"{swing}_ankle"] = pose.level_swing_ankle(swing, params)
+        torques[f"{stance}_ankle"] = pose.stance_ankle(stance, params)
+        return {**torques, **pose.upper_body_torques()}
+
+
+class _Dcm:
+    def __init__(self, params: dict[str, float]) -> None:
+        self.params = params
+        self.stance, self.phase_time_s, self.steps = "left", 0.0, 0
+        self.double_stance_left_s: float | None = None
+        self.lift_off_ankle_m: np.ndarray | None = None
+
+    def step(self, pose: _Pose, dt: float) -> dict[str, np.ndarray]:
+        params, swing, state = self.params, OTHER_SIDE[self.stance], pose.state
+        single_stance_s = params["single_stance_s"]
+        if self.lift_off_ankle_m is None:
+            self.lift_off_ankle_m = pose.link_position_m(f"{swing}_ankle").copy()
+        self.phase_time_s += dt
+        if (
+            self.double_stance_left_s is None
+            and self.phase_time_s > DCM_MIN_SINGLE_STANCE_S
+            and self.phase_time_s >= single_stance_s
+            and state.feet_in_contact[swing]
+        ):
+            self.stance, swing = swing, self.stance
+            self.phase_time_s, self.steps = 0.0, self.steps + 1
+            self.double_stance_left_s = params["double_stance_s"]
+        if self.double_stance_left_s is not None:
+            self.double_stance_left_s -= dt
+            if self.double_stance_left_s <= 0:
+                self.double_stance_left_s, self.phase_time_s = None, 0.0
+                self.lift_off_ankle_m = pose.link_position_m(f"{swing}_ankle").copy()
+        stance = self.stance
+        pelvis_target = Rotation.from_rotvec([0.0, params["pelvis_lean_rad"], 0.0]) * URDF_TO_WORLD
+        pelvis_torque = pose.pelvis_torque_in_world(pelvis_target, params)
+        if self.double_stance_left_s is not None:
+            torques = {
+                f"{side}_hip": pose.link_in_world(f"{side}_hip").inv().apply(-0.5 * pelvis_torque)
+                for side in (stance, swing)
+            }
+            swing_knee_rad = params["stance_knee_rad"]
+            torques[f"{swing}_ankle"] = pose.stance_ankle(swing, params)
+        else:
+            thigh, swing_knee_rad = leg_ik(
+                pose.link_position_m(f"{swing}_hip"), self._swing_ankle_target_m(pose, swing)
+            )
+            torques = pose.stance_and_swing_hips(stance, thigh, pelvis_torque, params)
+            torques[f"{swing}_ankle"] = pose.level_swing_ankle(swing, params)
+        for side, target in ((swing, swing_knee_rad), (stance, params["stance_knee_rad"])):
+            torques[f"{side}_knee"] = pose.knee_pd(
+                f"{side}_knee", target, params["knee_kp"], params["knee_kd"]
+            )
+        torques[f"{stance}_ankle"] = pose.stance_ankle(stance, params)
+        return {**torques, **pose.upper_body_torques()}
+
+    def _swing_ankle_target_m(self, pose: _Pose, swing: str) -> np.ndarray:
+        """On the path from the lift-off to the foot placement, which is re-aimed every step."""
+        params, state = self.params, pose.state
+        single_stance_s = params["single_stance_s"]
+        time_constant_s = params["time_constant_scale"] * math.sqrt(
+            COM_HEIGHT_OVER_ANKLE_M / GRAVITY_M_PER_S2
+        )
+        stance_ankle = pose.link_position_m(f"{OTHER_SIDE[swing]}_ankle")[:2]
+        capture_point = predicted_capture_point_m(
+            state.com_position_in_world_m[:2] - stance_ankle,
+            state.com_velocity_in_world_m_per_s[:2],
+            max(single_stance_s - self.phase_time_s, 0.0),
+            time_constant_s,
+        )
+        placement = dcm_foot_placement_m(
+            capture_point,
+            swing,
+            single_stance_s + params["double_stance_s"],
+            time_constant_s,
+            params["step_width_m"],
+            params["speed_m_per_s"],
+        )
+        # No crossing under the stance foot, no step longer than the leg.
+        outward_m = LEFT_IN_WORLD_SIGN[swing] * placement[1]
+        placement[1] = LEFT_IN_WORLD_SIGN[swing] * np.clip(
+            outward_m, params["min_step_width_m"], DCM_MAX_STEP_WIDTH_M
+        )
+        placement[0] = np.clip(placement[0], -DCM_MAX_STEP_LENGTH_M, DCM_MAX_STEP_LENGTH_M)
+        progress = min(self.phase_time_s / single_stance_s, 1.0)
+        eased = progress * progress * (3.0 - 2.0 * progress)
+        lift_off = self.lift_off_ankle_m[:2]
+        horizontal = lift_off + eased * (stance_ankle + placement - lift_off)
+        height = ANKLE_HEIGHT_M + params["clearance_m"] * math.sin(math.pi * progress)
+        if progress >= 1.0:
+            height -= DCM_LANDING_DEPTH_M
+        return np.array([horizontal[0], horizontal[1], height])
+
+
+CONTROLLERS = {"simbicon": _Simbicon, "dcm": _Dcm}
+
+
+def simulate(controller: str, params: dict[str, float], duration_s: float) -> dict:
+    """Walk for up to ``duration_s``: the fall time (None if it stood), steps, COM travel."""
+    with World() as world:
+        character = Character(world)
+        links = {name: i for i, name in enumerate(character.model.link_names)}
+        walker = CONTROLLERS[controller](params)
+        world.bullet.resetBaseVelocity(
+            character.body_id,
+            [0.0, params["lateral_speed0"], 0.0],
+            [0.0, 0.0, 0.0],
+            physicsClientId=world.client_id,
+        )
+        start = character.read_state().com_position_in_world_m.copy()
+        fall_time_s = None
+        dt = world.config.timestep_s
+        for _ in range(round(duration_s / dt)):
+            state = character.read_state()
+            if detect_fall(state):
+                fall_time_s = state.time_s
+                break
+            character.command_torques(walker.step(_Pose(state, links), dt))
+            character.send_held_torques()
+            world.step()
+        travel = state.com_position_in_world_m[:2] - start[:2]
+    return {
+        "fall_time_s": fall_time_s,
+        "steps": walker.steps,
+        "travel_x_m": float(travel[0]),
+        "travel_y_m": float(travel[1]),
+    }
+
+
+def _run_candidate(job: tuple[str, int, dict[str, float], float]) -> tuple[int, dict]:
+    controller, number, fixed, duration_s = job
+    return number, simulate(controller, {**candidate(controller, number), **fixed}, duration_s)
+
+
+def _fail(message: str) -> None:
+    print(f"reference_walk: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
+def _parse_assignments(controller: str, items: list[str]) -> dict[str, float]:
+    names = [*RANGES[controller], *HELD[controller]]
+    values = {}
+    for item in items:
+        name, _, value = item.partition("=")
+        if name not in names:
+            _fail(f"--fix {item!r}: {controller} has no parameter {name!r}; it has {names}")
+        try:
+            values[name] = float(value)
+        except ValueError:
+            _fail(f"--fix {item!r}: the value is not a number")
+    return values
+
+
+def _describe(result: dict, duration_s: float) -> str:
+    fall = result["fall_time_s"]
+    up = f"fell at {fall:.2f} s" if fall is not None else f"up all {duration_s:g} s"
+    return (
+        f"{up}, {result['steps']} steps, COM travel x {result['travel_x_m']:+.2f} m "
+        f"y {result['travel_y_m']:+.2f} m"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--controller", choices=sorted(CONTROLLERS), default="simbicon")
+    parser.add_argument("--duration", type=float, default=20.0, help="seconds (default 20)")
+    parser.add_argument("--candidate", type=int, help="run the search's parameter set N")
+    parser.add_argument("--search", type=int, metavar="N", help="run candidates 0..N-1")
+    parser.add_argument(
+        "--fix",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="hold a parameter at a value (repeatable)",
+    )
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes for --search")
+    args = parser.parse_args()
+    fixed = _parse_assignments(args.controller, args.fix)
+    if (args.candidate is None) == (args.search is None):
+        _fail("give one of --candidate N or --search N")
+    if args.candidate is not None:
+        params = {**candidate(args.controller, args.candidate), **fixed}
+        print("parameters:", ", ".join(f"{k}={v:.3f}" for k, v in params.items()))
+        result = simulate(args.controller, params, args.duration)
+        print(f"{args.controller} candidate {args.candidate}:", _describe(result, args.duration))
+        return
+    jobs = [(args.controller, number, fixed, args.duration) for number in range(args.search)]
+    with multiprocessing.Pool(args.jobs) as pool:
+        results = dict(pool.imap_unordered(_run_candidate, jobs))
+
+    def time_up(number: int) -> float:
+        fall = results[number]["fall_time_s"]
+        return args.duration if fall is None else fall
+
+    ranked = sorted(results, key=time_up, reverse=True)
+    stood = sum(results[n]["fall_time_s"] is None for n in results)
+    fixed_text = ", ".join(args.fix) or "nothing fixed"
+    print(
+        f"{args.controller}, {args.search} candidates ({fixed_text}): "
+        f"{stood} up all {args.duration:g} s"
+    )
+    for number in ranked[:5]:
+        print(f"  candidate {number}:", _describe(results[number], args.duration))
+
+
+if __name__ == "__main__":
+    main()

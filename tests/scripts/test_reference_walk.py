@@ -1,0 +1,137 @@
+"""scripts/reference_walk.py: SIMBICON's swing feedback and torso rule, the pendulum's capture
+point and foot placement, the leg IK, against hand-computed cases; the seeded candidates; a
+short walk of each controller; the bad-input line."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "reference_walk.py"
+NO_FEEDBACK = {"cd_sagittal": 0.0, "cv_sagittal": 0.0, "cd_lateral": 0.0, "cv_lateral": 0.0}
+
+
+@pytest.fixture(scope="module")
+def walk():
+    spec = importlib.util.spec_from_file_location("reference_walk", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _thigh_down_in_world(rotation) -> np.ndarray:
+    """The direction from hip to knee: the thigh link's -y axis (URDF Y up)."""
+    return rotation.apply([0.0, -1.0, 0.0])
+
+
+def test_a_flexed_swing_thigh_points_its_knee_forward(walk) -> None:
+    thigh = walk.swing_thigh_in_world(0.5, np.zeros(2), np.zeros(2), NO_FEEDBACK)
+    np.testing.assert_allclose(
+        _thigh_down_in_world(thigh), [math.sin(0.5), 0.0, -math.cos(0.5)], atol=1e-12
+    )
+
+
+def test_the_feedback_adds_c_d_d_plus_c_v_v_each_way(walk) -> None:
+    gains = {"cd_sagittal": 0.5, "cv_sagittal": 0.2, "cd_lateral": 1.0, "cv_lateral": 0.4}
+    # sagittal: 0.1 + 0.5 * 0.2 + 0.2 * 0.5 = 0.3 rad forward
+    forward = walk.swing_thigh_in_world(0.1, np.array([0.2, 0.0]), np.array([0.5, 0.0]), gains)
+    np.testing.assert_allclose(
+        _thigh_down_in_world(forward), [math.sin(0.3), 0.0, -math.cos(0.3)], atol=1e-12
+    )
+    # lateral: 1.0 * 0.05 + 0.4 * 0.25 = 0.15 rad towards +y (the COM moving left, the foot
+    # goes left to catch it)
+    sideways = walk.swing_thigh_in_world(0.0, np.array([0.0, 0.05]), np.array([0.0, 0.25]), gains)
+    np.testing.assert_allclose(
+        _thigh_down_in_world(sideways), [0.0, math.sin(0.15), -math.cos(0.15)], atol=1e-12
+    )
+
+
+def test_the_two_hips_put_the_pelvis_torque_on_the_pelvis(walk) -> None:
+    pelvis, swing = np.array([10.0, -4.0, 2.0]), np.array([3.0, 5.0, -1.0])
+    stance = walk.stance_hip_torque_in_world(pelvis, swing)
+    np.testing.assert_allclose(stance, [-13.0, -1.0, -1.0])
+    np.testing.assert_allclose(-(stance + swing), pelvis)  # each hip acts as -tau on the pelvis
+
+
+def test_the_capture_point_grows_by_exp_t_over_tc(walk) -> None:
+    x, v, tc = np.array([0.05, -0.02]), np.array([0.3, 0.1]), 0.29
+    np.testing.assert_allclose(walk.predicted_capture_point_m(x, v, 0.0, tc), x + tc * v)
+    # against the pendulum's closed form, x(t) + T_c v(t), at t = 0.2 s
+    t = 0.2
+    x_t = x * math.cosh(t / tc) + tc * v * math.sinh(t / tc)
+    v_t = x / tc * math.sinh(t / tc) + v * math.cosh(t / tc)
+    np.testing.assert_allclose(walk.predicted_capture_point_m(x, v, t, tc), x_t + tc * v_t)
+
+
+def test_a_steady_gait_lands_behind_and_outside_the_capture_point(walk) -> None:
+    # period 0.5 s, T_c 0.25 s: growth e^2; step 0.4 m (0.8 m/s), width 0.2 m
+    growth = math.exp(2.0)
+    placement = walk.dcm_foot_placement_m(np.array([1.0, 0.0]), "left", 0.5, 0.25, 0.2, 0.8)
+    np.testing.assert_allclose(placement, [1.0 - 0.4 / (growth - 1.0), 0.2 / (growth + 1.0)])
+    right = walk.dcm_foot_placement_m(np.array([1.0, 0.0]), "right", 0.5, 0.25, 0.2, 0.8)
+    assert right[1] == pytest.approx(-placement[1])
+    # the map repeats: a capture point b behind... the next stance's capture point starts
+    # where this one did relative to its foot, so the gait is steady
+    behind = 1.0 - placement[0]
+    assert behind * growth - 0.4 == pytest.approx(behind)
+
+
+@pytest.mark.parametrize(
+    "ankle", [[0.1, 0.2, 0.1], [-0.2, 0.0, 0.1], [0.0, 0.085, 0.3], [0.25, 0.1, 0.2]]
+)
+def test_the_leg_ik_reaches_the_ankle_with_the_knee_forward(walk, ankle) -> None:
+    hip = np.array([0.0, 0.085, 0.88])
+    thigh, knee_rad = walk.leg_ik(hip, np.array(ankle))
+    knee = hip + thigh.apply([0.0, -walk.THIGH_M, 0.0])
+    shank = thigh * Rotation.from_rotvec([0.0, 0.0, knee_rad])
+    reached = knee + shank.apply([0.0, -walk.SHANK_M, 0.0])
+    np.testing.assert_allclose(reached, ankle, atol=1e-9)
+    np.testing.assert_allclose(thigh.as_matrix().T @ thigh.as_matrix(), np.eye(3), atol=1e-12)
+    assert knee_rad <= 0.0
+    assert (knee - hip)[0] >= (np.array(ankle) - hip)[0] * walk.THIGH_M / np.linalg.norm(
+        np.array(ankle) - hip
+    )  # the knee lies ahead of the hip-ankle line
+
+
+def test_candidates_are_seeded_and_inside_their_ranges(walk) -> None:
+    for controller in walk.CONTROLLERS:
+        first = walk.candidate(controller, 7)
+        assert first == walk.candidate(controller, 7) and first != walk.candidate(controller, 8)
+        for name, (low, high) in walk.RANGES[controller].items():
+            assert low <= first[name] <= high
+        for name, value in walk.HELD[controller].items():
+            assert first[name] == value
+
+
+@pytest.mark.parametrize(
+    ("controller", "number", "min_steps"),
+    [("simbicon", 155, 15), ("dcm", 253, 9)],  # a step every ~0.3 s / ~0.47 s
+)
+def test_the_searched_walkers_step_without_falling(walk, controller, number, min_steps) -> None:
+    # 5 s: simbicon 155 with its knees' targets dropped (straight legs) falls at 2.0 s
+    result = walk.simulate(controller, walk.candidate(controller, number), duration_s=5.0)
+    assert result["fall_time_s"] is None
+    assert result["steps"] >= min_steps
+
+
+def test_a_bad_fix_is_one_line_and_exit_2() -> None:
+    env = {**os.environ, "PYTHONPATH": str(SCRIPT.parents[1] / "src")}
+    done = subprocess.run(
+        [sys.executable, str(SCRIPT), "--candidate", "1", "--fix", "swing_s=fast"],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        "reference_walk: --fix 'swing_s=fast': the value is not a number"
+    ]

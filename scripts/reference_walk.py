@@ -40,7 +40,8 @@ import sys
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from styleteleop.sim.character import URDF_TO_WORLD_XYZW, Character
+from styleteleop.control.crvc import com_force_through_stance_leg
+from styleteleop.sim.character import LEG_JOINTS, URDF_TO_WORLD_XYZW, Character
 from styleteleop.sim.fall import detect_fall
 from styleteleop.sim.world import World
 
@@ -89,7 +90,12 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
 # Parameters a search holds (``--fix`` may change them).
 HELD: dict[str, dict[str, float]] = {
     "simbicon": {},
-    "dcm": {"single_stance_s": 0.45, "double_stance_s": 0.0},
+    "dcm": {
+        "single_stance_s": 0.45,
+        "double_stance_s": 0.0,
+        "double_stance_gain": 0.0,  # 0: a passive double stance
+        "double_stance_max_force_n": 100.0,
+    },
 }
 REACH_KNEE_RAD = -0.05
 ANKLE_KD = 0.3  # the foot's inertia is ~0.0009 kg m^2: Kd dt / I = 0.56 at 600 Hz
@@ -174,6 +180,28 @@ def dcm_foot_placement_m(
     return np.asarray(capture_point_at_touchdown_m) + offset
 
 
+def double_stance_com_force_n(
+    capture_point_m: np.ndarray,
+    capture_point_target_m: np.ndarray,
+    mass_kg: float,
+    time_constant_s: float,
+    gain: float,
+    max_force_n: float,
+) -> np.ndarray:
+    """The horizontal virtual force on the COM during a double stance [N, world]: gain x
+    m / T_c^2 x (target - capture point), as long as at most ``max_force_n``. On the pendulum
+    x'' = (x - r) / T_c^2 + F / m, so F = m (target - xi) / T_c^2 moves the capture point
+    xi = x + T_c x' as a centre of pressure ``gain`` times that offset nearer the target would."""
+    force = (
+        gain
+        * mass_kg
+        / time_constant_s**2
+        * (np.asarray(capture_point_target_m) - np.asarray(capture_point_m))
+    )
+    norm = float(np.linalg.norm(force))
+    return force * (max_force_n / norm) if norm > max_force_n else force
+
+
 def leg_ik(hip_in_world_m: np.ndarray, ankle_in_world_m: np.ndarray) -> tuple[Rotation, float]:
     """(thigh link orientation in the world, knee angle [rad, <= 0]) that put the ankle at
     ``ankle_in_world_m`` (or as far towards it as the leg reaches), the leg in the plane
@@ -218,8 +246,9 @@ def spherical_pd_torque_in_child(
 class _Pose:
     """One physics step's reads of the character, and the PD helpers on them."""
 
-    def __init__(self, state, links: dict[str, int]) -> None:
-        self.state, self.links = state, links
+    def __init__(self, state, model) -> None:
+        self.state, self.model = state, model
+        self.links = {name: i for i, name in enumerate(model.link_names)}
         self.joints = state.joint_positions
         self.velocities = state.joint_velocities_in_child_rad_per_s
 
@@ -353,7 +382,9 @@ class _Dcm:
             }
             swing_knee_rad = params["stance_knee_rad"]
             torques[f"{swing}_ankle"] = pose.stance_ankle(swing, params)
+            weight_shift = self._double_stance_torques(pose, stance)
         else:
+            weight_shift = {}
             thigh, swing_knee_rad = leg_ik(
                 pose.link_position_m(f"{swing}_hip"), self._swing_ankle_target_m(pose, swing)
             )
@@ -364,15 +395,68 @@ class _Dcm:
                 f"{side}_knee", target, params["knee_kp"], params["knee_kd"]
             )
         torques[f"{stance}_ankle"] = pose.stance_ankle(stance, params)
+        for name, extra in weight_shift.items():
+            torques[name] = torques[name] + extra
         return {**torques, **pose.upper_body_torques()}
+
+    def _time_constant_s(self) -> float:
+        scale = self.params["time_constant_scale"]
+        return scale * math.sqrt(COM_HEIGHT_OVER_ANKLE_M / GRAVITY_M_PER_S2)
+
+    def _placement_period_s(self) -> float:
+        """A passive double stance counts in the step's period; a controlled one hands the
+        single stance its steady start, so the period is the single stance's."""
+        params = self.params
+        passive = params["double_stance_gain"] <= 0
+        return params["single_stance_s"] + (params["double_stance_s"] if passive else 0.0)
+
+    def _double_stance_torques(self, pose: _Pose, stance: str) -> dict[str, np.ndarray]:
+        """Half of `double_stance_com_force_n` through each leg (eq 17's -J^T f on a leg
+        taken as welded to the ground), the target the capture point a steady single stance
+        starts from: ahead of the new stance ankle by the step's L / (exp(T / T_c) - 1), in
+        from it by w / (exp(T / T_c) + 1)."""
+        params, state = self.params, pose.state
+        if params["double_stance_gain"] <= 0:
+            return {}
+        time_constant_s = self._time_constant_s()
+        growth = math.exp(params["single_stance_s"] / time_constant_s)
+        step_m = params["speed_m_per_s"] * params["single_stance_s"]
+        target = pose.link_position_m(f"{stance}_ankle")[:2] + np.array(
+            [
+                step_m / (growth - 1.0),
+                -LEFT_IN_WORLD_SIGN[stance] * params["step_width_m"] / (growth + 1.0),
+            ]
+        )
+        capture_point = (
+            state.com_position_in_world_m[:2]
+            + time_constant_s * state.com_velocity_in_world_m_per_s[:2]
+        )
+        force = double_stance_com_force_n(
+            capture_point,
+            target,
+            pose.model.total_mass_kg,
+            time_constant_s,
+            params["double_stance_gain"],
+            params["double_stance_max_force_n"],
+        )
+        half = 0.5 * np.array([force[0], force[1], 0.0])
+        torques = {}
+        for names in LEG_JOINTS.values():
+            leg = com_force_through_stance_leg(
+                half,
+                state.com_position_in_world_m,
+                state.dof_axes_in_world,
+                state.dof_origins_in_world_m,
+                pose.model.dof_mask(names),
+            )
+            torques.update({name: leg[pose.model.dof_slice(name)] for name in names})
+        return torques
 
     def _swing_ankle_target_m(self, pose: _Pose, swing: str) -> np.ndarray:
         """On the path from the lift-off to the foot placement, which is re-aimed every step."""
         params, state = self.params, pose.state
         single_stance_s = params["single_stance_s"]
-        time_constant_s = params["time_constant_scale"] * math.sqrt(
-            COM_HEIGHT_OVER_ANKLE_M / GRAVITY_M_PER_S2
-        )
+        time_constant_s = self._time_constant_s()
         stance_ankle = pose.link_position_m(f"{OTHER_SIDE[swing]}_ankle")[:2]
         capture_point = predicted_capture_point_m(
             state.com_position_in_world_m[:2] - stance_ankle,
@@ -383,7 +467,7 @@ class _Dcm:
         placement = dcm_foot_placement_m(
             capture_point,
             swing,
-            single_stance_s + params["double_stance_s"],
+            self._placement_period_s(),
             time_constant_s,
             params["step_width_m"],
             params["speed_m_per_s"],
@@ -411,7 +495,6 @@ def simulate(controller: str, params: dict[str, float], duration_s: float) -> di
     """Walk for up to ``duration_s``: the fall time (None if it stood), steps, COM travel."""
     with World() as world:
         character = Character(world)
-        links = {name: i for i, name in enumerate(character.model.link_names)}
         walker = CONTROLLERS[controller](params)
         world.bullet.resetBaseVelocity(
             character.body_id,
@@ -427,7 +510,7 @@ def simulate(controller: str, params: dict[str, float], duration_s: float) -> di
             if detect_fall(state):
                 fall_time_s = state.time_s
                 break
-            character.command_torques(walker.step(_Pose(state, links), dt))
+            character.command_torques(walker.step(_Pose(state, character.model), dt))
             character.send_held_torques()
             world.step()
         travel = state.com_position_in_world_m[:2] - start[:2]

@@ -84,6 +84,18 @@ def test_a_steady_gait_lands_behind_and_outside_the_capture_point(walk) -> None:
     assert behind * growth - 0.4 == pytest.approx(behind)
 
 
+def test_the_double_stance_force_pulls_the_capture_point_to_its_target(walk) -> None:
+    # 45 kg, T_c 0.3 s: m / T_c^2 = 500 N/m; gain 2, 3 cm short: 30 N towards the target
+    force = walk.double_stance_com_force_n(
+        np.array([0.10, 0.0]), np.array([0.13, 0.0]), 45.0, 0.3, 2.0, 100.0
+    )
+    np.testing.assert_allclose(force, [30.0, 0.0])
+    capped = walk.double_stance_com_force_n(
+        np.array([0.0, 0.0]), np.array([0.3, 0.4]), 45.0, 0.3, 2.0, 100.0
+    )
+    np.testing.assert_allclose(capped, [60.0, 80.0])  # 500 N along (0.6, 0.8), cut to 100 N
+
+
 @pytest.mark.parametrize(
     "ankle", [[0.1, 0.2, 0.1], [-0.2, 0.0, 0.1], [0.0, 0.085, 0.3], [0.25, 0.1, 0.2]]
 )
@@ -120,6 +132,17 @@ def test_the_searched_walkers_step_without_falling(walk, controller, number, min
     result = walk.simulate(controller, walk.candidate(controller, number), duration_s=5.0)
     assert result["fall_time_s"] is None
     assert result["steps"] >= min_steps
+
+
+def test_a_controlled_double_stance_runs_between_the_steps(walk) -> None:
+    params = {
+        **walk.candidate("dcm", 253),
+        "double_stance_s": 0.15,
+        "double_stance_gain": 2.0,
+    }
+    result = walk.simulate("dcm", params, duration_s=2.0)
+    assert result["fall_time_s"] is None
+    assert 2 <= result["steps"] <= 4  # 0.45 s single stances, each followed by 0.15 s
 
 
 def test_a_bad_fix_is_one_line_and_exit_2() -> None:

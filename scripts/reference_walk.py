@@ -41,7 +41,14 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from styleteleop.control.crvc import com_force_through_stance_leg
-from styleteleop.sim.character import LEG_JOINTS, URDF_TO_WORLD_XYZW, Character
+from styleteleop.control.force_distribution import (
+    SoleGeometry,
+    bilinear_corner_loads_n,
+    sole_forces_as_leg_torques,
+    sole_forces_for_com_force,
+    sole_points_in_world_m,
+)
+from styleteleop.sim.character import FOOT_LINKS, LEG_JOINTS, URDF_TO_WORLD_XYZW, Character
 from styleteleop.sim.fall import detect_fall
 from styleteleop.sim.world import World
 
@@ -95,6 +102,9 @@ HELD: dict[str, dict[str, float]] = {
         "double_stance_s": 0.0,
         "double_stance_gain": 0.0,  # 0: a passive double stance
         "double_stance_max_force_n": 100.0,
+        # 1: that force delivered by sole loads and friction (control.force_distribution)
+        # over each foot's half of the weight at its sole's centre; 0: through welded feet
+        "double_stance_through_soles": 0.0,
     },
 }
 REACH_KNEE_RAD = -0.05
@@ -411,8 +421,9 @@ class _Dcm:
         return params["single_stance_s"] + (params["double_stance_s"] if passive else 0.0)
 
     def _double_stance_torques(self, pose: _Pose, stance: str) -> dict[str, np.ndarray]:
-        """Half of `double_stance_com_force_n` through each leg (eq 17's -J^T f on a leg
-        taken as welded to the ground), the target the capture point a steady single stance
+        """`double_stance_com_force_n` through the legs (half through each as eq 17's -J^T f
+        on a leg taken as welded to the ground, or by the soles' loads and friction: see
+        `HELD`), the target the capture point a steady single stance
         starts from: ahead of the new stance ankle by the step's L / (exp(T / T_c) - 1), in
         from it by w / (exp(T / T_c) + 1)."""
         params, state = self.params, pose.state
@@ -439,18 +450,25 @@ class _Dcm:
             params["double_stance_gain"],
             params["double_stance_max_force_n"],
         )
-        half = 0.5 * np.array([force[0], force[1], 0.0])
-        torques = {}
-        for names in LEG_JOINTS.values():
-            leg = com_force_through_stance_leg(
-                half,
-                state.com_position_in_world_m,
-                state.dof_axes_in_world,
-                state.dof_origins_in_world_m,
-                pose.model.dof_mask(names),
-            )
-            torques.update({name: leg[pose.model.dof_slice(name)] for name in names})
-        return torques
+        force = np.array([force[0], force[1], 0.0])
+        if params["double_stance_through_soles"] > 0:
+            legs = _sole_force_leg_torques(pose, force)
+        else:
+            legs = {
+                side: com_force_through_stance_leg(
+                    0.5 * force,
+                    state.com_position_in_world_m,
+                    state.dof_axes_in_world,
+                    state.dof_origins_in_world_m,
+                    pose.model.dof_mask(names),
+                )
+                for side, names in LEG_JOINTS.items()
+            }
+        return {
+            name: legs[side][pose.model.dof_slice(name)]
+            for side, names in LEG_JOINTS.items()
+            for name in names
+        }
 
     def _swing_ankle_target_m(self, pose: _Pose, swing: str) -> np.ndarray:
         """On the path from the lift-off to the foot placement, which is re-aimed every step."""
@@ -486,6 +504,41 @@ class _Dcm:
         if progress >= 1.0:
             height -= DCM_LANDING_DEPTH_M
         return np.array([horizontal[0], horizontal[1], height])
+
+
+def _sole_force_leg_torques(pose: _Pose, force_in_world_n: np.ndarray) -> dict[str, np.ndarray]:
+    """Each leg's (dofs,) torques that deliver the COM force by its sole's loads and friction
+    (`force_distribution.sole_forces_for_com_force`), each foot's baseline half the weight at
+    its sole's centre."""
+    state, sole = pose.state, SoleGeometry()
+    half_weight_n = 0.5 * pose.model.total_mass_kg * GRAVITY_M_PER_S2
+    soles = {
+        side: sole_points_in_world_m(
+            sole,
+            pose.link_position_m(FOOT_LINKS[side]),
+            state.link_orientations_in_world_xyzw[pose.links[FOOT_LINKS[side]]],
+        )[:2]
+        for side in LEG_JOINTS
+    }
+    split = sole_forces_for_com_force(
+        force_in_world_n,
+        state.com_position_in_world_m,
+        np.array([corners for corners, _ in soles.values()]),
+        np.array([centre for _, centre in soles.values()]),
+        np.array([bilinear_corner_loads_n(half_weight_n, np.zeros(2), sole) for _ in soles]),
+    )
+    return {
+        side: sole_forces_as_leg_torques(
+            split.corner_load_changes_n[index],
+            split.horizontal_forces_in_world_n[index],
+            corners,
+            centre,
+            state.dof_axes_in_world,
+            state.dof_origins_in_world_m,
+            pose.model.dof_mask(LEG_JOINTS[side]),
+        )
+        for index, (side, (corners, centre)) in enumerate(soles.items())
+    }
 
 
 CONTROLLERS = {"simbicon": _Simbicon, "dcm": _Dcm}

@@ -134,11 +134,13 @@ def test_the_searched_walkers_step_without_falling(walk, controller, number, min
     assert result["steps"] >= min_steps
 
 
-def test_a_controlled_double_stance_runs_between_the_steps(walk) -> None:
+@pytest.mark.parametrize("through_soles", [0.0, 1.0])
+def test_a_controlled_double_stance_runs_between_the_steps(walk, through_soles) -> None:
     params = {
         **walk.candidate("dcm", 253),
         "double_stance_s": 0.15,
         "double_stance_gain": 2.0,
+        "double_stance_through_soles": through_soles,
     }
     result = walk.simulate("dcm", params, duration_s=2.0)
     assert result["fall_time_s"] is None

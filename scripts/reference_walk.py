@@ -8,21 +8,27 @@ No capture, processing or motion stage and none of section 6's terms: a textbook
 controller alone, to measure whether this character, on the paper's ground, walks under plain
 joint torques, and at which cadence (docs/walk-investigation.md, "Session 8"). Per physics step
 (600 Hz), both controllers:
-- hold the pelvis upright, facing +x, by a world-frame PD whose torque the stance hip alone
-  delivers (tau_stance = -tau_pelvis - tau_swing: SIMBICON's torso rule);
+- hold the pelvis upright, facing +x, by a world-frame PD whose torque the stance hip
+  delivers in single stance (tau_stance = -tau_pelvis - tau_swing: SIMBICON's torso rule)
+  and both hips, half each, in double stance;
 - hold every other joint by a PD in its own child frame, the swing foot level in the world.
 
 They differ in where the swing foot goes:
-- ``simbicon`` (Yin, Loken, van de Panne 2007): a four-state machine per step, the swing leg
-  lifting for ``swing_s`` (hip flexed, knee bent) and then reaching until its foot touches (at
-  least 0.02 s); the swing thigh's world angle is its nominal angle plus c_d d + c_v v, sagittal
-  and lateral, with d the COM's offset from the stance ankle and v its velocity (the paper's
-  eq 12 without the operator's terms);
-- ``dcm``: each single stance lasts at least ``single_stance_s`` and ends when the swing foot
-  touches, then ``double_stance_s`` of double stance; the swing ankle follows a path from where
-  it lifted to the linear inverted pendulum's foot placement (`dcm_foot_placement_m`: the
-  capture point predicted at the touchdown, plus the offsets of a steady gait of the given
-  width and speed), lifted by ``clearance_m``, through a two-link leg IK (`leg_ik`).
+- ``simbicon`` (Yin, Loken, van de Panne 2007): two states per step (four per stride), the
+  swing leg lifting for ``swing_s`` (hip flexed, knee bent), then reaching until its foot
+  touches (at least `SIMBICON_MIN_REACH_S`); the swing thigh's world angle is its nominal
+  angle plus c_d d + c_v v, sagittal and lateral, with d the COM's offset from the stance
+  ankle and v its velocity (the paper's eq 12 without the operator's terms); no double stance;
+- ``dcm``: each single stance lasts at least ``single_stance_s`` (and
+  `DCM_MIN_SINGLE_STANCE_S`) and ends when the swing foot touches, then ``double_stance_s``
+  of double stance, passive or with a COM force (``double_stance_gain``,
+  `double_stance_com_force_n`); the swing ankle follows a path from where it lifted to the
+  linear inverted pendulum's foot placement (`dcm_foot_placement_m`: the capture point
+  predicted at the touchdown, plus the offsets of a steady gait of the given width and speed,
+  kept within `DCM_MAX_STEP_WIDTH_M` and `DCM_MAX_STEP_LENGTH_M` and at least
+  ``min_step_width_m`` out of the stance ankle), lifted by ``clearance_m`` and aimed
+  `DCM_LANDING_DEPTH_M` into the ground once its time is up, through a two-link leg IK
+  (`leg_ik`).
 
 The character starts standing, moving sideways at ``lateral_speed0`` (an initial condition
 set before the first step, towards the first stance foot; nothing is reset afterwards). A
@@ -36,6 +42,7 @@ import argparse
 import math
 import multiprocessing
 import sys
+from typing import NoReturn
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -50,7 +57,7 @@ from styleteleop.control.force_distribution import (
 )
 from styleteleop.sim.character import FOOT_LINKS, LEG_JOINTS, URDF_TO_WORLD_XYZW, Character
 from styleteleop.sim.fall import detect_fall
-from styleteleop.sim.world import World
+from styleteleop.sim.world import World, WorldConfig
 
 URDF_TO_WORLD = Rotation.from_quat(URDF_TO_WORLD_XYZW)
 # (low, high) of each searched parameter; the order is the draw order of a candidate's
@@ -118,10 +125,14 @@ UPPER_BODY_GAINS = {  # (Kp, Kd), each joint held at its rest rotation
 ELBOW_TARGET_RAD, ELBOW_KP, ELBOW_KD = 0.2, 30.0, 0.5
 OTHER_SIDE = {"left": "right", "right": "left"}
 LEFT_IN_WORLD_SIGN = {"left": 1.0, "right": -1.0}  # the character faces +x, its left is +y
-THIGH_M, SHANK_M = 0.421, 0.41  # hip to knee, knee to ankle (sim/character.py's link frames)
+# Hip to knee, knee to ankle: the rest pose's link-frame distances (0.4215, 0.4099 m), rounded.
+THIGH_M, SHANK_M = 0.421, 0.41
 ANKLE_HEIGHT_M = 0.05  # over the ground, standing
+# The pendulum's height: the standing COM is 0.842 m over the ankles; the search scales the
+# time constant by 0.8-1.3 (``time_constant_scale``), which covers the difference.
 COM_HEIGHT_OVER_ANKLE_M = 0.82
-GRAVITY_M_PER_S2 = 9.8
+GRAVITY_M_PER_S2 = WorldConfig().gravity_m_per_s2
+SIMBICON_MIN_REACH_S = 0.02  # a touch sooner after the lift ends does not end the step
 DCM_MAX_STEP_WIDTH_M, DCM_MAX_STEP_LENGTH_M = 0.4, 0.45
 DCM_MIN_SINGLE_STANCE_S = 0.2  # a touch before this does not end the single stance
 DCM_LANDING_DEPTH_M = 0.02  # after single_stance_s the swing ankle is aimed this far down
@@ -167,6 +178,27 @@ def predicted_capture_point_m(
     return (x + time_constant_s * v) * math.exp(horizon_s / time_constant_s)
 
 
+def steady_foot_offset_from_capture_point_m(
+    side: str,
+    step_period_s: float,
+    time_constant_s: float,
+    step_width_m: float,
+    speed_m_per_s: float,
+) -> np.ndarray:
+    """Where a foot lands from the capture point in a steady gait [m, horizontal] (the
+    divergent component of motion's step-to-step map, capture-point walking). The capture
+    point runs away from its stance foot by exp(T / T_c) over a step of period T: a step of
+    length L = speed x T repeats when the foot lands L / (exp(T / T_c) - 1) behind it, and
+    alternating steps of width w when it lands w / (exp(T / T_c) + 1) out to ``side``."""
+    growth = math.exp(step_period_s / time_constant_s)
+    return np.array(
+        [
+            -speed_m_per_s * step_period_s / (growth - 1.0),
+            LEFT_IN_WORLD_SIGN[side] * step_width_m / (growth + 1.0),
+        ]
+    )
+
+
 def dcm_foot_placement_m(
     capture_point_at_touchdown_m: np.ndarray,
     swing_side: str,
@@ -175,19 +207,27 @@ def dcm_foot_placement_m(
     step_width_m: float,
     speed_m_per_s: float,
 ) -> np.ndarray:
-    """Where the swing ankle lands [m, horizontal, from the stance ankle] for a steady gait
-    (the divergent component of motion's step-to-step map, capture-point walking): a step of
-    length L = speed x period repeats when the foot lands L / (exp(T / T_c) - 1) behind the
-    capture point, and alternating steps of width w when it lands w / (exp(T / T_c) + 1) out
-    to its own side of it."""
-    growth = math.exp(step_period_s / time_constant_s)
-    offset = np.array(
-        [
-            -speed_m_per_s * step_period_s / (growth - 1.0),
-            LEFT_IN_WORLD_SIGN[swing_side] * step_width_m / (growth + 1.0),
-        ]
+    """Where the swing ankle lands [m, horizontal, from the stance ankle] for a steady gait:
+    the capture point at the touchdown plus `steady_foot_offset_from_capture_point_m`."""
+    return np.asarray(capture_point_at_touchdown_m) + steady_foot_offset_from_capture_point_m(
+        swing_side, step_period_s, time_constant_s, step_width_m, speed_m_per_s
     )
-    return np.asarray(capture_point_at_touchdown_m) + offset
+
+
+def double_stance_capture_point_target_m(
+    stance_ankle_m: np.ndarray,
+    stance_side: str,
+    single_stance_s: float,
+    time_constant_s: float,
+    step_width_m: float,
+    speed_m_per_s: float,
+) -> np.ndarray:
+    """Where the capture point is when a steady single stance on ``stance_side`` starts [m,
+    horizontal, world]: that foot landed at the steady offset from it
+    (`steady_foot_offset_from_capture_point_m`), so it lies ahead of and inside the ankle."""
+    return np.asarray(stance_ankle_m) - steady_foot_offset_from_capture_point_m(
+        stance_side, single_stance_s, time_constant_s, step_width_m, speed_m_per_s
+    )
 
 
 def double_stance_com_force_n(
@@ -199,9 +239,10 @@ def double_stance_com_force_n(
     max_force_n: float,
 ) -> np.ndarray:
     """The horizontal virtual force on the COM during a double stance [N, world]: gain x
-    m / T_c^2 x (target - capture point), as long as at most ``max_force_n``. On the pendulum
-    x'' = (x - r) / T_c^2 + F / m, so F = m (target - xi) / T_c^2 moves the capture point
-    xi = x + T_c x' as a centre of pressure ``gain`` times that offset nearer the target would."""
+    m / T_c^2 x (target - capture point), cut to at most ``max_force_n``. On the pendulum
+    x'' = (x - r) / T_c^2 + F / m the capture point xi = x + T_c x' moves as
+    xi' = (xi - r) / T_c + F T_c / m: this force moves it as a centre of pressure ``gain``
+    times the offset further from the target, on the far side of r, would."""
     force = (
         gain
         * mass_kg
@@ -223,13 +264,11 @@ def leg_ik(hip_in_world_m: np.ndarray, ankle_in_world_m: np.ndarray) -> tuple[Ro
     knee_rad = -(math.pi - math.acos(np.clip(cos_knee, -1.0, 1.0)))
     cos_hip = (THIGH_M**2 + distance**2 - SHANK_M**2) / (2 * THIGH_M * distance)
     opening_rad = math.acos(np.clip(cos_hip, -1.0, 1.0))
-    axis = np.cross(along, [1.0, 0.0, 0.0])
+    axis = np.cross(along, [1.0, 0.0, 0.0])  # undefined for a hip-ankle line along +x
     axis /= np.linalg.norm(axis)
-    # Of the two ways to open the thigh from the hip-ankle line, the one with the knee forward.
-    thigh_down = max(
-        (Rotation.from_rotvec(sign * opening_rad * axis).apply(along) for sign in (-1.0, 1.0)),
-        key=lambda direction: direction[0],
-    )
+    # Turning the hip-ankle line about (line x +x) by a positive angle turns it towards +x:
+    # the thigh opens forward, so the knee bends forward.
+    thigh_down = Rotation.from_rotvec(opening_rad * axis).apply(along)
     # The knee turns about the thigh's z axis: the leg's plane's normal, near the world's -y.
     y_axis, z_axis = -thigh_down, axis
     return Rotation.from_matrix(
@@ -276,7 +315,19 @@ class _Pose:
     def knee_pd(self, name: str, target_rad: float, kp: float, kd: float) -> np.ndarray:
         return np.array([kp * (target_rad - self.joints[name][0]) - kd * self.velocities[name][0]])
 
-    def pelvis_torque_in_world(self, target: Rotation, params: dict[str, float]) -> np.ndarray:
+    def knees(self, swing: str, swing_knee_rad: float, params) -> dict[str, np.ndarray]:
+        """Both knees' PDs: the swing knee to its target, the stance knee to its bend."""
+        stance = OTHER_SIDE[swing]
+        return {
+            f"{side}_knee": self.knee_pd(
+                f"{side}_knee", target, params["knee_kp"], params["knee_kd"]
+            )
+            for side, target in ((swing, swing_knee_rad), (stance, params["stance_knee_rad"]))
+        }
+
+    def pelvis_torque_in_world(self, params: dict[str, float]) -> np.ndarray:
+        """The pelvis PD to upright, facing +x, leaning forward by ``pelvis_lean_rad``."""
+        target = Rotation.from_rotvec([0.0, params["pelvis_lean_rad"], 0.0]) * URDF_TO_WORLD
         pelvis = Rotation.from_quat(self.state.root_orientation_in_world_xyzw)
         error = (target * pelvis.inv()).as_rotvec()
         return params["pelvis_kp"] * error - params["pelvis_kd"] * np.asarray(
@@ -330,13 +381,12 @@ class _Simbicon:
         elif (
             not self.lifting
             and pose.state.feet_in_contact[swing]
-            and self.state_time_s > params["swing_s"] + 0.02
+            and self.state_time_s > params["swing_s"] + SIMBICON_MIN_REACH_S
         ):
             self.stance, swing = swing, self.stance
             self.lifting, self.state_time_s, self.steps = True, 0.0, self.steps + 1
         stance, state = self.stance, pose.state
-        pelvis_target = Rotation.from_rotvec([0.0, params["pelvis_lean_rad"], 0.0]) * URDF_TO_WORLD
-        pelvis_torque = pose.pelvis_torque_in_world(pelvis_target, params)
+        pelvis_torque = pose.pelvis_torque_in_world(params)
         stance_ankle = pose.link_position_m(f"{stance}_ankle")
         thigh = swing_thigh_in_world(
             params["swing_hip_rad"] if self.lifting else params["reach_hip_rad"],
@@ -346,10 +396,7 @@ class _Simbicon:
         )
         torques = pose.stance_and_swing_hips(stance, thigh, pelvis_torque, params)
         swing_knee_rad = params["swing_knee_rad"] if self.lifting else REACH_KNEE_RAD
-        for side, target in ((swing, swing_knee_rad), (stance, params["stance_knee_rad"])):
-            torques[f"{side}_knee"] = pose.knee_pd(
-                f"{side}_knee", target, params["knee_kp"], params["knee_kd"]
-            )
+        torques.update(pose.knees(swing, swing_knee_rad, params))
         torques[f"{swing}_ankle"] = pose.level_swing_ankle(swing, params)
         torques[f"{stance}_ankle"] = pose.stance_ankle(stance, params)
         return {**torques, **pose.upper_body_torques()}
@@ -383,8 +430,7 @@ class _Dcm:
                 self.double_stance_left_s, self.phase_time_s = None, 0.0
                 self.lift_off_ankle_m = pose.link_position_m(f"{swing}_ankle").copy()
         stance = self.stance
-        pelvis_target = Rotation.from_rotvec([0.0, params["pelvis_lean_rad"], 0.0]) * URDF_TO_WORLD
-        pelvis_torque = pose.pelvis_torque_in_world(pelvis_target, params)
+        pelvis_torque = pose.pelvis_torque_in_world(params)
         if self.double_stance_left_s is not None:
             torques = {
                 f"{side}_hip": pose.link_in_world(f"{side}_hip").inv().apply(-0.5 * pelvis_torque)
@@ -400,10 +446,7 @@ class _Dcm:
             )
             torques = pose.stance_and_swing_hips(stance, thigh, pelvis_torque, params)
             torques[f"{swing}_ankle"] = pose.level_swing_ankle(swing, params)
-        for side, target in ((swing, swing_knee_rad), (stance, params["stance_knee_rad"])):
-            torques[f"{side}_knee"] = pose.knee_pd(
-                f"{side}_knee", target, params["knee_kp"], params["knee_kd"]
-            )
+        torques.update(pose.knees(swing, swing_knee_rad, params))
         torques[f"{stance}_ankle"] = pose.stance_ankle(stance, params)
         for name, extra in weight_shift.items():
             torques[name] = torques[name] + extra
@@ -413,30 +456,30 @@ class _Dcm:
         scale = self.params["time_constant_scale"]
         return scale * math.sqrt(COM_HEIGHT_OVER_ANKLE_M / GRAVITY_M_PER_S2)
 
+    def _double_stance_is_passive(self) -> bool:
+        return self.params["double_stance_gain"] <= 0
+
     def _placement_period_s(self) -> float:
         """A passive double stance counts in the step's period; a controlled one hands the
         single stance its steady start, so the period is the single stance's."""
         params = self.params
-        passive = params["double_stance_gain"] <= 0
+        passive = self._double_stance_is_passive()
         return params["single_stance_s"] + (params["double_stance_s"] if passive else 0.0)
 
     def _double_stance_torques(self, pose: _Pose, stance: str) -> dict[str, np.ndarray]:
-        """`double_stance_com_force_n` through the legs (half through each as eq 17's -J^T f
-        on a leg taken as welded to the ground, or by the soles' loads and friction: see
-        `HELD`), the target the capture point a steady single stance
-        starts from: ahead of the new stance ankle by the step's L / (exp(T / T_c) - 1), in
-        from it by w / (exp(T / T_c) + 1)."""
+        """`double_stance_com_force_n` through the legs (`com_force_as_leg_torques`), its
+        target `double_stance_capture_point_target_m` on the new stance foot."""
         params, state = self.params, pose.state
-        if params["double_stance_gain"] <= 0:
+        if self._double_stance_is_passive():
             return {}
         time_constant_s = self._time_constant_s()
-        growth = math.exp(params["single_stance_s"] / time_constant_s)
-        step_m = params["speed_m_per_s"] * params["single_stance_s"]
-        target = pose.link_position_m(f"{stance}_ankle")[:2] + np.array(
-            [
-                step_m / (growth - 1.0),
-                -LEFT_IN_WORLD_SIGN[stance] * params["step_width_m"] / (growth + 1.0),
-            ]
+        target = double_stance_capture_point_target_m(
+            pose.link_position_m(f"{stance}_ankle")[:2],
+            stance,
+            params["single_stance_s"],
+            time_constant_s,
+            params["step_width_m"],
+            params["speed_m_per_s"],
         )
         capture_point = (
             state.com_position_in_world_m[:2]
@@ -451,24 +494,7 @@ class _Dcm:
             params["double_stance_max_force_n"],
         )
         force = np.array([force[0], force[1], 0.0])
-        if params["double_stance_through_soles"] > 0:
-            legs = _sole_force_leg_torques(pose, force)
-        else:
-            legs = {
-                side: com_force_through_stance_leg(
-                    0.5 * force,
-                    state.com_position_in_world_m,
-                    state.dof_axes_in_world,
-                    state.dof_origins_in_world_m,
-                    pose.model.dof_mask(names),
-                )
-                for side, names in LEG_JOINTS.items()
-            }
-        return {
-            name: legs[side][pose.model.dof_slice(name)]
-            for side, names in LEG_JOINTS.items()
-            for name in names
-        }
+        return com_force_as_leg_torques(pose, force, params["double_stance_through_soles"] > 0)
 
     def _swing_ankle_target_m(self, pose: _Pose, swing: str) -> np.ndarray:
         """On the path from the lift-off to the foot placement, which is re-aimed every step."""
@@ -504,6 +530,33 @@ class _Dcm:
         if progress >= 1.0:
             height -= DCM_LANDING_DEPTH_M
         return np.array([horizontal[0], horizontal[1], height])
+
+
+def com_force_as_leg_torques(
+    pose: _Pose, force_in_world_n: np.ndarray, through_soles: bool
+) -> dict[str, np.ndarray]:
+    """Each leg joint's torque [N m, child frame] that pushes the COM with the force: half of
+    it through each leg as eq 17's -J^T f on a leg taken as welded to the ground, or, with
+    ``through_soles``, by the soles' loads and friction (`_sole_force_leg_torques`)."""
+    state = pose.state
+    if through_soles:
+        legs = _sole_force_leg_torques(pose, force_in_world_n)
+    else:
+        legs = {
+            side: com_force_through_stance_leg(
+                0.5 * force_in_world_n,
+                state.com_position_in_world_m,
+                state.dof_axes_in_world,
+                state.dof_origins_in_world_m,
+                pose.model.dof_mask(names),
+            )
+            for side, names in LEG_JOINTS.items()
+        }
+    return {
+        name: legs[side][pose.model.dof_slice(name)]
+        for side, names in LEG_JOINTS.items()
+        for name in names
+    }
 
 
 def _sole_force_leg_torques(pose: _Pose, force_in_world_n: np.ndarray) -> dict[str, np.ndarray]:
@@ -580,7 +633,7 @@ def _run_candidate(job: tuple[str, int, dict[str, float], float]) -> tuple[int, 
     return number, simulate(controller, {**candidate(controller, number), **fixed}, duration_s)
 
 
-def _fail(message: str) -> None:
+def _fail(message: str) -> NoReturn:
     print(f"reference_walk: {message}", file=sys.stderr)
     sys.exit(2)
 
@@ -626,6 +679,14 @@ def main() -> None:
     fixed = _parse_assignments(args.controller, args.fix)
     if (args.candidate is None) == (args.search is None):
         _fail("give one of --candidate N or --search N")
+    if not args.duration > 0:
+        _fail(f"--duration {args.duration:g}: must be > 0 s")
+    if args.candidate is not None and args.candidate < 0:
+        _fail(f"--candidate {args.candidate}: must be >= 0")
+    if args.search is not None and args.search < 1:
+        _fail(f"--search {args.search}: must be >= 1")
+    if args.jobs < 1:
+        _fail(f"--jobs {args.jobs}: must be >= 1")
     if args.candidate is not None:
         params = {**candidate(args.controller, args.candidate), **fixed}
         print("parameters:", ", ".join(f"{k}={v:.3f}" for k, v in params.items()))

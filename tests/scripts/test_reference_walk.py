@@ -15,7 +15,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from styleteleop.sim.character import Character
+from styleteleop.sim.world import World
+
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "reference_walk.py"
+HIPS, KNEES, ANKLES = (
+    tuple(f"{side}_{joint}" for side in ("left", "right")) for joint in ("hip", "knee", "ankle")
+)
 NO_FEEDBACK = {"cd_sagittal": 0.0, "cv_sagittal": 0.0, "cd_lateral": 0.0, "cv_lateral": 0.0}
 
 
@@ -58,7 +64,6 @@ def test_the_two_hips_put_the_pelvis_torque_on_the_pelvis(walk) -> None:
     pelvis, swing = np.array([10.0, -4.0, 2.0]), np.array([3.0, 5.0, -1.0])
     stance = walk.stance_hip_torque_in_world(pelvis, swing)
     np.testing.assert_allclose(stance, [-13.0, -1.0, -1.0])
-    np.testing.assert_allclose(-(stance + swing), pelvis)  # each hip acts as -tau on the pelvis
 
 
 def test_the_capture_point_grows_by_exp_t_over_tc(walk) -> None:
@@ -72,16 +77,32 @@ def test_the_capture_point_grows_by_exp_t_over_tc(walk) -> None:
 
 
 def test_a_steady_gait_lands_behind_and_outside_the_capture_point(walk) -> None:
-    # period 0.5 s, T_c 0.25 s: growth e^2; step 0.4 m (0.8 m/s), width 0.2 m
-    growth = math.exp(2.0)
+    # period 0.5 s, T_c 0.25 s: growth e^2 = 7.389; step 0.4 m (0.8 m/s), width 0.2 m
     placement = walk.dcm_foot_placement_m(np.array([1.0, 0.0]), "left", 0.5, 0.25, 0.2, 0.8)
-    np.testing.assert_allclose(placement, [1.0 - 0.4 / (growth - 1.0), 0.2 / (growth + 1.0)])
+    np.testing.assert_allclose(placement, [1.0 - 0.4 / 6.389056, 0.2 / 8.389056], rtol=1e-6)
     right = walk.dcm_foot_placement_m(np.array([1.0, 0.0]), "right", 0.5, 0.25, 0.2, 0.8)
     assert right[1] == pytest.approx(-placement[1])
-    # the map repeats: a capture point b behind... the next stance's capture point starts
-    # where this one did relative to its foot, so the gait is steady
-    behind = 1.0 - placement[0]
-    assert behind * growth - 0.4 == pytest.approx(behind)
+
+
+def test_the_steady_offsets_repeat_step_after_step(walk) -> None:
+    # The capture point starts b ahead of (in from) its foot, runs to b e^(T/Tc) by the
+    # touchdown, and the next foot lands b behind (out from) it: steady when the step length
+    # L (the width w) is what lies between the two feet.
+    growth = math.exp(0.5 / 0.25)
+    offset = walk.steady_foot_offset_from_capture_point_m("left", 0.5, 0.25, 0.2, 0.8)
+    behind, out = -offset[0], offset[1]
+    assert behind > 0 and out > 0
+    assert behind * growth - behind == pytest.approx(0.4)  # feet 0.4 m apart along x
+    assert out * growth + out == pytest.approx(0.2)  # and 0.2 m apart across
+
+
+def test_the_double_stance_target_lies_ahead_of_and_inside_the_new_stance_foot(walk) -> None:
+    # T 0.45 s, T_c 0.3 s: growth e^1.5 = 4.4817; step 0.3 x 0.45 = 0.135 m, width 0.15 m
+    ankle = np.array([1.0, 0.1])
+    left = walk.double_stance_capture_point_target_m(ankle, "left", 0.45, 0.3, 0.15, 0.3)
+    np.testing.assert_allclose(left, [1.0 + 0.135 / 3.481689, 0.1 - 0.15 / 5.481689], rtol=1e-6)
+    right = walk.double_stance_capture_point_target_m(ankle, "right", 0.45, 0.3, 0.15, 0.3)
+    np.testing.assert_allclose(right, [left[0], 0.1 + 0.15 / 5.481689], rtol=1e-6)
 
 
 def test_the_double_stance_force_pulls_the_capture_point_to_its_target(walk) -> None:
@@ -113,6 +134,19 @@ def test_the_leg_ik_reaches_the_ankle_with_the_knee_forward(walk, ankle) -> None
     )  # the knee lies ahead of the hip-ankle line
 
 
+def test_the_leg_ik_stretches_towards_an_ankle_out_of_reach(walk) -> None:
+    hip, far = np.array([0.0, 0.085, 0.88]), np.array([0.3, 0.085, -0.5])
+    thigh, knee_rad = walk.leg_ik(hip, far)
+    knee = hip + thigh.apply([0.0, -walk.THIGH_M, 0.0])
+    reached = knee + (thigh * Rotation.from_rotvec([0.0, 0.0, knee_rad])).apply(
+        [0.0, -walk.SHANK_M, 0.0]
+    )
+    along = (far - hip) / np.linalg.norm(far - hip)
+    np.testing.assert_allclose(
+        reached, hip + (walk.THIGH_M + walk.SHANK_M - 1e-4) * along, atol=1e-6
+    )
+
+
 def test_candidates_are_seeded_and_inside_their_ranges(walk) -> None:
     for controller in walk.CONTROLLERS:
         first = walk.candidate(controller, 7)
@@ -134,6 +168,41 @@ def test_the_searched_walkers_step_without_falling(walk, controller, number, min
     assert result["steps"] >= min_steps
 
 
+def _com_shift_under_force_m(walk, force_in_world_n, through_soles: bool) -> np.ndarray:
+    """The COM's move [m] over 0.25 s of standing, every joint held by a PD, with the force's
+    leg torques (`com_force_as_leg_torques`) added."""
+    with World() as world:
+        character = Character(world)
+        start = character.read_state().com_position_in_world_m.copy()
+        for _ in range(150):
+            pose = walk._Pose(character.read_state(), character.model)
+            torques = {
+                **{name: pose.pd(name, Rotation.identity(), 300.0, 10.0) for name in HIPS},
+                **{name: pose.pd(name, Rotation.identity(), 200.0, 0.3) for name in ANKLES},
+                **{name: pose.knee_pd(name, 0.0, 300.0, 10.0) for name in KNEES},
+                **pose.upper_body_torques(),
+            }
+            force = np.asarray(force_in_world_n, dtype=float)
+            for name, extra in walk.com_force_as_leg_torques(pose, force, through_soles).items():
+                torques[name] = torques[name] + extra
+            character.command_torques(torques)
+            character.send_held_torques()
+            world.step()
+        return character.read_state().com_position_in_world_m - start
+
+
+@pytest.mark.parametrize("through_soles", [False, True])
+def test_the_double_stance_force_moves_the_com_its_way(walk, through_soles) -> None:
+    # Measured: 14-23 mm along 40 N in 0.25 s beyond the held stance's own drift (~1 mm),
+    # under 3 mm across it, either way of delivering it.
+    held = _com_shift_under_force_m(walk, [0.0, 0.0, 0.0], through_soles)
+    for direction in ([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]):
+        direction = np.array(direction)
+        shift = _com_shift_under_force_m(walk, 40.0 * direction, through_soles) - held
+        assert shift @ direction > 0.007
+        assert np.linalg.norm(shift[:2] - (shift @ direction) * direction[:2]) < 0.005
+
+
 @pytest.mark.parametrize("through_soles", [0.0, 1.0])
 def test_a_controlled_double_stance_runs_between_the_steps(walk, through_soles) -> None:
     params = {
@@ -147,16 +216,25 @@ def test_a_controlled_double_stance_runs_between_the_steps(walk, through_soles) 
     assert 2 <= result["steps"] <= 4  # 0.45 s single stances, each followed by 0.15 s
 
 
-def test_a_bad_fix_is_one_line_and_exit_2() -> None:
+@pytest.mark.parametrize(
+    ("arguments", "line"),
+    [
+        (
+            ["--fix", "swing_s=fast"],
+            "reference_walk: --fix 'swing_s=fast': the value is not a number",
+        ),
+        (["--duration", "0"], "reference_walk: --duration 0: must be > 0 s"),
+        (["--candidate", "-1"], "reference_walk: --candidate -1: must be >= 0"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(arguments, line) -> None:
     env = {**os.environ, "PYTHONPATH": str(SCRIPT.parents[1] / "src")}
-    done = subprocess.run(
-        [sys.executable, str(SCRIPT), "--candidate", "1", "--fix", "swing_s=fast"],
-        capture_output=True,
-        text=True,
-        env=env,
-        check=False,
-    )
-    assert done.returncode == 2
-    assert done.stderr.strip().splitlines() == [
-        "reference_walk: --fix 'swing_s=fast': the value is not a number"
+    command = [
+        sys.executable,
+        str(SCRIPT),
+        *(["--candidate", "1"] if "--candidate" not in arguments else []),
+        *arguments,
     ]
+    done = subprocess.run(command, capture_output=True, text=True, env=env, check=False)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [line]

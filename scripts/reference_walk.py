@@ -51,7 +51,7 @@ from styleteleop.control.crvc import com_force_through_stance_leg
 from styleteleop.control.force_distribution import (
     SoleGeometry,
     bilinear_corner_loads_n,
-    sole_forces_as_leg_torques,
+    sole_forces_as_legs_torques,
     sole_forces_for_com_force,
     sole_points_in_world_m,
 )
@@ -580,18 +580,14 @@ def _sole_force_leg_torques(pose: _Pose, force_in_world_n: np.ndarray) -> dict[s
         np.array([centre for _, centre in soles.values()]),
         np.array([bilinear_corner_loads_n(half_weight_n, np.zeros(2), sole) for _ in soles]),
     )
-    return {
-        side: sole_forces_as_leg_torques(
-            split.corner_load_changes_n[index],
-            split.horizontal_forces_in_world_n[index],
-            corners,
-            centre,
-            state.dof_axes_in_world,
-            state.dof_origins_in_world_m,
-            pose.model.dof_mask(LEG_JOINTS[side]),
-        )
-        for index, (side, (corners, centre)) in enumerate(soles.items())
-    }
+    legs = sole_forces_as_legs_torques(
+        split,
+        list(soles.values()),
+        state.dof_axes_in_world,
+        state.dof_origins_in_world_m,
+        [pose.model.dof_mask(LEG_JOINTS[side]) for side in soles],
+    )
+    return dict(zip(soles, legs, strict=True))
 
 
 CONTROLLERS = {"simbicon": _Simbicon, "dcm": _Dcm}

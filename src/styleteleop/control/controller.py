@@ -50,7 +50,7 @@ from styleteleop.control.force_distribution import (
     bilinear_corner_loads_n,
     centre_of_pressure_shift_m,
     sole_force_blend,
-    sole_forces_as_leg_torques,
+    sole_forces_as_legs_torques,
     sole_forces_for_com_force,
     sole_points_in_world_m,
 )
@@ -840,16 +840,13 @@ class BalanceController:
             self.config.sole_friction_coefficient,
         )
         return sum(
-            sole_forces_as_leg_torques(
-                split.corner_load_changes_n[index],
-                split.horizontal_forces_in_world_n[index],
-                corners,
-                centre,
+            sole_forces_as_legs_torques(
+                split,
+                soles,
                 state.dof_axes_in_world,
                 state.dof_origins_in_world_m,
-                self._leg_masks[side],
+                [self._leg_masks[side] for side in sides],
             )
-            for index, (side, (corners, centre)) in enumerate(zip(sides, soles, strict=True))
         )
 
     def _compensation(

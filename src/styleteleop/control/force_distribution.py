@@ -454,3 +454,26 @@ def sole_forces_as_leg_torques(
     for point_torques in per_point[1:]:
         torques -= point_torques
     return torques
+
+
+def sole_forces_as_legs_torques(
+    split: SoleForces,
+    soles: list[tuple[np.ndarray, np.ndarray]],
+    dof_axes_in_world: np.ndarray,
+    dof_origins_in_world_m: np.ndarray,
+    leg_dof_masks: list[np.ndarray],
+) -> list[np.ndarray]:
+    """`sole_forces_as_leg_torques` for each stance foot of ``split``, in its order: the
+    (corners, centre) of each sole and the DoF mask of its leg, (dofs,) [N m] per leg."""
+    return [
+        sole_forces_as_leg_torques(
+            split.corner_load_changes_n[index],
+            split.horizontal_forces_in_world_n[index],
+            corners,
+            centre,
+            dof_axes_in_world,
+            dof_origins_in_world_m,
+            mask,
+        )
+        for index, ((corners, centre), mask) in enumerate(zip(soles, leg_dof_masks, strict=True))
+    ]

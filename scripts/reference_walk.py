@@ -241,8 +241,8 @@ def double_stance_com_force_n(
     """The horizontal virtual force on the COM during a double stance [N, world]: gain x
     m / T_c^2 x (target - capture point), cut to at most ``max_force_n``. On the pendulum
     x'' = (x - r) / T_c^2 + F / m the capture point xi = x + T_c x' moves as
-    xi' = (xi - r) / T_c + F T_c / m: this force moves it as a centre of pressure ``gain``
-    times the offset further from the target, on the far side of r, would."""
+    xi' = (xi - r) / T_c + F T_c / m: this force moves it as a centre of pressure moved from
+    r by ``gain`` x (xi - target), away from the target, would."""
     force = (
         gain
         * mass_kg
@@ -312,14 +312,14 @@ class _Pose:
             self.joints[name], target, self.velocities[name], kp, kd
         )
 
-    def knee_pd(self, name: str, target_rad: float, kp: float, kd: float) -> np.ndarray:
+    def revolute_pd(self, name: str, target_rad: float, kp: float, kd: float) -> np.ndarray:
         return np.array([kp * (target_rad - self.joints[name][0]) - kd * self.velocities[name][0]])
 
     def knees(self, swing: str, swing_knee_rad: float, params) -> dict[str, np.ndarray]:
         """Both knees' PDs: the swing knee to its target, the stance knee to its bend."""
         stance = OTHER_SIDE[swing]
         return {
-            f"{side}_knee": self.knee_pd(
+            f"{side}_knee": self.revolute_pd(
                 f"{side}_knee", target, params["knee_kp"], params["knee_kd"]
             )
             for side, target in ((swing, swing_knee_rad), (stance, params["stance_knee_rad"]))
@@ -340,7 +340,7 @@ class _Pose:
             for name, (kp, kd) in UPPER_BODY_GAINS.items()
         }
         for name in ("right_elbow", "left_elbow"):
-            torques[name] = self.knee_pd(name, ELBOW_TARGET_RAD, ELBOW_KP, ELBOW_KD)
+            torques[name] = self.revolute_pd(name, ELBOW_TARGET_RAD, ELBOW_KP, ELBOW_KD)
         return torques
 
     def stance_and_swing_hips(
@@ -432,6 +432,8 @@ class _Dcm:
         stance = self.stance
         pelvis_torque = pose.pelvis_torque_in_world(params)
         if self.double_stance_left_s is not None:
+            # Each hip puts half the pelvis torque on it (as crvc.root_torque_as_hip_torque_in_
+            # child, here in scipy's rotations, in which the session-8 runs were measured).
             torques = {
                 f"{side}_hip": pose.link_in_world(f"{side}_hip").inv().apply(-0.5 * pelvis_torque)
                 for side in (stance, swing)

@@ -179,7 +179,7 @@ def _com_shift_under_force_m(walk, force_in_world_n, through_soles: bool) -> np.
             torques = {
                 **{name: pose.pd(name, Rotation.identity(), 300.0, 10.0) for name in HIPS},
                 **{name: pose.pd(name, Rotation.identity(), 200.0, 0.3) for name in ANKLES},
-                **{name: pose.knee_pd(name, 0.0, 300.0, 10.0) for name in KNEES},
+                **{name: pose.revolute_pd(name, 0.0, 300.0, 10.0) for name in KNEES},
                 **pose.upper_body_torques(),
             }
             force = np.asarray(force_in_world_n, dtype=float)

@@ -135,6 +135,7 @@ GRAVITY_M_PER_S2 = WorldConfig().gravity_m_per_s2
 SIMBICON_MIN_REACH_S = 0.02  # a touch sooner after the lift ends does not end the step
 DCM_MAX_STEP_WIDTH_M, DCM_MAX_STEP_LENGTH_M = 0.4, 0.45
 DCM_MIN_SINGLE_STANCE_S = 0.2  # a touch before this does not end the single stance
+SOLE = SoleGeometry()  # this character's foot (its defaults, checked against PyBullet)
 DCM_LANDING_DEPTH_M = 0.02  # after single_stance_s the swing ankle is aimed this far down
 
 
@@ -287,7 +288,9 @@ def stance_hip_torque_in_world(
 def spherical_pd_torque_in_child(
     rotation_xyzw, target: Rotation, velocity_in_child, kp: float, kd: float
 ) -> np.ndarray:
-    """Kp log(q^-1 q_target) - Kd omega, in the joint's child frame [N m]."""
+    """Kp log(q^-1 q_target) - Kd omega, in the joint's child frame [N m]: the error of
+    `pid.spherical_joint_errors_in_child`, on a target that is already a Rotation (passing it
+    there as a quaternion changes the last bits, and these runs are chaotic in them)."""
     error_in_child = (Rotation.from_quat(rotation_xyzw).inv() * target).as_rotvec()
     return kp * error_in_child - kd * np.asarray(velocity_in_child)
 
@@ -297,15 +300,16 @@ class _Pose:
 
     def __init__(self, state, model) -> None:
         self.state, self.model = state, model
-        self.links = {name: i for i, name in enumerate(model.link_names)}
         self.joints = state.joint_positions
         self.velocities = state.joint_velocities_in_child_rad_per_s
 
     def link_in_world(self, name: str) -> Rotation:
-        return Rotation.from_quat(self.state.link_orientations_in_world_xyzw[self.links[name]])
+        return Rotation.from_quat(
+            self.state.link_orientations_in_world_xyzw[self.model.link_index(name)]
+        )
 
     def link_position_m(self, name: str) -> np.ndarray:
-        return self.state.link_frame_positions_in_world_m[self.links[name]]
+        return self.state.link_frame_positions_in_world_m[self.model.link_index(name)]
 
     def pd(self, name: str, target: Rotation, kp: float, kd: float) -> np.ndarray:
         return spherical_pd_torque_in_child(
@@ -565,13 +569,13 @@ def _sole_force_leg_torques(pose: _Pose, force_in_world_n: np.ndarray) -> dict[s
     """Each leg's (dofs,) torques that deliver the COM force by its sole's loads and friction
     (`force_distribution.sole_forces_for_com_force`), each foot's baseline half the weight at
     its sole's centre."""
-    state, sole = pose.state, SoleGeometry()
+    state, sole = pose.state, SOLE
     half_weight_n = 0.5 * pose.model.total_mass_kg * GRAVITY_M_PER_S2
     soles = {
         side: sole_points_in_world_m(
             sole,
             pose.link_position_m(FOOT_LINKS[side]),
-            state.link_orientations_in_world_xyzw[pose.links[FOOT_LINKS[side]]],
+            state.link_orientations_in_world_xyzw[pose.model.link_index(FOOT_LINKS[side])],
         )[:2]
         for side in LEG_JOINTS
     }

@@ -1,4 +1,5 @@
-"""The Kd cap's inertias (control/damping.py) against PyBullet's own kinematics."""
+"""The Kd cap's inertias (control/damping.py) against PyBullet's own kinematics, a hand-computed
+case and the stability of the 600 Hz PD map they are for."""
 
 from __future__ import annotations
 
@@ -16,8 +17,10 @@ from styleteleop.control.controller import (
 from styleteleop.control.damping import (
     TWIST_AXIS_IN_CHILD,
     capped_derivative_gains,
-    character_dof_subtree_inertias_kg_m2,
+    character_free_body_dof_inertias_kg_m2,
     damping_caps_per_dof,
+    free_body_dof_inertias_kg_m2,
+    generalized_mass_matrix_kg_m2,
 )
 from styleteleop.sim.character import SPHERICAL, Character, load_character_model
 from styleteleop.sim.world import World, WorldConfig
@@ -43,37 +46,110 @@ def kinetic_energy_j(character: Character, world: World) -> float:
     return energy
 
 
-@pytest.mark.parametrize(
-    "joint, component",
-    [("chest", 0), ("right_hip", 1), ("left_knee", 0), ("right_shoulder", 2), ("neck", 1)],
-)
-def test_subtree_inertia_is_twice_the_kinetic_energy_of_a_unit_joint_speed(joint, component):
-    """Spin one DoF at 1 rad/s with the root fixed and the rest at rest: 2 KE = I_d."""
+def random_pose(model, seed: int, knee_rad: float = -0.6) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {
+        spec.name: Rotation.from_rotvec(rng.normal(0.0, 0.4, 3)).as_quat()
+        if spec.kind == SPHERICAL
+        else np.array([knee_rad])
+        for spec in model.actuated_joints
+    }
+
+
+def mass_matrix_of(state, model) -> np.ndarray:
+    return generalized_mass_matrix_kg_m2(
+        state.link_com_positions_in_world_m,
+        state.link_rotations_in_world,
+        model.link_inertias_in_link_kg_m2,
+        model.link_masses_kg,
+        state.dof_axes_in_world,
+        state.dof_origins_in_world_m,
+        model.link_ancestor_dofs,
+    )
+
+
+@pytest.mark.parametrize("seed", [4, 11])
+def test_mass_matrix_gives_pybullets_kinetic_energy_for_any_velocity(seed):
+    """Random root and joint velocities set in PyBullet: qdot^T M qdot = 2 KE of its links."""
     with World(WorldConfig(gravity_m_per_s2=0.0)) as world:
-        character = Character(world, (0.0, 0.0, 1.5), fixed_base=True)
+        character = Character(world, (0.0, 0.0, 1.5))
+        model, p, cid, body = character.model, world.bullet, world.client_id, character.body_id
+        character.set_pose(random_pose(model, seed))
+        state = character.read_state()
+        rng = np.random.default_rng(seed + 1)
+        p.resetBaseVelocity(body, rng.normal(size=3).tolist(), rng.normal(size=3).tolist(), physicsClientId=cid)
+        rates = rng.normal(size=model.dof_count)
+        for spec in model.actuated_joints:
+            p.resetJointStateMultiDof(
+                body,
+                spec.link_index,
+                list(np.atleast_1d(character.read_joint_positions()[spec.name])),
+                targetVelocity=rates[model.dof_slice(spec.name)].tolist(),
+                physicsClientId=cid,
+            )
+        root = p.getLinkState(body, 0, computeLinkVelocity=1, physicsClientId=cid)
+        qdot = np.concatenate([root[6], root[7], rates])  # link 0's COM velocity, its spin
+        energy = kinetic_energy_j(character, world)
+    assert qdot @ mass_matrix_of(state, model) @ qdot == pytest.approx(2.0 * energy, rel=1e-6)
+
+
+def test_free_body_inertia_of_two_coaxial_bodies_is_their_reduced_inertia():
+    """Two bodies spinning about one shared axis through both COMs, joined by a revolute DoF
+    and floating free: the DoF turns I_0 I_1 / (I_0 + I_1) = 0.02 * 0.06 / 0.08 = 0.015."""
+    mass_matrix = generalized_mass_matrix_kg_m2(
+        np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.3]]),
+        np.stack([np.eye(3), np.eye(3)]),
+        np.stack([np.diag([0.5, 0.5, 0.02]), np.diag([0.7, 0.7, 0.06])]),
+        np.array([3.0, 2.0]),
+        np.array([[0.0, 0.0, 1.0]]),
+        np.array([[0.0, 0.0, 1.15]]),
+        np.array([[False], [True]]),
+    )
+    assert mass_matrix[6, 6] == pytest.approx(0.06)  # the child held alone: the old cap's I
+    np.testing.assert_allclose(free_body_dof_inertias_kg_m2(mass_matrix), [0.015])
+
+
+def explicit_pd_spectral_radius(inverse_mass_joint_block, kp, kd, dt) -> float:
+    """max |eigenvalue| of one 600 Hz step of the free body under tau = -Kp q - Kd qdot
+    (v' = v + dt M^-1 tau, q' = q + dt v'): above 1, the PD diverges by itself."""
+    n = len(kp)
+    dv_dq = -dt * inverse_mass_joint_block * kp[None, :]
+    dv_dv = np.eye(n) - dt * inverse_mass_joint_block * kd[None, :]
+    step = np.block([[np.eye(n) + dt * dv_dq, dt * dv_dv], [dv_dq, dv_dv]])
+    return float(np.abs(np.linalg.eigvals(step)).max())
+
+
+def test_free_body_cap_keeps_the_pd_stable_where_the_subtree_cap_did_not():
+    """Knees bent 0.6 rad, hips flexed 0.3: with Kd capped on the subtree inertias M_dd (the
+    cap until session 9) the free body's PD map diverges (the pelvis yaw mode, 300 Hz); on
+    the free-body inertias it does not. Table 3's uncapped Kd diverges either way."""
+    with World() as world:
+        character = Character(world)
         model = character.model
-        rng = np.random.default_rng(4)
         pose = {
-            spec.name: Rotation.from_rotvec(rng.normal(0.0, 0.4, 3)).as_quat()
-            if spec.kind == SPHERICAL
-            else np.array([-0.6])
+            spec.name: Rotation.from_euler("z", 0.3).as_quat()
+            if spec.name.endswith("_hip")
+            else (np.array([0.0, 0.0, 0.0, 1.0]) if spec.kind == SPHERICAL else np.array([0.0]))
             for spec in model.actuated_joints
         }
+        pose["right_knee"] = pose["left_knee"] = np.array([-0.6])
         character.set_pose(pose)
         state = character.read_state()
-        inertias = character_dof_subtree_inertias_kg_m2(state, model)
-        spec = model.joint(joint)
-        speed = np.zeros(spec.dof_count)
-        speed[component] = 1.0
-        world.bullet.resetJointStateMultiDof(
-            character.body_id,
-            spec.link_index,
-            list(pose[joint]),
-            targetVelocity=speed.tolist(),
-            physicsClientId=world.client_id,
-        )
-        energy = kinetic_energy_j(character, world)
-    assert inertias[spec.dof_start + component] == pytest.approx(2.0 * energy, rel=1e-6)
+        controller = BalanceController(model, ControllerConfig())
+        controller.update(state, standing_targets(character, state))
+    mass_matrix = mass_matrix_of(state, model)
+    inverse_joint_block = np.linalg.inv(mass_matrix)[6:, 6:]
+    kp, dt = controller._pid.kp, controller.pid_timestep_s
+    table3 = controller._kd_nm_s_per_rad
+    caps = controller._damping_caps
+    subtree_capped = capped_derivative_gains(table3, mass_matrix.diagonal()[6:], dt, caps)
+    in_use = controller.derivative_gains_nm_s_per_rad
+    np.testing.assert_allclose(
+        in_use, capped_derivative_gains(table3, free_body_dof_inertias_kg_m2(mass_matrix), dt, caps)
+    )
+    assert explicit_pd_spectral_radius(inverse_joint_block, kp, table3, dt) > 2.0
+    assert explicit_pd_spectral_radius(inverse_joint_block, kp, subtree_capped, dt) > 1.1
+    assert explicit_pd_spectral_radius(inverse_joint_block, kp, in_use, dt) < 1.0
 
 
 def test_kd_cap_keeps_table3_where_it_is_stable_and_caps_it_elsewhere():
@@ -123,7 +199,7 @@ def test_controller_caps_the_hip_twist_at_its_override_and_the_rest_at_the_defau
             model, ControllerConfig(max_damping_per_step_overrides={"hip.twist": 0.2})
         )
         controller.update(state, standing_targets(character, state))
-        inertias = character_dof_subtree_inertias_kg_m2(state, model)
+        inertias = character_free_body_dof_inertias_kg_m2(state, model)
         kd_in_use = controller.derivative_gains_nm_s_per_rad
         dt = controller.pid_timestep_s
     hip = model.joint("right_hip")

@@ -42,7 +42,7 @@ from styleteleop.control.crvc import (
 from styleteleop.control.damping import (
     TWIST_SUFFIX,
     capped_derivative_gains,
-    character_dof_subtree_inertias_kg_m2,
+    character_free_body_dof_inertias_kg_m2,
     damping_caps_per_dof,
 )
 from styleteleop.control.force_distribution import (
@@ -134,15 +134,15 @@ def joint_kind(joint_name: str) -> str:
 class ControllerConfig:
     """Every gain of §6 and a switch per term.
 
-    ``max_damping_per_step`` caps each DoF's Kd dt / I (control/damping.py); inf keeps
-    Table 3's Kd everywhere. ``max_damping_per_step_overrides`` sets another cap on a joint
-    kind ("ankle") or only on its twist DoF ("hip.twist", `damping.damping_caps_per_dof`).
-    Measured (tele_round6, default noise; stand: clip:stand 20 s, walk: clip:walk 5 s, each at
-    1.55/1.75/1.95 m x seeds 0/1/2): cap 0.2 everywhere stands 9/9, walk falls at mean
-    1.33 s; 0.5 everywhere stands 3/9 (falls at 4.0-5.3 s), walk 1.63 s; 0.5 with the hip
-    twist at 0.2 (the default) stands 9/9, walk 1.43 s. The cap binds at the standing pose only
-    on the hip, shoulder and neck twists and the ankles (Kd dt / I > 0.2); the chest's
-    twist (I ~ 0.29 kg m^2, Kd dt / I = 0.06) is never capped.
+    ``max_damping_per_step`` caps each DoF's Kd dt / I (control/damping.py), I its inertia
+    in the free-floating body; inf keeps Table 3's Kd everywhere.
+    ``max_damping_per_step_overrides`` sets another cap on a joint kind ("ankle") or only on
+    its twist DoF ("hip.twist", `damping.damping_caps_per_dof`). Measured in session 9 with
+    the free-body inertia (`styleteleop bench walk-grid`, clip:walk 5 s, 1.55/1.75/1.95 m x
+    seeds 0/1/2): the hip twist at 0.2 (the default) walks a mean 2.01 s, at 0.5 1.80 s.
+    Measured before, when I was the DoF's child subtree (tele_round6, default noise; stand:
+    clip:stand 20 s): cap 0.2 everywhere stood 9/9 and walked 1.33 s; 0.5 everywhere stood
+    3/9 and walked 1.63 s; 0.5 with the hip twist at 0.2 stood 9/9 and walked 1.43 s.
     ``ControllerConfig.paper_table3()`` is Table 3 as printed; the defaults differ only
     where a measurement showed Table 3 does not hold this character (README, "Deviations").
     ``gravity_through_stance_legs`` carries the body's weight from the stance foot (eq 14
@@ -542,7 +542,7 @@ class BalanceController:
             self._pid.set_derivative_gains(
                 capped_derivative_gains(
                     self._kd_nm_s_per_rad,
-                    character_dof_subtree_inertias_kg_m2(state, model),
+                    character_free_body_dof_inertias_kg_m2(state, model),
                     self._pid.timestep_s,
                     self._damping_caps,
                 )

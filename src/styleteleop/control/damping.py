@@ -5,9 +5,18 @@ velocity as v <- (1 - Kd dt / I) v: it overshoots for Kd dt / I > 1 and diverges
 Table 3's Kd read as continuous gains gives 1.7 on the hip twist, 2.3 on the ankle roll and
 3.3 on the shoulder twist (the limbs' long axes, I ~ 0.001-0.02 kg m^2): those DoFs blow up
 with the root fixed (scripts/tune_stand.py). Each DoF's Kd is therefore capped at
-``max_damping_per_step * I_d / dt``, I_d the inertia of the DoF's child subtree about the
-DoF axis at the current pose; every other DoF keeps Table 3's value. The cap ``c`` may
+``max_damping_per_step * I_d / dt``; every other DoF keeps Table 3's value. The cap ``c`` may
 differ per DoF (``damping_caps_per_dof``): a joint kind's every DoF, or only its twist DoF.
+
+I_d is the DoF's inertia in the free-floating body, 1 / (M^-1)_dd with M the generalized mass
+matrix (`generalized_mass_matrix_kg_m2`): what DoF d turns when every other DoF and the root
+are free. The inertia of the DoF's child subtree with the rest of the body held still (M_dd,
+the cap until session 9) is too large where the parent is light: the pelvis (6 kg,
+0.019 kg m^2) sits between the chest's and both hips' twist dampers, and with bent knees the
+hips' subtree inertias allowed Kd = 20 on both twists. The 600 Hz PD map of the free body
+then had an eigenvalue below -1 (measured: -1.19 at 0.52 s of clip:punch), and the pelvis
+yaw mode chattered at 300 Hz with hip-twist D terms of +-250 N m (docs/walk-investigation.md,
+"Session 9").
 """
 
 from __future__ import annotations
@@ -25,7 +34,7 @@ TWIST_AXIS_IN_CHILD = 1
 TWIST_SUFFIX = ".twist"
 
 
-def dof_subtree_inertias_kg_m2(
+def generalized_mass_matrix_kg_m2(
     link_com_positions_in_world_m: np.ndarray,
     link_rotations_in_world: np.ndarray,
     link_inertias_in_link_kg_m2: np.ndarray,
@@ -34,33 +43,58 @@ def dof_subtree_inertias_kg_m2(
     dof_origins_in_world_m: np.ndarray,
     link_ancestor_dofs: np.ndarray,
 ) -> np.ndarray:
-    """I_d = sum over links i beyond DoF d of a_d^T I_i a_d + m_i |a_d x (x_i - o_d)|^2, (dofs,).
+    """M (6 + dofs, 6 + dofs) [kg, kg m, kg m^2] of the free-floating body: the kinetic energy
+    is 1/2 qdot^T M qdot = sum over links of 1/2 m_i v_i^2 + 1/2 w_i^T I_i w_i.
 
-    The rigid-body inertia [kg m^2] that DoF d turns when the rest of the body holds still
-    (parallel-axis theorem on each link of its child subtree), vectorised over DoFs and links.
+    qdot is the root's linear velocity at link 0's COM x_0 and its angular velocity (both in
+    world), then the DoF rates: v_i = v_0 + w_0 x (x_i - x_0) + sum_d qdot_d a_d x (x_i - o_d)
+    and w_i = w_0 + sum_d qdot_d a_d over the DoFs d on link i's chain. The joint block's
+    diagonal M_dd is DoF d's child-subtree inertia about its axis (parallel-axis theorem).
     ``link_rotations_in_world`` (links, 3, 3) are the links' orientations as matrices.
     """
+    links, dofs = link_ancestor_dofs.shape
+    levers_from_root = link_com_positions_in_world_m - link_com_positions_in_world_m[0]
+    linear = np.zeros((links, 3, 6 + dofs))
+    linear[:, :, :3] = np.eye(3)
+    # w_0 x r = -r x w_0: the skew matrix of -r, column k being e_k x r.
+    linear[:, :, 3:6] = cross_3d(np.eye(3)[None, :, :], levers_from_root[:, None, :]).transpose(
+        0, 2, 1
+    )
+    levers = link_com_positions_in_world_m[:, None, :] - dof_origins_in_world_m[None, :, :]
+    dof_columns = cross_3d(dof_axes_in_world[None, :, :], levers) * link_ancestor_dofs[:, :, None]
+    linear[:, :, 6:] = dof_columns.transpose(0, 2, 1)
+    angular = np.zeros((links, 3, 6 + dofs))
+    angular[:, :, 3:6] = np.eye(3)
+    angular[:, :, 6:] = (dof_axes_in_world[None, :, :] * link_ancestor_dofs[:, :, None]).transpose(
+        0, 2, 1
+    )
     rotations = link_rotations_in_world
     inertias_in_world = rotations @ link_inertias_in_link_kg_m2 @ rotations.transpose(0, 2, 1)
-    about_axis = np.einsum("di,lij,dj->dl", dof_axes_in_world, inertias_in_world, dof_axes_in_world)
-    levers = link_com_positions_in_world_m[None, :, :] - dof_origins_in_world_m[:, None, :]
-    offsets = cross_3d(dof_axes_in_world[:, None, :], levers)
-    point_masses = link_masses_kg[None, :] * np.einsum("dlj,dlj->dl", offsets, offsets)
-    return ((about_axis + point_masses) * link_ancestor_dofs.T).sum(axis=1)
+    return np.einsum("l,lia,lib->ab", link_masses_kg, linear, linear) + np.einsum(
+        "lia,lij,ljb->ab", angular, inertias_in_world, angular
+    )
 
 
-def character_dof_subtree_inertias_kg_m2(
+def free_body_dof_inertias_kg_m2(generalized_mass_matrix: np.ndarray) -> np.ndarray:
+    """I_d = 1 / (M^-1)_dd over the DoFs (dofs,) [kg m^2]: the inertia a torque on DoF d alone
+    turns when the root and every other DoF are free (its explicit-damping limit)."""
+    return 1.0 / np.linalg.inv(generalized_mass_matrix).diagonal()[6:]
+
+
+def character_free_body_dof_inertias_kg_m2(
     state: CharacterState, model: CharacterModel
 ) -> np.ndarray:
-    """`dof_subtree_inertias_kg_m2` of the character in ``state`` (its links and DoF axes)."""
-    return dof_subtree_inertias_kg_m2(
-        state.link_com_positions_in_world_m,
-        state.link_rotations_in_world,
-        model.link_inertias_in_link_kg_m2,
-        model.link_masses_kg,
-        state.dof_axes_in_world,
-        state.dof_origins_in_world_m,
-        model.link_ancestor_dofs,
+    """`free_body_dof_inertias_kg_m2` of the character in ``state`` (its links and DoF axes)."""
+    return free_body_dof_inertias_kg_m2(
+        generalized_mass_matrix_kg_m2(
+            state.link_com_positions_in_world_m,
+            state.link_rotations_in_world,
+            model.link_inertias_in_link_kg_m2,
+            model.link_masses_kg,
+            state.dof_axes_in_world,
+            state.dof_origins_in_world_m,
+            model.link_ancestor_dofs,
+        )
     )
 
 

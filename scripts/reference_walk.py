@@ -48,6 +48,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from styleteleop.control.crvc import com_force_through_stance_leg
+from styleteleop.control.damping import character_free_body_dof_inertias_kg_m2
 from styleteleop.control.force_distribution import (
     SoleGeometry,
     bilinear_corner_loads_n,
@@ -103,8 +104,11 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
 }
 # Parameters a search holds (``--fix`` may change them).
 HELD: dict[str, dict[str, float]] = {
-    "simbicon": {},
+    # damping_cap c > 0: each joint PD's Kd at most c I_d / dt per DoF, I_d the DoF's
+    # free-body inertia (control.damping, the loop's cap); 0: the PDs' Kd as drawn.
+    "simbicon": {"damping_cap": 0.0},
     "dcm": {
+        "damping_cap": 0.0,
         "single_stance_s": 0.45,
         "double_stance_s": 0.0,
         "double_stance_gain": 0.0,  # 0: a passive double stance
@@ -298,10 +302,16 @@ def spherical_pd_torque_in_child(
 class _Pose:
     """One physics step's reads of the character, and the PD helpers on them."""
 
-    def __init__(self, state, model) -> None:
+    def __init__(self, state, model, max_kd_per_dof: np.ndarray | None = None) -> None:
         self.state, self.model = state, model
         self.joints = state.joint_positions
         self.velocities = state.joint_velocities_in_child_rad_per_s
+        self.max_kd_per_dof = max_kd_per_dof  # (dofs,) [N m s/rad]; None: uncapped
+
+    def _kd(self, name: str, kd: float) -> float | np.ndarray:
+        if self.max_kd_per_dof is None:
+            return kd
+        return np.minimum(kd, self.max_kd_per_dof[self.model.dof_slice(name)])
 
     def link_in_world(self, name: str) -> Rotation:
         return Rotation.from_quat(
@@ -313,11 +323,14 @@ class _Pose:
 
     def pd(self, name: str, target: Rotation, kp: float, kd: float) -> np.ndarray:
         return spherical_pd_torque_in_child(
-            self.joints[name], target, self.velocities[name], kp, kd
+            self.joints[name], target, self.velocities[name], kp, self._kd(name, kd)
         )
 
     def revolute_pd(self, name: str, target_rad: float, kp: float, kd: float) -> np.ndarray:
-        return np.array([kp * (target_rad - self.joints[name][0]) - kd * self.velocities[name][0]])
+        kd_capped = np.asarray(self._kd(name, kd)).ravel()[0]
+        return np.array(
+            [kp * (target_rad - self.joints[name][0]) - kd_capped * self.velocities[name][0]]
+        )
 
     def knees(self, swing: str, swing_knee_rad: float, params) -> dict[str, np.ndarray]:
         """Both knees' PDs: the swing knee to its target, the stance knee to its bend."""
@@ -618,7 +631,14 @@ def simulate(controller: str, params: dict[str, float], duration_s: float) -> di
             if detect_fall(state):
                 fall_time_s = state.time_s
                 break
-            character.command_torques(walker.step(_Pose(state, character.model), dt))
+            max_kd = (
+                params["damping_cap"]
+                * character_free_body_dof_inertias_kg_m2(state, character.model)
+                / dt
+                if params["damping_cap"] > 0
+                else None
+            )
+            character.command_torques(walker.step(_Pose(state, character.model, max_kd), dt))
             character.send_held_torques()
             world.step()
         travel = state.com_position_in_world_m[:2] - start[:2]

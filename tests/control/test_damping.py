@@ -77,7 +77,9 @@ def test_mass_matrix_gives_pybullets_kinetic_energy_for_any_velocity(seed):
         character.set_pose(random_pose(model, seed))
         state = character.read_state()
         rng = np.random.default_rng(seed + 1)
-        p.resetBaseVelocity(body, rng.normal(size=3).tolist(), rng.normal(size=3).tolist(), physicsClientId=cid)
+        p.resetBaseVelocity(
+            body, rng.normal(size=3).tolist(), rng.normal(size=3).tolist(), physicsClientId=cid
+        )
         rates = rng.normal(size=model.dof_count)
         for spec in model.actuated_joints:
             p.resetJointStateMultiDof(

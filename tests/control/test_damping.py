@@ -18,6 +18,7 @@ from styleteleop.control.damping import (
     TWIST_AXIS_IN_CHILD,
     capped_derivative_gains,
     character_free_body_dof_inertias_kg_m2,
+    character_generalized_mass_matrix_kg_m2,
     damping_caps_per_dof,
     free_body_dof_inertias_kg_m2,
     generalized_mass_matrix_kg_m2,
@@ -56,18 +57,6 @@ def random_pose(model, seed: int, knee_rad: float = -0.6) -> dict[str, np.ndarra
     }
 
 
-def mass_matrix_of(state, model) -> np.ndarray:
-    return generalized_mass_matrix_kg_m2(
-        state.link_com_positions_in_world_m,
-        state.link_rotations_in_world,
-        model.link_inertias_in_link_kg_m2,
-        model.link_masses_kg,
-        state.dof_axes_in_world,
-        state.dof_origins_in_world_m,
-        model.link_ancestor_dofs,
-    )
-
-
 @pytest.mark.parametrize("seed", [4, 11])
 def test_mass_matrix_gives_pybullets_kinetic_energy_for_any_velocity(seed):
     """Random root and joint velocities set in PyBullet: qdot^T M qdot = 2 KE of its links."""
@@ -92,7 +81,8 @@ def test_mass_matrix_gives_pybullets_kinetic_energy_for_any_velocity(seed):
         root = p.getLinkState(body, 0, computeLinkVelocity=1, physicsClientId=cid)
         qdot = np.concatenate([root[6], root[7], rates])  # link 0's COM velocity, its spin
         energy = kinetic_energy_j(character, world)
-    assert qdot @ mass_matrix_of(state, model) @ qdot == pytest.approx(2.0 * energy, rel=1e-6)
+    mass_matrix = character_generalized_mass_matrix_kg_m2(state, model)
+    assert qdot @ mass_matrix @ qdot == pytest.approx(2.0 * energy, rel=1e-6)
 
 
 def test_free_body_inertia_of_two_coaxial_bodies_is_their_reduced_inertia():
@@ -139,7 +129,7 @@ def test_free_body_cap_keeps_the_pd_stable_where_the_subtree_cap_did_not():
         state = character.read_state()
         controller = BalanceController(model, ControllerConfig())
         controller.update(state, standing_targets(character, state))
-    mass_matrix = mass_matrix_of(state, model)
+    mass_matrix = character_generalized_mass_matrix_kg_m2(state, model)
     inverse_joint_block = np.linalg.inv(mass_matrix)[6:, 6:]
     kp, dt = controller._pid.kp, controller.pid_timestep_s
     table3 = controller._kd_nm_s_per_rad

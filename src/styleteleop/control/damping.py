@@ -86,21 +86,26 @@ def free_body_dof_inertias_kg_m2(generalized_mass_matrix: np.ndarray) -> np.ndar
     return 1.0 / np.linalg.inv(generalized_mass_matrix).diagonal()[6:]
 
 
+def character_generalized_mass_matrix_kg_m2(
+    state: CharacterState, model: CharacterModel
+) -> np.ndarray:
+    """`generalized_mass_matrix_kg_m2` of the character in ``state`` (its links and DoF axes)."""
+    return generalized_mass_matrix_kg_m2(
+        state.link_com_positions_in_world_m,
+        state.link_rotations_in_world,
+        model.link_inertias_in_link_kg_m2,
+        model.link_masses_kg,
+        state.dof_axes_in_world,
+        state.dof_origins_in_world_m,
+        model.link_ancestor_dofs,
+    )
+
+
 def character_free_body_dof_inertias_kg_m2(
     state: CharacterState, model: CharacterModel
 ) -> np.ndarray:
-    """`free_body_dof_inertias_kg_m2` of the character in ``state`` (its links and DoF axes)."""
-    return free_body_dof_inertias_kg_m2(
-        generalized_mass_matrix_kg_m2(
-            state.link_com_positions_in_world_m,
-            state.link_rotations_in_world,
-            model.link_inertias_in_link_kg_m2,
-            model.link_masses_kg,
-            state.dof_axes_in_world,
-            state.dof_origins_in_world_m,
-            model.link_ancestor_dofs,
-        )
-    )
+    """`free_body_dof_inertias_kg_m2` of the character in ``state``."""
+    return free_body_dof_inertias_kg_m2(character_generalized_mass_matrix_kg_m2(state, model))
 
 
 def capped_derivative_gains(

@@ -48,7 +48,10 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from styleteleop.control.crvc import com_force_through_stance_leg
-from styleteleop.control.damping import character_free_body_dof_inertias_kg_m2
+from styleteleop.control.damping import (
+    capped_derivative_gains,
+    character_free_body_dof_inertias_kg_m2,
+)
 from styleteleop.control.force_distribution import (
     SoleGeometry,
     bilinear_corner_loads_n,
@@ -105,7 +108,8 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
 # Parameters a search holds (``--fix`` may change them).
 HELD: dict[str, dict[str, float]] = {
     # damping_cap c > 0: each joint PD's Kd at most c I_d / dt per DoF, I_d the DoF's
-    # free-body inertia (control.damping, the loop's cap); 0: the PDs' Kd as drawn.
+    # free-body inertia (control.damping, the loop's cap); 0: the PDs' Kd as drawn. The
+    # pelvis PD (world frame, delivered by the stance hip) keeps its pelvis_kd either way.
     "simbicon": {"damping_cap": 0.0},
     "dcm": {
         "damping_cap": 0.0,
@@ -308,10 +312,12 @@ class _Pose:
         self.velocities = state.joint_velocities_in_child_rad_per_s
         self.max_kd_per_dof = max_kd_per_dof  # (dofs,) [N m s/rad]; None: uncapped
 
-    def _kd(self, name: str, kd: float) -> float | np.ndarray:
+    def _kd(self, name: str, kd: float) -> np.ndarray:
+        """The joint's Kd per DoF [N m s/rad], within ``max_kd_per_dof`` when there is one."""
+        dofs = self.model.dof_slice(name)
         if self.max_kd_per_dof is None:
-            return kd
-        return np.minimum(kd, self.max_kd_per_dof[self.model.dof_slice(name)])
+            return np.full(dofs.stop - dofs.start, kd)
+        return np.minimum(kd, self.max_kd_per_dof[dofs])
 
     def link_in_world(self, name: str) -> Rotation:
         return Rotation.from_quat(
@@ -327,9 +333,11 @@ class _Pose:
         )
 
     def revolute_pd(self, name: str, target_rad: float, kp: float, kd: float) -> np.ndarray:
-        kd_capped = np.asarray(self._kd(name, kd)).ravel()[0]
         return np.array(
-            [kp * (target_rad - self.joints[name][0]) - kd_capped * self.velocities[name][0]]
+            [
+                kp * (target_rad - self.joints[name][0])
+                - self._kd(name, kd)[0] * self.velocities[name][0]
+            ]
         )
 
     def knees(self, swing: str, swing_knee_rad: float, params) -> dict[str, np.ndarray]:
@@ -632,9 +640,12 @@ def simulate(controller: str, params: dict[str, float], duration_s: float) -> di
                 fall_time_s = state.time_s
                 break
             max_kd = (
-                params["damping_cap"]
-                * character_free_body_dof_inertias_kg_m2(state, character.model)
-                / dt
+                capped_derivative_gains(
+                    np.inf,
+                    character_free_body_dof_inertias_kg_m2(state, character.model),
+                    dt,
+                    params["damping_cap"],
+                )
                 if params["damping_cap"] > 0
                 else None
             )

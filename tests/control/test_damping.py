@@ -18,10 +18,10 @@ from styleteleop.control.damping import (
     TWIST_AXIS_IN_CHILD,
     capped_derivative_gains,
     character_free_body_dof_inertias_kg_m2,
-    character_generalized_mass_matrix_kg_m2,
+    character_generalized_mass_matrix,
     damping_caps_per_dof,
     free_body_dof_inertias_kg_m2,
-    generalized_mass_matrix_kg_m2,
+    generalized_mass_matrix,
 )
 from styleteleop.sim.character import SPHERICAL, Character, load_character_model
 from styleteleop.sim.world import World, WorldConfig
@@ -47,12 +47,14 @@ def kinetic_energy_j(character: Character, world: World) -> float:
     return energy
 
 
-def random_pose(model, seed: int, knee_rad: float = -0.6) -> dict[str, np.ndarray]:
+def random_pose(model, seed: int) -> dict[str, np.ndarray]:
+    """Spherical joints turned at random; knees and elbows bent 0.6 rad, inside their limits
+    (a joint on its limit would not answer a torque freely)."""
     rng = np.random.default_rng(seed)
     return {
         spec.name: Rotation.from_rotvec(rng.normal(0.0, 0.4, 3)).as_quat()
         if spec.kind == SPHERICAL
-        else np.array([knee_rad])
+        else np.array([-0.6 if spec.upper_rad <= 0.0 else 0.6])
         for spec in model.actuated_joints
     }
 
@@ -81,14 +83,40 @@ def test_mass_matrix_gives_pybullets_kinetic_energy_for_any_velocity(seed):
         root = p.getLinkState(body, 0, computeLinkVelocity=1, physicsClientId=cid)
         qdot = np.concatenate([root[6], root[7], rates])  # link 0's COM velocity, its spin
         energy = kinetic_energy_j(character, world)
-    mass_matrix = character_generalized_mass_matrix_kg_m2(state, model)
+    mass_matrix = character_generalized_mass_matrix(state, model)
     assert qdot @ mass_matrix @ qdot == pytest.approx(2.0 * energy, rel=1e-6)
+
+
+@pytest.mark.parametrize("joint, component", [("right_hip", 1), ("chest", 0), ("left_knee", 0)])
+def test_inverse_mass_matrix_is_pybullets_response_to_a_unit_torque(joint, component):
+    """At rest, floating, gravity off: one physics step of 1 N m on one DoF changes the joint
+    rates by dt M^-1 e_d (semi-implicit Euler; no velocity, so no Coriolis term). This checks
+    M, masses and inertias included, against the simulator's own dynamics."""
+    with World(WorldConfig(gravity_m_per_s2=0.0)) as world:
+        character = Character(world, (0.0, 0.0, 1.5))
+        model = character.model
+        character.set_pose(random_pose(model, 7))
+        state = character.read_state()
+        spec = model.joint(joint)
+        dof = spec.dof_start + component
+        torques = {s.name: np.zeros(s.dof_count) for s in model.actuated_joints}
+        torques[joint][component] = 1.0
+        character.command_torques(torques)
+        character.send_held_torques()
+        world.step()
+        after = character.read_state().joint_velocities_in_child_rad_per_s
+    rates = np.concatenate([np.atleast_1d(after[s.name]) for s in model.actuated_joints])
+    inverse_column = np.linalg.inv(character_generalized_mass_matrix(state, model))[6:, 6 + dof]
+    dt = world.config.timestep_s
+    np.testing.assert_allclose(
+        rates / dt, inverse_column, rtol=0.0, atol=0.01 * np.abs(inverse_column).max()
+    )
 
 
 def test_free_body_inertia_of_two_coaxial_bodies_is_their_reduced_inertia():
     """Two bodies spinning about one shared axis through both COMs, joined by a revolute DoF
     and floating free: the DoF turns I_0 I_1 / (I_0 + I_1) = 0.02 * 0.06 / 0.08 = 0.015."""
-    mass_matrix = generalized_mass_matrix_kg_m2(
+    mass_matrix = generalized_mass_matrix(
         np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.3]]),
         np.stack([np.eye(3), np.eye(3)]),
         np.stack([np.diag([0.5, 0.5, 0.02]), np.diag([0.7, 0.7, 0.06])]),
@@ -129,7 +157,7 @@ def test_free_body_cap_keeps_the_pd_stable_where_the_subtree_cap_did_not():
         state = character.read_state()
         controller = BalanceController(model, ControllerConfig())
         controller.update(state, standing_targets(character, state))
-    mass_matrix = character_generalized_mass_matrix_kg_m2(state, model)
+    mass_matrix = character_generalized_mass_matrix(state, model)
     inverse_joint_block = np.linalg.inv(mass_matrix)[6:, 6:]
     kp, dt = controller._pid.kp, controller.pid_timestep_s
     table3 = controller._kd_nm_s_per_rad

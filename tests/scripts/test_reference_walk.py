@@ -170,8 +170,9 @@ def test_the_searched_walkers_step_without_falling(walk, controller, number, min
 
 
 def test_the_damping_cap_bounds_each_dofs_kd_and_leaves_the_rest(walk) -> None:
-    """With a cap the PD damps each DoF by min(Kd, cap): a 1 rad/s twist of the right hip
-    against a cap of 2 on its twist axis and none elsewhere (pose at rest, no P term)."""
+    """With a cap the PD damps each DoF by min(Kd, cap): the right hip turning at 1 rad/s on
+    each axis against a cap of 2 on its twist axis only, and the knees at 1 rad/s, the left
+    capped at 3 (pose at rest, no P term)."""
     with World() as world:
         character = Character(world)
         state = character.read_state()
@@ -179,17 +180,21 @@ def test_the_damping_cap_bounds_each_dofs_kd_and_leaves_the_rest(walk) -> None:
         hip = model.dof_slice("right_hip")
         caps = np.full(model.dof_count, np.inf)
         caps[hip.start + 1] = 2.0
+        caps[model.dof_slice("left_knee")] = 3.0
         speeds = dict(state.joint_velocities_in_child_rad_per_s)
         speeds["right_hip"] = np.array([1.0, 1.0, 1.0])
-        speeds["right_knee"] = np.array([1.0])
+        speeds["right_knee"] = speeds["left_knee"] = np.array([1.0])
         moving = dataclasses.replace(state, joint_velocities_in_child_rad_per_s=speeds)
         target = Rotation.from_quat(state.joint_positions["right_hip"])
         capped = walk._Pose(moving, model, caps)
         uncapped = walk._Pose(moving, model)
         np.testing.assert_allclose(capped.pd("right_hip", target, 0.0, 20.0), [-20.0, -2.0, -20.0])
         np.testing.assert_allclose(uncapped.pd("right_hip", target, 0.0, 20.0), [-20.0] * 3)
-        knee_rad = float(state.joint_positions["right_knee"][0])
-        np.testing.assert_allclose(capped.revolute_pd("right_knee", knee_rad, 0.0, 7.0), [-7.0])
+        for side, kd in (("right", 7.0), ("left", 3.0)):
+            knee_rad = float(state.joint_positions[f"{side}_knee"][0])
+            np.testing.assert_allclose(
+                capped.revolute_pd(f"{side}_knee", knee_rad, 0.0, 7.0), [-kd]
+            )
 
 
 def _com_shift_under_force_m(walk, force_in_world_n, through_soles: bool) -> np.ndarray:

@@ -139,7 +139,7 @@ class ControllerConfig:
     ``max_damping_per_step_overrides`` sets another cap on a joint kind ("ankle") or only on
     its twist DoF ("hip.twist", `damping.damping_caps_per_dof`). Measured in session 9 with
     the free-body inertia (`styleteleop bench walk-grid`, clip:walk 5 s, 1.55/1.75/1.95 m x
-    seeds 0/1/2): the hip twist at 0.2 (the default) walks a mean 2.01 s, at 0.5 1.80 s.
+    seeds 0/1/2): the hip twist at 0.2 (the default) walks a mean 2.02 s, at 0.5 1.80 s.
     Measured before, when I was the DoF's child subtree (tele_round6, default noise; stand:
     clip:stand 20 s): cap 0.2 everywhere stood 9/9 and walked 1.33 s; 0.5 everywhere stood
     3/9 and walked 1.63 s; 0.5 with the hip twist at 0.2 stood 9/9 and walked 1.43 s.

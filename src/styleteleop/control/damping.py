@@ -2,14 +2,15 @@
 
 An explicit damping term Kd on a DoF of effective inertia I, evaluated every dt, updates the
 velocity as v <- (1 - Kd dt / I) v: it overshoots for Kd dt / I > 1 and diverges past 2.
-Table 3's Kd read as continuous gains gives 1.7 on the hip twist, 2.3 on the ankle roll and
-3.3 on the shoulder twist (the limbs' long axes, I ~ 0.001-0.02 kg m^2): those DoFs blow up
-with the root fixed (scripts/tune_stand.py). Each DoF's Kd is therefore capped at
-``max_damping_per_step * I_d / dt``; every other DoF keeps Table 3's value. The cap ``c`` may
-differ per DoF (``damping_caps_per_dof``): a joint kind's every DoF, or only its twist DoF.
+Standing, Table 3's Kd read as continuous gains gives 3.2 on the hip twist, 2.9 on the ankle
+roll, 3.4 on the shoulder twist and 2.2 on the chest twist (on the I below; 1.7/2.3/3.3/0.2 on
+the child subtree's). Each DoF's Kd is therefore capped at ``max_damping_per_step * I_d / dt``;
+a DoF under its cap keeps Table 3's value (standing, the default cap binds on the twists, the
+ankles, the knees, 20 -> 14.2, and the hips' third axis, 20 -> 15.4). The cap ``c`` may differ
+per DoF (``damping_caps_per_dof``): a joint kind's every DoF, or only its twist DoF.
 
 I_d is the DoF's inertia in the free-floating body, 1 / (M^-1)_dd with M the generalized mass
-matrix (`generalized_mass_matrix_kg_m2`): what DoF d turns when every other DoF and the root
+matrix (`generalized_mass_matrix`): what DoF d turns when every other DoF and the root
 are free. The inertia of the DoF's child subtree with the rest of the body held still (M_dd,
 the cap until session 9) is too large where the parent is light: the pelvis (6 kg,
 0.019 kg m^2) sits between the chest's and both hips' twist dampers, and with bent knees the
@@ -34,7 +35,7 @@ TWIST_AXIS_IN_CHILD = 1
 TWIST_SUFFIX = ".twist"
 
 
-def generalized_mass_matrix_kg_m2(
+def generalized_mass_matrix(
     link_com_positions_in_world_m: np.ndarray,
     link_rotations_in_world: np.ndarray,
     link_inertias_in_link_kg_m2: np.ndarray,
@@ -43,8 +44,9 @@ def generalized_mass_matrix_kg_m2(
     dof_origins_in_world_m: np.ndarray,
     link_ancestor_dofs: np.ndarray,
 ) -> np.ndarray:
-    """M (6 + dofs, 6 + dofs) [kg, kg m, kg m^2] of the free-floating body: the kinetic energy
-    is 1/2 qdot^T M qdot = sum over links of 1/2 m_i v_i^2 + 1/2 w_i^T I_i w_i.
+    """M (6 + dofs, 6 + dofs) of the free-floating body, in kg (root translation), kg m
+    (couplings) and kg m^2 (rotations): the kinetic energy is 1/2 qdot^T M qdot = sum over
+    links of 1/2 m_i v_i^2 + 1/2 w_i^T I_i w_i.
 
     qdot is the root's linear velocity at link 0's COM x_0 and its angular velocity (both in
     world), then the DoF rates: v_i = v_0 + w_0 x (x_i - x_0) + sum_d qdot_d a_d x (x_i - o_d)
@@ -52,45 +54,47 @@ def generalized_mass_matrix_kg_m2(
     diagonal M_dd is DoF d's child-subtree inertia about its axis (parallel-axis theorem).
     ``link_rotations_in_world`` (links, 3, 3) are the links' orientations as matrices.
     """
+    if link_ancestor_dofs[0].any():
+        raise ValueError("link 0 must be the root link, on no DoF")
     links, dofs = link_ancestor_dofs.shape
     size = 6 + dofs
     levers_from_root = link_com_positions_in_world_m - link_com_positions_in_world_m[0]
-    linear = np.zeros((links, 3, size))
-    linear[:, :, :3] = np.eye(3)
+    linear_jacobians = np.zeros((links, 3, size))  # v_i = J_v,i qdot
+    linear_jacobians[:, :, :3] = np.eye(3)
     # w_0 x r = -r x w_0: the skew matrix of -r, column k being e_k x r.
-    linear[:, :, 3:6] = cross_3d(np.eye(3)[None, :, :], levers_from_root[:, None, :]).transpose(
-        0, 2, 1
-    )
+    linear_jacobians[:, :, 3:6] = cross_3d(
+        np.eye(3)[None, :, :], levers_from_root[:, None, :]
+    ).transpose(0, 2, 1)
     levers = link_com_positions_in_world_m[:, None, :] - dof_origins_in_world_m[None, :, :]
     dof_columns = cross_3d(dof_axes_in_world[None, :, :], levers) * link_ancestor_dofs[:, :, None]
-    linear[:, :, 6:] = dof_columns.transpose(0, 2, 1)
-    angular = np.zeros((links, 3, size))
-    angular[:, :, 3:6] = np.eye(3)
-    angular[:, :, 6:] = (dof_axes_in_world[None, :, :] * link_ancestor_dofs[:, :, None]).transpose(
-        0, 2, 1
-    )
+    linear_jacobians[:, :, 6:] = dof_columns.transpose(0, 2, 1)
+    angular_jacobians = np.zeros((links, 3, size))  # w_i = J_w,i qdot
+    angular_jacobians[:, :, 3:6] = np.eye(3)
+    angular_jacobians[:, :, 6:] = (
+        dof_axes_in_world[None, :, :] * link_ancestor_dofs[:, :, None]
+    ).transpose(0, 2, 1)
     rotations = link_rotations_in_world
     inertias_in_world = rotations @ link_inertias_in_link_kg_m2 @ rotations.transpose(0, 2, 1)
     # sum_i m_i J_v,i^T J_v,i + J_w,i^T I_i J_w,i as two stacked products (einsum over the
     # links is ten times slower at this size).
-    weighted_linear = linear * link_masses_kg[:, None, None]
-    weighted_angular = inertias_in_world @ angular
-    return linear.reshape(-1, size).T @ weighted_linear.reshape(-1, size) + angular.reshape(
+    momenta_linear = linear_jacobians * link_masses_kg[:, None, None]
+    momenta_angular = inertias_in_world @ angular_jacobians
+    return linear_jacobians.reshape(-1, size).T @ momenta_linear.reshape(
         -1, size
-    ).T @ weighted_angular.reshape(-1, size)
+    ) + angular_jacobians.reshape(-1, size).T @ momenta_angular.reshape(-1, size)
 
 
-def free_body_dof_inertias_kg_m2(generalized_mass_matrix: np.ndarray) -> np.ndarray:
+def free_body_dof_inertias_kg_m2(mass_matrix: np.ndarray) -> np.ndarray:
     """I_d = 1 / (M^-1)_dd over the DoFs (dofs,) [kg m^2]: the inertia a torque on DoF d alone
-    turns when the root and every other DoF are free (its explicit-damping limit)."""
-    return 1.0 / np.linalg.inv(generalized_mass_matrix).diagonal()[6:]
+    turns when the root and every other DoF are free, at most M_dd. Kd dt / I_d < 2 keeps DoF d
+    stable alone; DoFs on one light link add up (the cap's c leaves room for that, measured in
+    tests/control/test_damping.py)."""
+    return 1.0 / np.linalg.inv(mass_matrix).diagonal()[6:]
 
 
-def character_generalized_mass_matrix_kg_m2(
-    state: CharacterState, model: CharacterModel
-) -> np.ndarray:
-    """`generalized_mass_matrix_kg_m2` of the character in ``state`` (its links and DoF axes)."""
-    return generalized_mass_matrix_kg_m2(
+def character_generalized_mass_matrix(state: CharacterState, model: CharacterModel) -> np.ndarray:
+    """`generalized_mass_matrix` of the character in ``state`` (its links and DoF axes)."""
+    return generalized_mass_matrix(
         state.link_com_positions_in_world_m,
         state.link_rotations_in_world,
         model.link_inertias_in_link_kg_m2,
@@ -105,7 +109,7 @@ def character_free_body_dof_inertias_kg_m2(
     state: CharacterState, model: CharacterModel
 ) -> np.ndarray:
     """`free_body_dof_inertias_kg_m2` of the character in ``state``."""
-    return free_body_dof_inertias_kg_m2(character_generalized_mass_matrix_kg_m2(state, model))
+    return free_body_dof_inertias_kg_m2(character_generalized_mass_matrix(state, model))
 
 
 def capped_derivative_gains(

@@ -75,8 +75,8 @@ def generalized_mass_matrix(
     ).transpose(0, 2, 1)
     rotations = link_rotations_in_world
     inertias_in_world = rotations @ link_inertias_in_link_kg_m2 @ rotations.transpose(0, 2, 1)
-    # sum_i m_i J_v,i^T J_v,i + J_w,i^T I_i J_w,i as two stacked products (einsum over the
-    # links is ten times slower at this size).
+    # sum_i m_i J_v,i^T J_v,i + J_w,i^T I_i J_w,i as two stacked products: with einsums over
+    # the links the function took 306 us, now 69 (docs/speed-history.md).
     momenta_linear = linear_jacobians * link_masses_kg[:, None, None]
     momenta_angular = inertias_in_world @ angular_jacobians
     return linear_jacobians.reshape(-1, size).T @ momenta_linear.reshape(

@@ -22,8 +22,9 @@ They differ in where the swing foot goes:
 - ``dcm``: each single stance lasts at least ``single_stance_s`` (and
   `DCM_MIN_SINGLE_STANCE_S`) and ends when the swing foot touches, then ``double_stance_s``
   of double stance, passive or with a COM force (``double_stance_gain``,
-  `double_stance_com_force_n`); the swing ankle follows a path from where it lifted to the
-  linear inverted pendulum's foot placement (`dcm_foot_placement_m`: the capture point
+  `double_stance_com_force_n`), ended sooner by the rear foot's unloading when
+  ``double_stance_end_load_share`` is set; the swing ankle follows a path from where it
+  lifted to the linear inverted pendulum's foot placement (`dcm_foot_placement_m`: the capture point
   predicted at the touchdown, plus the offsets of a steady gait of the given width and speed,
   kept within `DCM_MAX_STEP_WIDTH_M` and `DCM_MAX_STEP_LENGTH_M` and at least
   ``min_step_width_m`` out of the stance ankle), lifted by ``clearance_m`` and aimed
@@ -120,6 +121,9 @@ HELD: dict[str, dict[str, float]] = {
         # 1: that force delivered by sole loads and friction (control.force_distribution)
         # over each foot's half of the weight at its sole's centre; 0: through welded feet
         "double_stance_through_soles": 0.0,
+        # s > 0: the double stance also ends, after DCM_MIN_DOUBLE_STANCE_S, once the rear
+        # foot carries less than this share of the two feet's measured normal force.
+        "double_stance_end_load_share": 0.0,
     },
 }
 REACH_KNEE_RAD = -0.05
@@ -143,6 +147,7 @@ GRAVITY_M_PER_S2 = WorldConfig().gravity_m_per_s2
 SIMBICON_MIN_REACH_S = 0.02  # a touch sooner after the lift ends does not end the step
 DCM_MAX_STEP_WIDTH_M, DCM_MAX_STEP_LENGTH_M = 0.4, 0.45
 DCM_MIN_SINGLE_STANCE_S = 0.2  # a touch before this does not end the single stance
+DCM_MIN_DOUBLE_STANCE_S = 0.05  # the landing's first loads do not end the double stance
 SOLE = SoleGeometry()  # this character's foot (its defaults, checked against PyBullet)
 DCM_LANDING_DEPTH_M = 0.02  # after single_stance_s the swing ankle is aimed this far down
 
@@ -451,7 +456,7 @@ class _Dcm:
             self.double_stance_left_s = params["double_stance_s"]
         if self.double_stance_left_s is not None:
             self.double_stance_left_s -= dt
-            if self.double_stance_left_s <= 0:
+            if self.double_stance_left_s <= 0 or self._rear_foot_unloaded(state, swing):
                 self.double_stance_left_s, self.phase_time_s = None, 0.0
                 self.lift_off_ankle_m = pose.link_position_m(f"{swing}_ankle").copy()
         stance = self.stance
@@ -478,6 +483,17 @@ class _Dcm:
         for name, extra in weight_shift.items():
             torques[name] = torques[name] + extra
         return {**torques, **pose.upper_body_torques()}
+
+    def _rear_foot_unloaded(self, state, rear: str) -> bool:
+        """The double stance's load rule (``double_stance_end_load_share``), once it has
+        lasted `DCM_MIN_DOUBLE_STANCE_S`."""
+        share = self.params["double_stance_end_load_share"]
+        elapsed_s = self.params["double_stance_s"] - self.double_stance_left_s
+        if share <= 0 or elapsed_s < DCM_MIN_DOUBLE_STANCE_S:
+            return False
+        loads = state.foot_normal_forces_n
+        total = loads["left"] + loads["right"]
+        return total > 0 and loads[rear] / total < share
 
     def _time_constant_s(self) -> float:
         scale = self.params["time_constant_scale"]

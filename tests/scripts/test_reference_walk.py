@@ -10,6 +10,7 @@ import math
 import os
 import subprocess
 import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -195,6 +196,26 @@ def test_the_damping_cap_bounds_each_dofs_kd_and_leaves_the_rest(walk) -> None:
             np.testing.assert_allclose(
                 capped.revolute_pd(f"{side}_knee", knee_rad, 0.0, 7.0), [-kd]
             )
+
+
+def test_the_double_stance_ends_when_the_rear_foot_is_unloaded(walk) -> None:
+    """Share 0.2: 50 N of 450 (0.11) on the rear foot ends it, 200 of 400 does not; nor does
+    the landing's first 0.05 s, nor a share of 0 (the rule off)."""
+    params = {**walk.candidate("dcm", 253), "double_stance_s": 0.3}
+    walker = walk._Dcm({**params, "double_stance_end_load_share": 0.2})
+
+    def state(rear_n: float, front_n: float) -> types.SimpleNamespace:
+        return types.SimpleNamespace(foot_normal_forces_n={"right": rear_n, "left": front_n})
+
+    walker.double_stance_left_s = 0.2  # 0.1 s into it
+    assert walker._rear_foot_unloaded(state(50.0, 400.0), "right")
+    assert not walker._rear_foot_unloaded(state(200.0, 200.0), "right")
+    assert not walker._rear_foot_unloaded(state(0.0, 0.0), "right")  # both off the ground
+    walker.double_stance_left_s = 0.28  # 0.02 s into it
+    assert not walker._rear_foot_unloaded(state(50.0, 400.0), "right")
+    walker_off = walk._Dcm({**params, "double_stance_end_load_share": 0.0})
+    walker_off.double_stance_left_s = 0.2
+    assert not walker_off._rear_foot_unloaded(state(50.0, 400.0), "right")
 
 
 def _com_shift_under_force_m(walk, force_in_world_n, through_soles: bool) -> np.ndarray:

@@ -184,3 +184,47 @@ def test_the_walking_character_steps_when_the_operator_does(tmp_path) -> None:
     )
     old = TeleopRun(session_2, tmp_path / "session_2").run()
     assert old["character_steps"] < old["operator_steps"] - 1
+
+
+def _torque_buzz_rms_nm(tmp_path, monkeypatch) -> float:
+    """clip:punch (1.75 m) for 0.7 s through the loop: the rms [N m] over 0.45-0.7 s of the
+    torques' alternating part from one physics step to the next, (t[n+1] - 2 t[n] + t[n-1])/4
+    (a +-A buzz at 300 Hz gives A)."""
+    from styleteleop.capture.source import SourceOptions
+    from styleteleop.sim.character import Character
+
+    log: list[tuple[int, float, np.ndarray]] = []
+    command = Character.command_torques
+
+    def recording_command(self, torques):
+        flat = np.concatenate([np.atleast_1d(np.asarray(v, dtype=float)) for v in torques.values()])
+        log.append((id(self.world), self.world.time_s, flat))
+        return command(self, torques)
+
+    monkeypatch.setattr(Character, "command_torques", recording_command)
+    config = TeleopConfig(
+        source="clip:punch", duration_s=0.7, source_options=SourceOptions(operator_height_m=1.75)
+    )
+    TeleopRun(config, tmp_path).run()
+    loop_world = log[-1][0]  # the run's own world, not its standing-torque recording's
+    torques = np.array(
+        [flat for world, time_s, flat in log if world == loop_world and 0.45 <= time_s <= 0.7]
+    )
+    alternating = (torques[2:] - 2.0 * torques[1:-1] + torques[:-2]) / 4.0
+    return float(np.sqrt((alternating**2).mean()))
+
+
+def test_the_pid_does_not_buzz_at_300_hz(tmp_path, monkeypatch) -> None:
+    """Session 9: with Kd capped on the child subtree's inertia the pelvis yaw mode went
+    unstable on clip:punch from 0.505 s (measured: 80 N m rms over 0.45-0.7 s); capped on
+    the free body's inertia, 2 N m."""
+    from styleteleop.control import controller
+    from styleteleop.control.damping import character_generalized_mass_matrix
+
+    assert _torque_buzz_rms_nm(tmp_path / "free_body", monkeypatch) < 10.0
+    monkeypatch.setattr(
+        controller,
+        "character_free_body_dof_inertias_kg_m2",
+        lambda state, model: character_generalized_mass_matrix(state, model).diagonal()[6:],
+    )
+    assert _torque_buzz_rms_nm(tmp_path / "subtree", monkeypatch) > 40.0

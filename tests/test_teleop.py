@@ -15,9 +15,11 @@ from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noi
 from styleteleop.capture.virtual_body import VirtualHumanBody, humanoid_skeleton
 from styleteleop.control.controller import ANKLE_FLIP_BOUNDS, ControllerConfig
 from styleteleop.control.force_distribution import SoleGeometry, sole_torque_share
+from styleteleop.sim.character import Character
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
 SHIFT_SETTLE_S, SHIFT_PERIOD_S, SHIFT_AMPLITUDE_M = 1.5, 4.0, 0.06
+_COMMAND_TORQUES = Character.command_torques
 
 
 def standing_recording(stature_m: float, duration_s: float, rate_hz: float = 16.0) -> Recording:
@@ -191,15 +193,13 @@ def _torque_buzz_rms_nm(tmp_path, monkeypatch) -> float:
     torques' alternating part from one physics step to the next, (t[n+1] - 2 t[n] + t[n-1])/4
     (a +-A buzz at 300 Hz gives A)."""
     from styleteleop.capture.source import SourceOptions
-    from styleteleop.sim.character import Character
 
     log: list[tuple[int, float, np.ndarray]] = []
-    command = Character.command_torques
 
     def recording_command(self, torques):
         flat = np.concatenate([np.atleast_1d(np.asarray(v, dtype=float)) for v in torques.values()])
         log.append((id(self.world), self.world.time_s, flat))
-        return command(self, torques)
+        return _COMMAND_TORQUES(self, torques)  # the unpatched method: calls never nest
 
     monkeypatch.setattr(Character, "command_torques", recording_command)
     config = TeleopConfig(

@@ -43,6 +43,7 @@ import argparse
 import math
 import multiprocessing
 import sys
+from collections.abc import Callable
 from typing import NoReturn
 
 import numpy as np
@@ -60,7 +61,14 @@ from styleteleop.control.force_distribution import (
     sole_forces_for_com_force,
     sole_points_in_world_m,
 )
-from styleteleop.sim.character import FOOT_LINKS, LEG_JOINTS, URDF_TO_WORLD_XYZW, Character
+from styleteleop.sim.character import (
+    FOOT_FORWARD_IN_FOOT,
+    FOOT_LINKS,
+    LEG_JOINTS,
+    URDF_TO_WORLD_XYZW,
+    Character,
+    CharacterState,
+)
 from styleteleop.sim.fall import detect_fall
 from styleteleop.sim.world import World, WorldConfig
 
@@ -110,10 +118,13 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
 HELD: dict[str, dict[str, float]] = {
     # damping_cap c > 0: each joint PD's Kd at most c I_d / dt per DoF, I_d the DoF's
     # free-body inertia (control.damping, the loop's cap); 0: the PDs' Kd as drawn. The
-    # pelvis PD (world frame, delivered by the stance hip) keeps its pelvis_kd either way.
-    "simbicon": {"damping_cap": 0.0},
+    # pelvis PD (world frame, delivered by the hips) keeps its pelvis_kd, unless
+    # pelvis_damping_capped is 1: then the cap holds on each delivering hip's DoFs too
+    # (`_Pose.pelvis_torque_in_world`; 0 reproduces the session-8 and -9 runs).
+    "simbicon": {"damping_cap": 0.0, "pelvis_damping_capped": 0.0},
     "dcm": {
         "damping_cap": 0.0,
+        "pelvis_damping_capped": 0.0,
         "single_stance_s": 0.45,
         "double_stance_s": 0.0,
         "double_stance_gain": 0.0,  # 0: a passive double stance
@@ -124,6 +135,11 @@ HELD: dict[str, dict[str, float]] = {
         # s > 0: the double stance also ends, after DCM_MIN_DOUBLE_STANCE_S, once the rear
         # foot carries less than this share of the two feet's measured normal force.
         "double_stance_end_load_share": 0.0,
+        # d: the pendulum pivots at a point this far ahead of the stance ankle, along its
+        # foot, and each swing foot lands with that point (not its ankle) on the placement;
+        # 0: on the ankle (the session-8 runs). The measured centre of pressure of candidate
+        # 253's single stances sits 0.041 m ahead of the ankle on average (sd 0.008 m).
+        "pivot_ahead_of_ankle_m": 0.0,
     },
 }
 REACH_KNEE_RAD = -0.05
@@ -355,14 +371,31 @@ class _Pose:
             for side, target in ((swing, swing_knee_rad), (stance, params["stance_knee_rad"]))
         }
 
-    def pelvis_torque_in_world(self, params: dict[str, float]) -> np.ndarray:
-        """The pelvis PD to upright, facing +x, leaning forward by ``pelvis_lean_rad``."""
+    def pelvis_torque_in_world(
+        self, params: dict[str, float], delivering_hips: tuple[str, ...]
+    ) -> np.ndarray:
+        """The pelvis PD to upright, facing +x, leaning forward by ``pelvis_lean_rad``.
+
+        The ``delivering_hips`` (sides) put it on the pelvis in equal shares. With a Kd cap
+        and ``pelvis_damping_capped``, each share's damping is capped per DoF of its hip, in the hip's child frame: the
+        torque acts across that joint, on the pelvis and its thigh, and an uncapped
+        pelvis_kd of 50-300 N m s/rad, against the hips' free-body inertias of 0.01-0.19
+        kg m^2, buzzed the feet's loads at 300 Hz (90 <-> 850 N, session 10)."""
         target = Rotation.from_rotvec([0.0, params["pelvis_lean_rad"], 0.0]) * URDF_TO_WORLD
         pelvis = Rotation.from_quat(self.state.root_orientation_in_world_xyzw)
         error = (target * pelvis.inv()).as_rotvec()
-        return params["pelvis_kp"] * error - params["pelvis_kd"] * np.asarray(
-            self.state.root_angular_velocity_in_world_rad_per_s
-        )
+        angular_velocity = np.array(self.state.root_angular_velocity_in_world_rad_per_s)
+        kd = params["pelvis_kd"]
+        if self.max_kd_per_dof is None or params["pelvis_damping_capped"] <= 0:
+            return params["pelvis_kp"] * error - kd * angular_velocity
+        share = 1.0 / len(delivering_hips)
+        damping = np.zeros(3)
+        for side in delivering_hips:
+            hip_frame = self.link_in_world(f"{side}_hip")
+            max_kd = self.max_kd_per_dof[self.model.dof_slice(f"{side}_hip")] / share
+            velocity_in_hip = hip_frame.inv().apply(angular_velocity)
+            damping -= share * hip_frame.apply(np.minimum(kd, max_kd) * velocity_in_hip)
+        return params["pelvis_kp"] * error + damping
 
     def upper_body_torques(self) -> dict[str, np.ndarray]:
         torques = {
@@ -416,7 +449,7 @@ class _Simbicon:
             self.stance, swing = swing, self.stance
             self.lifting, self.state_time_s, self.steps = True, 0.0, self.steps + 1
         stance, state = self.stance, pose.state
-        pelvis_torque = pose.pelvis_torque_in_world(params)
+        pelvis_torque = pose.pelvis_torque_in_world(params, (stance,))
         stance_ankle = pose.link_position_m(f"{stance}_ankle")
         thigh = swing_thigh_in_world(
             params["swing_hip_rad"] if self.lifting else params["reach_hip_rad"],
@@ -460,8 +493,11 @@ class _Dcm:
                 self.double_stance_left_s, self.phase_time_s = None, 0.0
                 self.lift_off_ankle_m = pose.link_position_m(f"{swing}_ankle").copy()
         stance = self.stance
-        pelvis_torque = pose.pelvis_torque_in_world(params)
-        if self.double_stance_left_s is not None:
+        double_stance = self.double_stance_left_s is not None
+        pelvis_torque = pose.pelvis_torque_in_world(
+            params, (stance, swing) if double_stance else (stance,)
+        )
+        if double_stance:
             # Each hip puts half the pelvis torque on it (as crvc.root_torque_as_hip_torque_in_
             # child, here in scipy's rotations, in which the session-8 runs were measured).
             torques = {
@@ -517,7 +553,7 @@ class _Dcm:
             return {}
         time_constant_s = self._time_constant_s()
         target = double_stance_capture_point_target_m(
-            pose.link_position_m(f"{stance}_ankle")[:2],
+            self._pivot_m(pose, stance),
             stance,
             params["single_stance_s"],
             time_constant_s,
@@ -539,14 +575,26 @@ class _Dcm:
         force = np.array([force[0], force[1], 0.0])
         return com_force_as_leg_torques(pose, force, params["double_stance_through_soles"] > 0)
 
+    def _pivot_offset_m(self, pose: _Pose, side: str) -> np.ndarray:
+        """``pivot_ahead_of_ankle_m`` along that foot's horizontal forward axis [m, world]."""
+        forward = pose.link_in_world(FOOT_LINKS[side]).apply(FOOT_FORWARD_IN_FOOT)[:2]
+        length = float(np.linalg.norm(forward))
+        if length < 1e-6:  # a foot standing on its toes or heel: straight ahead
+            return np.array([self.params["pivot_ahead_of_ankle_m"], 0.0])
+        return self.params["pivot_ahead_of_ankle_m"] * forward / length
+
+    def _pivot_m(self, pose: _Pose, side: str) -> np.ndarray:
+        """Where the pendulum on that foot pivots [m, horizontal, world]."""
+        return pose.link_position_m(f"{side}_ankle")[:2] + self._pivot_offset_m(pose, side)
+
     def _swing_ankle_target_m(self, pose: _Pose, swing: str) -> np.ndarray:
         """On the path from the lift-off to the foot placement, which is re-aimed every step."""
         params, state = self.params, pose.state
         single_stance_s = params["single_stance_s"]
         time_constant_s = self._time_constant_s()
-        stance_ankle = pose.link_position_m(f"{OTHER_SIDE[swing]}_ankle")[:2]
+        pivot = self._pivot_m(pose, OTHER_SIDE[swing])
         capture_point = predicted_capture_point_m(
-            state.com_position_in_world_m[:2] - stance_ankle,
+            state.com_position_in_world_m[:2] - pivot,
             state.com_velocity_in_world_m_per_s[:2],
             max(single_stance_s - self.phase_time_s, 0.0),
             time_constant_s,
@@ -568,7 +616,8 @@ class _Dcm:
         progress = min(self.phase_time_s / single_stance_s, 1.0)
         eased = progress * progress * (3.0 - 2.0 * progress)
         lift_off = self.lift_off_ankle_m[:2]
-        horizontal = lift_off + eased * (stance_ankle + placement - lift_off)
+        landing_ankle = pivot + placement - self._pivot_offset_m(pose, swing)
+        horizontal = lift_off + eased * (landing_ankle - lift_off)
         height = ANKLE_HEIGHT_M + params["clearance_m"] * math.sin(math.pi * progress)
         if progress >= 1.0:
             height -= DCM_LANDING_DEPTH_M
@@ -636,8 +685,14 @@ def _sole_force_leg_torques(pose: _Pose, force_in_world_n: np.ndarray) -> dict[s
 CONTROLLERS = {"simbicon": _Simbicon, "dcm": _Dcm}
 
 
-def simulate(controller: str, params: dict[str, float], duration_s: float) -> dict:
-    """Walk for up to ``duration_s``: the fall time (None if it stood), steps, COM travel."""
+def simulate(
+    controller: str,
+    params: dict[str, float],
+    duration_s: float,
+    on_step: Callable[[CharacterState], None] | None = None,
+) -> dict:
+    """Walk for up to ``duration_s``: the fall time (None if it stood), steps, COM travel.
+    ``on_step`` sees each physics step's state before its torques are computed."""
     with World() as world:
         character = Character(world)
         walker = CONTROLLERS[controller](params)
@@ -655,6 +710,8 @@ def simulate(controller: str, params: dict[str, float], duration_s: float) -> di
             if detect_fall(state):
                 fall_time_s = state.time_s
                 break
+            if on_step is not None:
+                on_step(state)
             max_kd = (
                 capped_derivative_gains(
                     np.inf,

@@ -198,6 +198,90 @@ def test_the_damping_cap_bounds_each_dofs_kd_and_leaves_the_rest(walk) -> None:
             )
 
 
+@pytest.mark.parametrize(
+    ("delivering", "capped", "expected"),
+    [
+        # One hip: only its twist DoF (child y, the world's vertical at rest) is capped at
+        # 2, so the vertical part is -2 x 3 instead of -20 x 3.
+        (("right",), 1.0, [-20.0, -40.0, -6.0]),
+        # Two hips, half each: the right's share is capped at 2 / 0.5 = 4 on its twist,
+        # 0.5 x (-4 x 3) + 0.5 x (-20 x 3) = -36.
+        (("right", "left"), 1.0, [-20.0, -40.0, -36.0]),
+        # pelvis_damping_capped 0: the pelvis keeps its pelvis_kd (the session 8-9 runs).
+        (("right",), 0.0, [-20.0, -40.0, -60.0]),
+    ],
+)
+def test_the_pelvis_damping_is_capped_on_each_delivering_hip(
+    walk, delivering, capped, expected
+) -> None:
+    """The pelvis turning at (1, 2, 3) rad/s in the world, Kd 20, no P term, at rest (each
+    thigh's child frame: x forward, y up, z to the right, so world z is the hip's twist)."""
+    with World() as world:
+        character = Character(world)
+        state = character.read_state()
+        model = character.model
+        caps = np.full(model.dof_count, np.inf)
+        caps[model.dof_slice("right_hip").start + 1] = 2.0
+        turning = dataclasses.replace(
+            state, root_angular_velocity_in_world_rad_per_s=np.array([1.0, 2.0, 3.0])
+        )
+        params = {
+            "pelvis_kp": 0.0,
+            "pelvis_kd": 20.0,
+            "pelvis_lean_rad": 0.0,
+            "pelvis_damping_capped": capped,
+        }
+        torque = walk._Pose(turning, model, caps).pelvis_torque_in_world(params, delivering)
+        np.testing.assert_allclose(torque, expected, atol=1e-9)
+
+
+def _feet_load_buzz_n(walk, params: dict[str, float]) -> float:
+    """The median |N_k - (N_k-1 + N_k+1) / 2| of the feet's summed normal force over 1.5 s
+    [N]: a period-2 (300 Hz) oscillation's size, 0 for a smooth load."""
+    loads: list[float] = []
+    walk.simulate(
+        "dcm",
+        params,
+        duration_s=1.5,
+        on_step=lambda state: loads.append(sum(state.foot_normal_forces_n.values())),
+    )
+    n = np.array(loads)
+    return float(np.median(np.abs(n[1:-1] - 0.5 * (n[:-2] + n[2:]))))
+
+
+def test_capping_the_pelvis_damping_stops_the_feet_loads_buzzing(walk) -> None:
+    """Candidate 253 with the joints' cap at 0.5: its pelvis_kd of 53 N m s/rad buzzes the
+    feet's loads (measured: a median of 135 N against 441 N of weight, alternating between
+    ~90 and ~850 N on other candidates); capped on the hips, 0 N."""
+    params = {**walk.candidate("dcm", 253), "damping_cap": 0.5}
+    assert _feet_load_buzz_n(walk, {**params, "pelvis_damping_capped": 1.0}) < 10.0
+    assert _feet_load_buzz_n(walk, {**params, "pelvis_damping_capped": 0.0}) > 60.0
+
+
+def test_the_pendulum_pivots_ahead_of_the_ankle_along_the_foot(walk) -> None:
+    """0.04 m ahead along the foot's horizontal forward axis: +x at rest, +y for a foot
+    turned 90 deg to the left."""
+    params = {**walk.candidate("dcm", 253), "pivot_ahead_of_ankle_m": 0.04}
+    walker = walk._Dcm(params)
+    with World() as world:
+        character = Character(world)
+        state = character.read_state()
+        model = character.model
+        ankle = state.link_frame_positions_in_world_m[model.link_index("left_ankle")][:2]
+        pose = walk._Pose(state, model)
+        np.testing.assert_allclose(walker._pivot_m(pose, "left"), ankle + [0.04, 0.0], atol=1e-9)
+        orientations = np.array(state.link_orientations_in_world_xyzw)
+        foot = model.link_index("left_ankle")
+        turned = Rotation.from_euler("z", 90.0, degrees=True) * Rotation.from_quat(
+            orientations[foot]
+        )
+        orientations[foot] = turned.as_quat()
+        pose = walk._Pose(
+            dataclasses.replace(state, link_orientations_in_world_xyzw=orientations), model
+        )
+        np.testing.assert_allclose(walker._pivot_m(pose, "left"), ankle + [0.0, 0.04], atol=1e-9)
+
+
 def test_the_double_stance_ends_when_the_rear_foot_is_unloaded(walk) -> None:
     """Share 0.2: 50 N of 450 (0.11) on the rear foot ends it, 200 of 400 does not; nor does
     the landing's first 0.05 s, nor a share of 0 (the rule off)."""

@@ -140,6 +140,9 @@ HELD: dict[str, dict[str, float]] = {
         # 0: on the ankle (the session-8 runs). The measured centre of pressure of candidate
         # 253's single stances sits 0.041 m ahead of the ankle on average (sd 0.008 m).
         "pivot_ahead_of_ankle_m": 0.0,
+        # g > 0: the gait's offsets are built for speed_m_per_s + g x (speed_m_per_s - the
+        # COM's speed over the last step) (`_Dcm._gait_speed_m_per_s`); 0: speed_m_per_s.
+        "speed_feedback_gain": 0.0,
     },
 }
 REACH_KNEE_RAD = -0.05
@@ -166,6 +169,7 @@ DCM_MIN_SINGLE_STANCE_S = 0.2  # a touch before this does not end the single sta
 DCM_MIN_DOUBLE_STANCE_S = 0.05  # the landing's first loads do not end the double stance
 SOLE = SoleGeometry()  # this character's foot (its defaults, checked against PyBullet)
 DCM_LANDING_DEPTH_M = 0.02  # after single_stance_s the swing ankle is aimed this far down
+DCM_MAX_SPEED_CORRECTION_M_PER_S = 0.5  # speed_feedback_gain's correction at most this
 
 
 def candidate(controller: str, number: int) -> dict[str, float]:
@@ -471,6 +475,8 @@ class _Dcm:
         self.stance, self.phase_time_s, self.steps = "left", 0.0, 0
         self.double_stance_left_s: float | None = None
         self.lift_off_ankle_m: np.ndarray | None = None
+        self.last_touchdown: tuple[float, float] | None = None  # (time [s], COM x [m])
+        self.last_step_speed_m_per_s: float | None = None  # the COM's, touchdown to touchdown
 
     def step(self, pose: _Pose, dt: float) -> dict[str, np.ndarray]:
         params, swing, state = self.params, OTHER_SIDE[self.stance], pose.state
@@ -487,6 +493,7 @@ class _Dcm:
             self.stance, swing = swing, self.stance
             self.phase_time_s, self.steps = 0.0, self.steps + 1
             self.double_stance_left_s = params["double_stance_s"]
+            self._note_touchdown(state.time_s, float(state.com_position_in_world_m[0]))
         if self.double_stance_left_s is not None:
             self.double_stance_left_s -= dt
             if self.double_stance_left_s <= 0 or self._rear_foot_unloaded(state, swing):
@@ -531,6 +538,24 @@ class _Dcm:
         total = loads["left"] + loads["right"]
         return total > 0 and loads[rear] / total < share
 
+    def _note_touchdown(self, time_s: float, com_x_m: float) -> None:
+        if self.last_touchdown is not None and time_s > self.last_touchdown[0]:
+            last_time_s, last_com_x_m = self.last_touchdown
+            self.last_step_speed_m_per_s = (com_x_m - last_com_x_m) / (time_s - last_time_s)
+        self.last_touchdown = (time_s, com_x_m)
+
+    def _gait_speed_m_per_s(self) -> float:
+        """The speed the steady offsets are built for [m/s]: ``speed_m_per_s``, plus
+        ``speed_feedback_gain`` times its shortfall over the last step (within
+        `DCM_MAX_SPEED_CORRECTION_M_PER_S`): the pendulum's model is not the body, so the
+        offsets alone leave the walker at another speed than the one asked."""
+        speed, gain = self.params["speed_m_per_s"], self.params["speed_feedback_gain"]
+        if gain <= 0 or self.last_step_speed_m_per_s is None:
+            return speed
+        correction = gain * (speed - self.last_step_speed_m_per_s)
+        limit = DCM_MAX_SPEED_CORRECTION_M_PER_S
+        return speed + float(np.clip(correction, -limit, limit))
+
     def _time_constant_s(self) -> float:
         scale = self.params["time_constant_scale"]
         return scale * math.sqrt(COM_HEIGHT_OVER_ANKLE_M / GRAVITY_M_PER_S2)
@@ -558,7 +583,7 @@ class _Dcm:
             params["single_stance_s"],
             time_constant_s,
             params["step_width_m"],
-            params["speed_m_per_s"],
+            self._gait_speed_m_per_s(),
         )
         capture_point = (
             state.com_position_in_world_m[:2]
@@ -605,7 +630,7 @@ class _Dcm:
             self._placement_period_s(),
             time_constant_s,
             params["step_width_m"],
-            params["speed_m_per_s"],
+            self._gait_speed_m_per_s(),
         )
         # No crossing under the stance foot, no step longer than the leg.
         outward_m = LEFT_IN_WORLD_SIGN[swing] * placement[1]
@@ -814,6 +839,16 @@ def main() -> None:
         f"{args.controller}, {args.search} candidates ({fixed_text}): "
         f"{stood} up all {args.duration:g} s"
     )
+    if stood:
+        speeds = sorted(
+            results[n]["travel_x_m"] / args.duration
+            for n in results
+            if results[n]["fall_time_s"] is None
+        )
+        print(
+            f"  their mean speed along x [m/s]: min {speeds[0]:+.2f}, "
+            f"median {speeds[len(speeds) // 2]:+.2f}, max {speeds[-1]:+.2f}"
+        )
     for number in ranked[:5]:
         print(f"  candidate {number}:", _describe(results[number], args.duration))
 

@@ -282,6 +282,24 @@ def test_the_pendulum_pivots_ahead_of_the_ankle_along_the_foot(walk) -> None:
         np.testing.assert_allclose(walker._pivot_m(pose, "left"), ankle + [0.0, 0.04], atol=1e-9)
 
 
+def test_the_speed_feedback_adds_the_last_steps_shortfall(walk) -> None:
+    """Asked 0.8 m/s at gain 1: 0.8 before two touchdowns; after a step at 0.5 m/s (0.25 m in
+    0.5 s), 0.8 + 0.3; after one at -0.2 m/s the correction, 1.0, is held at 0.5; gain 0
+    keeps 0.8."""
+    params = {**walk.candidate("dcm", 253), "speed_m_per_s": 0.8}
+    walker = walk._Dcm({**params, "speed_feedback_gain": 1.0})
+    off = walk._Dcm({**params, "speed_feedback_gain": 0.0})
+    walker._note_touchdown(1.0, 0.2)
+    assert walker._gait_speed_m_per_s() == 0.8
+    for each in (walker, off):
+        each._note_touchdown(1.0, 0.2)
+        each._note_touchdown(1.5, 0.45)
+    assert walker._gait_speed_m_per_s() == pytest.approx(1.1)
+    assert off._gait_speed_m_per_s() == 0.8
+    walker._note_touchdown(2.0, 0.35)
+    assert walker._gait_speed_m_per_s() == pytest.approx(1.3)
+
+
 def test_the_double_stance_ends_when_the_rear_foot_is_unloaded(walk) -> None:
     """Share 0.2: 50 N of 450 (0.11) on the rear foot ends it, 200 of 400 does not; nor does
     the landing's first 0.05 s, nor a share of 0 (the rule off)."""

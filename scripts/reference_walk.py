@@ -120,7 +120,7 @@ HELD: dict[str, dict[str, float]] = {
     # free-body inertia (control.damping, the loop's cap); 0: the PDs' Kd as drawn. The
     # pelvis PD (world frame, delivered by the hips) keeps its pelvis_kd, unless
     # pelvis_damping_capped is 1: then the cap holds on each delivering hip's DoFs too
-    # (`_Pose.pelvis_torque_in_world`; 0 reproduces the session-8 and -9 runs).
+    # (`_Pose.pelvis_torque_shares_in_world`; 0 reproduces the session-8 and -9 runs).
     "simbicon": {"damping_cap": 0.0, "pelvis_damping_capped": 0.0},
     "dcm": {
         "damping_cap": 0.0,
@@ -375,31 +375,38 @@ class _Pose:
             for side, target in ((swing, swing_knee_rad), (stance, params["stance_knee_rad"]))
         }
 
-    def pelvis_torque_in_world(
+    def pelvis_torque_shares_in_world(
         self, params: dict[str, float], delivering_hips: tuple[str, ...]
-    ) -> np.ndarray:
-        """The pelvis PD to upright, facing +x, leaning forward by ``pelvis_lean_rad``.
+    ) -> dict[str, np.ndarray]:
+        """Each delivering hip's (by side) equal share of the pelvis PD [N m, world]: to
+        upright, facing +x, leaning forward by ``pelvis_lean_rad``.
 
-        The ``delivering_hips`` (sides) put it on the pelvis in equal shares. With a Kd cap
-        and ``pelvis_damping_capped``, each share's damping is capped per DoF of its hip, in the hip's child frame: the
-        torque acts across that joint, on the pelvis and its thigh, and an uncapped
-        pelvis_kd of 50-300 N m s/rad, against the hips' free-body inertias of 0.01-0.19
-        kg m^2, buzzed the feet's loads at 300 Hz (90 <-> 850 N, session 10)."""
+        With a Kd cap and ``pelvis_damping_capped``, each share's damping is capped per DoF
+        of its own hip, in the hip's child frame: the torque acts across that joint, on the
+        pelvis and its thigh, and an uncapped pelvis_kd of 50-300 N m s/rad, against the
+        hips' free-body inertias of 0.01-0.19 kg m^2, buzzed the feet's loads at 300 Hz
+        (90 <-> 850 N, session 10)."""
         target = Rotation.from_rotvec([0.0, params["pelvis_lean_rad"], 0.0]) * URDF_TO_WORLD
         pelvis = Rotation.from_quat(self.state.root_orientation_in_world_xyzw)
         error = (target * pelvis.inv()).as_rotvec()
         angular_velocity = np.array(self.state.root_angular_velocity_in_world_rad_per_s)
         kd = params["pelvis_kd"]
         if self.max_kd_per_dof is None or params["pelvis_damping_capped"] <= 0:
-            return params["pelvis_kp"] * error - kd * angular_velocity
+            whole = params["pelvis_kp"] * error - kd * angular_velocity
+            if len(delivering_hips) == 1:
+                return {delivering_hips[0]: whole}
+            return {side: whole / len(delivering_hips) for side in delivering_hips}
         share = 1.0 / len(delivering_hips)
-        damping = np.zeros(3)
+        shares = {}
         for side in delivering_hips:
             hip_frame = self.link_in_world(f"{side}_hip")
             max_kd = self.max_kd_per_dof[self.model.dof_slice(f"{side}_hip")] / share
             velocity_in_hip = hip_frame.inv().apply(angular_velocity)
-            damping -= share * hip_frame.apply(np.minimum(kd, max_kd) * velocity_in_hip)
-        return params["pelvis_kp"] * error + damping
+            shares[side] = share * (
+                params["pelvis_kp"] * error
+                - hip_frame.apply(np.minimum(kd, max_kd) * velocity_in_hip)
+            )
+        return shares
 
     def upper_body_torques(self) -> dict[str, np.ndarray]:
         torques = {
@@ -453,7 +460,7 @@ class _Simbicon:
             self.stance, swing = swing, self.stance
             self.lifting, self.state_time_s, self.steps = True, 0.0, self.steps + 1
         stance, state = self.stance, pose.state
-        pelvis_torque = pose.pelvis_torque_in_world(params, (stance,))
+        pelvis_torque = pose.pelvis_torque_shares_in_world(params, (stance,))[stance]
         stance_ankle = pose.link_position_m(f"{stance}_ankle")
         thigh = swing_thigh_in_world(
             params["swing_hip_rad"] if self.lifting else params["reach_hip_rad"],
@@ -501,15 +508,16 @@ class _Dcm:
                 self.lift_off_ankle_m = pose.link_position_m(f"{swing}_ankle").copy()
         stance = self.stance
         double_stance = self.double_stance_left_s is not None
-        pelvis_torque = pose.pelvis_torque_in_world(
+        pelvis_shares = pose.pelvis_torque_shares_in_world(
             params, (stance, swing) if double_stance else (stance,)
         )
         if double_stance:
-            # Each hip puts half the pelvis torque on it (as crvc.root_torque_as_hip_torque_in_
-            # child, here in scipy's rotations, in which the session-8 runs were measured).
+            # Each hip puts its half of the pelvis torque on it (as crvc.root_torque_as_hip_
+            # torque_in_child, here in scipy's rotations, in which the session-8 runs were
+            # measured).
             torques = {
-                f"{side}_hip": pose.link_in_world(f"{side}_hip").inv().apply(-0.5 * pelvis_torque)
-                for side in (stance, swing)
+                f"{side}_hip": pose.link_in_world(f"{side}_hip").inv().apply(-share)
+                for side, share in pelvis_shares.items()
             }
             swing_knee_rad = params["stance_knee_rad"]
             torques[f"{swing}_ankle"] = pose.stance_ankle(swing, params)
@@ -519,7 +527,7 @@ class _Dcm:
             thigh, swing_knee_rad = leg_ik(
                 pose.link_position_m(f"{swing}_hip"), self._swing_ankle_target_m(pose, swing)
             )
-            torques = pose.stance_and_swing_hips(stance, thigh, pelvis_torque, params)
+            torques = pose.stance_and_swing_hips(stance, thigh, pelvis_shares[stance], params)
             torques[f"{swing}_ankle"] = pose.level_swing_ankle(swing, params)
         torques.update(pose.knees(swing, swing_knee_rad, params))
         torques[f"{stance}_ankle"] = pose.stance_ankle(stance, params)

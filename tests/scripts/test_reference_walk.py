@@ -203,12 +203,21 @@ def test_the_damping_cap_bounds_each_dofs_kd_and_leaves_the_rest(walk) -> None:
     [
         # One hip: only its twist DoF (child y, the world's vertical at rest) is capped at
         # 2, so the vertical part is -2 x 3 instead of -20 x 3.
-        (("right",), 1.0, [-20.0, -40.0, -6.0]),
+        (("right",), 1.0, {"right": [-20.0, -40.0, -6.0]}),
         # Two hips, half each: the right's share is capped at 2 / 0.5 = 4 on its twist,
-        # 0.5 x (-4 x 3) + 0.5 x (-20 x 3) = -36.
-        (("right", "left"), 1.0, [-20.0, -40.0, -36.0]),
+        # 0.5 x (-4 x 3); the left's is not, 0.5 x (-20 x 3).
+        (
+            ("right", "left"),
+            1.0,
+            {"right": [-10.0, -20.0, -6.0], "left": [-10.0, -20.0, -30.0]},
+        ),
         # pelvis_damping_capped 0: the pelvis keeps its pelvis_kd (the session 8-9 runs).
-        (("right",), 0.0, [-20.0, -40.0, -60.0]),
+        (("right",), 0.0, {"right": [-20.0, -40.0, -60.0]}),
+        (
+            ("right", "left"),
+            0.0,
+            {"right": [-10.0, -20.0, -30.0], "left": [-10.0, -20.0, -30.0]},
+        ),
     ],
 )
 def test_the_pelvis_damping_is_capped_on_each_delivering_hip(
@@ -231,8 +240,10 @@ def test_the_pelvis_damping_is_capped_on_each_delivering_hip(
             "pelvis_lean_rad": 0.0,
             "pelvis_damping_capped": capped,
         }
-        torque = walk._Pose(turning, model, caps).pelvis_torque_in_world(params, delivering)
-        np.testing.assert_allclose(torque, expected, atol=1e-9)
+        shares = walk._Pose(turning, model, caps).pelvis_torque_shares_in_world(params, delivering)
+        assert set(shares) == set(expected)
+        for side, torque in expected.items():
+            np.testing.assert_allclose(shares[side], torque, atol=1e-9)
 
 
 def _feet_load_buzz_n(walk, params: dict[str, float]) -> float:

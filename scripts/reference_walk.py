@@ -393,8 +393,6 @@ class _Pose:
         kd = params["pelvis_kd"]
         if self.max_kd_per_dof is None or params["pelvis_damping_capped"] <= 0:
             whole = params["pelvis_kp"] * error - kd * angular_velocity
-            if len(delivering_hips) == 1:
-                return {delivering_hips[0]: whole}
             return {side: whole / len(delivering_hips) for side in delivering_hips}
         share = 1.0 / len(delivering_hips)
         shares = {}

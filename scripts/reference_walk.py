@@ -61,6 +61,15 @@ from styleteleop.control.force_distribution import (
     sole_forces_for_com_force,
     sole_points_in_world_m,
 )
+from styleteleop.motion.walker_legs import (
+    ANKLE_HEIGHT_M,
+    COM_HEIGHT_OVER_ANKLE_M,
+    LEFT_SIGN,
+    dcm_foot_placement_m,
+    leg_ik,
+    predicted_capture_point_m,
+    steady_foot_offset_from_capture_point_m,
+)
 from styleteleop.sim.character import (
     FOOT_FORWARD_IN_FOOT,
     FOOT_LINKS,
@@ -155,13 +164,10 @@ UPPER_BODY_GAINS = {  # (Kp, Kd), each joint held at its rest rotation
 }
 ELBOW_TARGET_RAD, ELBOW_KP, ELBOW_KD = 0.2, 30.0, 0.5
 OTHER_SIDE = {"left": "right", "right": "left"}
-LEFT_IN_WORLD_SIGN = {"left": 1.0, "right": -1.0}  # the character faces +x, its left is +y
-# Hip to knee, knee to ankle: the rest pose's link-frame distances (0.4215, 0.4099 m), rounded.
-THIGH_M, SHANK_M = 0.421, 0.41
-ANKLE_HEIGHT_M = 0.05  # over the ground, standing
-# The pendulum's height: the standing COM is 0.842 m over the ankles; the search scales the
-# time constant by 0.8-1.3 (``time_constant_scale``), which covers the difference.
-COM_HEIGHT_OVER_ANKLE_M = 0.82
+LEFT_IN_WORLD_SIGN = LEFT_SIGN  # the character faces +x, its left is +y
+# The pendulum's height (walker_legs.COM_HEIGHT_OVER_ANKLE_M, 0.82 m): the standing COM is
+# 0.842 m over the ankles; the search scales the time constant by 0.8-1.3
+# (``time_constant_scale``), which covers the difference.
 GRAVITY_M_PER_S2 = WorldConfig().gravity_m_per_s2
 SIMBICON_MIN_REACH_S = 0.02  # a touch sooner after the lift ends does not end the step
 DCM_MAX_STEP_WIDTH_M, DCM_MAX_STEP_LENGTH_M = 0.4, 0.45
@@ -196,56 +202,6 @@ def swing_thigh_in_world(
     # A rotation about world -y moves the foot forward, about +x towards +y.
     swing = Rotation.from_rotvec([lateral, 0.0, 0.0]) * Rotation.from_rotvec([0.0, -sagittal, 0.0])
     return swing * URDF_TO_WORLD
-
-
-def predicted_capture_point_m(
-    com_from_ankle_m: np.ndarray,
-    com_velocity_m_per_s: np.ndarray,
-    horizon_s: float,
-    time_constant_s: float,
-) -> np.ndarray:
-    """The linear inverted pendulum's capture point, x + T_c v, ``horizon_s`` from now, about
-    the ankle it stands on [m, horizontal, from that ankle]: x(t) = x cosh(t / T_c) + T_c v
-    sinh(t / T_c), v(t) = x / T_c sinh(t / T_c) + v cosh(t / T_c), so the capture point grows
-    as x + T_c v times exp(t / T_c)."""
-    x, v = np.asarray(com_from_ankle_m), np.asarray(com_velocity_m_per_s)
-    return (x + time_constant_s * v) * math.exp(horizon_s / time_constant_s)
-
-
-def steady_foot_offset_from_capture_point_m(
-    side: str,
-    step_period_s: float,
-    time_constant_s: float,
-    step_width_m: float,
-    speed_m_per_s: float,
-) -> np.ndarray:
-    """Where a foot lands from the capture point in a steady gait [m, horizontal] (the
-    divergent component of motion's step-to-step map, capture-point walking). The capture
-    point runs away from its stance foot by exp(T / T_c) over a step of period T: a step of
-    length L = speed x T repeats when the foot lands L / (exp(T / T_c) - 1) behind it, and
-    alternating steps of width w when it lands w / (exp(T / T_c) + 1) out to ``side``."""
-    growth = math.exp(step_period_s / time_constant_s)
-    return np.array(
-        [
-            -speed_m_per_s * step_period_s / (growth - 1.0),
-            LEFT_IN_WORLD_SIGN[side] * step_width_m / (growth + 1.0),
-        ]
-    )
-
-
-def dcm_foot_placement_m(
-    capture_point_at_touchdown_m: np.ndarray,
-    swing_side: str,
-    step_period_s: float,
-    time_constant_s: float,
-    step_width_m: float,
-    speed_m_per_s: float,
-) -> np.ndarray:
-    """Where the swing ankle lands [m, horizontal, from the stance ankle] for a steady gait:
-    the capture point at the touchdown plus `steady_foot_offset_from_capture_point_m`."""
-    return np.asarray(capture_point_at_touchdown_m) + steady_foot_offset_from_capture_point_m(
-        swing_side, step_period_s, time_constant_s, step_width_m, speed_m_per_s
-    )
 
 
 def double_stance_capture_point_target_m(
@@ -285,29 +241,6 @@ def double_stance_com_force_n(
     )
     norm = float(np.linalg.norm(force))
     return force * (max_force_n / norm) if norm > max_force_n else force
-
-
-def leg_ik(hip_in_world_m: np.ndarray, ankle_in_world_m: np.ndarray) -> tuple[Rotation, float]:
-    """(thigh link orientation in the world, knee angle [rad, <= 0]) that put the ankle at
-    ``ankle_in_world_m`` (or as far towards it as the leg reaches), the leg in the plane
-    through the hip-ankle line and the world's +x, the knee bent forward."""
-    reach = np.asarray(ankle_in_world_m, dtype=float) - np.asarray(hip_in_world_m, dtype=float)
-    along = reach / np.linalg.norm(reach)
-    distance = min(float(np.linalg.norm(reach)), THIGH_M + SHANK_M - 1e-4)
-    cos_knee = (THIGH_M**2 + SHANK_M**2 - distance**2) / (2 * THIGH_M * SHANK_M)
-    knee_rad = -(math.pi - math.acos(np.clip(cos_knee, -1.0, 1.0)))
-    cos_hip = (THIGH_M**2 + distance**2 - SHANK_M**2) / (2 * THIGH_M * distance)
-    opening_rad = math.acos(np.clip(cos_hip, -1.0, 1.0))
-    axis = np.cross(along, [1.0, 0.0, 0.0])  # undefined for a hip-ankle line along +x
-    axis /= np.linalg.norm(axis)
-    # Turning the hip-ankle line about (line x +x) by a positive angle turns it towards +x:
-    # the thigh opens forward, so the knee bends forward.
-    thigh_down = Rotation.from_rotvec(opening_rad * axis).apply(along)
-    # The knee turns about the thigh's z axis: the leg's plane's normal, near the world's -y.
-    y_axis, z_axis = -thigh_down, axis
-    return Rotation.from_matrix(
-        np.column_stack([np.cross(y_axis, z_axis), y_axis, z_axis])
-    ), knee_rad
 
 
 def stance_hip_torque_in_world(

@@ -32,6 +32,7 @@ from styleteleop.motion.stage import (
     velocity_over_window_m_per_s,
 )
 from styleteleop.motion.stance import StanceState
+from styleteleop.motion.walker_legs import ANKLE_HEIGHT_M, walker_leg_joint_targets
 from styleteleop.processing.joint_map import character_root_orientation
 from styleteleop.processing.stage import stage_for_recording, virtual_operator_neutral_frame
 from styleteleop.sim.character import Character
@@ -502,3 +503,30 @@ def test_a_swing_starts_where_the_foot_lifted_and_reaches_the_step_target(
         np.testing.assert_allclose(
             outputs[blend_s][swing_ticks - 1].targets.joint_positions[name], value, atol=1e-12
         )
+
+
+def test_the_stage_gives_the_walkers_legs_in_single_stance(rest_state) -> None:
+    """`leg_targets="walker"` on the lift-off set-up of tests/motion/test_stage.py: the walker's
+    timing lifts the left foot on the operator's lift-off, and the legs' targets are
+    `walker_leg_joint_targets` of its first tick (the swing at its lift-off ankle)."""
+    model, state = rest_state
+    lifted, moving = left_foot_lifting(model, state)
+    config = MotionConfig(engage_s=0.0, leg_targets="walker")
+    stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+    output = stage.update(lifted, moving)
+    assert output.stance is StanceState.RIGHT_STANCE
+    assert output.targets.stance is StanceState.RIGHT_STANCE
+    joints = output.targets.joint_positions
+    ankle = moving.link_frame_positions_in_world_m[model.link_index("left_ankle")]
+    heading = output.features.heading_rad  # the filter starts at the operator's H
+    expected = walker_leg_joint_targets(
+        config.walker_legs,
+        Side.LEFT,
+        np.array([ankle[0], ankle[1], ANKLE_HEIGHT_M]),
+        moving.link_frame_positions_in_world_m[model.link_index("left_hip")],
+        Rotation.from_quat(moving.root_orientation_in_world_xyzw),
+        Rotation.from_quat(moving.link_orientations_in_world_xyzw[model.link_index("left_knee")]),
+        heading,
+    )
+    for name, value in expected.items():
+        np.testing.assert_allclose(joints[name], value, atol=1e-12)

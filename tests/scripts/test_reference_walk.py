@@ -1,6 +1,7 @@
-"""scripts/reference_walk.py: SIMBICON's swing feedback and torso rule, the pendulum's capture
-point and foot placement, the leg IK, against hand-computed cases; the seeded candidates; a
-short walk of each controller; the bad-input line."""
+"""scripts/reference_walk.py: SIMBICON's swing feedback and torso rule, the double stance's
+capture-point target and force, against hand-computed cases; the seeded candidates; a short
+walk of each controller; the bad-input line. (The pendulum's capture point, the foot placement
+and the leg IK it shares with the loop are tested in tests/motion/test_walker_legs.py.)"""
 
 from __future__ import annotations
 
@@ -68,36 +69,6 @@ def test_the_two_hips_put_the_pelvis_torque_on_the_pelvis(walk) -> None:
     np.testing.assert_allclose(stance, [-13.0, -1.0, -1.0])
 
 
-def test_the_capture_point_grows_by_exp_t_over_tc(walk) -> None:
-    x, v, tc = np.array([0.05, -0.02]), np.array([0.3, 0.1]), 0.29
-    np.testing.assert_allclose(walk.predicted_capture_point_m(x, v, 0.0, tc), x + tc * v)
-    # against the pendulum's closed form, x(t) + T_c v(t), at t = 0.2 s
-    t = 0.2
-    x_t = x * math.cosh(t / tc) + tc * v * math.sinh(t / tc)
-    v_t = x / tc * math.sinh(t / tc) + v * math.cosh(t / tc)
-    np.testing.assert_allclose(walk.predicted_capture_point_m(x, v, t, tc), x_t + tc * v_t)
-
-
-def test_a_steady_gait_lands_behind_and_outside_the_capture_point(walk) -> None:
-    # period 0.5 s, T_c 0.25 s: growth e^2 = 7.389; step 0.4 m (0.8 m/s), width 0.2 m
-    placement = walk.dcm_foot_placement_m(np.array([1.0, 0.0]), "left", 0.5, 0.25, 0.2, 0.8)
-    np.testing.assert_allclose(placement, [1.0 - 0.4 / 6.389056, 0.2 / 8.389056], rtol=1e-6)
-    right = walk.dcm_foot_placement_m(np.array([1.0, 0.0]), "right", 0.5, 0.25, 0.2, 0.8)
-    assert right[1] == pytest.approx(-placement[1])
-
-
-def test_the_steady_offsets_repeat_step_after_step(walk) -> None:
-    # The capture point starts b ahead of (in from) its foot, runs to b e^(T/Tc) by the
-    # touchdown, and the next foot lands b behind (out from) it: steady when the step length
-    # L (the width w) is what lies between the two feet.
-    growth = math.exp(0.5 / 0.25)
-    offset = walk.steady_foot_offset_from_capture_point_m("left", 0.5, 0.25, 0.2, 0.8)
-    behind, out = -offset[0], offset[1]
-    assert behind > 0 and out > 0
-    assert behind * growth - behind == pytest.approx(0.4)  # feet 0.4 m apart along x
-    assert out * growth + out == pytest.approx(0.2)  # and 0.2 m apart across
-
-
 def test_the_double_stance_target_lies_ahead_of_and_inside_the_new_stance_foot(walk) -> None:
     # T 0.45 s, T_c 0.3 s: growth e^1.5 = 4.4817; step 0.3 x 0.45 = 0.135 m, width 0.15 m
     ankle = np.array([1.0, 0.1])
@@ -117,36 +88,6 @@ def test_the_double_stance_force_pulls_the_capture_point_to_its_target(walk) -> 
         np.array([0.0, 0.0]), np.array([0.3, 0.4]), 45.0, 0.3, 2.0, 100.0
     )
     np.testing.assert_allclose(capped, [60.0, 80.0])  # 500 N along (0.6, 0.8), cut to 100 N
-
-
-@pytest.mark.parametrize(
-    "ankle", [[0.1, 0.2, 0.1], [-0.2, 0.0, 0.1], [0.0, 0.085, 0.3], [0.25, 0.1, 0.2]]
-)
-def test_the_leg_ik_reaches_the_ankle_with_the_knee_forward(walk, ankle) -> None:
-    hip = np.array([0.0, 0.085, 0.88])
-    thigh, knee_rad = walk.leg_ik(hip, np.array(ankle))
-    knee = hip + thigh.apply([0.0, -walk.THIGH_M, 0.0])
-    shank = thigh * Rotation.from_rotvec([0.0, 0.0, knee_rad])
-    reached = knee + shank.apply([0.0, -walk.SHANK_M, 0.0])
-    np.testing.assert_allclose(reached, ankle, atol=1e-9)
-    np.testing.assert_allclose(thigh.as_matrix().T @ thigh.as_matrix(), np.eye(3), atol=1e-12)
-    assert knee_rad <= 0.0
-    assert (knee - hip)[0] >= (np.array(ankle) - hip)[0] * walk.THIGH_M / np.linalg.norm(
-        np.array(ankle) - hip
-    )  # the knee lies ahead of the hip-ankle line
-
-
-def test_the_leg_ik_stretches_towards_an_ankle_out_of_reach(walk) -> None:
-    hip, far = np.array([0.0, 0.085, 0.88]), np.array([0.3, 0.085, -0.5])
-    thigh, knee_rad = walk.leg_ik(hip, far)
-    knee = hip + thigh.apply([0.0, -walk.THIGH_M, 0.0])
-    reached = knee + (thigh * Rotation.from_rotvec([0.0, 0.0, knee_rad])).apply(
-        [0.0, -walk.SHANK_M, 0.0]
-    )
-    along = (far - hip) / np.linalg.norm(far - hip)
-    np.testing.assert_allclose(
-        reached, hip + (walk.THIGH_M + walk.SHANK_M - 1e-4) * along, atol=1e-6
-    )
 
 
 def test_candidates_are_seeded_and_inside_their_ranges(walk) -> None:

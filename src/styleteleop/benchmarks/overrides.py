@@ -1,7 +1,8 @@
 """``--set SECTION.FIELD=VALUE``: config overrides for the benches, parsed against the configs.
 
 Sections: ``controller`` (`ControllerConfig`), ``motion`` (`MotionConfig`), ``motion.stance``
-(`StanceConfig`), ``motion.balance`` (`BalanceStrategyConfig`), ``processing``
+(`StanceConfig`), ``motion.balance`` (`BalanceStrategyConfig`), ``motion.walker_legs``
+(`WalkerLegsConfig`), ``processing``
 (`ProcessingConfig`), ``processing.joint_filter`` and ``processing.position_filter`` (eq 8's
 `OneEuroConfig`), ``processing.side_swap`` (`SideSwapConfig`), ``world`` (`WorldConfig`: the
 ground, friction, time step; its ``gui`` is not settable here). A value is read by the field's
@@ -32,6 +33,7 @@ from styleteleop.errors import InputError
 from styleteleop.motion.balance import BalanceStrategyConfig
 from styleteleop.motion.stage import MotionConfig
 from styleteleop.motion.stance import StanceConfig
+from styleteleop.motion.walker_legs import WalkerLegsConfig
 from styleteleop.processing.one_euro import OneEuroConfig
 from styleteleop.processing.side_swap import SideSwapConfig
 from styleteleop.processing.stage import ProcessingConfig
@@ -45,6 +47,7 @@ SECTIONS: dict[str, type] = {
     "motion": MotionConfig,
     "motion.stance": StanceConfig,
     "motion.balance": BalanceStrategyConfig,
+    "motion.walker_legs": WalkerLegsConfig,
     "processing": ProcessingConfig,
     "processing.joint_filter": OneEuroConfig,
     "processing.position_filter": OneEuroConfig,
@@ -55,6 +58,7 @@ SECTIONS: dict[str, type] = {
 NESTED_SECTIONS: dict[str, tuple[str, str]] = {
     "motion.stance": ("motion", "stance"),
     "motion.balance": ("motion", "balance"),
+    "motion.walker_legs": ("motion", "walker_legs"),
     "processing.joint_filter": ("processing", "joint_filter"),
     "processing.position_filter": ("processing", "position_filter"),
     "processing.side_swap": ("processing", "side_swap"),
@@ -67,6 +71,7 @@ NOT_FIELDS = frozenset(
     {
         "stance",
         "balance",
+        "walker_legs",
         "pid_gains",
         "gui",
         "joint_map",
@@ -101,7 +106,7 @@ class ConfigOverrides:
         return _replace(base, self.by_section.get("controller", ()))
 
     def motion(self, base: MotionConfig) -> MotionConfig:
-        """``base`` with the ``motion``, ``motion.stance`` and ``motion.balance`` overrides."""
+        """``base`` with the ``motion`` and ``motion.*`` overrides."""
         return self._with_nested("motion", base)
 
     def processing(self, base: ProcessingConfig) -> ProcessingConfig:

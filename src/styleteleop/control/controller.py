@@ -95,6 +95,7 @@ IPM_OFFSET_SOURCES = ("measured", "desired")
 ANKLE_FLIP_BOUNDS = ("whole_body", "load_share")
 WEIGHT_SUPPORT_POINTS = ("com", "feet")
 CRVC_FORCE_REALISATIONS = ("welded_feet", "double_stance_soles", "stance_soles")
+STANCE_HIP_LAWS = ("pid", "torso_rule")
 
 
 def supporting_stance(stance: StanceState, feet_in_contact: Mapping[str, bool]) -> StanceState:
@@ -123,6 +124,34 @@ def double_stance_leg_pid_scale(load_share: float, full_pid_share: float) -> flo
     if not 0.0 < full_pid_share <= 1.0:
         raise ValueError(f"full_pid_share must be in (0, 1], got {full_pid_share}")
     return min(1.0, load_share / full_pid_share)
+
+
+def root_share_on_hip_in_child(
+    weight: float,
+    stiffness_torque_in_world_nm: np.ndarray,
+    kd_per_world_axis: np.ndarray,
+    root_angular_velocity_in_world_rad_per_s: np.ndarray,
+    thigh_to_world: np.ndarray,
+    max_kd_per_hip_dof: np.ndarray | None,
+) -> np.ndarray:
+    """A stance hip's share of eq 16's tau_r = Kp e - Kd omega, as its joint torque in the
+    thigh frame [N m] (the hip acts -tau on the pelvis: `crvc.root_torque_as_hip_torque_in_
+    child`).
+
+    The damping is taken in the thigh frame: per hip DoF the gain sum_j R_ji^2 Kd_j (the
+    world-axis gains seen along that DoF; Kd itself when the gains are equal), capped at
+    ``max_kd_per_hip_dof`` / weight so the share's damping never exceeds the hip's own cap.
+    """
+    if weight <= 0:
+        return np.zeros(3)
+    velocity_in_thigh = thigh_to_world.T @ root_angular_velocity_in_world_rad_per_s
+    kd_in_thigh = (thigh_to_world**2).T @ kd_per_world_axis
+    if max_kd_per_hip_dof is not None:
+        kd_in_thigh = np.minimum(kd_in_thigh, max_kd_per_hip_dof / weight)
+    share_in_thigh = weight * (
+        thigh_to_world.T @ stiffness_torque_in_world_nm - kd_in_thigh * velocity_in_thigh
+    )
+    return -share_in_thigh
 
 
 def joint_kind(joint_name: str) -> str:
@@ -294,6 +323,8 @@ class ControllerConfig:
     use_compensation: bool = True
     use_bounds: bool = True
     stance_from_contacts: bool = False
+    stance_hip_law: str = "pid"
+    root_torque_at_pid_rate: bool = False
 
     def __post_init__(self) -> None:
         missing = set(TABLE3_PID_GAINS) - set(self.pid_gains)
@@ -364,6 +395,16 @@ class ControllerConfig:
             raise ValueError(
                 f"ControllerConfig.crvc_force_through must be one of {CRVC_FORCE_REALISATIONS}, "
                 f"got {self.crvc_force_through!r}"
+            )
+        if self.root_torque_at_pid_rate and self.root_torque_through_soles:
+            raise ValueError(
+                "ControllerConfig.root_torque_at_pid_rate puts tau_r on the hips at the PID's "
+                "rate: it cannot be combined with root_torque_through_soles"
+            )
+        if self.stance_hip_law not in STANCE_HIP_LAWS:
+            raise ValueError(
+                f"ControllerConfig.stance_hip_law must be one of {STANCE_HIP_LAWS}, "
+                f"got {self.stance_hip_law!r}"
             )
         if self.ipm_offset_from not in IPM_OFFSET_SOURCES:
             raise ValueError(
@@ -483,6 +524,17 @@ class BalanceController:
         self._last_pid_positions: Mapping[str, np.ndarray] | None = None
         # The latest PID step's torques: the sole forces' baseline CoP reads its ankles.
         self._last_pid_torques = np.zeros(model.dof_count)
+        self._hip_slices = {side: model.dof_slice(f"{side}_hip") for side in LEG_JOINTS}
+        # ``stance_hip_law="torso_rule"``, per tick: the stance hips' DoF mask (their PID is
+        # replaced) and, in single stance, (stance hip dofs, swing hip dofs, the swing thigh's
+        # frame to the stance thigh's) to relay the swing hip's PID torque.
+        self._torso_rule_mask: np.ndarray | None = None
+        # ``root_torque_at_pid_rate``: the tick's root target and, per stance hip, (dofs,
+        # weight, thigh orientation in the world): eq 16 is then evaluated per PID step.
+        self._root_at_pid_rate: tuple[np.ndarray, list] | None = None
+        # The tick's damping cap c I / dt per DoF [N m s/rad] (None: no cap).
+        self._max_kd_per_dof: np.ndarray | None = None
+        self._torso_rule_relay: tuple[slice, slice, np.ndarray] | None = None
 
     def reset(self) -> None:
         self._pid.reset()
@@ -520,6 +572,8 @@ class BalanceController:
                 self._double_stance_pid_scales[self._leg_masks[side]] = double_stance_leg_pid_scale(
                     weight, config.double_stance_full_pid_share
                 )
+        if config.stance_hip_law == "torso_rule":
+            self._torso_rule_tick(state, targets.stance)
         self._ankle_flip_limits_nm = {
             side: self._flip_limit_nm
             if config.ankle_flip_bound == "whole_body"
@@ -538,15 +592,15 @@ class BalanceController:
         )
         if not config.pid_differentiates_target_steps and self._last_pid_positions is not None:
             self._pid.rebase_previous_error(self._desired_pose.errors(self._last_pid_positions))
+        self._max_kd_per_dof = None
         if self._damping_capped:
-            self._pid.set_derivative_gains(
-                capped_derivative_gains(
-                    self._kd_nm_s_per_rad,
-                    character_free_body_dof_inertias_kg_m2(state, model),
-                    self._pid.timestep_s,
-                    self._damping_caps,
-                )
+            self._max_kd_per_dof = capped_derivative_gains(
+                np.inf,
+                character_free_body_dof_inertias_kg_m2(state, model),
+                self._pid.timestep_s,
+                self._damping_caps,
             )
+            self._pid.set_derivative_gains(np.minimum(self._kd_nm_s_per_rad, self._max_kd_per_dof))
 
         if config.use_gravity:
             terms["gravity"] = gravity_compensation_torques(
@@ -605,12 +659,32 @@ class BalanceController:
                     self._crvc_force_torques(force, state, targets, weights, ankles, sole_moment)
                     - terms["crvc_force"]
                 )
-            for side in self._stance_sides:
-                hip = f"{side}_hip"
-                thigh = state.link_orientations_in_world_xyzw[model.link_index(hip)]
-                terms["crvc_torque"][model.dof_slice(hip)] += weights[
-                    side
-                ] * root_torque_as_hip_torque_in_child(hip_torque, thigh)
+            if config.root_torque_at_pid_rate:
+                self._root_at_pid_rate = (
+                    np.asarray(targets.root_orientation_in_world_xyzw),
+                    [
+                        (
+                            self._hip_slices[side],
+                            weights[side],
+                            Rotation.from_quat(
+                                state.link_orientations_in_world_xyzw[
+                                    model.link_index(f"{side}_hip")
+                                ]
+                            ).as_matrix(),
+                            None
+                            if self._max_kd_per_dof is None
+                            else self._max_kd_per_dof[self._hip_slices[side]],
+                        )
+                        for side in self._stance_sides
+                    ],
+                )
+            else:
+                for side in self._stance_sides:
+                    hip = f"{side}_hip"
+                    thigh = state.link_orientations_in_world_xyzw[model.link_index(hip)]
+                    terms["crvc_torque"][model.dof_slice(hip)] += weights[
+                        side
+                    ] * root_torque_as_hip_torque_in_child(hip_torque, thigh)
         if config.use_compensation:
             terms["compensation"] = self._compensation(
                 state, targets, weights, ankles, force, sole_moment, events
@@ -623,8 +697,16 @@ class BalanceController:
         self._held_sum = sum(terms.values())
         return SlowTerms(terms, tuple(events))
 
+    @property
+    def needs_root_motion(self) -> bool:
+        """Whether `torques` needs the root's orientation and angular velocity each step."""
+        return self.config.use_crvc and self.config.root_torque_at_pid_rate
+
     def torques(
-        self, joint_positions: Mapping[str, np.ndarray | tuple[float, ...]], time_s: float
+        self,
+        joint_positions: Mapping[str, np.ndarray | tuple[float, ...]],
+        time_s: float,
+        root_motion: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> ControlOutput:
         """One PID step (eq 13) on the latest desired pose, plus the held terms, within §6.4."""
         if self._desired is None:
@@ -636,8 +718,17 @@ class BalanceController:
             self._last_pid_positions = joint_positions
             if self._double_stance_pid_scales is not None:
                 pid *= self._double_stance_pid_scales
+            if self._torso_rule_mask is not None:
+                pid = self._torso_rule_pid(pid)
             self._last_pid_torques = pid
         total = pid + self._held_sum
+        held = self._held
+        if self._root_at_pid_rate is not None and self.needs_root_motion:
+            if root_motion is None:
+                raise RuntimeError("root_torque_at_pid_rate: torques needs root_motion")
+            fast = self._root_torque_on_hips(*root_motion)
+            total = total + fast
+            held = {**held, "crvc_torque": held["crvc_torque"] + fast}
         events: list[BoundEvent] = []
         if config.use_bounds:
             for side in self._stance_sides:
@@ -651,7 +742,68 @@ class BalanceController:
                     )
                     total[dofs] = bounded
         torques = {name: total[dofs] for name, dofs in self._joint_dofs.items()}
-        return ControlOutput(torques, {"pid": pid, **self._held}, total, tuple(events))
+        return ControlOutput(torques, {"pid": pid, **held}, total, tuple(events))
+
+    def _root_torque_on_hips(
+        self, root_orientation_in_world_xyzw: np.ndarray, root_angular_velocity_in_world: np.ndarray
+    ) -> np.ndarray:
+        """Eq 16's tau_r on the root's current orientation and spin, put on the stance hips
+        by their weights as in `update` [N m, over the DoF vector]; the thighs' frames are
+        the tick's.
+
+        With the damping cap, each hip's share of the damping is capped per DoF of that hip
+        (`root_share_on_hip_in_child`): at the PID's rate the damping acts across the hip
+        like the PID's own, and the reference walker's uncapped pelvis damping buzzed its
+        feet at 300 Hz (docs/walk-investigation.md, session 10)."""
+        target, hips = self._root_at_pid_rate
+        error = orientation_error_in_world(target, root_orientation_in_world_xyzw)
+        torques = np.zeros(self.model.dof_count)
+        for dofs, weight, thigh_to_world, max_kd in hips:
+            torques[dofs] += root_share_on_hip_in_child(
+                weight,
+                self._root_kp_per_world_axis * error,
+                self._root_kd_per_world_axis,
+                np.asarray(root_angular_velocity_in_world),
+                thigh_to_world,
+                max_kd,
+            )
+        return torques
+
+    def _torso_rule_tick(self, state: CharacterState, stance: StanceState) -> None:
+        """The tick's part of SIMBICON's torso rule (``stance_hip_law="torso_rule"``): which
+        hips it takes from the PID, and the frame change that relays the swing hip's torque."""
+        model = self.model
+        self._torso_rule_mask = np.zeros(model.dof_count, dtype=bool)
+        for side in self._stance_sides:
+            self._torso_rule_mask[self._hip_slices[side]] = True
+        # Their PID sums restart at zero, so a stance hip lifts without a wound-up integral.
+        self._pid.clear_error_sums(self._torso_rule_mask)
+        self._torso_rule_relay = None
+        if stance.swing_side is not None:
+            swing = stance.swing_side.value
+            stance_side = stance.swing_side.other.value
+            to_world = {
+                side: Rotation.from_quat(
+                    state.link_orientations_in_world_xyzw[model.link_index(f"{side}_hip")]
+                ).as_matrix()
+                for side in (swing, stance_side)
+            }
+            self._torso_rule_relay = (
+                self._hip_slices[stance_side],
+                self._hip_slices[swing],
+                to_world[stance_side].T @ to_world[swing],
+            )
+
+    def _torso_rule_pid(self, pid: np.ndarray) -> np.ndarray:
+        """The PID torques with each stance hip's own PID replaced by SIMBICON's torso rule
+        [N m, child frames]: in single stance the stance hip delivers minus the swing hip's
+        torque (with eq 16's share of tau_r, a slow term, the two hips then put tau_r on the
+        pelvis), in double stance the hips deliver tau_r alone."""
+        pid = np.where(self._torso_rule_mask, 0.0, pid)
+        if self._torso_rule_relay is not None:
+            stance_dofs, swing_dofs, swing_to_stance = self._torso_rule_relay
+            pid[stance_dofs] = -(swing_to_stance @ pid[swing_dofs])
+        return pid
 
     def _through_stance_legs(
         self, force: np.ndarray, state: CharacterState, weights: dict[str, float]

@@ -84,6 +84,7 @@ class ControlLoop:
                 f"or the control rate {self.clock.control_hz} Hz"
             )
         self._pid_every_step = pid_hz == self.clock.physics_hz
+        self._root_motion_every_step = controller.needs_root_motion
         self.step_index = 0
         self.last_slow: SlowTerms | None = None
         self.last_output: ControlOutput | None = None
@@ -114,7 +115,9 @@ class ControlLoop:
                 timer.lap("control_slow")
         if self._pid_every_step or state is not None:
             self.last_output = self.controller.torques(
-                self.character.read_joint_positions(), self.world.time_s
+                self.character.read_joint_positions(),
+                self.world.time_s,
+                self.character.read_root_motion() if self._root_motion_every_step else None,
             )
             self.character.command_torques(self.last_output.torques_by_joint)
         self.character.send_held_torques()

@@ -89,6 +89,10 @@ class JointPid:
         self._error_sum[:] = 0.0
         self._previous_error = None
 
+    def clear_error_sums(self, mask: np.ndarray) -> None:
+        """Zero the error sums of the DoFs where ``mask`` (dofs,) is True."""
+        self._error_sum[mask] = 0.0
+
     def rebase_previous_error(self, previous_error: np.ndarray) -> None:
         """Replace the previous step's error by ``previous_error`` [rad] (the previous step's
         joint positions measured against a new desired pose), so the next difference term

@@ -37,6 +37,14 @@ from styleteleop.motion.geometry import LegGeometry, LowerBodyGeometry, Side
 from styleteleop.motion.interpolation import slerp
 from styleteleop.motion.lower_body import LowerBodyPose, optimise_lower_body_pose
 from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
+from styleteleop.motion.walker_legs import (
+    WalkerLegsConfig,
+    WalkerStanceTiming,
+    low_passed_heading_rad,
+    swing_ankle_target_in_world_m,
+    walker_double_stance_joint_targets,
+    walker_leg_joint_targets,
+)
 from styleteleop.processing import quaternion
 from styleteleop.processing.joint_map import (
     character_root_quaternion,
@@ -60,6 +68,7 @@ LEG_JOINT_NAMES = {
 LIFT_OFF_CRITERIA = ("com_near_ankle", "capture_point_over_foot")
 SINGLE_STANCE_PELVIS = ("operator", "character")
 LATE_CONTACT_POLICIES = ("land", "hold")
+LEG_TARGETS = ("operator", "walker")
 # A link orientation (Y-up URDF axes -> world) times this is the link in motion.pose's frames.
 _URDF_AXES_TO_MOTION = quaternion.inverse(quaternion.normalized(tuple(URDF_TO_WORLD_XYZW)))
 _OPERATOR_ANKLE = {Side.LEFT: Joint.ANKLE_LEFT, Side.RIGHT: Joint.ANKLE_RIGHT}
@@ -151,8 +160,12 @@ class MotionConfig:
     lift_off_criterion: str = "capture_point_over_foot"
     single_stance_pelvis: str = "character"
     swing_lift_off_blend_s: float = 0.0
+    leg_targets: str = "operator"
+    walker_legs: WalkerLegsConfig = field(default_factory=WalkerLegsConfig)
 
     def __post_init__(self) -> None:
+        if self.leg_targets not in LEG_TARGETS:
+            raise ValueError(f"leg_targets must be one of {LEG_TARGETS}, got {self.leg_targets!r}")
         if self.lift_off_criterion not in LIFT_OFF_CRITERIA:
             raise ValueError(
                 f"lift_off_criterion must be one of {LIFT_OFF_CRITERIA}, "
@@ -470,6 +483,15 @@ class MotionStage:
         # at lift-off [m, world x, y]); None in DS.
         self._swing_lift_off: tuple[Side, float, np.ndarray] | None = None
         self._was_landing = False
+        self._walker_timing = (
+            WalkerStanceTiming(self.config.walker_legs.min_single_stance_s)
+            if self.config.leg_targets == "walker"
+            else None
+        )
+        self._control_period_s = float(control_period_s)
+        self._walker_heading_rad: float | None = None  # `_root_heading_rad`'s filter state
+        # ``leg_targets="walker"``: (swing side, lift-off time [s], lift-off ankle [m, world]).
+        self._walker_swing: tuple[Side, float, np.ndarray] | None = None
         # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
         # it swings. Both feet stand at the start.
         self._planted_ankles: dict[Side, np.ndarray | None] = {
@@ -535,9 +557,13 @@ class MotionStage:
             state.feet_in_contact["right"],
             lambda: self._weight_still_to_shift_m(state),
         )
+        if self._walker_timing is not None:
+            stance = self._walker_timing.update(
+                self.fsm.operator_state, state.feet_in_contact, state.time_s
+            )
         self._features = extract_style_features(positions, com)
         root_in_world_basis = _from_quat(
-            root_orientation_from_heading_xyzw(self._features.heading_rad)
+            root_orientation_from_heading_xyzw(self._root_heading_rad(self._features.heading_rad))
         )
         _, _, _, operator_start_pelvis_z = self._alignment
         desired_com = self._com_on_support(stance, state)
@@ -593,6 +619,9 @@ class MotionStage:
         )
         if engage < 1.0:
             joints = blend_joint_positions(self._rest_joints, joints, engage)
+        if self.config.leg_targets == "walker":
+            # Not blended in: a swing foot's targets scaled towards the rest pose do not lift it.
+            joints.update(self._walker_legs(stance, state, operator_velocity))
         targets = ControlTargets(
             joint_positions=joints,
             root_orientation_in_world_xyzw=np.array(character_root_quaternion(root_in_world_basis)),
@@ -611,6 +640,62 @@ class MotionStage:
             operator_com_velocity_in_world_m_per_s=operator_velocity,
             reference_root_position_in_world_m=reference_root,
             operator_com_in_world_m=com,
+        )
+
+    def _root_heading_rad(self, operator_heading_rad: float) -> float:
+        """The root's target heading [rad]: the operator's H, or with ``leg_targets="walker"``
+        H low-passed over ``walker_legs.heading_time_constant_s`` (the walker's gait frame).
+        H swings by +-5 deg within a walking stride (clip:walk), and the walker, turning its
+        steps and pelvis with it, fell within 2 s where a fixed heading walked 10 s."""
+        if self._walker_timing is None:
+            return operator_heading_rad
+        if self._walker_heading_rad is None:
+            self._walker_heading_rad = operator_heading_rad
+        else:
+            self._walker_heading_rad = low_passed_heading_rad(
+                self._walker_heading_rad,
+                operator_heading_rad,
+                self._control_period_s,
+                self.config.walker_legs.heading_time_constant_s,
+            )
+        return self._walker_heading_rad
+
+    def _walker_legs(
+        self, stance: StanceState, state: CharacterState, operator_velocity_m_per_s: np.ndarray
+    ) -> dict[str, np.ndarray]:
+        """``leg_targets="walker"``: in single stance the legs' targets of `walker_legs`
+        (the swing timed from the tick the FSM lifted it); none in double stance."""
+        swing = stance.swing_side
+        if swing is None:
+            self._walker_swing = None
+            return walker_double_stance_joint_targets(self.config.walker_legs)
+        if self._walker_swing is None or self._walker_swing[0] is not swing:
+            self._walker_swing = (swing, state.time_s, self._ankle(state, swing).copy())
+        _, lifted_s, lift_off_ankle = self._walker_swing
+        heading = self._walker_heading_rad
+        forward = np.array([math.cos(heading), math.sin(heading)])
+        config = self.config.walker_legs
+        ankle_target = swing_ankle_target_in_world_m(
+            config,
+            swing,
+            state.time_s - lifted_s,
+            lift_off_ankle,
+            self._ankle(state, swing.other),
+            state.com_position_in_world_m,
+            state.com_velocity_in_world_m_per_s,
+            heading,
+            float(forward @ operator_velocity_m_per_s[:2]),
+            self.gravity_m_per_s2,
+        )
+        links = state.link_orientations_in_world_xyzw
+        return walker_leg_joint_targets(
+            config,
+            swing,
+            ankle_target,
+            state.link_frame_positions_in_world_m[self.model.link_index(f"{swing.value}_hip")],
+            Rotation.from_quat(state.root_orientation_in_world_xyzw),
+            Rotation.from_quat(links[self._knee_links[swing]]),
+            heading,
         )
 
     def _swing_ankle_shift(

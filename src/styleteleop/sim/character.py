@@ -354,6 +354,15 @@ class Character:
             name: s[0] for name, s in zip(self._actuated_names_in_order, joint_states, strict=True)
         }
 
+    def read_root_motion(self) -> tuple[np.ndarray, np.ndarray]:
+        """The root's orientation (xyzw) and angular velocity [rad/s] in the world now: what
+        a PD on the root needs each physics step, without the full state."""
+        _, orientation = self._p.getBasePositionAndOrientation(
+            self.body_id, physicsClientId=self._cid
+        )
+        _, angular_velocity = self._p.getBaseVelocity(self.body_id, physicsClientId=self._cid)
+        return np.array(orientation), np.array(angular_velocity)
+
     def read_state(self) -> CharacterState:
         """The character's state now (one call per control tick)."""
         p, cid, body, model = self._p, self._cid, self.body_id, self.model

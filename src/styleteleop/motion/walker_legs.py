@@ -1,0 +1,325 @@
+"""The reference walker's legs in the loop: capture-point foot placement for the swing leg.
+
+An opt-in alternative to section 5.3's swing-leg pose (`MotionConfig.leg_targets` =
+"walker"). The operator still sets when a foot lifts and lands (the stance FSM of 5.1), the
+heading, the asked speed and the whole upper body; in single stance the swing ankle follows a
+path from where it lifted to the linear inverted pendulum's foot placement (the capture point
+predicted at the touchdown plus the offsets of a steady gait), as the reference walker of
+`scripts/reference_walk.py` does, through a two-link leg IK in the walking direction's plane;
+the swing foot is held level, the stance knee at a fixed bend and the stance ankle at rest.
+The operator's gait has no such feedback: replayed on the character, their steps do not
+catch its falls (docs/walk-investigation.md, session 11).
+
+Everything here is a pure function of the character's state; frames are the world's (z up)
+unless a name says otherwise, and "gait frame" is the world turned by the heading about z
+(x forward, y to the character's left).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from styleteleop.motion.geometry import Side
+from styleteleop.motion.stance import StanceState
+from styleteleop.sim.character import URDF_TO_WORLD_XYZW
+
+URDF_TO_WORLD = Rotation.from_quat(URDF_TO_WORLD_XYZW)
+# Hip to knee, knee to ankle: the rest pose's link-frame distances (0.4215, 0.4099 m), rounded.
+THIGH_M, SHANK_M = 0.421, 0.41
+ANKLE_HEIGHT_M = 0.05  # over the ground, standing
+# The pendulum's height: the standing COM is 0.842 m over the ankles.
+COM_HEIGHT_OVER_ANKLE_M = 0.82
+LEFT_SIGN = {"left": 1.0, "right": -1.0}  # the character's left is the gait frame's +y
+
+
+@dataclass(frozen=True)
+class WalkerLegsConfig:
+    """The walker's swing settings (`MotionConfig.walker_legs`).
+
+    Attributes:
+        single_stance_s: the swing's path is timed over this long [s] (the operator's single
+            stances on the walk clip last 0.45-0.53 s); the FSM still ends the swing.
+        double_stance_s: the double stance counted in the steady gait's step period [s].
+        step_width_m: the steady gait's step width [m].
+        min_step_width_m, max_step_width_m: the swing ankle lands at least / at most this far
+            out from the stance ankle, sideways [m] (no crossing under the stance foot).
+        max_step_length_m: at most this far ahead of or behind the stance ankle [m].
+        clearance_m: the swing ankle's lift at mid-swing [m].
+        landing_depth_m: once the path's time is up the ankle is aimed this far into the
+            ground [m], so that a late foot comes down.
+        stance_knee_rad: the stance knee's target [rad] (<= 0: bent forward).
+        time_constant_scale: on the pendulum's sqrt(z / g).
+        speed_scale: the steady gait is built for this fraction of the operator's forward
+            speed (scaled to the character), within [0, ``max_speed_m_per_s``]: the walker
+            does not reach the speed it is asked for (docs/walk-investigation.md, session 10).
+        max_speed_m_per_s: see ``speed_scale`` [m/s].
+        min_single_stance_s: a swing foot's touch ends its single stance only after this
+            long [s] (the first loads of a lift-off are not a landing).
+        heading_time_constant_s: the gait's heading (and the root's target heading) is the
+            operator's H low-passed with this time constant [s] (`MotionStage.
+            _root_heading_rad`).
+    """
+
+    single_stance_s: float = 0.5
+    double_stance_s: float = 0.14
+    step_width_m: float = 0.18
+    min_step_width_m: float = 0.1
+    max_step_width_m: float = 0.4
+    max_step_length_m: float = 0.45
+    clearance_m: float = 0.05
+    landing_depth_m: float = 0.02
+    stance_knee_rad: float = -0.1
+    time_constant_scale: float = 1.0
+    speed_scale: float = 1.0
+    max_speed_m_per_s: float = 1.2
+    min_single_stance_s: float = 0.2
+    heading_time_constant_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "single_stance_s",
+            "step_width_m",
+            "max_step_length_m",
+            "time_constant_scale",
+        ):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"WalkerLegsConfig.{name} must be > 0, got {getattr(self, name)}")
+        for name in (
+            "double_stance_s",
+            "clearance_m",
+            "landing_depth_m",
+            "speed_scale",
+            "max_speed_m_per_s",
+            "min_single_stance_s",
+            "heading_time_constant_s",
+        ):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"WalkerLegsConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if not 0 <= self.min_step_width_m <= self.max_step_width_m:
+            raise ValueError(
+                "WalkerLegsConfig needs 0 <= min_step_width_m <= max_step_width_m, got "
+                f"{self.min_step_width_m}, {self.max_step_width_m}"
+            )
+        if not -2.5 < self.stance_knee_rad <= 0:
+            raise ValueError(
+                f"WalkerLegsConfig.stance_knee_rad must be in (-2.5, 0], got {self.stance_knee_rad}"
+            )
+
+    def time_constant_s(self, gravity_m_per_s2: float) -> float:
+        """The pendulum's T_c = scale sqrt(z / g) [s]."""
+        return self.time_constant_scale * math.sqrt(COM_HEIGHT_OVER_ANKLE_M / gravity_m_per_s2)
+
+
+def predicted_capture_point_m(
+    com_from_ankle_m: np.ndarray,
+    com_velocity_m_per_s: np.ndarray,
+    horizon_s: float,
+    time_constant_s: float,
+) -> np.ndarray:
+    """The linear inverted pendulum's capture point, x + T_c v, ``horizon_s`` from now, about
+    the ankle it stands on [m, horizontal, from that ankle]: x(t) = x cosh(t / T_c) + T_c v
+    sinh(t / T_c), v(t) = x / T_c sinh(t / T_c) + v cosh(t / T_c), so the capture point grows
+    as x + T_c v times exp(t / T_c)."""
+    x, v = np.asarray(com_from_ankle_m), np.asarray(com_velocity_m_per_s)
+    return (x + time_constant_s * v) * math.exp(horizon_s / time_constant_s)
+
+
+def steady_foot_offset_from_capture_point_m(
+    side: str,
+    step_period_s: float,
+    time_constant_s: float,
+    step_width_m: float,
+    speed_m_per_s: float,
+) -> np.ndarray:
+    """Where a foot lands from the capture point in a steady gait [m, gait frame] (the
+    divergent component of motion's step-to-step map, capture-point walking). The capture
+    point runs away from its stance foot by exp(T / T_c) over a step of period T: a step of
+    length L = speed x T repeats when the foot lands L / (exp(T / T_c) - 1) behind it, and
+    alternating steps of width w when it lands w / (exp(T / T_c) + 1) out to ``side``."""
+    growth = math.exp(step_period_s / time_constant_s)
+    return np.array(
+        [
+            -speed_m_per_s * step_period_s / (growth - 1.0),
+            LEFT_SIGN[side] * step_width_m / (growth + 1.0),
+        ]
+    )
+
+
+def dcm_foot_placement_m(
+    capture_point_at_touchdown_m: np.ndarray,
+    swing_side: str,
+    step_period_s: float,
+    time_constant_s: float,
+    step_width_m: float,
+    speed_m_per_s: float,
+) -> np.ndarray:
+    """Where the swing ankle lands [m, gait frame, from the stance ankle] for a steady gait:
+    the capture point at the touchdown plus `steady_foot_offset_from_capture_point_m`."""
+    return np.asarray(capture_point_at_touchdown_m) + steady_foot_offset_from_capture_point_m(
+        swing_side, step_period_s, time_constant_s, step_width_m, speed_m_per_s
+    )
+
+
+def leg_ik(
+    hip_in_world_m: np.ndarray,
+    ankle_in_world_m: np.ndarray,
+    forward_in_world: np.ndarray | tuple[float, float, float] = (1.0, 0.0, 0.0),
+) -> tuple[Rotation, float]:
+    """(thigh link orientation in the world, knee angle [rad, <= 0]) that put the ankle at
+    ``ankle_in_world_m`` (or as far towards it as the leg reaches), the leg in the plane
+    through the hip-ankle line and ``forward_in_world`` (horizontal, unit), the knee bent
+    forward."""
+    reach = np.asarray(ankle_in_world_m, dtype=float) - np.asarray(hip_in_world_m, dtype=float)
+    along = reach / np.linalg.norm(reach)
+    distance = min(float(np.linalg.norm(reach)), THIGH_M + SHANK_M - 1e-4)
+    cos_knee = (THIGH_M**2 + SHANK_M**2 - distance**2) / (2 * THIGH_M * SHANK_M)
+    knee_rad = -(math.pi - math.acos(np.clip(cos_knee, -1.0, 1.0)))
+    cos_hip = (THIGH_M**2 + distance**2 - SHANK_M**2) / (2 * THIGH_M * distance)
+    opening_rad = math.acos(np.clip(cos_hip, -1.0, 1.0))
+    axis = np.cross(along, forward_in_world)  # undefined for a hip-ankle line along forward
+    axis /= np.linalg.norm(axis)
+    # Turning the hip-ankle line about (line x forward) by a positive angle turns it
+    # forward: the thigh opens forward, so the knee bends forward.
+    thigh_down = Rotation.from_rotvec(opening_rad * axis).apply(along)
+    # The knee turns about the thigh's z axis: the leg's plane's normal, near the left axis.
+    y_axis, z_axis = -thigh_down, axis
+    return Rotation.from_matrix(
+        np.column_stack([np.cross(y_axis, z_axis), y_axis, z_axis])
+    ), knee_rad
+
+
+def low_passed_heading_rad(
+    previous_rad: float, operator_rad: float, timestep_s: float, time_constant_s: float
+) -> float:
+    """One step of a first-order low-pass of the heading [rad], along the shorter way round:
+    previous + dt / (tau + dt) x wrap(operator - previous)."""
+    turn = math.remainder(operator_rad - previous_rad, math.tau)
+    return previous_rad + timestep_s / (time_constant_s + timestep_s) * turn
+
+
+def gait_to_world(heading_rad: float) -> np.ndarray:
+    """The (2, 2) rotation of horizontal gait-frame vectors into the world."""
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    return np.array([[c, -s], [s, c]])
+
+
+def swing_ankle_target_in_world_m(
+    config: WalkerLegsConfig,
+    swing: Side,
+    swing_time_s: float,
+    lift_off_ankle_in_world_m: np.ndarray,
+    stance_ankle_in_world_m: np.ndarray,
+    com_in_world_m: np.ndarray,
+    com_velocity_in_world_m_per_s: np.ndarray,
+    heading_rad: float,
+    speed_m_per_s: float,
+    gravity_m_per_s2: float,
+) -> np.ndarray:
+    """The swing ankle's target now [m, world] (``speed_m_per_s``: the operator's forward
+    speed, scaled to the character): on a smoothstep path from the lift-off to the
+    foot placement (`dcm_foot_placement_m`, re-aimed every tick, within the step limits),
+    lifted by a sine of ``clearance_m`` and aimed ``landing_depth_m`` down once
+    ``single_stance_s`` is up."""
+    time_constant_s = config.time_constant_s(gravity_m_per_s2)
+    to_world = gait_to_world(heading_rad)
+    stance_xy = np.asarray(stance_ankle_in_world_m)[:2]
+    capture_point_in_gait = to_world.T @ predicted_capture_point_m(
+        np.asarray(com_in_world_m)[:2] - stance_xy,
+        np.asarray(com_velocity_in_world_m_per_s)[:2],
+        max(config.single_stance_s - swing_time_s, 0.0),
+        time_constant_s,
+    )
+    placement = dcm_foot_placement_m(
+        capture_point_in_gait,
+        swing.value,
+        config.single_stance_s + config.double_stance_s,
+        time_constant_s,
+        config.step_width_m,
+        float(np.clip(config.speed_scale * speed_m_per_s, 0.0, config.max_speed_m_per_s)),
+    )
+    sign = LEFT_SIGN[swing.value]
+    placement[1] = sign * np.clip(
+        sign * placement[1], config.min_step_width_m, config.max_step_width_m
+    )
+    placement[0] = np.clip(placement[0], -config.max_step_length_m, config.max_step_length_m)
+    progress = min(swing_time_s / config.single_stance_s, 1.0)
+    eased = progress * progress * (3.0 - 2.0 * progress)
+    lift_off = np.asarray(lift_off_ankle_in_world_m)[:2]
+    landing = stance_xy + to_world @ placement
+    horizontal = lift_off + eased * (landing - lift_off)
+    height = ANKLE_HEIGHT_M + config.clearance_m * math.sin(math.pi * progress)
+    if progress >= 1.0:
+        height -= config.landing_depth_m
+    return np.array([horizontal[0], horizontal[1], height])
+
+
+def walker_leg_joint_targets(
+    config: WalkerLegsConfig,
+    swing: Side,
+    ankle_target_in_world_m: np.ndarray,
+    swing_hip_in_world_m: np.ndarray,
+    pelvis_in_world: Rotation,
+    swing_shank_in_world: Rotation,
+    heading_rad: float,
+) -> dict[str, np.ndarray]:
+    """The legs' joint targets (xyzw for the spherical joints, (1,) angles [rad] for the
+    knees) of a single stance: the swing hip and knee from `leg_ik` (the hip relative to the
+    pelvis as it is now), the swing foot level facing the heading (relative to its shank as
+    it is now), the stance knee at ``stance_knee_rad``, the stance ankle at rest."""
+    forward = np.array([math.cos(heading_rad), math.sin(heading_rad), 0.0])
+    thigh_in_world, knee_rad = leg_ik(swing_hip_in_world_m, ankle_target_in_world_m, forward)
+    level_foot = Rotation.from_rotvec([0.0, 0.0, heading_rad]) * URDF_TO_WORLD
+    stance = swing.other.value
+    return {
+        f"{swing.value}_hip": (pelvis_in_world.inv() * thigh_in_world).as_quat(),
+        f"{swing.value}_knee": np.array([knee_rad]),
+        f"{swing.value}_ankle": (swing_shank_in_world.inv() * level_foot).as_quat(),
+        f"{stance}_knee": np.array([config.stance_knee_rad]),
+        f"{stance}_ankle": np.array([0.0, 0.0, 0.0, 1.0]),
+    }
+
+
+class WalkerStanceTiming:
+    """The walker's stance state, per control tick: a foot lifts on the tick the operator's
+    does (no weight shift first: the walker's balance is where its foot lands, not where its
+    weight is), and lands at its first touch once it has swung ``min_single_stance_s`` and the
+    operator's single stance has ended; the double stance then lasts until the operator's
+    next lift-off. The paper's rules (`stance.StanceStateMachine`) held this walker in double
+    stance for 0.4-0.6 s while the operator stood on one leg, and it fell backwards
+    (docs/walk-investigation.md, session 11)."""
+
+    def __init__(self, min_single_stance_s: float) -> None:
+        self.min_single_stance_s = float(min_single_stance_s)
+        self.state = StanceState.DOUBLE_STANCE
+        self._lifted_s = 0.0
+
+    def update(
+        self, operator_state: StanceState, feet_in_contact: dict[str, bool], time_s: float
+    ) -> StanceState:
+        """The state after this tick, from the operator's state and the character's contacts."""
+        swing = self.state.swing_side
+        if swing is None:
+            if operator_state.swing_side is not None:
+                self.state, self._lifted_s = operator_state, time_s
+        elif (
+            operator_state is not self.state
+            and time_s - self._lifted_s >= self.min_single_stance_s
+            and feet_in_contact[swing.value]
+        ):
+            self.state = StanceState.DOUBLE_STANCE
+        return self.state
+
+
+def walker_double_stance_joint_targets(config: WalkerLegsConfig) -> dict[str, np.ndarray]:
+    """The legs' joint targets of a double stance: both knees at ``stance_knee_rad``, both
+    ankles at rest (the hips are left to the torso rule: `ControllerConfig.stance_hip_law`)."""
+    bend, rest = np.array([config.stance_knee_rad]), np.array([0.0, 0.0, 0.0, 1.0])
+    return {
+        name: value
+        for side in ("left", "right")
+        for name, value in ((f"{side}_knee", bend), (f"{side}_ankle", rest))
+    }

@@ -1,0 +1,252 @@
+"""motion.walker_legs: the pendulum's capture point and foot placement against hand-computed
+cases, the leg IK and the legs' joint targets against forward kinematics on the character,
+the walker's stance timing on scripted contacts, the heading's low-pass. (The motion stage's
+``leg_targets="walker"`` is tested in tests/motion/test_stage.py.)"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from styleteleop.motion.geometry import Side
+from styleteleop.motion.stage import MotionConfig
+from styleteleop.motion.stance import StanceState
+from styleteleop.motion.walker_legs import (
+    ANKLE_HEIGHT_M,
+    SHANK_M,
+    THIGH_M,
+    URDF_TO_WORLD,
+    WalkerLegsConfig,
+    WalkerStanceTiming,
+    dcm_foot_placement_m,
+    gait_to_world,
+    leg_ik,
+    low_passed_heading_rad,
+    predicted_capture_point_m,
+    steady_foot_offset_from_capture_point_m,
+    swing_ankle_target_in_world_m,
+    walker_double_stance_joint_targets,
+    walker_leg_joint_targets,
+)
+from styleteleop.sim.character import Character
+from styleteleop.sim.kinematics import posed_link_positions_m
+from styleteleop.sim.world import World
+
+LS, RS, DS = StanceState.LEFT_STANCE, StanceState.RIGHT_STANCE, StanceState.DOUBLE_STANCE
+
+
+@pytest.fixture(scope="module")
+def rest_state():
+    with World() as world:
+        character = Character(world)
+        return character.model, character.read_state()
+
+
+def test_the_capture_point_grows_by_exp_t_over_tc() -> None:
+    x, v, tc = np.array([0.05, -0.02]), np.array([0.3, 0.1]), 0.29
+    np.testing.assert_allclose(predicted_capture_point_m(x, v, 0.0, tc), x + tc * v)
+    # against the pendulum's closed form, x(t) + T_c v(t), at t = 0.2 s
+    t = 0.2
+    x_t = x * math.cosh(t / tc) + tc * v * math.sinh(t / tc)
+    v_t = x / tc * math.sinh(t / tc) + v * math.cosh(t / tc)
+    np.testing.assert_allclose(predicted_capture_point_m(x, v, t, tc), x_t + tc * v_t)
+
+
+def test_a_steady_gait_lands_behind_and_outside_the_capture_point() -> None:
+    # period 0.5 s, T_c 0.25 s: growth e^2 = 7.389; step 0.4 m (0.8 m/s), width 0.2 m
+    placement = dcm_foot_placement_m(np.array([1.0, 0.0]), "left", 0.5, 0.25, 0.2, 0.8)
+    np.testing.assert_allclose(placement, [1.0 - 0.4 / 6.389056, 0.2 / 8.389056], rtol=1e-6)
+    right = dcm_foot_placement_m(np.array([1.0, 0.0]), "right", 0.5, 0.25, 0.2, 0.8)
+    assert right[1] == pytest.approx(-placement[1])
+
+
+def test_the_steady_offsets_repeat_step_after_step() -> None:
+    # The capture point starts b ahead of (in from) its foot, runs to b e^(T/Tc) by the
+    # touchdown, and the next foot lands b behind (out from) it: steady when the step length
+    # L (the width w) is what lies between the two feet.
+    growth = math.exp(0.5 / 0.25)
+    offset = steady_foot_offset_from_capture_point_m("left", 0.5, 0.25, 0.2, 0.8)
+    behind, out = -offset[0], offset[1]
+    assert behind > 0 and out > 0
+    assert behind * growth - behind == pytest.approx(0.4)  # feet 0.4 m apart along x
+    assert out * growth + out == pytest.approx(0.2)  # and 0.2 m apart across
+
+
+def _reached_ankle(hip, thigh, knee_rad):
+    knee = hip + thigh.apply([0.0, -THIGH_M, 0.0])
+    shank = thigh * Rotation.from_rotvec([0.0, 0.0, knee_rad])
+    return knee, knee + shank.apply([0.0, -SHANK_M, 0.0])
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 90.0, -30.0])
+@pytest.mark.parametrize(
+    "ankle_in_gait", [[0.1, 0.2, 0.1], [-0.2, 0.0, 0.1], [0.0, 0.085, 0.3], [0.25, 0.1, 0.2]]
+)
+def test_the_leg_ik_reaches_the_ankle_with_the_knee_forward(heading_deg, ankle_in_gait) -> None:
+    heading = math.radians(heading_deg)
+    turn = Rotation.from_rotvec([0.0, 0.0, heading])
+    forward = turn.apply([1.0, 0.0, 0.0])
+    hip = turn.apply([0.0, 0.085, 0.88])
+    ankle = turn.apply(ankle_in_gait)
+    thigh, knee_rad = leg_ik(hip, ankle, forward)
+    knee, reached = _reached_ankle(hip, thigh, knee_rad)
+    np.testing.assert_allclose(reached, ankle, atol=1e-9)
+    np.testing.assert_allclose(thigh.as_matrix().T @ thigh.as_matrix(), np.eye(3), atol=1e-12)
+    assert knee_rad <= 0.0
+    # the knee lies ahead of the hip-ankle line, along the walking direction
+    assert (knee - hip) @ forward >= (ankle - hip) @ forward * THIGH_M / np.linalg.norm(
+        ankle - hip
+    ) - 1e-12
+
+
+def test_the_leg_ik_stretches_towards_an_ankle_out_of_reach() -> None:
+    hip, far = np.array([0.0, 0.085, 0.88]), np.array([0.3, 0.085, -0.5])
+    thigh, knee_rad = leg_ik(hip, far)
+    _, reached = _reached_ankle(hip, thigh, knee_rad)
+    along = (far - hip) / np.linalg.norm(far - hip)
+    np.testing.assert_allclose(reached, hip + (THIGH_M + SHANK_M - 1e-4) * along, atol=1e-6)
+
+
+def test_the_gait_frame_turns_by_the_heading() -> None:
+    np.testing.assert_allclose(gait_to_world(math.pi / 2) @ [1.0, 0.0], [0.0, 1.0], atol=1e-15)
+    np.testing.assert_allclose(gait_to_world(0.3).T @ gait_to_world(0.3), np.eye(2), atol=1e-15)
+
+
+def test_the_heading_low_pass_goes_the_short_way_round() -> None:
+    # dt 0.01 s, tau 0.09 s: a tenth of the way per step
+    assert low_passed_heading_rad(0.0, 0.5, 0.01, 0.09) == pytest.approx(0.05)
+    # from 179 deg to -179 deg is 2 deg forward, not 358 back
+    step = low_passed_heading_rad(math.radians(179), math.radians(-179), 0.01, 0.09)
+    assert step == pytest.approx(math.radians(179.2))
+
+
+def _swing_target(config, t_s, heading=0.0, com_velocity=(0.0, 0.0, 0.0), speed=0.0):
+    return swing_ankle_target_in_world_m(
+        config,
+        Side.LEFT,
+        t_s,
+        np.array([0.0, 0.1, 0.05]),  # the lift-off ankle
+        np.array([0.0, -0.1, 0.05]),  # the stance (right) ankle
+        np.array([0.0, -0.1, 0.87]),  # the COM over it
+        np.array(com_velocity),
+        heading,
+        speed,
+        9.8,
+    )
+
+
+def test_the_swing_starts_where_it_lifted_and_lands_on_the_placement() -> None:
+    config = WalkerLegsConfig(single_stance_s=0.5, double_stance_s=0.1, step_width_m=0.2)
+    np.testing.assert_allclose(_swing_target(config, 0.0), [0.0, 0.1, ANKLE_HEIGHT_M])
+    mid = _swing_target(config, 0.25)
+    assert mid[2] == pytest.approx(ANKLE_HEIGHT_M + config.clearance_m)
+    # The COM at rest over the stance ankle: the capture point is the ankle, so the foot
+    # lands w / (e^(T/Tc) + 1) out from it, T = 0.6 s, Tc = sqrt(0.82 / 9.8), within the
+    # minimum width of 0.1 m.
+    growth = math.exp(0.6 / math.sqrt(0.82 / 9.8))
+    out = max(0.2 / (growth + 1.0), config.min_step_width_m)
+    landing = _swing_target(config, 0.5)
+    np.testing.assert_allclose(
+        landing, [0.0, -0.1 + out, ANKLE_HEIGHT_M - config.landing_depth_m], atol=1e-12
+    )
+
+
+def test_the_placement_runs_with_the_com_and_turns_with_the_heading() -> None:
+    config = WalkerLegsConfig(single_stance_s=0.5, max_step_length_m=0.45)
+    ahead = _swing_target(config, 0.5, com_velocity=(0.1, 0.0, 0.0))
+    assert 0.0 < ahead[0] <= 0.45  # the capture point ahead: a step forward, within reach
+    far = _swing_target(config, 0.5, com_velocity=(3.0, 0.0, 0.0))
+    assert far[0] == pytest.approx(0.45)
+    # the same gait turned by 90 degrees about the stance ankle
+    turned = _swing_target(config, 0.5, heading=math.pi / 2, com_velocity=(0.0, 0.1, 0.0))
+    stance = np.array([0.0, -0.1])
+    np.testing.assert_allclose(
+        turned[:2] - stance, gait_to_world(math.pi / 2) @ (ahead[:2] - stance), atol=1e-12
+    )
+
+
+def test_a_faster_operator_puts_the_foot_further_behind_the_capture_point() -> None:
+    slow = _swing_target(WalkerLegsConfig(), 0.5, com_velocity=(0.3, 0.0, 0.0), speed=0.0)
+    fast = _swing_target(WalkerLegsConfig(), 0.5, com_velocity=(0.3, 0.0, 0.0), speed=1.0)
+    half = _swing_target(
+        WalkerLegsConfig(speed_scale=0.5), 0.5, com_velocity=(0.3, 0.0, 0.0), speed=2.0
+    )
+    assert fast[0] < slow[0]
+    np.testing.assert_allclose(half, fast, atol=1e-12)  # 0.5 x 2 m/s is 1 m/s
+
+
+@pytest.mark.parametrize("swing", [Side.LEFT, Side.RIGHT])
+def test_the_legs_targets_put_the_swing_ankle_where_asked(rest_state, swing) -> None:
+    """Forward kinematics of the targets on the character: the swing ankle lands on the IK's
+    target (to the rounding of the link lengths) and the swing foot is level."""
+    model, state = rest_state
+    hip = state.link_frame_positions_in_world_m[model.link_index(f"{swing.value}_hip")]
+    target = hip + np.array([0.15, 0.05 if swing is Side.LEFT else -0.05, -0.75])
+    pelvis = Rotation.from_quat(state.root_orientation_in_world_xyzw)
+    # the shank as the targets will put it: the IK's thigh turned by its knee
+    thigh, knee_rad = leg_ik(hip, target)
+    shank = thigh * Rotation.from_rotvec([0.0, 0.0, knee_rad])
+    joints = walker_leg_joint_targets(
+        WalkerLegsConfig(), swing, target, hip, pelvis, shank, heading_rad=0.0
+    )
+    pose = {**state.joint_positions, **joints}
+    positions, names = posed_link_positions_m(
+        [state.root_position_in_world_m], [state.root_orientation_in_world_xyzw], [pose]
+    )
+    ankle = positions[0, names.index(f"{swing.value}_ankle")]
+    np.testing.assert_allclose(ankle, target, atol=2e-3)
+    foot = pelvis * Rotation.from_quat(joints[f"{swing.value}_hip"])
+    foot = foot * Rotation.from_rotvec([0.0, 0.0, knee_rad])
+    foot = foot * Rotation.from_quat(joints[f"{swing.value}_ankle"])
+    assert (foot * URDF_TO_WORLD.inv()).magnitude() == pytest.approx(0.0, abs=1e-9)
+    stance = swing.other.value
+    np.testing.assert_allclose(joints[f"{stance}_knee"], [WalkerLegsConfig().stance_knee_rad])
+    np.testing.assert_allclose(joints[f"{stance}_ankle"], [0.0, 0.0, 0.0, 1.0])
+    assert set(joints) == {
+        f"{swing.value}_hip",
+        f"{swing.value}_knee",
+        f"{swing.value}_ankle",
+        f"{stance}_knee",
+        f"{stance}_ankle",
+    }
+
+
+def test_a_double_stance_bends_both_knees_and_rests_both_ankles() -> None:
+    joints = walker_double_stance_joint_targets(WalkerLegsConfig(stance_knee_rad=-0.2))
+    assert set(joints) == {"left_knee", "right_knee", "left_ankle", "right_ankle"}
+    np.testing.assert_allclose(joints["left_knee"], [-0.2])
+    np.testing.assert_allclose(joints["right_ankle"], [0.0, 0.0, 0.0, 1.0])
+
+
+def test_the_walker_lifts_with_the_operator_and_lands_on_its_first_late_touch() -> None:
+    timing = WalkerStanceTiming(min_single_stance_s=0.2)
+    down = {"left": True, "right": True}
+    up_left = {"left": False, "right": True}
+    assert timing.update(DS, down, 0.0) is DS
+    assert timing.update(RS, down, 0.1) is RS  # the operator lifts the left foot: at once
+    assert timing.update(RS, up_left, 0.2) is RS
+    assert timing.update(DS, down, 0.25) is RS  # touched 0.15 s after lifting: too soon
+    assert timing.update(DS, up_left, 0.35) is RS
+    assert timing.update(DS, down, 0.4) is DS  # landed
+    assert timing.update(DS, down, 0.5) is DS  # until the operator's next lift-off
+    assert timing.update(LS, down, 0.6) is LS
+    # the operator already on the other foot: the walker's swing still ends by its touch
+    assert timing.update(RS, {"left": True, "right": False}, 0.7) is LS
+    assert timing.update(RS, down, 0.9) is DS
+    assert timing.update(RS, down, 0.92) is RS
+
+
+def test_walker_legs_config_rejects_bad_values() -> None:
+    with pytest.raises(ValueError, match="single_stance_s"):
+        WalkerLegsConfig(single_stance_s=0.0)
+    with pytest.raises(ValueError, match="min_step_width_m"):
+        WalkerLegsConfig(min_step_width_m=0.5, max_step_width_m=0.4)
+    with pytest.raises(ValueError, match="stance_knee_rad"):
+        WalkerLegsConfig(stance_knee_rad=0.1)
+    with pytest.raises(ValueError, match="speed_scale"):
+        WalkerLegsConfig(speed_scale=-1.0)
+    with pytest.raises(ValueError, match="leg_targets"):
+        MotionConfig(leg_targets="robot")

@@ -325,6 +325,7 @@ class ControllerConfig:
     stance_from_contacts: bool = False
     stance_hip_law: str = "pid"
     root_torque_at_pid_rate: bool = False
+    com_force_in_single_stance: bool = True
 
     def __post_init__(self) -> None:
         missing = set(TABLE3_PID_GAINS) - set(self.pid_gains)
@@ -637,6 +638,8 @@ class BalanceController:
                 targets.com_position_in_world_m - state.com_position_in_world_m,
                 targets.com_velocity_in_world_m_per_s - state.com_velocity_in_world_m_per_s,
             )
+            if not config.com_force_in_single_stance and targets.stance.swing_side is not None:
+                force = np.zeros(3)
             terms["crvc_force"] = self._crvc_force_torques(force, state, targets, weights, ankles)
             root_torque = root_virtual_torque_nm(
                 self._root_kp_per_world_axis,

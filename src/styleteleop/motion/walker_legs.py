@@ -296,19 +296,14 @@ class WalkerStanceTiming:
         self.min_single_stance_s = float(min_single_stance_s)
         self.state = StanceState.DOUBLE_STANCE
         self._lifted_s = 0.0
-        # A single stance the operator is already in at the start is not followed: the
-        # character, standing still, would lift a foot with its weight between the feet.
-        self._operator_was_in_double_stance = False
 
     def update(
         self, operator_state: StanceState, feet_in_contact: dict[str, bool], time_s: float
     ) -> StanceState:
         """The state after this tick, from the operator's state and the character's contacts."""
         swing = self.state.swing_side
-        if operator_state is StanceState.DOUBLE_STANCE:
-            self._operator_was_in_double_stance = True
         if swing is None:
-            if operator_state.swing_side is not None and self._operator_was_in_double_stance:
+            if operator_state.swing_side is not None:
                 self.state, self._lifted_s = operator_state, time_s
         elif (
             operator_state is not self.state

@@ -113,8 +113,14 @@ def main() -> None:
             " ".join(f"--set {option}" for option in candidate_overrides(candidate(args.candidate)))
         )
         return
-    if args.search < 1 or args.first < 0 or args.jobs < 1 or not args.duration > 0:
-        _fail("--search and --jobs must be >= 1, --first >= 0, --duration > 0")
+    for name, value, ok, rule in (
+        ("--search", args.search, args.search >= 1, ">= 1"),
+        ("--first", args.first, args.first >= 0, ">= 0"),
+        ("--jobs", args.jobs, args.jobs >= 1, ">= 1"),
+        ("--duration", args.duration, args.duration > 0, "> 0 s"),
+    ):
+        if not ok:
+            _fail(f"{name} {value:g}: must be {rule}")
     numbers = range(args.first, args.first + args.search)
     try:
         variants: list[Variant] = parse_variants(

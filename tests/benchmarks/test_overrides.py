@@ -26,6 +26,7 @@ def test_each_section_and_type_reaches_its_field() -> None:
             "motion.hold_planted_toes=no",
             "motion.stance.max_weight_shift_s=1.25",
             "motion.balance.stance_hip_weight_w0=0.3",
+            "motion.walker_legs.step_width_m=0.2",
             "world.ground_damping_n_s_per_m=300",
             "processing.body_window_s=0.5",
             "processing.joint_filter.min_cutoff_hz=0.5",
@@ -47,6 +48,7 @@ def test_each_section_and_type_reaches_its_field() -> None:
     assert config.motion.hold_planted_toes is False
     assert config.motion.stance.max_weight_shift_s == 1.25
     assert config.motion.balance.stance_hip_weight_w0 == 0.3
+    assert config.motion.walker_legs.step_width_m == 0.2
     assert config.world == dataclasses.replace(default.world, ground_damping_n_s_per_m=300.0)
     assert config.processing.body_window_s == 0.5
     assert config.processing.joint_filter.min_cutoff_hz == 0.5

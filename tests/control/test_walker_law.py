@@ -195,3 +195,27 @@ def test_the_roots_motion_read_alone_is_the_states() -> None:
     np.testing.assert_allclose(
         angular_velocity, state.root_angular_velocity_in_world_rad_per_s, atol=1e-9
     )
+
+
+def test_the_com_force_can_be_kept_to_the_double_stance() -> None:
+    """A COM target 3 cm ahead of the standing character (feet on the ground): the force's
+    torques are there in both stances by default, in double stance only with the option."""
+    with World() as world:
+        character = Character(world)
+        for _ in range(10):  # a few steps on the ground: the feet's contacts are there
+            world.step()
+        state = character.read_state()
+        targets = dataclasses.replace(
+            standing_targets(character, state),
+            com_position_in_world_m=state.com_position_in_world_m + [0.03, 0.0, 0.0],
+        )
+        model = character.model
+    assert all(state.feet_in_contact.values())
+    for stance in (StanceState.LEFT_STANCE, StanceState.DOUBLE_STANCE):
+        on = _torques(model, state, targets, stance)
+        off = _torques(model, state, targets, stance, com_force_in_single_stance=False)
+        assert np.linalg.norm(on.terms["crvc_force"]) > 1.0, stance
+        if stance is StanceState.DOUBLE_STANCE:
+            np.testing.assert_array_equal(off.terms["crvc_force"], on.terms["crvc_force"])
+        else:
+            assert not off.terms["crvc_force"].any()

@@ -1,8 +1,9 @@
 """A seeded search for the walker legs' settings, on the teleoperation loop itself.
 
-Run: ``PYTHONPATH=src python scripts/walker_search.py --search 60 --jobs 2`` (about 10
-minutes on two cores), or ``--candidate N`` to print candidate N's ``--set`` options for
-``styleteleop run`` / ``bench walk-grid``.
+Run: ``PYTHONPATH=src python scripts/walker_search.py --search 60 --jobs 2`` (about 5 minutes
+on two cores; ``--first K`` starts at candidate K, ``--set SECTION.FIELD=VALUE`` adds an
+override to every candidate), or ``--candidate N [--set ...]`` to print candidate N's
+``--set`` options for ``styleteleop run`` / ``bench walk-grid``.
 
 Each candidate is the loop with ``motion.leg_targets=walker`` (the reference walker's legs and
 timing, `motion.walker_legs`), SIMBICON's torso rule on the stance hips and eq 16's root PD at
@@ -103,15 +104,21 @@ def main() -> None:
     parser.add_argument("--source", default="clip:walk", help="default clip:walk")
     parser.add_argument("--duration", type=float, default=10.0, help="seconds (default 10)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.FIELD=VALUE",
+        help="an override added to every candidate, after its own (repeatable)",
+    )
     args = parser.parse_args()
     if (args.candidate is None) == (args.search is None):
         _fail("give one of --candidate N or --search N")
     if args.candidate is not None:
         if args.candidate < 0:
             _fail(f"--candidate {args.candidate}: must be >= 0")
-        print(
-            " ".join(f"--set {option}" for option in candidate_overrides(candidate(args.candidate)))
-        )
+        options = [*candidate_overrides(candidate(args.candidate)), *args.set]
+        print(" ".join(f"--set {option}" for option in options))
         return
     for name, value, ok, rule in (
         ("--search", args.search, args.search >= 1, ">= 1"),
@@ -126,7 +133,7 @@ def main() -> None:
         variants: list[Variant] = parse_variants(
             [],
             [
-                f"c{number}:" + ",".join(candidate_overrides(candidate(number)))
+                f"c{number}:" + ",".join([*candidate_overrides(candidate(number)), *args.set])
                 for number in numbers
             ],
         )
@@ -139,9 +146,10 @@ def main() -> None:
         reverse=True,
     )
     runs = len(result["heights_m"])
+    with_sets = f" with {' '.join(args.set)}" if args.set else ""
     print(
-        f"{args.source}, {args.duration:g} s, {args.search} candidates from {args.first}, "
-        f"heights {'/'.join(f'{h:.2f}' for h in result['heights_m'])} m, seed 0:"
+        f"{args.source}, {args.duration:g} s, {args.search} candidates from {args.first}"
+        f"{with_sets}, heights {'/'.join(f'{h:.2f}' for h in result['heights_m'])} m, seed 0:"
     )
     for name, variant in ranked[:10]:
         summary = variant["summary"]

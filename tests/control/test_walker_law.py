@@ -219,3 +219,24 @@ def test_the_com_force_can_be_kept_to_the_double_stance() -> None:
             np.testing.assert_array_equal(off.terms["crvc_force"], on.terms["crvc_force"])
         else:
             assert not off.terms["crvc_force"].any()
+
+
+def test_a_stance_ankles_extra_torque_is_put_on_its_foot(posed) -> None:
+    model, state, targets = posed
+    torque_in_world = np.array([4.0, 8.0, 0.0])
+    with_torque = dataclasses.replace(
+        targets, stance_ankle_torques_in_world_nm={"left": torque_in_world}
+    )
+    # (without the flip bound, which would clamp the ankle's sum)
+    out = _torques(model, state, with_torque, StanceState.LEFT_STANCE, use_bounds=False)
+    plain = _torques(model, state, targets, StanceState.LEFT_STANCE, use_bounds=False)
+    ankle = model.dof_slice("left_ankle")
+    foot = Rotation.from_quat(state.link_orientations_in_world_xyzw[model.link_index("left_ankle")])
+    np.testing.assert_allclose(
+        foot.apply(out.terms["ankle_cop"][ankle]), torque_in_world, atol=1e-12
+    )
+    others = np.ones(model.dof_count, dtype=bool)
+    others[ankle] = False
+    assert not out.terms["ankle_cop"][others].any()
+    assert not plain.terms["ankle_cop"].any()
+    np.testing.assert_allclose(out.total - plain.total, out.terms["ankle_cop"], atol=1e-9)

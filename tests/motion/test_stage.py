@@ -32,7 +32,11 @@ from styleteleop.motion.stage import (
     velocity_over_window_m_per_s,
 )
 from styleteleop.motion.stance import StanceState
-from styleteleop.motion.walker_legs import ANKLE_HEIGHT_M, walker_leg_joint_targets
+from styleteleop.motion.walker_legs import (
+    ANKLE_HEIGHT_M,
+    WalkerLegsConfig,
+    walker_leg_joint_targets,
+)
 from styleteleop.processing.joint_map import character_root_orientation
 from styleteleop.processing.stage import stage_for_recording, virtual_operator_neutral_frame
 from styleteleop.sim.character import Character
@@ -530,3 +534,24 @@ def test_the_stage_gives_the_walkers_legs_in_single_stance(rest_state) -> None:
     )
     for name, value in expected.items():
         np.testing.assert_allclose(joints[name], value, atol=1e-12)
+
+
+def test_the_walkers_ankle_strategy_reaches_the_targets_in_single_stance_only(rest_state) -> None:
+    model, state = rest_state
+    lifted, moving = left_foot_lifting(model, state)
+    torques = {}
+    for gain in (0.0, 0.5):
+        config = MotionConfig(
+            engage_s=0.0, leg_targets="walker", walker_legs=WalkerLegsConfig(ankle_cop_gain=gain)
+        )
+        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+        torques[gain] = stage.update(lifted, moving).targets.stance_ankle_torques_in_world_nm
+        # the operator standing on both feet: a double stance, no torque
+        standing = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config).update(
+            neutral_reference(model), state
+        )
+        assert standing.stance is StanceState.DOUBLE_STANCE
+        assert standing.targets.stance_ankle_torques_in_world_nm is None
+    assert torques[0.0] is None
+    assert set(torques[0.5]) == {"right"}
+    assert np.linalg.norm(torques[0.5]["right"]) > 0.1

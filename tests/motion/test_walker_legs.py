@@ -21,10 +21,13 @@ from styleteleop.motion.walker_legs import (
     URDF_TO_WORLD,
     WalkerLegsConfig,
     WalkerStanceTiming,
+    ankle_cop_torque_on_foot_in_world_nm,
+    ankle_strategy_torque_in_world_nm,
     dcm_foot_placement_m,
     gait_to_world,
     leg_ik,
     low_passed_heading_rad,
+    nominal_capture_point_from_stance_ankle_m,
     predicted_capture_point_m,
     steady_foot_offset_from_capture_point_m,
     swing_ankle_target_in_world_m,
@@ -250,3 +253,59 @@ def test_walker_legs_config_rejects_bad_values() -> None:
         WalkerLegsConfig(speed_scale=-1.0)
     with pytest.raises(ValueError, match="leg_targets"):
         MotionConfig(leg_targets="robot")
+
+
+def test_the_ankle_torque_that_puts_the_pressure_at_an_offset_balances_the_foot() -> None:
+    # d = (0.02, -0.01) m under 400 N: tau = (-d_y N, d_x N, 0) = (4, 8, 0) N m, and the
+    # foot's moment about its ankle, tau + d x (0, 0, N), is zero.
+    torque = ankle_cop_torque_on_foot_in_world_nm(np.array([0.02, -0.01]), 400.0)
+    np.testing.assert_allclose(torque, [4.0, 8.0, 0.0])
+    np.testing.assert_allclose(torque + np.cross([0.02, -0.01, 0.0], [0.0, 0.0, 400.0]), 0.0)
+
+
+def test_the_nominal_capture_point_starts_ahead_and_inside_and_grows() -> None:
+    config = WalkerLegsConfig(single_stance_s=0.5, double_stance_s=0.1, step_width_m=0.2)
+    tc = config.time_constant_s(9.8)
+    start = nominal_capture_point_from_stance_ankle_m(config, "right", 0.0, 0.6, 9.8)
+    np.testing.assert_allclose(
+        start, -steady_foot_offset_from_capture_point_m("right", 0.6, tc, 0.2, 0.6)
+    )
+    assert start[0] > 0 and start[1] > 0  # ahead of the right ankle, and to its left (inside)
+    later = nominal_capture_point_from_stance_ankle_m(config, "right", 0.3, 0.6, 9.8)
+    np.testing.assert_allclose(later, start * math.exp(0.3 / tc))
+    capped = nominal_capture_point_from_stance_ankle_m(config, "right", 0.9, 0.6, 9.8)
+    np.testing.assert_allclose(capped, start * math.exp(0.5 / tc))
+
+
+def _ankle_strategy(config, com_velocity, heading=0.0):
+    return ankle_strategy_torque_in_world_nm(
+        config,
+        "right",
+        0.0,
+        np.array([0.0, -0.1, 0.05]),
+        np.array([0.0, -0.1, 0.87]),
+        np.array(com_velocity),
+        heading,
+        0.0,
+        441.0,
+        9.8,
+    )
+
+
+def test_the_ankle_strategy_moves_the_pressure_after_the_capture_points_error() -> None:
+    config = WalkerLegsConfig(step_width_m=0.2, ankle_cop_gain=0.5)
+    tc = config.time_constant_s(9.8)
+    nominal = nominal_capture_point_from_stance_ankle_m(config, "right", 0.0, 0.0, 9.8)
+    # the COM moving so that the capture point is on its nominal place: no torque
+    on_plan = np.array([nominal[0], nominal[1], 0.0]) / tc
+    np.testing.assert_allclose(_ankle_strategy(config, on_plan), 0.0, atol=1e-12)
+    # 4 cm further ahead: the pressure 2 cm forward, tau_y = 0.02 x 441 N
+    ahead = on_plan + np.array([0.04, 0.0, 0.0]) / tc
+    np.testing.assert_allclose(_ankle_strategy(config, ahead), [0.0, 0.02 * 441.0, 0.0], atol=1e-9)
+    # far ahead and to the left: held at the limits, 9 cm forward and 3 cm to the left
+    far = on_plan + np.array([1.0, 1.0, 0.0]) / tc
+    np.testing.assert_allclose(
+        _ankle_strategy(config, far), [-0.03 * 441.0, 0.09 * 441.0, 0.0], atol=1e-9
+    )
+    # off: no torque
+    assert not _ankle_strategy(WalkerLegsConfig(step_width_m=0.2), far).any()

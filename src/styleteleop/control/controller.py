@@ -89,7 +89,7 @@ DEFAULT_PID_GAINS: dict[str, PidGains] = {**TABLE3_PID_GAINS, "chest": PidGains(
 # the noisy standing operator: capped at 0.2 there, 0.5 on every other DoF (README,
 # "Deviations"; ControllerConfig documents the measurement).
 DEFAULT_DAMPING_CAP_OVERRIDES: dict[str, float] = {"hip.twist": 0.2}
-SLOW_TERM_NAMES = ("gravity", "crvc_force", "crvc_torque", "compensation")
+SLOW_TERM_NAMES = ("gravity", "crvc_force", "crvc_torque", "compensation", "ankle_cop")
 TERM_NAMES = ("pid", *SLOW_TERM_NAMES)
 IPM_OFFSET_SOURCES = ("measured", "desired")
 ANKLE_FLIP_BOUNDS = ("whole_body", "load_share")
@@ -694,6 +694,9 @@ class BalanceController:
             )
         if config.use_bounds and config.stance_ankle_cop_on_sole:
             terms["compensation"] += self._sole_bound_correction(terms, state, weights, events)
+        for side, torque in (targets.stance_ankle_torques_in_world_nm or {}).items():
+            foot = state.link_orientations_in_world_xyzw[model.link_index(FOOT_LINKS[side])]
+            terms["ankle_cop"][self._ankle_slices[side]] = quaternion.apply_inverse(foot, torque)
 
         for name, value in terms.items():
             self._held[name] = value

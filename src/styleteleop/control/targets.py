@@ -42,3 +42,7 @@ class ControlTargets:
     com_velocity_in_world_m_per_s: np.ndarray
     stance: StanceState
     human: HumanLipm | None = None
+    # Extra torques [N m, world] each named stance ankle puts on its foot (the walker's
+    # centre-of-pressure feedback, `motion.walker_legs.ankle_cop_torque_on_foot_in_world_nm`);
+    # None: none.
+    stance_ankle_torques_in_world_nm: Mapping[str, np.ndarray] | None = None

@@ -40,6 +40,7 @@ from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMach
 from styleteleop.motion.walker_legs import (
     WalkerLegsConfig,
     WalkerStanceTiming,
+    ankle_strategy_torque_in_world_nm,
     low_passed_heading_rad,
     swing_ankle_target_in_world_m,
     walker_double_stance_joint_targets,
@@ -619,9 +620,11 @@ class MotionStage:
         )
         if engage < 1.0:
             joints = blend_joint_positions(self._rest_joints, joints, engage)
+        ankle_torques = None
         if self.config.leg_targets == "walker":
             # Not blended in: a swing foot's targets scaled towards the rest pose do not lift it.
-            joints.update(self._walker_legs(stance, state, operator_velocity))
+            walker_joints, ankle_torques = self._walker_legs(stance, state, operator_velocity)
+            joints.update(walker_joints)
         targets = ControlTargets(
             joint_positions=joints,
             root_orientation_in_world_xyzw=np.array(character_root_quaternion(root_in_world_basis)),
@@ -629,6 +632,7 @@ class MotionStage:
             com_velocity_in_world_m_per_s=velocity,
             stance=control_stance,
             human=human,
+            stance_ankle_torques_in_world_nm=ankle_torques,
         )
         return MotionOutput(
             targets=targets,
@@ -662,18 +666,20 @@ class MotionStage:
 
     def _walker_legs(
         self, stance: StanceState, state: CharacterState, operator_velocity_m_per_s: np.ndarray
-    ) -> dict[str, np.ndarray]:
-        """``leg_targets="walker"``: in single stance the legs' targets of `walker_legs`
-        (the swing timed from the tick the FSM lifted it); none in double stance."""
+    ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:
+        """``leg_targets="walker"``: the legs' targets of `walker_legs` (in single stance the
+        swing timed from the tick it lifted), and the stance ankle's torque of the ankle
+        strategy (None when off or in double stance)."""
         swing = stance.swing_side
         if swing is None:
             self._walker_swing = None
-            return walker_double_stance_joint_targets(self.config.walker_legs)
+            return walker_double_stance_joint_targets(self.config.walker_legs), None
         if self._walker_swing is None or self._walker_swing[0] is not swing:
             self._walker_swing = (swing, state.time_s, self._ankle(state, swing).copy())
         _, lifted_s, lift_off_ankle = self._walker_swing
         heading = self._walker_heading_rad
         forward = np.array([math.cos(heading), math.sin(heading)])
+        operator_speed_m_per_s = float(forward @ operator_velocity_m_per_s[:2])
         config = self.config.walker_legs
         ankle_target = swing_ankle_target_in_world_m(
             config,
@@ -684,11 +690,11 @@ class MotionStage:
             state.com_position_in_world_m,
             state.com_velocity_in_world_m_per_s,
             heading,
-            float(forward @ operator_velocity_m_per_s[:2]),
+            operator_speed_m_per_s,
             self.gravity_m_per_s2,
         )
         links = state.link_orientations_in_world_xyzw
-        return walker_leg_joint_targets(
+        joints = walker_leg_joint_targets(
             config,
             swing,
             ankle_target,
@@ -697,6 +703,22 @@ class MotionStage:
             Rotation.from_quat(links[self._knee_links[swing]]),
             heading,
         )
+        if config.ankle_cop_gain == 0:
+            return joints, None
+        stance_side = swing.other
+        torque = ankle_strategy_torque_in_world_nm(
+            config,
+            stance_side.value,
+            state.time_s - lifted_s,
+            self._ankle(state, stance_side),
+            state.com_position_in_world_m,
+            state.com_velocity_in_world_m_per_s,
+            heading,
+            operator_speed_m_per_s,
+            self.model.total_mass_kg * self.gravity_m_per_s2,
+            self.gravity_m_per_s2,
+        )
+        return joints, {stance_side.value: torque}
 
     def _swing_ankle_shift(
         self,

@@ -34,6 +34,10 @@ ANKLE_HEIGHT_M = 0.05  # over the ground, standing
 # The pendulum's height: the standing COM is 0.842 m over the ankles.
 COM_HEIGHT_OVER_ANKLE_M = 0.82
 LEFT_SIGN = {"left": 1.0, "right": -1.0}  # the character's left is the gait frame's +y
+# How far the ankle strategy moves the centre of pressure from the ankle [m, gait frame]:
+# (back, right), (forward, left). The sole reaches 0.0435 m behind the ankle, 0.1335 m ahead
+# and 0.045 m to each side (`control.force_distribution.SoleGeometry`): about 0.7 of that.
+ANKLE_COP_LIMITS_M = ((-0.03, -0.03), (0.09, 0.03))
 
 
 @dataclass(frozen=True)
@@ -62,6 +66,10 @@ class WalkerLegsConfig:
         heading_time_constant_s: the gait's heading (and the root's target heading) is the
             operator's H low-passed with this time constant [s] (`MotionStage.
             _root_heading_rad`).
+        ankle_cop_gain: in single stance the stance ankle moves the centre of pressure by this
+            times the capture point's error from the steady gait's
+            (`nominal_capture_point_from_stance_ankle_m`), within `ANKLE_COP_LIMITS_M`
+            (`ankle_cop_torque_on_foot_in_world_nm`): the ankle strategy; 0: off.
     """
 
     single_stance_s: float = 0.5
@@ -78,6 +86,7 @@ class WalkerLegsConfig:
     max_speed_m_per_s: float = 1.2
     min_single_stance_s: float = 0.2
     heading_time_constant_s: float = 1.0
+    ankle_cop_gain: float = 0.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -96,6 +105,7 @@ class WalkerLegsConfig:
             "max_speed_m_per_s",
             "min_single_stance_s",
             "heading_time_constant_s",
+            "ankle_cop_gain",
         ):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"WalkerLegsConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -161,6 +171,83 @@ def dcm_foot_placement_m(
     the capture point at the touchdown plus `steady_foot_offset_from_capture_point_m`."""
     return np.asarray(capture_point_at_touchdown_m) + steady_foot_offset_from_capture_point_m(
         swing_side, step_period_s, time_constant_s, step_width_m, speed_m_per_s
+    )
+
+
+def nominal_capture_point_from_stance_ankle_m(
+    config: WalkerLegsConfig,
+    stance_side: str,
+    swing_time_s: float,
+    speed_m_per_s: float,
+    gravity_m_per_s2: float,
+) -> np.ndarray:
+    """Where the capture point is in the steady gait ``swing_time_s`` into a single stance on
+    ``stance_side`` [m, gait frame, from its ankle]: ahead of and inside the ankle by minus
+    the steady landing offset (`steady_foot_offset_from_capture_point_m`), growing by
+    exp(t / T_c) up to ``single_stance_s``."""
+    time_constant_s = config.time_constant_s(gravity_m_per_s2)
+    start = -steady_foot_offset_from_capture_point_m(
+        stance_side,
+        config.single_stance_s + config.double_stance_s,
+        time_constant_s,
+        config.step_width_m,
+        speed_m_per_s,
+    )
+    return start * math.exp(min(swing_time_s, config.single_stance_s) / time_constant_s)
+
+
+def ankle_cop_torque_on_foot_in_world_nm(
+    cop_offset_in_world_m: np.ndarray, normal_force_n: float
+) -> np.ndarray:
+    """The ankle's torque on its foot [N m, world] that puts the centre of pressure of a
+    normal force N at the horizontal offset d from the ankle: the foot's moments about the
+    ankle balance, tau + d x (0, 0, N) = 0, so tau = (-d_y N, d_x N, 0)."""
+    d = np.asarray(cop_offset_in_world_m)
+    return np.array([-d[1] * normal_force_n, d[0] * normal_force_n, 0.0])
+
+
+def ankle_strategy_torque_in_world_nm(
+    config: WalkerLegsConfig,
+    stance_side: str,
+    swing_time_s: float,
+    stance_ankle_in_world_m: np.ndarray,
+    com_in_world_m: np.ndarray,
+    com_velocity_in_world_m_per_s: np.ndarray,
+    heading_rad: float,
+    speed_m_per_s: float,
+    weight_n: float,
+    gravity_m_per_s2: float,
+) -> np.ndarray:
+    """``ankle_cop_gain``'s torque on the stance foot [N m, world]: the centre of pressure
+    moved by the gain times the capture point's (x + T_c v) error from the steady gait's, in
+    the gait frame, within `ANKLE_COP_LIMITS_M`, under the body's weight. A capture point
+    ahead of its nominal one moves the pressure forward, which slows it: on the pendulum
+    xi' = (xi - p) / T_c."""
+    time_constant_s = config.time_constant_s(gravity_m_per_s2)
+    to_world = gait_to_world(heading_rad)
+    capture_point = (
+        np.asarray(com_in_world_m)[:2]
+        + time_constant_s * np.asarray(com_velocity_in_world_m_per_s)[:2]
+        - np.asarray(stance_ankle_in_world_m)[:2]
+    )
+    nominal = nominal_capture_point_from_stance_ankle_m(
+        config,
+        stance_side,
+        swing_time_s,
+        _asked_speed_m_per_s(config, speed_m_per_s),
+        gravity_m_per_s2,
+    )
+    error_in_gait = to_world.T @ capture_point - nominal
+    low, high = ANKLE_COP_LIMITS_M
+    offset_in_gait = np.clip(config.ankle_cop_gain * error_in_gait, low, high)
+    return ankle_cop_torque_on_foot_in_world_nm(to_world @ offset_in_gait, weight_n)
+
+
+def _asked_speed_m_per_s(config: WalkerLegsConfig, operator_speed_m_per_s: float) -> float:
+    """The steady gait's speed [m/s]: ``speed_scale`` times the operator's forward speed,
+    within [0, ``max_speed_m_per_s``]."""
+    return float(
+        np.clip(config.speed_scale * operator_speed_m_per_s, 0.0, config.max_speed_m_per_s)
     )
 
 
@@ -239,7 +326,7 @@ def swing_ankle_target_in_world_m(
         config.single_stance_s + config.double_stance_s,
         time_constant_s,
         config.step_width_m,
-        float(np.clip(config.speed_scale * speed_m_per_s, 0.0, config.max_speed_m_per_s)),
+        _asked_speed_m_per_s(config, speed_m_per_s),
     )
     sign = LEFT_SIGN[swing.value]
     placement[1] = sign * np.clip(

@@ -6,7 +6,6 @@ and the leg IK it shares with the loop are tested in tests/motion/test_walker_le
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import math
 import os
 import subprocess
@@ -29,11 +28,8 @@ NO_FEEDBACK = {"cd_sagittal": 0.0, "cv_sagittal": 0.0, "cd_lateral": 0.0, "cv_la
 
 
 @pytest.fixture(scope="module")
-def walk():
-    spec = importlib.util.spec_from_file_location("reference_walk", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def walk(load_script):
+    return load_script("reference_walk")
 
 
 def _thigh_down_in_world(rotation) -> np.ndarray:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import os
 import subprocess
@@ -18,12 +17,8 @@ SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "tune_walk.py"
 
 
 @pytest.fixture(scope="module")
-def tune_walk():
-    spec = importlib.util.spec_from_file_location("tune_walk", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["tune_walk"] = module  # its dataclass looks its module up there
-    spec.loader.exec_module(module)
-    return module
+def tune_walk(load_script):
+    return load_script("tune_walk")
 
 
 def test_the_defaults_candidate_is_the_default_config(tune_walk) -> None:

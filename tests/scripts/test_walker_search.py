@@ -4,7 +4,6 @@ line and exit status 2."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import subprocess
@@ -20,11 +19,8 @@ SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "walker_search.py"
 
 
 @pytest.fixture(scope="module")
-def search():
-    spec = importlib.util.spec_from_file_location("walker_search", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def search(load_script):
+    return load_script("walker_search")
 
 
 def test_candidates_are_seeded_and_inside_their_ranges(search) -> None:

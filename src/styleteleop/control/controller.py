@@ -573,8 +573,19 @@ class BalanceController:
                 self._double_stance_pid_scales[self._leg_masks[side]] = double_stance_leg_pid_scale(
                     weight, config.double_stance_full_pid_share
                 )
+        # The thighs' frames (thigh to world), for the torso rule and the root PD per step.
+        thighs = (
+            {
+                side: Rotation.from_quat(
+                    state.link_orientations_in_world_xyzw[model.link_index(f"{side}_hip")]
+                ).as_matrix()
+                for side in LEG_JOINTS
+            }
+            if config.stance_hip_law == "torso_rule" or config.root_torque_at_pid_rate
+            else {}
+        )
         if config.stance_hip_law == "torso_rule":
-            self._torso_rule_tick(state, targets.stance)
+            self._torso_rule_tick(thighs, targets.stance)
         self._ankle_flip_limits_nm = {
             side: self._flip_limit_nm
             if config.ankle_flip_bound == "whole_body"
@@ -669,11 +680,7 @@ class BalanceController:
                         (
                             self._hip_slices[side],
                             weights[side],
-                            Rotation.from_quat(
-                                state.link_orientations_in_world_xyzw[
-                                    model.link_index(f"{side}_hip")
-                                ]
-                            ).as_matrix(),
+                            thighs[side],
                             None
                             if self._max_kd_per_dof is None
                             else self._max_kd_per_dof[self._hip_slices[side]],
@@ -775,9 +782,10 @@ class BalanceController:
             )
         return torques
 
-    def _torso_rule_tick(self, state: CharacterState, stance: StanceState) -> None:
+    def _torso_rule_tick(self, thighs: dict[str, np.ndarray], stance: StanceState) -> None:
         """The tick's part of SIMBICON's torso rule (``stance_hip_law="torso_rule"``): which
-        hips it takes from the PID, and the frame change that relays the swing hip's torque."""
+        hips it takes from the PID, and the frame change (from the thighs' frames, thigh to
+        world) that relays the swing hip's torque."""
         model = self.model
         self._torso_rule_mask = np.zeros(model.dof_count, dtype=bool)
         for side in self._stance_sides:
@@ -788,16 +796,10 @@ class BalanceController:
         if stance.swing_side is not None:
             swing = stance.swing_side.value
             stance_side = stance.swing_side.other.value
-            to_world = {
-                side: Rotation.from_quat(
-                    state.link_orientations_in_world_xyzw[model.link_index(f"{side}_hip")]
-                ).as_matrix()
-                for side in (swing, stance_side)
-            }
             self._torso_rule_relay = (
                 self._hip_slices[stance_side],
                 self._hip_slices[swing],
-                to_world[stance_side].T @ to_world[swing],
+                thighs[stance_side].T @ thighs[swing],
             )
 
     def _torso_rule_pid(self, pid: np.ndarray) -> np.ndarray:

@@ -1,18 +1,20 @@
 """The reference walker's legs in the loop: capture-point foot placement for the swing leg.
 
-An opt-in alternative to section 5.3's swing-leg pose (`MotionConfig.leg_targets` =
-"walker"). The operator still sets when a foot lifts and lands (the stance FSM of 5.1), the
-heading, the asked speed and the whole upper body; in single stance the swing ankle follows a
-path from where it lifted to the linear inverted pendulum's foot placement (the capture point
-predicted at the touchdown plus the offsets of a steady gait), as the reference walker of
-`scripts/reference_walk.py` does, through a two-link leg IK in the walking direction's plane;
-the swing foot is held level, the stance knee at a fixed bend and the stance ankle at rest.
-The operator's gait has no such feedback: replayed on the character, their steps do not
-catch its falls (docs/walk-investigation.md, session 11).
+An opt-in alternative to section 5.3's leg pose (`MotionConfig.leg_targets` = "walker"). The
+operator still sets when a foot lifts and lands (`WalkerStanceTiming`, from the operator's
+stance of 5.1 and the character's contacts), the heading, the asked speed and the whole upper
+body. In single stance the swing ankle follows a path from where it lifted to the linear
+inverted pendulum's foot placement (the capture point predicted at the touchdown plus the
+offsets of a steady gait), as the reference walker of `scripts/reference_walk.py` does,
+through a two-link leg IK in the walking direction's plane; the swing foot is held level, the
+stance knee at a fixed bend and the stance ankle at rest, optionally moving the centre of
+pressure after the capture point's error (the ankle strategy); in double stance both knees are
+bent and both ankles at rest. The operator's gait has no such feedback: replayed on the
+character, their steps do not catch its falls (docs/walk-investigation.md, session 11).
 
-Everything here is a pure function of the character's state; frames are the world's (z up)
-unless a name says otherwise, and "gait frame" is the world turned by the heading about z
-(x forward, y to the character's left).
+Everything here but `WalkerStanceTiming` (a small state machine) is a pure function of the
+character's state; frames are the world's (z up) unless a name says otherwise, and "gait
+frame" is the world turned by the heading about z (x forward, y to the character's left).
 """
 
 from __future__ import annotations

@@ -63,10 +63,10 @@ from styleteleop.control.force_distribution import (
 )
 from styleteleop.motion.walker_legs import (
     ANKLE_HEIGHT_M,
-    COM_HEIGHT_OVER_ANKLE_M,
     LEFT_SIGN,
     dcm_foot_placement_m,
     leg_ik,
+    pendulum_time_constant_s,
     predicted_capture_point_m,
     steady_foot_offset_from_capture_point_m,
 )
@@ -164,7 +164,6 @@ UPPER_BODY_GAINS = {  # (Kp, Kd), each joint held at its rest rotation
 }
 ELBOW_TARGET_RAD, ELBOW_KP, ELBOW_KD = 0.2, 30.0, 0.5
 OTHER_SIDE = {"left": "right", "right": "left"}
-LEFT_IN_WORLD_SIGN = LEFT_SIGN  # the character faces +x, its left is +y
 # The pendulum's height (walker_legs.COM_HEIGHT_OVER_ANKLE_M, 0.82 m): the standing COM is
 # 0.842 m over the ankles; the search scales the time constant by 0.8-1.3
 # (``time_constant_scale``), which covers the difference.
@@ -496,8 +495,7 @@ class _Dcm:
         return speed + float(np.clip(correction, -limit, limit))
 
     def _time_constant_s(self) -> float:
-        scale = self.params["time_constant_scale"]
-        return scale * math.sqrt(COM_HEIGHT_OVER_ANKLE_M / GRAVITY_M_PER_S2)
+        return pendulum_time_constant_s(self.params["time_constant_scale"], GRAVITY_M_PER_S2)
 
     def _double_stance_is_passive(self) -> bool:
         return self.params["double_stance_gain"] <= 0
@@ -572,8 +570,8 @@ class _Dcm:
             self._gait_speed_m_per_s(),
         )
         # No crossing under the stance foot, no step longer than the leg.
-        outward_m = LEFT_IN_WORLD_SIGN[swing] * placement[1]
-        placement[1] = LEFT_IN_WORLD_SIGN[swing] * np.clip(
+        outward_m = LEFT_SIGN[swing] * placement[1]
+        placement[1] = LEFT_SIGN[swing] * np.clip(
             outward_m, params["min_step_width_m"], DCM_MAX_STEP_WIDTH_M
         )
         placement[0] = np.clip(placement[0], -DCM_MAX_STEP_LENGTH_M, DCM_MAX_STEP_LENGTH_M)

@@ -122,8 +122,13 @@ class WalkerLegsConfig:
             )
 
     def time_constant_s(self, gravity_m_per_s2: float) -> float:
-        """The pendulum's T_c = scale sqrt(z / g) [s]."""
-        return self.time_constant_scale * math.sqrt(COM_HEIGHT_OVER_ANKLE_M / gravity_m_per_s2)
+        """`pendulum_time_constant_s` at ``time_constant_scale``."""
+        return pendulum_time_constant_s(self.time_constant_scale, gravity_m_per_s2)
+
+
+def pendulum_time_constant_s(scale: float, gravity_m_per_s2: float) -> float:
+    """The linear inverted pendulum's T_c = scale sqrt(z / g) [s], z `COM_HEIGHT_OVER_ANKLE_M`."""
+    return scale * math.sqrt(COM_HEIGHT_OVER_ANKLE_M / gravity_m_per_s2)
 
 
 def predicted_capture_point_m(

@@ -35,31 +35,24 @@ TWIST_AXIS_IN_CHILD = 1
 TWIST_SUFFIX = ".twist"
 
 
-def generalized_mass_matrix(
+def free_body_link_jacobians(
     link_com_positions_in_world_m: np.ndarray,
-    link_rotations_in_world: np.ndarray,
-    link_inertias_in_link_kg_m2: np.ndarray,
-    link_masses_kg: np.ndarray,
     dof_axes_in_world: np.ndarray,
     dof_origins_in_world_m: np.ndarray,
     link_ancestor_dofs: np.ndarray,
-) -> np.ndarray:
-    """M (6 + dofs, 6 + dofs) of the free-floating body, in kg (root translation), kg m
-    (couplings) and kg m^2 (rotations): the kinetic energy is 1/2 qdot^T M qdot = sum over
-    links of 1/2 m_i v_i^2 + 1/2 w_i^T I_i w_i.
+) -> tuple[np.ndarray, np.ndarray]:
+    """(linear, angular) Jacobians (links, 3, 6 + dofs) of the links' COMs and spins in the
+    free-floating body's coordinates: v_i = J_v,i qdot and w_i = J_w,i qdot.
 
     qdot is the root's linear velocity at link 0's COM x_0 and its angular velocity (both in
     world), then the DoF rates: v_i = v_0 + w_0 x (x_i - x_0) + sum_d qdot_d a_d x (x_i - o_d)
-    and w_i = w_0 + sum_d qdot_d a_d over the DoFs d on link i's chain. The joint block's
-    diagonal M_dd is DoF d's child-subtree inertia about its axis (parallel-axis theorem).
-    ``link_rotations_in_world`` (links, 3, 3) are the links' orientations as matrices.
-    """
+    and w_i = w_0 + sum_d qdot_d a_d over the DoFs d on link i's chain."""
     if link_ancestor_dofs[0].any():
         raise ValueError("link 0 must be the root link, on no DoF")
     links, dofs = link_ancestor_dofs.shape
     size = 6 + dofs
     levers_from_root = link_com_positions_in_world_m - link_com_positions_in_world_m[0]
-    linear_jacobians = np.zeros((links, 3, size))  # v_i = J_v,i qdot
+    linear_jacobians = np.zeros((links, 3, size))
     linear_jacobians[:, :, :3] = np.eye(3)
     # w_0 x r = -r x w_0: the skew matrix of -r, column k being e_k x r.
     linear_jacobians[:, :, 3:6] = cross_3d(
@@ -68,11 +61,36 @@ def generalized_mass_matrix(
     levers = link_com_positions_in_world_m[:, None, :] - dof_origins_in_world_m[None, :, :]
     dof_columns = cross_3d(dof_axes_in_world[None, :, :], levers) * link_ancestor_dofs[:, :, None]
     linear_jacobians[:, :, 6:] = dof_columns.transpose(0, 2, 1)
-    angular_jacobians = np.zeros((links, 3, size))  # w_i = J_w,i qdot
+    angular_jacobians = np.zeros((links, 3, size))
     angular_jacobians[:, :, 3:6] = np.eye(3)
     angular_jacobians[:, :, 6:] = (
         dof_axes_in_world[None, :, :] * link_ancestor_dofs[:, :, None]
     ).transpose(0, 2, 1)
+    return linear_jacobians, angular_jacobians
+
+
+def generalized_mass_matrix(
+    link_com_positions_in_world_m: np.ndarray,
+    link_rotations_in_world: np.ndarray,
+    link_inertias_in_link_kg_m2: np.ndarray,
+    link_masses_kg: np.ndarray,
+    dof_axes_in_world: np.ndarray,
+    dof_origins_in_world_m: np.ndarray,
+    link_ancestor_dofs: np.ndarray,
+    link_jacobians: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """M (6 + dofs, 6 + dofs) of the free-floating body, in kg (root translation), kg m
+    (couplings) and kg m^2 (rotations): the kinetic energy is 1/2 qdot^T M qdot = sum over
+    links of 1/2 m_i v_i^2 + 1/2 w_i^T I_i w_i, with the coordinates of
+    `free_body_link_jacobians` (``link_jacobians``, when the caller has them already). The
+    joint block's diagonal M_dd is DoF d's child-subtree inertia about its axis
+    (parallel-axis theorem). ``link_rotations_in_world`` (links, 3, 3) are the links'
+    orientations as matrices.
+    """
+    linear_jacobians, angular_jacobians = link_jacobians or free_body_link_jacobians(
+        link_com_positions_in_world_m, dof_axes_in_world, dof_origins_in_world_m, link_ancestor_dofs
+    )
+    size = linear_jacobians.shape[2]
     rotations = link_rotations_in_world
     inertias_in_world = rotations @ link_inertias_in_link_kg_m2 @ rotations.transpose(0, 2, 1)
     # sum_i m_i J_v,i^T J_v,i + J_w,i^T I_i J_w,i as two stacked products: with einsums over

@@ -29,7 +29,8 @@ from styleteleop.body.measurement import BodyMeasurement
 from styleteleop.capture.frame import Recording
 from styleteleop.capture.online import OperatorSource, RecordingSource
 from styleteleop.capture.source import SourceOptions, load_recording
-from styleteleop.control.controller import BalanceController, ControllerConfig
+from styleteleop.control.controller import ControllerConfig
+from styleteleop.control.whole_body_controller import Controller, controller_for
 from styleteleop.control.loop import ControlLoop, StageTimer
 from styleteleop.control.targets import ControlTargets
 from styleteleop.metrics.anomalies import torque_over_limit
@@ -156,7 +157,7 @@ def _record_standing_torques(
 ) -> tuple[dict[str, np.ndarray], ...]:
     with World(world_config) as world:
         character = Character(world)
-        controller = BalanceController(character.model, controller_config)
+        controller = controller_for(character.model, controller_config)
         loop = ControlLoop(world, character, controller)
         targets = start_pose_targets(character.read_state())
         sequence = []
@@ -244,7 +245,7 @@ class TeleopRun:
             clock = RateClock(
                 physics_hz=round(1.0 / config.world.timestep_s), control_hz=config.control_rate_hz
             )
-            controller = BalanceController(model, config.controller)
+            controller = controller_for(model, config.controller)
             loop = ControlLoop(world, character, controller, clock, timer)
             processing = stage_for_recording(self.recording, model, config.processing)
             operator_height_m = (
@@ -457,7 +458,7 @@ def _stop_requests() -> Iterator[_StopRequest]:
 
 
 def _restart_controller(
-    controller: BalanceController, character: Character, targets: ControlTargets
+    controller: Controller, character: Character, targets: ControlTargets
 ) -> None:
     """After a reset: the PID's sums and errors cleared, the slow terms and the held torques
     recomputed on the reset pose (the fallen tick's would act until the next control tick)."""

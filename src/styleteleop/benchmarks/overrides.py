@@ -1,6 +1,7 @@
 """``--set SECTION.FIELD=VALUE``: config overrides for the benches, parsed against the configs.
 
-Sections: ``controller`` (`ControllerConfig`), ``motion`` (`MotionConfig`), ``motion.stance``
+Sections: ``controller`` (`ControllerConfig`), ``controller.whole_body`` (`WholeBodyConfig`,
+the whole-body law's), ``motion`` (`MotionConfig`), ``motion.stance``
 (`StanceConfig`), ``motion.balance`` (`BalanceStrategyConfig`), ``motion.walker_legs``
 (`WalkerLegsConfig`), ``processing``
 (`ProcessingConfig`), ``processing.joint_filter`` and ``processing.position_filter`` (eq 8's
@@ -29,6 +30,7 @@ from typing import Any
 
 from styleteleop.control.controller import ControllerConfig
 from styleteleop.control.pid import PidGains
+from styleteleop.control.whole_body import WholeBodyConfig
 from styleteleop.errors import InputError
 from styleteleop.motion.balance import BalanceStrategyConfig
 from styleteleop.motion.stage import MotionConfig
@@ -44,6 +46,7 @@ OPTION = "--set"
 # section name -> the config class it sets
 SECTIONS: dict[str, type] = {
     "controller": ControllerConfig,
+    "controller.whole_body": WholeBodyConfig,
     "motion": MotionConfig,
     "motion.stance": StanceConfig,
     "motion.balance": BalanceStrategyConfig,
@@ -56,6 +59,7 @@ SECTIONS: dict[str, type] = {
 }
 # Sections that are fields of another section's config: (parent section, field).
 NESTED_SECTIONS: dict[str, tuple[str, str]] = {
+    "controller.whole_body": ("controller", "whole_body"),
     "motion.stance": ("motion", "stance"),
     "motion.balance": ("motion", "balance"),
     "motion.walker_legs": ("motion", "walker_legs"),
@@ -72,6 +76,7 @@ NOT_FIELDS = frozenset(
         "stance",
         "balance",
         "walker_legs",
+        "whole_body",
         "pid_gains",
         "gui",
         "joint_map",
@@ -102,8 +107,9 @@ class ConfigOverrides:
     options: tuple[str, ...] = ()
 
     def controller(self, base: ControllerConfig) -> ControllerConfig:
-        """``base`` with the ``controller`` overrides (PID gains not given kept from base)."""
-        return _replace(base, self.by_section.get("controller", ()))
+        """``base`` with the ``controller`` and ``controller.*`` overrides (PID gains not given
+        kept from base)."""
+        return self._with_nested("controller", base)
 
     def motion(self, base: MotionConfig) -> MotionConfig:
         """``base`` with the ``motion`` and ``motion.*`` overrides."""

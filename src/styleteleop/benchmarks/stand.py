@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from styleteleop.benchmarks.overrides import NO_OVERRIDES, ConfigOverrides
-from styleteleop.control.controller import TERM_NAMES, BalanceController, ControllerConfig
+from styleteleop.control.controller import TERM_NAMES, ControllerConfig
+from styleteleop.control.whole_body_controller import controller_for
 from styleteleop.control.loop import ControlLoop
 from styleteleop.control.targets import ControlTargets
 from styleteleop.motion.stance import StanceState
@@ -80,7 +81,7 @@ def run_standing(
     with World(world_config) as world:
         character = Character(world)
         loop = ControlLoop(
-            world, character, BalanceController(character.model, controller_config), clock
+            world, character, controller_for(character.model, controller_config), clock
         )
         targets = standing_targets(character, character.read_state())
         squares = {name: 0.0 for name in TERM_NAMES}

@@ -61,6 +61,7 @@ from styleteleop.control.gravity import (
 )
 from styleteleop.control.pid import DesiredJointPose, JointPid, PidGains
 from styleteleop.control.targets import ControlTargets
+from styleteleop.control.whole_body import WholeBodyConfig
 from styleteleop.motion.stance import StanceState
 from styleteleop.processing import quaternion
 from styleteleop.sim.character import (
@@ -89,13 +90,22 @@ DEFAULT_PID_GAINS: dict[str, PidGains] = {**TABLE3_PID_GAINS, "chest": PidGains(
 # the noisy standing operator: capped at 0.2 there, 0.5 on every other DoF (README,
 # "Deviations"; ControllerConfig documents the measurement).
 DEFAULT_DAMPING_CAP_OVERRIDES: dict[str, float] = {"hip.twist": 0.2}
-SLOW_TERM_NAMES = ("gravity", "crvc_force", "crvc_torque", "compensation", "ankle_cop")
+SLOW_TERM_NAMES = (
+    "gravity",
+    "crvc_force",
+    "crvc_torque",
+    "compensation",
+    "ankle_cop",
+    "whole_body",
+)
 TERM_NAMES = ("pid", *SLOW_TERM_NAMES)
 IPM_OFFSET_SOURCES = ("measured", "desired")
 ANKLE_FLIP_BOUNDS = ("whole_body", "load_share")
 WEIGHT_SUPPORT_POINTS = ("com", "feet")
 CRVC_FORCE_REALISATIONS = ("welded_feet", "double_stance_soles", "stance_soles")
 STANCE_HIP_LAWS = ("pid", "torso_rule")
+# "paper": section 6's law (this class); "whole_body": `control.whole_body_controller`.
+CONTROLLER_LAWS = ("paper", "whole_body")
 
 
 def supporting_stance(stance: StanceState, feet_in_contact: Mapping[str, bool]) -> StanceState:
@@ -326,6 +336,8 @@ class ControllerConfig:
     stance_hip_law: str = "pid"
     root_torque_at_pid_rate: bool = False
     com_force_in_single_stance: bool = True
+    law: str = "paper"
+    whole_body: WholeBodyConfig = field(default_factory=WholeBodyConfig)
 
     def __post_init__(self) -> None:
         missing = set(TABLE3_PID_GAINS) - set(self.pid_gains)
@@ -402,6 +414,8 @@ class ControllerConfig:
                 "ControllerConfig.root_torque_at_pid_rate puts tau_r on the hips at the PID's "
                 "rate: it cannot be combined with root_torque_through_soles"
             )
+        if self.law not in CONTROLLER_LAWS:
+            raise ValueError(f"ControllerConfig.law must be one of {CONTROLLER_LAWS}, got {self.law!r}")
         if self.stance_hip_law not in STANCE_HIP_LAWS:
             raise ValueError(
                 f"ControllerConfig.stance_hip_law must be one of {STANCE_HIP_LAWS}, "

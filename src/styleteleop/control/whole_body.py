@@ -21,19 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from styleteleop.control.crvc import orientation_error_in_world
-from styleteleop.control.damping import free_body_link_jacobians, generalized_mass_matrix
-from styleteleop.control.force_distribution import (
-    SoleGeometry,
-    regularised_bounded_least_squares,
-    sole_points_in_world_m,
-)
-from styleteleop.control.controller import SLOW_TERM_NAMES, ControlOutput, SlowTerms
+from styleteleop.control.force_distribution import regularised_bounded_least_squares
 from styleteleop.control.jacobian import cross_3d
-from styleteleop.control.pid import DesiredJointPose
-from styleteleop.control.targets import ControlTargets
-from styleteleop.motion.geometry import Side
-from styleteleop.sim.character import FOOT_LINKS, CharacterModel, CharacterState
 
 
 def generalized_gravity_forces_n(
@@ -123,12 +112,12 @@ class WholeBodyConfig:
     foot_weight_kg: float = 100.0
     com_weight_kg: float = 45.0
     root_weight_kg_m2: float = 2.0
-    leg_weight_kg_m2: float = 0.2
+    stance_leg_weight_kg_m2: float = 0.2
     upper_body_weight_kg_m2: float = 0.5
     friction_coefficient: float = 0.6
+    swing_leg_weight_kg_m2: float = 2.0
     support_margin_m: float = 0.02
     contact_height_m: float = 0.07
-    swing_leg_weight_kg_m2: float = 2.0
     force_regularisation: float = 1e-3
     acceleration_regularisation: float = 1e-3
 
@@ -218,146 +207,3 @@ def solve_whole_body(
         offset += 16
     return WholeBodySolution(generalized[6:], accelerations, ground)
 
-
-LEG_JOINT_NAMES = tuple(
-    f"{side}_{joint}" for side in ("right", "left") for joint in ("hip", "knee", "ankle")
-)
-GRAVITY_IN_WORLD_M_PER_S2 = np.array([0.0, 0.0, -9.8])
-
-
-@dataclass(frozen=True)
-class WholeBodyRate:
-    """The loop's timing contract (`control.loop.ControlLoop` reads ``pid_rate_hz``)."""
-
-    pid_rate_hz: float
-
-
-class WholeBodyController:
-    """`solve_whole_body` once per control tick, its torques held until the next; the same
-    interface as `control.controller.BalanceController` (``update``, ``torques``)."""
-
-    needs_root_motion = False
-
-    def __init__(self, model: CharacterModel, config: WholeBodyConfig, control_rate_hz: float):
-        self.model, self.whole_body = model, config
-        self.config = WholeBodyRate(control_rate_hz)
-        self._actuated = model.actuated_joints
-        self._joint_dofs = {spec.name: model.dof_slice(spec.name) for spec in self._actuated}
-        self._leg_masks = {
-            side: model.dof_mask(tuple(f"{side}_{joint}" for joint in ("hip", "knee", "ankle")))
-            for side in FOOT_LINKS
-        }
-        legs = model.dof_mask(LEG_JOINT_NAMES)
-        self._upper_body_weights = np.where(legs, 0.0, config.upper_body_weight_kg_m2)
-        self._sole = SoleGeometry()
-        self._edges = friction_pyramid_edges(config.friction_coefficient)
-        self._held: np.ndarray | None = None
-        self.last_solution: WholeBodySolution | None = None
-
-    def reset(self) -> None:
-        self._held = None
-
-    def update(self, state: CharacterState, targets: ControlTargets) -> SlowTerms:
-        model, config = self.model, self.whole_body
-        linear, angular = free_body_link_jacobians(
-            state.link_com_positions_in_world_m,
-            state.dof_axes_in_world,
-            state.dof_origins_in_world_m,
-            model.link_ancestor_dofs,
-        )
-        mass_matrix = generalized_mass_matrix(
-            state.link_com_positions_in_world_m,
-            state.link_rotations_in_world,
-            model.link_inertias_in_link_kg_m2,
-            model.link_masses_kg,
-            state.dof_axes_in_world,
-            state.dof_origins_in_world_m,
-            model.link_ancestor_dofs,
-            link_jacobians=(linear, angular),
-        )
-        gravity = generalized_gravity_forces_n(linear, model.link_masses_kg, GRAVITY_IN_WORLD_M_PER_S2)
-        dof_velocities = np.zeros(model.dof_count)
-        for name, dofs in self._joint_dofs.items():
-            dof_velocities[dofs] = state.joint_velocities_in_child_rad_per_s[name]
-        velocities = np.concatenate(
-            [
-                state.link_com_velocities_in_world_m_per_s[0],
-                state.root_angular_velocity_in_world_rad_per_s,
-                dof_velocities,
-            ]
-        )
-        contacts, feet, sole_corners = {}, {}, {}
-        for side, link_name in FOOT_LINKS.items():
-            link = model.link_index(link_name)
-            height = state.link_frame_positions_in_world_m[link][2]
-            if not (targets.stance.in_contact(Side(side)) and height < config.contact_height_m):
-                continue
-            corners, *_ = sole_points_in_world_m(
-                self._sole,
-                state.link_frame_positions_in_world_m[link],
-                state.link_orientations_in_world_xyzw[link],
-            )
-            sole_corners[side] = corners
-            com = state.link_com_positions_in_world_m[link]
-            contacts[side] = (
-                np.stack(
-                    [point_jacobian_on_link(linear[link], angular[link], com, p) for p in corners]
-                ),
-                self._edges,
-            )
-            feet[side] = np.concatenate([linear[link], angular[link]])
-        com_target = np.array(targets.com_position_in_world_m, dtype=float)
-        com_velocity_target = np.array(targets.com_velocity_in_world_m_per_s, dtype=float)
-        if contacts:
-            polygon = convex_hull_2d(
-                np.concatenate([sole_corners[side][:, :2] for side in contacts])
-            )
-            within = point_within_polygon_2d(com_target[:2], polygon, config.support_margin_m)
-            if not np.array_equal(within, com_target[:2]):
-                com_target[:2] = within
-                com_velocity_target[:2] = 0.0
-        com_jacobian = np.einsum("ikn,i->kn", linear, model.link_masses_kg) / model.link_masses_kg.sum()
-        com_acceleration = config.com_kp_per_s2 * (
-            com_target - state.com_position_in_world_m
-        ) + config.com_kd_per_s * (com_velocity_target - state.com_velocity_in_world_m_per_s
-        )
-        root_acceleration = config.root_kp_per_s2 * orientation_error_in_world(
-            targets.root_orientation_in_world_xyzw, state.root_orientation_in_world_xyzw
-        ) - config.root_kd_per_s * np.asarray(state.root_angular_velocity_in_world_rad_per_s)
-        errors = DesiredJointPose(targets.joint_positions, self._actuated, model.dof_count).errors(
-            state.joint_positions
-        )
-        joint_weights = self._upper_body_weights.copy()
-        for side, mask in self._leg_masks.items():
-            joint_weights[mask] = (
-                config.leg_weight_kg_m2 if side in contacts else config.swing_leg_weight_kg_m2
-            )
-        joint_acceleration = config.joint_kp_per_s2 * errors - config.joint_kd_per_s * dof_velocities
-        solution = solve_whole_body(
-            mass_matrix,
-            gravity,
-            velocities,
-            contacts,
-            feet,
-            com_jacobian,
-            com_acceleration,
-            root_acceleration,
-            joint_acceleration,
-            joint_weights,
-            config,
-        )
-        self.last_solution = solution
-        self._held = solution.torques_nm
-        terms = {name: np.zeros(model.dof_count) for name in SLOW_TERM_NAMES}
-        terms["compensation"] = solution.torques_nm
-        return SlowTerms(terms, ())
-
-    def torques(self, joint_positions, time_s: float, root_motion=None) -> ControlOutput:
-        if self._held is None:
-            raise RuntimeError("WholeBodyController.torques before the first update")
-        total = self._held
-        torques = {name: total[dofs] for name, dofs in self._joint_dofs.items()}
-        zero = np.zeros(self.model.dof_count)
-        terms = {"pid": zero, **{name: zero for name in SLOW_TERM_NAMES}}
-        terms["compensation"] = total
-        return ControlOutput(torques, terms, total, ())

@@ -1,0 +1,196 @@
+"""The whole-body law as the loop's controller (``controller.law="whole_body"``, issue 5).
+
+Per control tick it builds `control.whole_body.solve_whole_body`'s problem from the character's
+state and the motion stage's targets, and holds the solved joint torques until the next tick.
+The targets are the paper's law's: the joints' poses, the root's orientation, the COM and its
+velocity, the stance. A foot counts as a contact when the stance puts it on the ground and its
+ankle is within ``contact_height_m`` of it (whether or not PyBullet reports a touch that
+step); a target COM outside the contacts' support polygon is moved inside it, with a zero
+velocity target there. Section 6's terms (eq 13-23) are not used: ``controller.*`` fields
+other than ``law`` and ``whole_body.*`` have no effect under this law.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from styleteleop.control.controller import (
+    SLOW_TERM_NAMES,
+    BalanceController,
+    ControlOutput,
+    ControllerConfig,
+    SlowTerms,
+)
+from styleteleop.control.crvc import orientation_error_in_world
+from styleteleop.control.damping import free_body_link_jacobians, generalized_mass_matrix
+from styleteleop.control.force_distribution import SoleGeometry, sole_points_in_world_m
+from styleteleop.control.pid import DesiredJointPose
+from styleteleop.control.targets import ControlTargets
+from styleteleop.control.whole_body import (
+    WholeBodySolution,
+    convex_hull_2d,
+    friction_pyramid_edges,
+    generalized_gravity_forces_n,
+    point_jacobian_on_link,
+    point_within_polygon_2d,
+    solve_whole_body,
+)
+from styleteleop.motion.geometry import Side
+from styleteleop.sim.character import FOOT_LINKS, CharacterModel, CharacterState
+
+LEG_JOINTS = ("hip", "knee", "ankle")
+TERM = "whole_body"
+
+
+def controller_for(model: CharacterModel, config: ControllerConfig) -> Controller:
+    """The controller of ``config.law``: the paper's (section 6) or the whole-body law."""
+    if config.law == "whole_body":
+        return WholeBodyController(model, config)
+    return BalanceController(model, config)
+
+
+class WholeBodyController:
+    """`solve_whole_body` once per control tick, its torques held until the next; the
+    interface of `BalanceController` (``update`` per tick, ``torques`` per PID step)."""
+
+    needs_root_motion = False
+
+    def __init__(self, model: CharacterModel, config: ControllerConfig) -> None:
+        self.model, self.config = model, config
+        self._actuated = model.actuated_joints
+        self._joint_dofs = {spec.name: model.dof_slice(spec.name) for spec in self._actuated}
+        self._leg_masks = {
+            side: model.dof_mask(tuple(f"{side}_{joint}" for joint in LEG_JOINTS))
+            for side in FOOT_LINKS
+        }
+        legs = self._leg_masks["right"] | self._leg_masks["left"]
+        self._upper_body_weights = np.where(legs, 0.0, config.whole_body.upper_body_weight_kg_m2)
+        self._sole = SoleGeometry()
+        self._edges = friction_pyramid_edges(config.whole_body.friction_coefficient)
+        self._gravity_in_world = np.array([0.0, 0.0, -config.gravity_m_per_s2])
+        self._held: np.ndarray | None = None
+        self.last_solution: WholeBodySolution | None = None
+
+    def reset(self) -> None:
+        self._held = None
+        self.last_solution = None
+
+    def update(self, state: CharacterState, targets: ControlTargets) -> SlowTerms:
+        """One control tick: the solve on this state, its torques held."""
+        model, config = self.model, self.config.whole_body
+        linear, angular = free_body_link_jacobians(
+            state.link_com_positions_in_world_m,
+            state.dof_axes_in_world,
+            state.dof_origins_in_world_m,
+            model.link_ancestor_dofs,
+        )
+        mass_matrix = generalized_mass_matrix(
+            state.link_com_positions_in_world_m,
+            state.link_rotations_in_world,
+            model.link_inertias_in_link_kg_m2,
+            model.link_masses_kg,
+            state.dof_axes_in_world,
+            state.dof_origins_in_world_m,
+            model.link_ancestor_dofs,
+            link_jacobians=(linear, angular),
+        )
+        gravity = generalized_gravity_forces_n(linear, model.link_masses_kg, self._gravity_in_world)
+        dof_velocities = self._dof_velocities(state.joint_velocities_in_child_rad_per_s)
+        velocities = np.concatenate(
+            [
+                state.link_com_velocities_in_world_m_per_s[0],
+                state.root_angular_velocity_in_world_rad_per_s,
+                dof_velocities,
+            ]
+        )
+        contacts, feet, sole_corners = {}, {}, {}
+        for side, link_name in FOOT_LINKS.items():
+            link = model.link_index(link_name)
+            ankle = state.link_frame_positions_in_world_m[link]
+            if not (targets.stance.in_contact(Side(side)) and ankle[2] < config.contact_height_m):
+                continue
+            corners, *_ = sole_points_in_world_m(
+                self._sole, ankle, state.link_orientations_in_world_xyzw[link]
+            )
+            sole_corners[side] = corners
+            com = state.link_com_positions_in_world_m[link]
+            contacts[side] = (
+                np.stack(
+                    [point_jacobian_on_link(linear[link], angular[link], com, p) for p in corners]
+                ),
+                self._edges,
+            )
+            feet[side] = np.concatenate([linear[link], angular[link]])
+        com_target = np.array(targets.com_position_in_world_m, dtype=float)
+        com_velocity_target = np.array(targets.com_velocity_in_world_m_per_s, dtype=float)
+        if contacts:
+            polygon = convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners.values()]))
+            within = point_within_polygon_2d(com_target[:2], polygon, config.support_margin_m)
+            if not np.array_equal(within, com_target[:2]):
+                com_target[:2] = within
+                com_velocity_target[:2] = 0.0
+        com_jacobian = np.einsum("ikn,i->kn", linear, model.link_masses_kg) / model.link_masses_kg.sum()
+        com_acceleration = config.com_kp_per_s2 * (
+            com_target - state.com_position_in_world_m
+        ) + config.com_kd_per_s * (com_velocity_target - state.com_velocity_in_world_m_per_s)
+        root_acceleration = config.root_kp_per_s2 * orientation_error_in_world(
+            targets.root_orientation_in_world_xyzw, state.root_orientation_in_world_xyzw
+        ) - config.root_kd_per_s * np.asarray(state.root_angular_velocity_in_world_rad_per_s)
+        errors = DesiredJointPose(targets.joint_positions, self._actuated, model.dof_count).errors(
+            state.joint_positions
+        )
+        joint_acceleration = config.joint_kp_per_s2 * errors - config.joint_kd_per_s * dof_velocities
+        # A leg on the ground gives way to the contact and balance rows; a free leg tracks.
+        joint_weights = self._upper_body_weights.copy()
+        for side, mask in self._leg_masks.items():
+            joint_weights[mask] = (
+                config.stance_leg_weight_kg_m2 if side in contacts else config.swing_leg_weight_kg_m2
+            )
+        solution = solve_whole_body(
+            mass_matrix,
+            gravity,
+            velocities,
+            contacts,
+            feet,
+            com_jacobian,
+            com_acceleration,
+            root_acceleration,
+            joint_acceleration,
+            joint_weights,
+            config,
+        )
+        self.last_solution = solution
+        self._held = solution.torques_nm
+        return SlowTerms(self._terms(solution.torques_nm), ())
+
+    def torques(
+        self,
+        joint_positions: Mapping[str, np.ndarray | tuple[float, ...]],
+        time_s: float,
+        root_motion: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> ControlOutput:
+        """The tick's held torques (the law has no per-step term)."""
+        if self._held is None:
+            raise RuntimeError("WholeBodyController.torques before the first update")
+        total = self._held
+        torques = {name: total[dofs] for name, dofs in self._joint_dofs.items()}
+        return ControlOutput(
+            torques, {"pid": np.zeros(self.model.dof_count), **self._terms(total)}, total, ()
+        )
+
+    def _terms(self, torques_nm: np.ndarray) -> dict[str, np.ndarray]:
+        terms = {name: np.zeros(self.model.dof_count) for name in SLOW_TERM_NAMES}
+        terms[TERM] = torques_nm
+        return terms
+
+    def _dof_velocities(self, velocities: Mapping[str, np.ndarray]) -> np.ndarray:
+        result = np.zeros(self.model.dof_count)
+        for name, dofs in self._joint_dofs.items():
+            result[dofs] = velocities[name]
+        return result
+
+
+# Either law's controller: what `control.loop.ControlLoop` and the teleop loop drive.
+Controller = BalanceController | WholeBodyController

@@ -1,0 +1,206 @@
+"""The whole-body law (control/whole_body.py): its Jacobians against finite differences, its
+gravity against the potential energy's gradient, its geometry and its solve on hand-computed
+cases, and the controller on the standing character."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull
+
+from styleteleop.control.controller import ControllerConfig
+from styleteleop.control.damping import free_body_link_jacobians
+from styleteleop.control.force_distribution import SoleGeometry, sole_points_in_world_m
+from styleteleop.control.whole_body import (
+    WholeBodyConfig,
+    convex_hull_2d,
+    friction_pyramid_edges,
+    generalized_gravity_forces_n,
+    point_jacobian_on_link,
+    point_within_polygon_2d,
+    solve_whole_body,
+)
+from styleteleop.control.whole_body_controller import WholeBodyController, controller_for
+from styleteleop.sim.character import FOOT_LINKS, Character
+from styleteleop.sim.world import World, WorldConfig
+from styleteleop.teleop import start_pose_targets
+from tests.control.test_jacobian import STEP_RAD, perturbed, random_pose
+
+GRAVITY = np.array([0.0, 0.0, -9.8])
+
+
+@pytest.fixture(scope="module")
+def posed_character():
+    with World(WorldConfig(gravity_m_per_s2=0.0)) as world:
+        character = Character(world, (0.3, -0.2, 1.5), fixed_base=True)
+        character.set_pose(random_pose(character, 3))
+        yield character
+
+
+def _jacobians(state, model):
+    return free_body_link_jacobians(
+        state.link_com_positions_in_world_m,
+        state.dof_axes_in_world,
+        state.dof_origins_in_world_m,
+        model.link_ancestor_dofs,
+    )
+
+
+def _sole_corners(state, model, side):
+    link = model.link_index(FOOT_LINKS[side])
+    corners, *_ = sole_points_in_world_m(
+        SoleGeometry(),
+        state.link_frame_positions_in_world_m[link],
+        state.link_orientations_in_world_xyzw[link],
+    )
+    return corners
+
+
+def test_sole_corner_jacobian_matches_finite_differences_and_the_root_columns(posed_character):
+    character, model = posed_character, posed_character.model
+    pose = {name: np.asarray(value) for name, value in character.read_state().joint_positions.items()}
+    state = character.read_state()
+    linear, angular = _jacobians(state, model)
+    link = model.link_index("left_ankle")
+    corner = _sole_corners(state, model, "left")[1]  # the toe on the sole's negative side
+    jacobian = point_jacobian_on_link(
+        linear[link], angular[link], state.link_com_positions_in_world_m[link], corner
+    )
+    # PyBullet's link frames come in single precision (~1e-7 m): a step of 1e-4 rad keeps
+    # their rounding under 1e-3 of a column, where STEP_RAD (for the COMs) would not.
+    step_rad = 1e-4
+    numeric = np.zeros((3, model.dof_count))
+    for spec in model.actuated_joints:
+        for component in range(spec.dof_count):
+            moved = []
+            for sign in (+1, -1):
+                character.set_pose(perturbed(pose, spec, component, sign * step_rad))
+                moved.append(_sole_corners(character.read_state(), model, "left")[1])
+            numeric[:, spec.dof_start + component] = (moved[0] - moved[1]) / (2 * step_rad)
+    character.set_pose(pose)
+    np.testing.assert_allclose(jacobian[:, 6:], numeric, atol=1e-3)
+    assert np.abs(numeric).max() > 0.1  # the corner moves: the check can fail
+    # The root's columns: a translation moves it one for one, a spin w by w x (p - x_0).
+    np.testing.assert_allclose(jacobian[:, :3], np.eye(3))
+    spin = np.array([0.3, -0.5, 0.7])
+    lever = corner - state.link_com_positions_in_world_m[0]
+    np.testing.assert_allclose(jacobian[:, 3:6] @ spin, np.cross(spin, lever), atol=1e-12)
+
+
+def test_gravity_forces_are_minus_the_potential_energys_gradient(posed_character):
+    character, model = posed_character, posed_character.model
+    pose = {name: np.asarray(value) for name, value in character.read_state().joint_positions.items()}
+    state = character.read_state()
+    linear, _ = _jacobians(state, model)
+    forces = generalized_gravity_forces_n(linear, model.link_masses_kg, GRAVITY)
+
+    def potential_energy_j() -> float:
+        heights = character.read_state().link_com_positions_in_world_m[:, 2]
+        return float(model.link_masses_kg @ heights * 9.8)
+
+    gradient = np.zeros(model.dof_count)
+    for spec in model.actuated_joints:
+        for component in range(spec.dof_count):
+            energies = []
+            for sign in (+1, -1):
+                character.set_pose(perturbed(pose, spec, component, sign * STEP_RAD))
+                energies.append(potential_energy_j())
+            gradient[spec.dof_start + component] = (energies[0] - energies[1]) / (2 * STEP_RAD)
+    character.set_pose(pose)
+    np.testing.assert_allclose(forces[6:], -gradient, atol=1e-4)
+    assert np.abs(gradient).max() > 1.0
+    # The root's rows: the whole weight, and its moment about link 0's COM.
+    np.testing.assert_allclose(forces[:3], model.link_masses_kg.sum() * GRAVITY)
+    levers = state.link_com_positions_in_world_m - state.link_com_positions_in_world_m[0]
+    moment = np.cross(levers, model.link_masses_kg[:, None] * GRAVITY).sum(axis=0)
+    np.testing.assert_allclose(forces[3:6], moment, atol=1e-9)
+
+
+def test_friction_pyramid_edges_lie_on_the_cone_at_the_coefficient():
+    edges = friction_pyramid_edges(0.6)
+    np.testing.assert_allclose(np.linalg.norm(edges[:2], axis=0) / edges[2], 0.6)
+    np.testing.assert_allclose(edges.sum(axis=1), [0.0, 0.0, 4.0])
+
+
+def test_convex_hull_is_scipys_and_counter_clockwise():
+    points = np.random.default_rng(0).normal(size=(12, 2))
+    hull = convex_hull_2d(points)
+    assert {tuple(p) for p in hull} == {tuple(points[i]) for i in ConvexHull(points).vertices}
+    edges = np.roll(hull, -1, axis=0) - hull
+    following = np.roll(edges, -1, axis=0)
+    assert np.all(edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0] > 0)
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5], [1.0, 0.5]])
+    assert len(convex_hull_2d(square)) == 4  # the inner and the collinear points dropped
+
+
+def test_a_point_is_moved_inside_the_polygon_by_the_margin():
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    np.testing.assert_array_equal(point_within_polygon_2d([0.5, 0.3], square, 0.1), [0.5, 0.3])
+    # Inside but nearer the edge than the margin: moved towards the centre.
+    inside = point_within_polygon_2d([0.5, 0.05], square, 0.1)
+    np.testing.assert_allclose(inside, [0.5, 0.1])
+    # Outside beyond an edge: the nearest point (0.5, 1), then 0.1 towards (0.5, 0.5).
+    np.testing.assert_allclose(point_within_polygon_2d([0.5, 3.0], square, 0.1), [0.5, 0.9])
+    # Beyond a corner: the corner, then 0.1 along the diagonal.
+    corner = point_within_polygon_2d([2.0, 2.0], square, 0.1)
+    np.testing.assert_allclose(corner, [1.0, 1.0] - 0.1 / np.sqrt(2))
+
+
+def test_a_box_at_rest_is_carried_by_its_four_corners_equally():
+    """One rigid body (no joints), 4 kg, on four corners 0.1 m below its COM: at rest the
+    ground carries a quarter of its weight at each corner and no friction."""
+    mass, inertia = 4.0, 0.02
+    mass_matrix = np.diag([mass] * 3 + [inertia] * 3)
+    gravity = np.concatenate([mass * GRAVITY, np.zeros(3)])
+    corners = [np.array([x, y, -0.1]) for x, y in ((-0.1, -0.05), (0.1, -0.05), (0.1, 0.05), (-0.1, 0.05))]
+    linear = np.concatenate([np.eye(3), np.zeros((3, 3))], axis=1)
+    angular = np.concatenate([np.zeros((3, 3)), np.eye(3)], axis=1)
+    jacobians = np.stack([point_jacobian_on_link(linear, angular, np.zeros(3), c) for c in corners])
+    config = WholeBodyConfig()
+    solution = solve_whole_body(
+        mass_matrix,
+        gravity,
+        np.zeros(6),
+        {"box": (jacobians, friction_pyramid_edges(0.6))},
+        {"box": np.concatenate([linear, angular])},
+        linear,
+        np.zeros(3),
+        np.zeros(3),
+        np.zeros(0),
+        np.zeros(0),
+        config,
+    )
+    np.testing.assert_allclose(solution.ground_forces_n["box"][:, 2], mass * 9.8 / 4, rtol=1e-4)
+    np.testing.assert_allclose(solution.ground_forces_n["box"][:, :2], 0.0, atol=1e-3)
+    np.testing.assert_allclose(solution.accelerations, 0.0, atol=1e-4)
+    assert solution.torques_nm.shape == (0,)
+
+
+def test_controller_on_the_standing_character_balances_its_weight_within_friction():
+    with World(WorldConfig()) as world:
+        character = Character(world)
+        config = ControllerConfig(law="whole_body")
+        controller = controller_for(character.model, config)
+        assert isinstance(controller, WholeBodyController)
+        state = character.read_state()
+        terms = controller.update(state, start_pose_targets(state))
+        output = controller.torques(character.read_joint_positions(), 0.0)
+    solution = controller.last_solution
+    forces = np.concatenate(list(solution.ground_forces_n.values()))
+    assert set(solution.ground_forces_n) == {"right", "left"}
+    weight_n = character.model.link_masses_kg.sum() * 9.8
+    assert forces[:, 2].sum() == pytest.approx(weight_n, rel=0.02)
+    assert np.all(forces[:, 2] >= 0)
+    assert np.all(np.abs(forces[:, :2]) <= 0.6 * forces[:, 2:3] + 1e-9)
+    np.testing.assert_array_equal(terms.terms["whole_body"], solution.torques_nm)
+    np.testing.assert_array_equal(output.total, solution.torques_nm)
+    np.testing.assert_array_equal(
+        output.torques_by_joint["left_knee"], solution.torques_nm[character.model.dof_slice("left_knee")]
+    )
+
+
+def test_law_and_whole_body_settings_are_validated():
+    with pytest.raises(ValueError, match="law must be one of"):
+        ControllerConfig(law="qp")
+    with pytest.raises(ValueError, match="com_weight_kg"):
+        WholeBodyConfig(com_weight_kg=-1.0)

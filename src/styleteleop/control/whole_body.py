@@ -99,7 +99,11 @@ class WholeBodyConfig:
     """Gains [1/s^2, 1/s] of the PD accelerations and weights of the least squares.
 
     Weights are per row: the dynamics rows in 1/N, the accelerations' in kg (COM, feet) or
-    kg m^2 (root, joints), so that a row's cost is about a force's or a torque's."""
+    kg m^2 (root, joints), so that a row's cost is about a force's or a torque's.
+
+    ``com_weight_kg`` 5, not the body's 45 kg: with the walker's legs (clip:walk 20 s, 1.75 m,
+    seed 0) 45 falls at 1.06 s, 5 and 0 stand (the step, not the COM row, balances a walk);
+    the rest are first choices, not tuned (session 12)."""
 
     joint_kp_per_s2: float = 400.0
     joint_kd_per_s: float = 40.0
@@ -110,7 +114,7 @@ class WholeBodyConfig:
     foot_kd_per_s: float = 20.0
     dynamics_weight: float = 10.0
     foot_weight_kg: float = 100.0
-    com_weight_kg: float = 45.0
+    com_weight_kg: float = 5.0
     root_weight_kg_m2: float = 2.0
     stance_leg_weight_kg_m2: float = 0.2
     upper_body_weight_kg_m2: float = 0.5

@@ -1,0 +1,44 @@
+"""Issue 5, session 12: the whole-body law (``controller.law="whole_body"``) with the walker's
+legs walks clip:walk where the paper's law falls."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from styleteleop.capture.source import SourceOptions
+from styleteleop.control.controller import ControllerConfig
+from styleteleop.motion.walker_legs import WalkerLegsConfig
+from styleteleop.teleop import TeleopConfig, TeleopRun
+
+# scripts/walker_search.py's candidate 253 (session 11), its motion.walker_legs settings.
+CANDIDATE_253_WALKER_LEGS = WalkerLegsConfig(
+    step_width_m=0.146689,
+    speed_scale=0.114417,
+    clearance_m=0.0793437,
+    stance_knee_rad=-0.0467966,
+    min_step_width_m=0.0782406,
+    time_constant_scale=1.1565,
+    heading_time_constant_s=3.80357,
+)
+
+
+def test_the_whole_body_law_walks_the_walk_clip_where_the_papers_falls(tmp_path) -> None:
+    """clip:walk at 1.75 m, seed 0, 6 s: the paper's law falls at ~2 s (README); the
+    whole-body law with the walker's legs stands, takes all but at most one of the operator's
+    steps, within the paper's sync delay (measured over 20 s: up, 32 of 32 steps, 0.120 s)."""
+    paper = TeleopConfig(
+        source="clip:walk", duration_s=6.0, source_options=SourceOptions(operator_height_m=1.75)
+    )
+    whole_body = dataclasses.replace(
+        paper,
+        controller=ControllerConfig(law="whole_body"),
+        motion=dataclasses.replace(
+            paper.motion, leg_targets="walker", walker_legs=CANDIDATE_253_WALKER_LEGS
+        ),
+    )
+    metrics = TeleopRun(whole_body, tmp_path / "whole_body").run()
+    assert not metrics["fell"], metrics["fall_time_s"]
+    assert metrics["operator_steps"] >= 8
+    assert metrics["character_steps"] >= metrics["operator_steps"] - 1
+    assert metrics["sync_delay_max_s"] <= 0.172
+    assert TeleopRun(paper, tmp_path / "paper").run()["fell"]

@@ -349,7 +349,7 @@ def _positive_int(text: str) -> int:
 
 # The --set sections every teleoperation run takes (benchmarks.overrides.SECTIONS).
 ALL_SET_SECTIONS = (
-    "controller.FIELD, motion[.stance|.balance|.walker_legs].FIELD, "
+    "controller[.whole_body].FIELD, motion[.stance|.balance|.walker_legs].FIELD, "
     "processing[.joint_filter|.position_filter|.side_swap].FIELD, world.FIELD"
 )
 

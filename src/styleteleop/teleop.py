@@ -30,9 +30,9 @@ from styleteleop.capture.frame import Recording
 from styleteleop.capture.online import OperatorSource, RecordingSource
 from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.control.controller import ControllerConfig
-from styleteleop.control.whole_body_controller import Controller, controller_for
 from styleteleop.control.loop import ControlLoop, StageTimer
 from styleteleop.control.targets import ControlTargets
+from styleteleop.control.whole_body_controller import Controller, controller_for
 from styleteleop.metrics.anomalies import torque_over_limit
 from styleteleop.motion.input_watch import InputFallback, InputStatus, InputWatchConfig
 from styleteleop.motion.stage import MotionConfig, MotionOutput, MotionStage

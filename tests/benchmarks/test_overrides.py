@@ -90,7 +90,10 @@ def test_no_overrides_is_the_identity() -> None:
         ("controller.com_kp=5", "unknown field 'com_kp' of ControllerConfig; valid: "),
         ("motion.stance.lag=1", "unknown field 'lag' of StanceConfig; valid: height_threshold_m"),
         ("motion.nope=1", "motion.stance.FIELD, motion.balance.FIELD"),
-        ("ctrl.use_pid=true", "unknown section 'ctrl'; valid: controller, controller.whole_body, motion, motion.stance"),
+        (
+            "ctrl.use_pid=true",
+            "unknown section 'ctrl'; valid: controller, controller.whole_body, motion, motion.stance",
+        ),
         ("controller", "expected SECTION.FIELD=VALUE"),
         ("motion.stance=3", "expected SECTION.FIELD=VALUE"),
         ("controller.com_kp_n_per_m=stiff", "expected a number, got 'stiff'"),

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
+from tests.control.test_jacobian import STEP_RAD, perturbed, random_pose
 
 from styleteleop.control.controller import ControllerConfig
 from styleteleop.control.damping import free_body_link_jacobians
@@ -24,7 +25,6 @@ from styleteleop.control.whole_body_controller import WholeBodyController, contr
 from styleteleop.sim.character import FOOT_LINKS, Character
 from styleteleop.sim.world import World, WorldConfig
 from styleteleop.teleop import start_pose_targets
-from tests.control.test_jacobian import STEP_RAD, perturbed, random_pose
 
 GRAVITY = np.array([0.0, 0.0, -9.8])
 
@@ -58,7 +58,9 @@ def _sole_corners(state, model, side):
 
 def test_sole_corner_jacobian_matches_finite_differences_and_the_root_columns(posed_character):
     character, model = posed_character, posed_character.model
-    pose = {name: np.asarray(value) for name, value in character.read_state().joint_positions.items()}
+    pose = {
+        name: np.asarray(value) for name, value in character.read_state().joint_positions.items()
+    }
     state = character.read_state()
     linear, angular = _jacobians(state, model)
     link = model.link_index("left_ankle")
@@ -89,7 +91,9 @@ def test_sole_corner_jacobian_matches_finite_differences_and_the_root_columns(po
 
 def test_gravity_forces_are_minus_the_potential_energys_gradient(posed_character):
     character, model = posed_character, posed_character.model
-    pose = {name: np.asarray(value) for name, value in character.read_state().joint_positions.items()}
+    pose = {
+        name: np.asarray(value) for name, value in character.read_state().joint_positions.items()
+    }
     state = character.read_state()
     linear, _ = _jacobians(state, model)
     forces = generalized_gravity_forces_n(linear, model.link_masses_kg, GRAVITY)
@@ -152,7 +156,9 @@ def test_a_box_at_rest_is_carried_by_its_four_corners_equally():
     mass, inertia = 4.0, 0.02
     mass_matrix = np.diag([mass] * 3 + [inertia] * 3)
     gravity = np.concatenate([mass * GRAVITY, np.zeros(3)])
-    corners = [np.array([x, y, -0.1]) for x, y in ((-0.1, -0.05), (0.1, -0.05), (0.1, 0.05), (-0.1, 0.05))]
+    corners = [
+        np.array([x, y, -0.1]) for x, y in ((-0.1, -0.05), (0.1, -0.05), (0.1, 0.05), (-0.1, 0.05))
+    ]
     linear = np.concatenate([np.eye(3), np.zeros((3, 3))], axis=1)
     angular = np.concatenate([np.zeros((3, 3)), np.eye(3)], axis=1)
     jacobians = np.stack([point_jacobian_on_link(linear, angular, np.zeros(3), c) for c in corners])
@@ -161,7 +167,7 @@ def test_a_box_at_rest_is_carried_by_its_four_corners_equally():
         mass_matrix,
         gravity,
         np.zeros(6),
-        {"box": (jacobians, friction_pyramid_edges(0.6))},
+        {"box": jacobians},
         {"box": np.concatenate([linear, angular])},
         linear,
         np.zeros(3),
@@ -195,7 +201,8 @@ def test_controller_on_the_standing_character_balances_its_weight_within_frictio
     np.testing.assert_array_equal(terms.terms["whole_body"], solution.torques_nm)
     np.testing.assert_array_equal(output.total, solution.torques_nm)
     np.testing.assert_array_equal(
-        output.torques_by_joint["left_knee"], solution.torques_nm[character.model.dof_slice("left_knee")]
+        output.torques_by_joint["left_knee"],
+        solution.torques_nm[character.model.dof_slice("left_knee")],
     )
 
 
@@ -204,3 +211,6 @@ def test_law_and_whole_body_settings_are_validated():
         ControllerConfig(law="qp")
     with pytest.raises(ValueError, match="com_weight_kg"):
         WholeBodyConfig(com_weight_kg=-1.0)
+    with pytest.raises(ValueError, match="support_margin_m"):
+        WholeBodyConfig(support_margin_m=float("nan"))
+    assert WholeBodyConfig(com_weight_kg=5).com_weight_kg == 5

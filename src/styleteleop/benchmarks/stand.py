@@ -15,9 +15,9 @@ import numpy as np
 
 from styleteleop.benchmarks.overrides import NO_OVERRIDES, ConfigOverrides
 from styleteleop.control.controller import TERM_NAMES, ControllerConfig
-from styleteleop.control.whole_body_controller import controller_for
 from styleteleop.control.loop import ControlLoop
 from styleteleop.control.targets import ControlTargets
+from styleteleop.control.whole_body_controller import controller_for
 from styleteleop.motion.stance import StanceState
 from styleteleop.sim.character import FOOT_LINKS, Character, CharacterState
 from styleteleop.sim.clock import RateClock

@@ -415,7 +415,9 @@ class ControllerConfig:
                 "rate: it cannot be combined with root_torque_through_soles"
             )
         if self.law not in CONTROLLER_LAWS:
-            raise ValueError(f"ControllerConfig.law must be one of {CONTROLLER_LAWS}, got {self.law!r}")
+            raise ValueError(
+                f"ControllerConfig.law must be one of {CONTROLLER_LAWS}, got {self.law!r}"
+            )
         if self.stance_hip_law not in STANCE_HIP_LAWS:
             raise ValueError(
                 f"ControllerConfig.stance_hip_law must be one of {STANCE_HIP_LAWS}, "

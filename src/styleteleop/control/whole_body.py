@@ -17,6 +17,7 @@ more than it can give (the paper's law's ``sole_overload``, README "Failure anal
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,9 +118,9 @@ class WholeBodyConfig:
     com_weight_kg: float = 5.0
     root_weight_kg_m2: float = 2.0
     stance_leg_weight_kg_m2: float = 0.2
+    swing_leg_weight_kg_m2: float = 2.0
     upper_body_weight_kg_m2: float = 0.5
     friction_coefficient: float = 0.6
-    swing_leg_weight_kg_m2: float = 2.0
     support_margin_m: float = 0.02
     contact_height_m: float = 0.07
     force_regularisation: float = 1e-3
@@ -127,8 +128,10 @@ class WholeBodyConfig:
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
-            if not (isinstance(value, float) and value >= 0):
-                raise ValueError(f"WholeBodyConfig.{name} must be a float >= 0, got {value!r}")
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise ValueError(
+                    f"WholeBodyConfig.{name} must be a finite number >= 0, got {value!r}"
+                )
 
 
 @dataclass(frozen=True)
@@ -145,7 +148,7 @@ def solve_whole_body(
     mass_matrix: np.ndarray,
     gravity_forces_n: np.ndarray,
     velocities: np.ndarray,
-    contact_jacobians: dict[str, tuple[np.ndarray, np.ndarray]],
+    contact_jacobians: dict[str, np.ndarray],
     foot_jacobians: dict[str, np.ndarray],
     com_jacobian: np.ndarray,
     com_acceleration_m_per_s2: np.ndarray,
@@ -156,15 +159,16 @@ def solve_whole_body(
 ) -> WholeBodySolution:
     """The weighted bounded least squares of the module's docstring.
 
-    ``contact_jacobians[side]`` = (corner Jacobians (4, 3, n), pyramid edges (3, 4)) of each
-    stance sole; ``foot_jacobians[side]`` (6, n) the foot's linear (at its origin) and
-    angular Jacobian; ``com_jacobian`` (3, n). Velocities (n,) in the same coordinates."""
+    ``contact_jacobians[side]`` (4, 3, n): the corner Jacobians of each stance sole; ``foot_jacobians[side]`` (6, n) the foot's linear (at its COM) and angular
+    Jacobian; ``com_jacobian`` (3, n). Velocities (n,) in the same coordinates."""
     size = mass_matrix.shape[0]
     sides = list(contact_jacobians)
-    columns = []  # per side: (n, 4 corners x 4 edges), J^T B
-    for side in sides:
-        corners, edges = contact_jacobians[side]
-        columns.append(np.concatenate([corner.T @ edges for corner in corners], axis=1))
+    edges = friction_pyramid_edges(config.friction_coefficient)
+    # per side (n, 4 corners x 4 edges): J^T B, the generalized force of each edge's unit
+    columns = [
+        np.concatenate([corner.T @ edges for corner in contact_jacobians[side]], axis=1)
+        for side in sides
+    ]
     force_map = np.concatenate(columns, axis=1) if columns else np.zeros((size, 0))
     forces = force_map.shape[1]
     rows, targets = [], []
@@ -180,7 +184,7 @@ def solve_whole_body(
 
     # The root's rows of M qdd - J^T f = g: no joint torque acts on them.
     add(config.dynamics_weight, mass_matrix[:6], -force_map[:6], gravity_forces_n[:6])
-    for side, jacobian in foot_jacobians.items():
+    for jacobian in foot_jacobians.values():
         add(config.foot_weight_kg, jacobian, None, -config.foot_kd_per_s * (jacobian @ velocities))
     add(config.com_weight_kg, com_jacobian, None, com_acceleration_m_per_s2)
     selector = np.zeros((3, size))
@@ -206,8 +210,6 @@ def solve_whole_body(
     ground = {}
     offset = 0
     for side in sides:
-        _, edges = contact_jacobians[side]
-        ground[side] = (weights[offset : offset + 16].reshape(4, 4) @ edges.T)
+        ground[side] = weights[offset : offset + 16].reshape(4, 4) @ edges.T
         offset += 16
     return WholeBodySolution(generalized[6:], accelerations, ground)
-

@@ -19,8 +19,8 @@ import numpy as np
 from styleteleop.control.controller import (
     SLOW_TERM_NAMES,
     BalanceController,
-    ControlOutput,
     ControllerConfig,
+    ControlOutput,
     SlowTerms,
 )
 from styleteleop.control.crvc import orientation_error_in_world
@@ -31,7 +31,6 @@ from styleteleop.control.targets import ControlTargets
 from styleteleop.control.whole_body import (
     WholeBodySolution,
     convex_hull_2d,
-    friction_pyramid_edges,
     generalized_gravity_forces_n,
     point_jacobian_on_link,
     point_within_polygon_2d,
@@ -68,7 +67,6 @@ class WholeBodyController:
         legs = self._leg_masks["right"] | self._leg_masks["left"]
         self._upper_body_weights = np.where(legs, 0.0, config.whole_body.upper_body_weight_kg_m2)
         self._sole = SoleGeometry()
-        self._edges = friction_pyramid_edges(config.whole_body.friction_coefficient)
         self._gravity_in_world = np.array([0.0, 0.0, -config.gravity_m_per_s2])
         self._held: np.ndarray | None = None
         self.last_solution: WholeBodySolution | None = None
@@ -116,11 +114,8 @@ class WholeBodyController:
             )
             sole_corners[side] = corners
             com = state.link_com_positions_in_world_m[link]
-            contacts[side] = (
-                np.stack(
-                    [point_jacobian_on_link(linear[link], angular[link], com, p) for p in corners]
-                ),
-                self._edges,
+            contacts[side] = np.stack(
+                [point_jacobian_on_link(linear[link], angular[link], com, p) for p in corners]
             )
             feet[side] = np.concatenate([linear[link], angular[link]])
         com_target = np.array(targets.com_position_in_world_m, dtype=float)
@@ -131,7 +126,9 @@ class WholeBodyController:
             if not np.array_equal(within, com_target[:2]):
                 com_target[:2] = within
                 com_velocity_target[:2] = 0.0
-        com_jacobian = np.einsum("ikn,i->kn", linear, model.link_masses_kg) / model.link_masses_kg.sum()
+        com_jacobian = (
+            np.einsum("ikn,i->kn", linear, model.link_masses_kg) / model.link_masses_kg.sum()
+        )
         com_acceleration = config.com_kp_per_s2 * (
             com_target - state.com_position_in_world_m
         ) + config.com_kd_per_s * (com_velocity_target - state.com_velocity_in_world_m_per_s)
@@ -141,12 +138,16 @@ class WholeBodyController:
         errors = DesiredJointPose(targets.joint_positions, self._actuated, model.dof_count).errors(
             state.joint_positions
         )
-        joint_acceleration = config.joint_kp_per_s2 * errors - config.joint_kd_per_s * dof_velocities
+        joint_acceleration = (
+            config.joint_kp_per_s2 * errors - config.joint_kd_per_s * dof_velocities
+        )
         # A leg on the ground gives way to the contact and balance rows; a free leg tracks.
         joint_weights = self._upper_body_weights.copy()
         for side, mask in self._leg_masks.items():
             joint_weights[mask] = (
-                config.stance_leg_weight_kg_m2 if side in contacts else config.swing_leg_weight_kg_m2
+                config.stance_leg_weight_kg_m2
+                if side in contacts
+                else config.swing_leg_weight_kg_m2
             )
         solution = solve_whole_body(
             mass_matrix,

@@ -4,6 +4,8 @@ cases, and the controller on the standing character."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
@@ -20,6 +22,7 @@ from styleteleop.control.whole_body import (
     point_jacobian_on_link,
     point_within_polygon_2d,
     solve_whole_body,
+    standing_com_weight_kg,
 )
 from styleteleop.control.whole_body_controller import WholeBodyController, controller_for
 from styleteleop.sim.character import FOOT_LINKS, Character
@@ -174,6 +177,7 @@ def test_a_box_at_rest_is_carried_by_its_four_corners_equally():
         np.zeros(3),
         np.zeros(0),
         np.zeros(0),
+        config.com_weight_kg,
         config,
     )
     np.testing.assert_allclose(solution.ground_forces_n["box"][:, 2], mass * 9.8 / 4, rtol=1e-4)
@@ -214,3 +218,15 @@ def test_law_and_whole_body_settings_are_validated():
     with pytest.raises(ValueError, match="support_margin_m"):
         WholeBodyConfig(support_margin_m=float("nan"))
     assert WholeBodyConfig(com_weight_kg=5).com_weight_kg == 5
+
+
+def test_the_com_rows_weight_ramps_to_the_standing_weight_in_a_long_double_stance():
+    config = WholeBodyConfig(
+        com_weight_kg=5.0, standing_com_weight_kg=25.0, standing_after_s=0.3, standing_ramp_s=0.5
+    )
+    assert standing_com_weight_kg(config, None) == 5.0
+    assert standing_com_weight_kg(config, 0.2) == 5.0
+    assert standing_com_weight_kg(config, 0.55) == pytest.approx(15.0)
+    assert standing_com_weight_kg(config, 2.0) == 25.0
+    step = dataclasses.replace(config, standing_ramp_s=0.0)
+    assert (standing_com_weight_kg(step, 0.29), standing_com_weight_kg(step, 0.3)) == (5.0, 25.0)

@@ -104,7 +104,12 @@ class WholeBodyConfig:
 
     ``com_weight_kg`` 5, not the body's 45 kg: with the walker's legs (clip:walk 20 s, 1.75 m,
     seed 0) 45 falls at 1.06 s, 5 and 0 stand (the step, not the COM row, balances a walk);
-    the rest are first choices, not tuned (session 12)."""
+    In a double stance that has lasted ``standing_after_s`` the COM row's weight ramps to
+    ``standing_com_weight_kg`` over ``standing_ramp_s``: standing (clip:stand 20 s, 3 heights)
+    5 kg kept 2 of 3 up and 20 kg 3 of 3, but 20 kg in every double stance fell the walk's grid
+    at 4.0 s (9 of 9 up with 5). ``root_weight_kg_m2`` 5 (2 at first): the walk grid 9 of 9 up
+    20 s against 7 of 9 (10 also 9 of 9, 1 fell the two 1.55 m runs at 4.0 and 6.9 s). The
+    rest are first choices (session 12)."""
 
     joint_kp_per_s2: float = 400.0
     joint_kd_per_s: float = 40.0
@@ -116,7 +121,10 @@ class WholeBodyConfig:
     dynamics_weight: float = 10.0
     foot_weight_kg: float = 100.0
     com_weight_kg: float = 5.0
-    root_weight_kg_m2: float = 2.0
+    standing_com_weight_kg: float = 20.0
+    standing_after_s: float = 0.3
+    standing_ramp_s: float = 0.5
+    root_weight_kg_m2: float = 5.0
     stance_leg_weight_kg_m2: float = 0.2
     swing_leg_weight_kg_m2: float = 2.0
     upper_body_weight_kg_m2: float = 0.5
@@ -144,6 +152,21 @@ class WholeBodySolution:
     ground_forces_n: dict[str, np.ndarray]
 
 
+def standing_com_weight_kg(config: WholeBodyConfig, double_stance_s: float | None) -> float:
+    """The COM row's weight [kg] after ``double_stance_s`` of double stance (None: not in
+    one): ``com_weight_kg``, ramped linearly to ``standing_com_weight_kg`` from
+    ``standing_after_s`` over ``standing_ramp_s``."""
+    if double_stance_s is None:
+        return config.com_weight_kg
+    ramp = config.standing_ramp_s
+    progress = (
+        min(max((double_stance_s - config.standing_after_s) / ramp, 0.0), 1.0)
+        if ramp > 0
+        else float(double_stance_s >= config.standing_after_s)
+    )
+    return config.com_weight_kg + progress * (config.standing_com_weight_kg - config.com_weight_kg)
+
+
 def solve_whole_body(
     mass_matrix: np.ndarray,
     gravity_forces_n: np.ndarray,
@@ -155,6 +178,7 @@ def solve_whole_body(
     root_angular_acceleration_rad_per_s2: np.ndarray,
     joint_accelerations_rad_per_s2: np.ndarray,
     joint_weights: np.ndarray,
+    com_weight_kg: float,
     config: WholeBodyConfig,
 ) -> WholeBodySolution:
     """The weighted bounded least squares of the module's docstring.
@@ -186,7 +210,7 @@ def solve_whole_body(
     add(config.dynamics_weight, mass_matrix[:6], -force_map[:6], gravity_forces_n[:6])
     for jacobian in foot_jacobians.values():
         add(config.foot_weight_kg, jacobian, None, -config.foot_kd_per_s * (jacobian @ velocities))
-    add(config.com_weight_kg, com_jacobian, None, com_acceleration_m_per_s2)
+    add(com_weight_kg, com_jacobian, None, com_acceleration_m_per_s2)
     selector = np.zeros((3, size))
     selector[:, 3:6] = np.eye(3)
     add(config.root_weight_kg_m2, selector, None, root_angular_acceleration_rad_per_s2)

@@ -35,6 +35,7 @@ from styleteleop.control.whole_body import (
     point_jacobian_on_link,
     point_within_polygon_2d,
     solve_whole_body,
+    standing_com_weight_kg,
 )
 from styleteleop.motion.geometry import Side
 from styleteleop.sim.character import FOOT_LINKS, CharacterModel, CharacterState
@@ -70,10 +71,21 @@ class WholeBodyController:
         self._gravity_in_world = np.array([0.0, 0.0, -config.gravity_m_per_s2])
         self._held: np.ndarray | None = None
         self.last_solution: WholeBodySolution | None = None
+        self._double_stance_since_s: float | None = None
 
     def reset(self) -> None:
         self._held = None
         self.last_solution = None
+        self._double_stance_since_s = None
+
+    def _double_stance_s(self, time_s: float, in_double_stance: bool) -> float | None:
+        """How long both feet have been contacts [s] (None: they are not)."""
+        if not in_double_stance:
+            self._double_stance_since_s = None
+            return None
+        if self._double_stance_since_s is None:
+            self._double_stance_since_s = time_s
+        return time_s - self._double_stance_since_s
 
     def update(self, state: CharacterState, targets: ControlTargets) -> SlowTerms:
         """One control tick: the solve on this state, its torques held."""
@@ -160,6 +172,7 @@ class WholeBodyController:
             root_acceleration,
             joint_acceleration,
             joint_weights,
+            standing_com_weight_kg(config, self._double_stance_s(state.time_s, len(contacts) == 2)),
             config,
         )
         self.last_solution = solution

@@ -32,6 +32,7 @@ from styleteleop.motion.walker_legs import (
     steady_foot_offset_from_capture_point_m,
     swing_ankle_target_in_world_m,
     walker_double_stance_joint_targets,
+    walker_gait_velocity_in_world_m_per_s,
     walker_leg_joint_targets,
 )
 from styleteleop.sim.character import Character
@@ -309,3 +310,15 @@ def test_the_ankle_strategy_moves_the_pressure_after_the_capture_points_error() 
     )
     # off: no torque
     assert not _ankle_strategy(WalkerLegsConfig(step_width_m=0.2), far).any()
+
+
+def test_the_gait_velocity_is_the_asked_speed_along_the_heading():
+    """Heading 90 deg (world +y), the operator at (0.3, 1.0) m/s: its forward speed is 1.0 m/s,
+    the gait's 0.25 of it along +y; backwards the speed is clipped at 0, fast at the max."""
+    config = WalkerLegsConfig(speed_scale=0.25, max_speed_m_per_s=1.0)
+    velocity = walker_gait_velocity_in_world_m_per_s(config, math.pi / 2, np.array([0.3, 1.0, 0.2]))
+    np.testing.assert_allclose(velocity, [0.0, 0.25, 0.0], atol=1e-12)
+    backwards = walker_gait_velocity_in_world_m_per_s(config, 0.0, np.array([-1.0, 0.0, 0.0]))
+    np.testing.assert_array_equal(backwards, np.zeros(3))
+    fast = walker_gait_velocity_in_world_m_per_s(config, 0.0, np.array([8.0, 0.0, 0.0]))
+    np.testing.assert_allclose(fast, [1.0, 0.0, 0.0])

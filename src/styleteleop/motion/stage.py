@@ -44,6 +44,7 @@ from styleteleop.motion.walker_legs import (
     low_passed_heading_rad,
     swing_ankle_target_in_world_m,
     walker_double_stance_joint_targets,
+    walker_gait_velocity_in_world_m_per_s,
     walker_leg_joint_targets,
 )
 from styleteleop.processing import quaternion
@@ -625,6 +626,9 @@ class MotionStage:
             # Not blended in: a swing foot's targets scaled towards the rest pose do not lift it.
             walker_joints, ankle_torques = self._walker_legs(stance, state, operator_velocity)
             joints.update(walker_joints)
+            velocity = engage * walker_gait_velocity_in_world_m_per_s(
+                self.config.walker_legs, self._walker_heading_rad, operator_velocity
+            )
         targets = ControlTargets(
             joint_positions=joints,
             root_orientation_in_world_xyzw=np.array(character_root_quaternion(root_in_world_basis)),

@@ -258,6 +258,17 @@ def _asked_speed_m_per_s(config: WalkerLegsConfig, operator_speed_m_per_s: float
     )
 
 
+def walker_gait_velocity_in_world_m_per_s(
+    config: WalkerLegsConfig, heading_rad: float, operator_velocity_in_world_m_per_s: np.ndarray
+) -> np.ndarray:
+    """The steady gait's COM velocity [m/s, world]: `_asked_speed_m_per_s` of the operator's
+    forward speed, along the heading (the COM target's velocity in walker mode, so that the
+    controller does not ask for the operator's speed while the steps are built for less)."""
+    forward = np.array([math.cos(heading_rad), math.sin(heading_rad), 0.0])
+    operator_speed = float(forward[:2] @ np.asarray(operator_velocity_in_world_m_per_s)[:2])
+    return _asked_speed_m_per_s(config, operator_speed) * forward
+
+
 def leg_ik(
     hip_in_world_m: np.ndarray,
     ankle_in_world_m: np.ndarray,

@@ -19,6 +19,7 @@ from styleteleop.motion.walker_legs import (
     SHANK_M,
     THIGH_M,
     URDF_TO_WORLD,
+    OperatorStepTiming,
     WalkerLegsConfig,
     WalkerStanceTiming,
     ankle_cop_torque_on_foot_in_world_nm,
@@ -322,3 +323,17 @@ def test_the_gait_velocity_is_the_asked_speed_along_the_heading():
     np.testing.assert_array_equal(backwards, np.zeros(3))
     fast = walker_gait_velocity_in_world_m_per_s(config, 0.0, np.array([8.0, 0.0, 0.0]))
     np.testing.assert_allclose(fast, [1.0, 0.0, 0.0])
+
+
+def test_the_operator_step_timing_follows_its_whole_stances_within_range():
+    """Each accepted stance moves the estimate half way (OPERATOR_TIMING_GAIN)."""
+    timing = OperatorStepTiming(0.5, 0.14)
+    schedule = [(0.0, LS), (0.3, DS), (0.42, RS), (0.82, DS), (0.83, LS), (1.9, DS), (1.95, RS)]
+    seen = [timing.update(state, time_s) for time_s, state in schedule]
+    assert seen[1] == (0.5, 0.14)  # the first single stance was seen from its middle
+    assert seen[2] == pytest.approx((0.5, 0.13))  # a 0.12 s double stance
+    assert seen[3] == pytest.approx((0.45, 0.13))  # a 0.40 s single stance
+    assert seen[4] == pytest.approx((0.45, 0.13))  # a 0.01 s double stance: a glitch
+    assert seen[5] == pytest.approx((0.45, 0.13))  # a 1.07 s single stance: not a step
+    assert seen[6] == pytest.approx((0.45, 0.09))  # a 0.05 s double stance
+    assert timing.update(RS, 2.2) == seen[6]  # no change without a transition

@@ -13,6 +13,7 @@ scaled by H_C / H_H (the heights of character and operator, as eq 9 does for the
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass, field
@@ -38,6 +39,7 @@ from styleteleop.motion.interpolation import slerp
 from styleteleop.motion.lower_body import LowerBodyPose, optimise_lower_body_pose
 from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
 from styleteleop.motion.walker_legs import (
+    OperatorStepTiming,
     WalkerLegsConfig,
     WalkerStanceTiming,
     ankle_strategy_torque_in_world_nm,
@@ -490,6 +492,14 @@ class MotionStage:
             if self.config.leg_targets == "walker"
             else None
         )
+        walker = self.config.walker_legs
+        # The walker's settings with the operator's step timing when that is on.
+        self._walker_config = walker
+        self._operator_step_timing = (
+            OperatorStepTiming(walker.single_stance_s, walker.double_stance_s)
+            if self.config.leg_targets == "walker" and walker.timing_from_operator
+            else None
+        )
         self._control_period_s = float(control_period_s)
         self._walker_heading_rad: float | None = None  # `_root_heading_rad`'s filter state
         # ``leg_targets="walker"``: (swing side, lift-off time [s], lift-off ankle [m, world]).
@@ -562,6 +572,15 @@ class MotionStage:
         if self._walker_timing is not None:
             stance = self._walker_timing.update(
                 self.fsm.operator_state, state.feet_in_contact, state.time_s
+            )
+        if self._operator_step_timing is not None:
+            single_stance_s, double_stance_s = self._operator_step_timing.update(
+                self.fsm.operator_state, state.time_s
+            )
+            self._walker_config = dataclasses.replace(
+                self.config.walker_legs,
+                single_stance_s=single_stance_s,
+                double_stance_s=double_stance_s,
             )
         self._features = extract_style_features(positions, com)
         root_in_world_basis = _from_quat(
@@ -684,7 +703,7 @@ class MotionStage:
         heading = self._walker_heading_rad
         forward = np.array([math.cos(heading), math.sin(heading)])
         operator_speed_m_per_s = float(forward @ operator_velocity_m_per_s[:2])
-        config = self.config.walker_legs
+        config = self._walker_config
         ankle_target = swing_ankle_target_in_world_m(
             config,
             swing,

@@ -68,6 +68,9 @@ class WalkerLegsConfig:
         heading_time_constant_s: the gait's heading (and the root's target heading) is the
             operator's H low-passed with this time constant [s] (`MotionStage.
             _root_heading_rad`).
+        timing_from_operator: the swing's path and the steady gait are timed by the
+            operator's own last single and double stances (`OperatorStepTiming`) instead of
+            ``single_stance_s`` and ``double_stance_s``, which then only start it off.
         ankle_cop_gain: in single stance the stance ankle moves the centre of pressure by this
             times the capture point's error from the steady gait's
             (`nominal_capture_point_from_stance_ankle_m`), within `ANKLE_COP_LIMITS_M`
@@ -89,6 +92,7 @@ class WalkerLegsConfig:
     min_single_stance_s: float = 0.2
     heading_time_constant_s: float = 1.0
     ankle_cop_gain: float = 0.0
+    timing_from_operator: bool = False
 
     def __post_init__(self) -> None:
         for name in (
@@ -386,6 +390,50 @@ def walker_leg_joint_targets(
         f"{stance}_knee": np.array([config.stance_knee_rad]),
         f"{stance}_ankle": np.array([0.0, 0.0, 0.0, 1.0]),
     }
+
+
+# The operator's stance durations `OperatorStepTiming` accepts [s]: outside, a detection
+# glitch or a pause, not a step.
+OPERATOR_SINGLE_STANCE_RANGE_S = (0.25, 0.8)
+OPERATOR_DOUBLE_STANCE_RANGE_S = (0.04, 0.4)
+# Each accepted stance moves the estimate this fraction of the way (a sensor's noisy stance
+# edges then do not jerk the swing's timing).
+OPERATOR_TIMING_GAIN = 0.5
+
+
+class OperatorStepTiming:
+    """The operator's step timing, per control tick: the durations [s] of its last single
+    stance and last double stance that fell within the accepted ranges, starting from the
+    configured ones (``WalkerLegsConfig.timing_from_operator``). A walker built for 0.5 s
+    single stances lands late after a 0.35 s step and steps too wide to catch its COM."""
+
+    def __init__(self, single_stance_s: float, double_stance_s: float) -> None:
+        self.single_stance_s = float(single_stance_s)
+        self.double_stance_s = float(double_stance_s)
+        self._state: StanceState | None = None
+        self._since_s: float | None = None
+
+    def update(self, operator_state: StanceState, time_s: float) -> tuple[float, float]:
+        """(single stance, double stance) [s] after this tick's operator state."""
+        if operator_state is not self._state:
+            if self._state is not None and self._since_s is not None:
+                duration = time_s - self._since_s
+                if self._state is StanceState.DOUBLE_STANCE:
+                    low, high = OPERATOR_DOUBLE_STANCE_RANGE_S
+                    if low <= duration <= high:
+                        self.double_stance_s += OPERATOR_TIMING_GAIN * (
+                            duration - self.double_stance_s
+                        )
+                elif operator_state is StanceState.DOUBLE_STANCE:
+                    low, high = OPERATOR_SINGLE_STANCE_RANGE_S
+                    if low <= duration <= high:
+                        self.single_stance_s += OPERATOR_TIMING_GAIN * (
+                            duration - self.single_stance_s
+                        )
+            # The first state is seen from its middle: only whole stances are timed.
+            self._since_s = time_s if self._state is not None else None
+            self._state = operator_state
+        return self.single_stance_s, self.double_stance_s
 
 
 class WalkerStanceTiming:

@@ -12,7 +12,7 @@ from scipy.spatial import ConvexHull
 from tests.control.test_jacobian import STEP_RAD, perturbed, random_pose
 
 from styleteleop.control.controller import ControllerConfig
-from styleteleop.control.damping import free_body_link_jacobians
+from styleteleop.control.damping import character_link_jacobians
 from styleteleop.control.force_distribution import SoleGeometry, sole_points_in_world_m
 from styleteleop.control.whole_body import (
     WholeBodyConfig,
@@ -40,13 +40,18 @@ def posed_character():
         yield character
 
 
-def _jacobians(state, model):
-    return free_body_link_jacobians(
-        state.link_com_positions_in_world_m,
-        state.dof_axes_in_world,
-        state.dof_origins_in_world_m,
-        model.link_ancestor_dofs,
-    )
+def _central_differences(character, pose, measure, step_rad: float) -> np.ndarray:
+    """(..., dofs): d measure / d q per DoF of ``pose``, by central differences."""
+    columns = {}
+    for spec in character.model.actuated_joints:
+        for component in range(spec.dof_count):
+            values = []
+            for sign in (+1, -1):
+                character.set_pose(perturbed(pose, spec, component, sign * step_rad))
+                values.append(np.asarray(measure(character.read_state())))
+            columns[spec.dof_start + component] = (values[0] - values[1]) / (2 * step_rad)
+    character.set_pose(pose)
+    return np.stack([columns[d] for d in range(character.model.dof_count)], axis=-1)
 
 
 def _sole_corners(state, model, side):
@@ -65,7 +70,7 @@ def test_sole_corner_jacobian_matches_finite_differences_and_the_root_columns(po
         name: np.asarray(value) for name, value in character.read_state().joint_positions.items()
     }
     state = character.read_state()
-    linear, angular = _jacobians(state, model)
+    linear, angular = character_link_jacobians(state, model)
     link = model.link_index("left_ankle")
     corner = _sole_corners(state, model, "left")[1]  # the toe on the sole's negative side
     jacobian = point_jacobian_on_link(
@@ -73,16 +78,9 @@ def test_sole_corner_jacobian_matches_finite_differences_and_the_root_columns(po
     )
     # PyBullet's link frames come in single precision (~1e-7 m): a step of 1e-4 rad keeps
     # their rounding under 1e-3 of a column, where STEP_RAD (for the COMs) would not.
-    step_rad = 1e-4
-    numeric = np.zeros((3, model.dof_count))
-    for spec in model.actuated_joints:
-        for component in range(spec.dof_count):
-            moved = []
-            for sign in (+1, -1):
-                character.set_pose(perturbed(pose, spec, component, sign * step_rad))
-                moved.append(_sole_corners(character.read_state(), model, "left")[1])
-            numeric[:, spec.dof_start + component] = (moved[0] - moved[1]) / (2 * step_rad)
-    character.set_pose(pose)
+    numeric = _central_differences(
+        character, pose, lambda moved: _sole_corners(moved, model, "left")[1], 1e-4
+    )
     np.testing.assert_allclose(jacobian[:, 6:], numeric, atol=1e-3)
     assert np.abs(numeric).max() > 0.1  # the corner moves: the check can fail
     # The root's columns: a translation moves it one for one, a spin w by w x (p - x_0).
@@ -98,22 +96,13 @@ def test_gravity_forces_are_minus_the_potential_energys_gradient(posed_character
         name: np.asarray(value) for name, value in character.read_state().joint_positions.items()
     }
     state = character.read_state()
-    linear, _ = _jacobians(state, model)
+    linear, _ = character_link_jacobians(state, model)
     forces = generalized_gravity_forces_n(linear, model.link_masses_kg, GRAVITY)
 
-    def potential_energy_j() -> float:
-        heights = character.read_state().link_com_positions_in_world_m[:, 2]
-        return float(model.link_masses_kg @ heights * 9.8)
+    def potential_energy_j(moved) -> float:
+        return float(model.link_masses_kg @ moved.link_com_positions_in_world_m[:, 2] * 9.8)
 
-    gradient = np.zeros(model.dof_count)
-    for spec in model.actuated_joints:
-        for component in range(spec.dof_count):
-            energies = []
-            for sign in (+1, -1):
-                character.set_pose(perturbed(pose, spec, component, sign * STEP_RAD))
-                energies.append(potential_energy_j())
-            gradient[spec.dof_start + component] = (energies[0] - energies[1]) / (2 * STEP_RAD)
-    character.set_pose(pose)
+    gradient = _central_differences(character, pose, potential_energy_j, STEP_RAD)
     np.testing.assert_allclose(forces[6:], -gradient, atol=1e-4)
     assert np.abs(gradient).max() > 1.0
     # The root's rows: the whole weight, and its moment about link 0's COM.

@@ -110,8 +110,25 @@ def free_body_dof_inertias_kg_m2(mass_matrix: np.ndarray) -> np.ndarray:
     return 1.0 / np.linalg.inv(mass_matrix).diagonal()[6:]
 
 
-def character_generalized_mass_matrix(state: CharacterState, model: CharacterModel) -> np.ndarray:
-    """`generalized_mass_matrix` of the character in ``state`` (its links and DoF axes)."""
+def character_link_jacobians(
+    state: CharacterState, model: CharacterModel
+) -> tuple[np.ndarray, np.ndarray]:
+    """`free_body_link_jacobians` of the character in ``state``."""
+    return free_body_link_jacobians(
+        state.link_com_positions_in_world_m,
+        state.dof_axes_in_world,
+        state.dof_origins_in_world_m,
+        model.link_ancestor_dofs,
+    )
+
+
+def character_generalized_mass_matrix(
+    state: CharacterState,
+    model: CharacterModel,
+    link_jacobians: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """`generalized_mass_matrix` of the character in ``state`` (its links and DoF axes;
+    ``link_jacobians`` its `character_link_jacobians`, when the caller has them)."""
     return generalized_mass_matrix(
         state.link_com_positions_in_world_m,
         state.link_rotations_in_world,
@@ -120,6 +137,7 @@ def character_generalized_mass_matrix(state: CharacterState, model: CharacterMod
         state.dof_axes_in_world,
         state.dof_origins_in_world_m,
         model.link_ancestor_dofs,
+        link_jacobians=link_jacobians,
     )
 
 

@@ -24,7 +24,7 @@ from styleteleop.control.controller import (
     SlowTerms,
 )
 from styleteleop.control.crvc import orientation_error_in_world
-from styleteleop.control.damping import free_body_link_jacobians, generalized_mass_matrix
+from styleteleop.control.damping import character_generalized_mass_matrix, character_link_jacobians
 from styleteleop.control.force_distribution import SoleGeometry, sole_points_in_world_m
 from styleteleop.control.pid import DesiredJointPose
 from styleteleop.control.targets import ControlTargets
@@ -90,22 +90,8 @@ class WholeBodyController:
     def update(self, state: CharacterState, targets: ControlTargets) -> SlowTerms:
         """One control tick: the solve on this state, its torques held."""
         model, config = self.model, self.config.whole_body
-        linear, angular = free_body_link_jacobians(
-            state.link_com_positions_in_world_m,
-            state.dof_axes_in_world,
-            state.dof_origins_in_world_m,
-            model.link_ancestor_dofs,
-        )
-        mass_matrix = generalized_mass_matrix(
-            state.link_com_positions_in_world_m,
-            state.link_rotations_in_world,
-            model.link_inertias_in_link_kg_m2,
-            model.link_masses_kg,
-            state.dof_axes_in_world,
-            state.dof_origins_in_world_m,
-            model.link_ancestor_dofs,
-            link_jacobians=(linear, angular),
-        )
+        linear, angular = character_link_jacobians(state, model)
+        mass_matrix = character_generalized_mass_matrix(state, model, (linear, angular))
         gravity = generalized_gravity_forces_n(linear, model.link_masses_kg, self._gravity_in_world)
         dof_velocities = self._dof_velocities(state.joint_velocities_in_child_rad_per_s)
         velocities = np.concatenate(

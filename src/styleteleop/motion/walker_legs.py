@@ -402,10 +402,11 @@ OPERATOR_TIMING_GAIN = 0.5
 
 
 class OperatorStepTiming:
-    """The operator's step timing, per control tick: the durations [s] of its last single
-    stance and last double stance that fell within the accepted ranges, starting from the
-    configured ones (``WalkerLegsConfig.timing_from_operator``). A walker built for 0.5 s
-    single stances lands late after a 0.35 s step and steps too wide to catch its COM."""
+    """The operator's step timing, per control tick: estimates [s] of its single and double
+    stances, each moved `OPERATOR_TIMING_GAIN` of the way to every whole stance of the
+    operator's within the accepted ranges, starting from the configured ones
+    (``WalkerLegsConfig.timing_from_operator``). A walker built for 0.5 s single stances
+    lands late after a 0.35 s step and steps too wide to catch its COM."""
 
     def __init__(self, single_stance_s: float, double_stance_s: float) -> None:
         self.single_stance_s = float(single_stance_s)

@@ -326,8 +326,8 @@ def test_the_gait_velocity_is_the_asked_speed_along_the_heading():
 
 
 def test_the_operator_step_timing_follows_its_whole_stances_within_range():
-    """Each accepted stance moves the estimate half way (OPERATOR_TIMING_GAIN)."""
-    timing = OperatorStepTiming(0.5, 0.14)
+    """Each accepted stance moves the estimate half way (gain 0.5)."""
+    timing = OperatorStepTiming(0.5, 0.14, 0.5)
     schedule = [(0.0, LS), (0.3, DS), (0.42, RS), (0.82, DS), (0.83, LS), (1.9, DS), (1.95, RS)]
     seen = [timing.update(state, time_s) for time_s, state in schedule]
     assert seen[1] == (0.5, 0.14)  # the first single stance was seen from its middle

@@ -496,7 +496,9 @@ class MotionStage:
         # The walker's settings with the operator's step timing when that is on.
         self._walker_config = walker
         self._operator_step_timing = (
-            OperatorStepTiming(walker.single_stance_s, walker.double_stance_s)
+            OperatorStepTiming(
+                walker.single_stance_s, walker.double_stance_s, walker.operator_timing_gain
+            )
             if self.config.leg_targets == "walker" and walker.timing_from_operator
             else None
         )

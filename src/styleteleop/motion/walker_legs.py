@@ -69,8 +69,10 @@ class WalkerLegsConfig:
             operator's H low-passed with this time constant [s] (`MotionStage.
             _root_heading_rad`).
         timing_from_operator: the swing's path and the steady gait are timed by the
-            operator's own last single and double stances (`OperatorStepTiming`) instead of
+            operator's own single and double stances (`OperatorStepTiming`) instead of
             ``single_stance_s`` and ``double_stance_s``, which then only start it off.
+        operator_timing_gain: each whole stance of the operator's moves that timing this
+            fraction of the way (a sensor's noisy stance edges then do not jerk the swing).
         ankle_cop_gain: in single stance the stance ankle moves the centre of pressure by this
             times the capture point's error from the steady gait's
             (`nominal_capture_point_from_stance_ankle_m`), within `ANKLE_COP_LIMITS_M`
@@ -93,6 +95,7 @@ class WalkerLegsConfig:
     heading_time_constant_s: float = 1.0
     ankle_cop_gain: float = 0.0
     timing_from_operator: bool = False
+    operator_timing_gain: float = 0.5
 
     def __post_init__(self) -> None:
         for name in (
@@ -123,6 +126,11 @@ class WalkerLegsConfig:
         if not -2.5 < self.stance_knee_rad <= 0:
             raise ValueError(
                 f"WalkerLegsConfig.stance_knee_rad must be in (-2.5, 0], got {self.stance_knee_rad}"
+            )
+        if not 0 < self.operator_timing_gain <= 1:
+            raise ValueError(
+                "WalkerLegsConfig.operator_timing_gain must be in (0, 1], got "
+                f"{self.operator_timing_gain}"
             )
 
     def time_constant_s(self, gravity_m_per_s2: float) -> float:
@@ -396,19 +404,17 @@ def walker_leg_joint_targets(
 # glitch or a pause, not a step.
 OPERATOR_SINGLE_STANCE_RANGE_S = (0.25, 0.8)
 OPERATOR_DOUBLE_STANCE_RANGE_S = (0.04, 0.4)
-# Each accepted stance moves the estimate this fraction of the way (a sensor's noisy stance
-# edges then do not jerk the swing's timing).
-OPERATOR_TIMING_GAIN = 0.5
 
 
 class OperatorStepTiming:
     """The operator's step timing, per control tick: estimates [s] of its single and double
-    stances, each moved `OPERATOR_TIMING_GAIN` of the way to every whole stance of the
+    stances, each moved ``gain`` of the way to every whole stance of the
     operator's within the accepted ranges, starting from the configured ones
     (``WalkerLegsConfig.timing_from_operator``). A walker built for 0.5 s single stances
     lands late after a 0.35 s step and steps too wide to catch its COM."""
 
-    def __init__(self, single_stance_s: float, double_stance_s: float) -> None:
+    def __init__(self, single_stance_s: float, double_stance_s: float, gain: float) -> None:
+        self.gain = float(gain)
         self.single_stance_s = float(single_stance_s)
         self.double_stance_s = float(double_stance_s)
         self._state: StanceState | None = None
@@ -422,15 +428,11 @@ class OperatorStepTiming:
                 if self._state is StanceState.DOUBLE_STANCE:
                     low, high = OPERATOR_DOUBLE_STANCE_RANGE_S
                     if low <= duration <= high:
-                        self.double_stance_s += OPERATOR_TIMING_GAIN * (
-                            duration - self.double_stance_s
-                        )
+                        self.double_stance_s += self.gain * (duration - self.double_stance_s)
                 elif operator_state is StanceState.DOUBLE_STANCE:
                     low, high = OPERATOR_SINGLE_STANCE_RANGE_S
                     if low <= duration <= high:
-                        self.single_stance_s += OPERATOR_TIMING_GAIN * (
-                            duration - self.single_stance_s
-                        )
+                        self.single_stance_s += self.gain * (duration - self.single_stance_s)
             # The first state is seen from its middle: only whole stances are timed.
             self._since_s = time_s if self._state is not None else None
             self._state = operator_state

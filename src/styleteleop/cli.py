@@ -376,9 +376,12 @@ def _cmd_bench_fuzz(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_speed(args: argparse.Namespace) -> int:
+    from styleteleop.benchmarks.overrides import parse_overrides
     from styleteleop.benchmarks.speed import format_speed_table, run_speed_bench
+    from styleteleop.teleop import TeleopConfig
 
-    result = run_speed_bench(args.source, args.duration)
+    config = parse_overrides(args.set).teleop(TeleopConfig())
+    result = run_speed_bench(args.source, args.duration, config)
     print(format_speed_table(result))
     _write_bench_json(args.json, result)
     return 0
@@ -799,6 +802,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="seconds to run (default 20; a run that falls is measured up to the fall)",
     )
+    _add_set_option(speed, ALL_SET_SECTIONS)
     _add_json_option(speed, "speed")
     speed.set_defaults(handler=_cmd_bench_speed)
     falls = benches.add_parser(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -160,3 +162,21 @@ def test_the_raw_physics_probe_replays_a_controlled_stand():
     assert np.array_equal(replayed.root_position_in_world_m, controlled.root_position_in_world_m)
     assert replayed.feet_in_contact == {"left": True, "right": True}
     assert replayed.root_position_in_world_m[2] > 0.9  # standing, not a heap
+
+
+def test_bench_speed_takes_the_runs_set_options(tmp_path, monkeypatch, capsys):
+    from styleteleop import cli
+    from styleteleop.benchmarks import speed
+
+    seen = []
+
+    def recording_bench(source, duration_s, config=None, out_dir=None):
+        seen.append(config)
+        return run_speed_bench(source, duration_s, config, out_dir)
+
+    monkeypatch.setattr(speed, "run_speed_bench", recording_bench)
+    out = tmp_path / "speed.json"
+    args = ["bench", "speed", "--duration", "0.3", "--set", "controller.law=whole_body"]
+    assert cli.main([*args, "--json", str(out)]) == 0
+    assert seen[0].controller.law == "whole_body"
+    assert json.loads(out.read_text())["simulated_s"] > 0.2

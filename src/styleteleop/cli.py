@@ -413,7 +413,9 @@ def _cmd_bench_falls(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_robust(args: argparse.Namespace) -> int:
+    from styleteleop.benchmarks.overrides import parse_overrides
     from styleteleop.benchmarks.robust import format_robust_table, run_robust_bench
+    from styleteleop.teleop import TeleopConfig
 
     seeds_dir = _seeds_dir(args)
     result = run_robust_bench(
@@ -423,6 +425,7 @@ def _cmd_bench_robust(args: argparse.Namespace) -> int:
         fuzz_seeds_dir=seeds_dir,
         progress=lambda message: print(message, file=sys.stderr),
         push_iterations=args.push_iterations,
+        base_config=parse_overrides(args.set).teleop(TeleopConfig()),
     )
     print(format_robust_table(result))
     _write_bench_json(args.json, result)
@@ -857,6 +860,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="seconds per run (default 10; the fault starts at 3 s)",
     )
+    _add_set_option(robust, f"{ALL_SET_SECTIONS}; applied to every run")
     _add_fuzz_options(robust, "robust")
     robust.set_defaults(handler=_cmd_bench_robust)
     fuzz = benches.add_parser(

@@ -70,3 +70,33 @@ def test_push_window(protocol, baseline_fall_s, expected_s) -> None:
 
     end_s = push_window_end_s(PushProtocol(*protocol), baseline_fall_s)
     assert end_s == (None if expected_s is None else pytest.approx(expected_s))
+
+
+def test_every_run_takes_the_base_config(monkeypatch) -> None:
+    """The command's ``--set`` options reach every sensor-fault and push run."""
+    from styleteleop.benchmarks import robust
+    from styleteleop.control.controller import ControllerConfig
+    from styleteleop.teleop import TeleopConfig
+
+    seen = []
+
+    class RecordingRun:
+        def __init__(self, config, out, recording) -> None:
+            seen.append(config)
+
+        def run(self) -> dict:
+            return {"fell": False, "fall_time_s": None, "mpjpe_local_mm": 1.0, "duration_s": 1.0}
+
+    monkeypatch.setattr(robust, "TeleopRun", RecordingRun)
+    base = TeleopConfig(controller=ControllerConfig(law="whole_body"))
+    run_sensor_faults(
+        duration_s=FAULT_AT_S + 0.5,
+        sources=("clip:stand",),
+        faults=("dropout_0.25s", "jitter_20mm"),
+        base_config=base,
+    )
+    robust.run_pushes(iterations=2, sources=("clip:stand",), directions=("back",), base_config=base)
+    assert len(seen) > 4
+    assert all(config.controller.law == "whole_body" for config in seen)
+    assert {config.source for config in seen} == {"clip:stand"}
+    assert any(config.balls for config in seen) and not all(config.balls for config in seen)

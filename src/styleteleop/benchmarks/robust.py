@@ -18,6 +18,7 @@ survived too (on the walk they often do not: a push can delay its own fall or ha
 
 from __future__ import annotations
 
+import dataclasses
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -74,8 +75,11 @@ def run_sensor_faults(
     sources: tuple[str, ...] = SOURCES,
     faults: tuple[str, ...] = tuple(FAULTS),
     progress: Callable[[str], None] | None = None,
+    base_config: TeleopConfig | None = None,
 ) -> dict[str, Any]:
-    """``{source: {fault: {"fell", "fall_time_s", "mpjpe_local_mm", "duration_s"}}}``."""
+    """``{source: {fault: {"fell", "fall_time_s", "mpjpe_local_mm", "duration_s"}}}``;
+    ``base_config`` the runs' configuration (its source and duration set here)."""
+    base_config = base_config or TeleopConfig()
     results: dict[str, Any] = {}
     with tempfile.TemporaryDirectory(prefix="styleteleop-robust-") as scratch:
         for source in sources:
@@ -94,7 +98,7 @@ def run_sensor_faults(
                 if progress is not None:
                     progress(f"{source}: {name}")
                 recording = fault(base[noisy], np.random.default_rng(seed))
-                config = TeleopConfig(source=source, duration_s=duration_s)
+                config = dataclasses.replace(base_config, source=source, duration_s=duration_s)
                 metrics = TeleopRun(
                     config, Path(scratch) / f"{source.replace(':', '_')}-{name}", recording
                 ).run()
@@ -136,9 +140,14 @@ MIN_WINDOW_S = 0.3  # a shorter window cannot see a push's fall (falling takes ~
 
 
 def _run_with_balls(
-    source: str, recording: Recording, duration_s: float, balls: tuple[BallHit, ...], out: Path
+    source: str,
+    recording: Recording,
+    duration_s: float,
+    balls: tuple[BallHit, ...],
+    out: Path,
+    base_config: TeleopConfig,
 ) -> dict[str, Any]:
-    config = TeleopConfig(source=source, duration_s=duration_s, balls=balls)
+    config = dataclasses.replace(base_config, source=source, duration_s=duration_s, balls=balls)
     return TeleopRun(config, out, recording).run()
 
 
@@ -161,18 +170,23 @@ def max_survived_push_n_s(
     comes_from: str,
     iterations: int,
     scratch: Path,
+    base_config: TeleopConfig | None = None,
 ) -> tuple[float, bool]:
     """The largest ball impulse [N s] from ``comes_from`` the loop survives on ``recording``
     (no fall until ``window_end_s``), by bisection in PUSH_IMPULSE_RANGE_N_S; and whether
     the impulses at MONOTONY_PROBES of it are survived too (bisection's assumption; probes
-    too slow to be thrown before the run starts are skipped)."""
+    too slow to be thrown before the run starts are skipped). ``base_config``: the runs'
+    configuration (`run_pushes`)."""
+    base_config = base_config or TeleopConfig()
 
     def ball(impulse_n_s: float) -> BallHit:
         return BallHit.from_named(hit_time_s, comes_from, impulse_n_s)
 
     def survives(impulse_n_s: float) -> bool:
         out = scratch / f"{source.replace(':', '_')}-{comes_from}-{impulse_n_s:.3f}"
-        run = _run_with_balls(source, recording, window_end_s, (ball(impulse_n_s),), out)
+        run = _run_with_balls(
+            source, recording, window_end_s, (ball(impulse_n_s),), out, base_config
+        )
         return not run["fell"]
 
     largest = bisect_largest_survived(survives, *PUSH_IMPULSE_RANGE_N_S, iterations)
@@ -194,11 +208,14 @@ def run_pushes(
     sources: tuple[str, ...] = tuple(PUSH_PROTOCOLS),
     directions: tuple[str, ...] = tuple(NAMED_DIRECTIONS_IN_HEADING),
     progress: Callable[[str], None] | None = None,
+    base_config: TeleopConfig | None = None,
 ) -> dict[str, Any]:
     """``{source: {"hit_time_s", "window_end_s", "baseline": {"fell", "fall_time_s"},
     "max_impulse_n_s": {direction: N s or None},
     "monotone_below": {direction: bool or None}}}``: None when there is no window to
-    measure in (`push_window_end_s`). The baseline (no ball) runs the whole protocol."""
+    measure in (`push_window_end_s`). The baseline (no ball) runs the whole protocol.
+    ``base_config``: the runs' configuration (source, duration and balls set here)."""
+    base_config = base_config or TeleopConfig()
     results: dict[str, Any] = {}
     with tempfile.TemporaryDirectory(prefix="styleteleop-pushes-") as scratch:
         for source in sources:
@@ -206,7 +223,7 @@ def run_pushes(
             end_s = protocol.hit_time_s + protocol.observe_s
             recording = load_recording(source, SourceOptions(duration_s=end_s, seed=seed))
             baseline = _run_with_balls(
-                source, recording, end_s, (), Path(scratch) / f"{source}-baseline"
+                source, recording, end_s, (), Path(scratch) / f"{source}-baseline", base_config
             )
             window_end_s = push_window_end_s(protocol, baseline["fall_time_s"])
             section: dict[str, Any] = {
@@ -230,6 +247,7 @@ def run_pushes(
                         direction,
                         iterations,
                         Path(scratch),
+                        base_config,
                     )
                 )
                 section["max_impulse_n_s"][direction] = largest
@@ -245,16 +263,20 @@ def run_robust_bench(
     fuzz_seeds_dir: Path | None = None,
     progress: Callable[[str], None] | None = None,
     push_iterations: int = 6,
+    base_config: TeleopConfig | None = None,
 ) -> dict[str, Any]:
     """Sensor faults, pushes and the fuzz pass; JSON keys ``sensor_faults.<source>.<fault>.*``,
-    ``pushes.<source>.*`` (`run_pushes`), ``fuzz.cases``, ``fuzz.crashes``."""
+    ``pushes.<source>.*`` (`run_pushes`), ``fuzz.cases``, ``fuzz.crashes``; ``base_config``
+    the runs' configuration (the command's ``--set`` options)."""
     from styleteleop.benchmarks.fuzz import run_fuzz
 
     result: dict[str, Any] = {
         "duration_s": duration_s,
         "fault_at_s": FAULT_AT_S,
-        "sensor_faults": run_sensor_faults(duration_s, seed, progress=progress),
-        "pushes": run_pushes(seed, push_iterations, progress=progress),
+        "sensor_faults": run_sensor_faults(
+            duration_s, seed, progress=progress, base_config=base_config
+        ),
+        "pushes": run_pushes(seed, push_iterations, progress=progress, base_config=base_config),
     }
     result.update(run_fuzz(cases=fuzz_cases, seed=seed, seeds_dir=fuzz_seeds_dir))
     return result

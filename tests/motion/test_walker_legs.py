@@ -244,6 +244,25 @@ def test_the_walker_lifts_with_the_operator_and_lands_on_its_first_late_touch() 
     assert timing.update(RS, down, 0.92) is RS
 
 
+def test_a_walker_on_one_leg_too_long_lands_and_waits_for_the_operators_next_step() -> None:
+    """With max_single_stance_s (0.6 s) a frozen operator (an input dropout keeps the last
+    frame) no longer keeps the walker on one leg; it lifts again only on the operator's next
+    lift-off, not on the stance it cut short."""
+    timing = WalkerStanceTiming(min_single_stance_s=0.2, max_single_stance_s=0.6)
+    down = {"left": True, "right": True}
+    up_left = {"left": False, "right": True}
+    assert timing.update(RS, up_left, 0.0) is RS
+    assert timing.update(RS, up_left, 0.55) is RS
+    assert timing.update(RS, down, 0.58) is RS  # touched before 0.6 s: still swinging
+    assert timing.update(RS, down, 0.61) is DS  # the operator still on one leg: landed
+    assert timing.update(RS, down, 0.9) is DS  # no lift on the same single stance
+    assert timing.update(DS, down, 1.0) is DS
+    assert timing.update(RS, down, 1.1) is RS  # the operator's next lift-off
+    never = WalkerStanceTiming(min_single_stance_s=0.2)  # 0: waits for the operator
+    never.update(RS, up_left, 0.0)
+    assert never.update(RS, down, 5.0) is RS
+
+
 def test_walker_legs_config_rejects_bad_values() -> None:
     with pytest.raises(ValueError, match="single_stance_s"):
         WalkerLegsConfig(single_stance_s=0.0)

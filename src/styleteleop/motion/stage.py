@@ -488,7 +488,10 @@ class MotionStage:
         self._swing_lift_off: tuple[Side, float, np.ndarray] | None = None
         self._was_landing = False
         self._walker_timing = (
-            WalkerStanceTiming(self.config.walker_legs.min_single_stance_s)
+            WalkerStanceTiming(
+                self.config.walker_legs.min_single_stance_s,
+                self.config.walker_legs.max_single_stance_s,
+            )
             if self.config.leg_targets == "walker"
             else None
         )

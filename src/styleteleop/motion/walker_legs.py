@@ -65,6 +65,8 @@ class WalkerLegsConfig:
         max_speed_m_per_s: see ``speed_scale`` [m/s].
         min_single_stance_s: a swing foot's touch ends its single stance only after this
             long [s] (the first loads of a lift-off are not a landing).
+        max_single_stance_s: after this long [s] a swing foot's touch ends its single stance
+            even while the operator is still on one leg (`WalkerStanceTiming`); 0: never.
         heading_time_constant_s: the gait's heading (and the root's target heading) is the
             operator's H low-passed with this time constant [s] (`MotionStage.
             _root_heading_rad`).
@@ -92,6 +94,7 @@ class WalkerLegsConfig:
     speed_scale: float = 1.0
     max_speed_m_per_s: float = 1.2
     min_single_stance_s: float = 0.2
+    max_single_stance_s: float = 0.0
     heading_time_constant_s: float = 1.0
     ankle_cop_gain: float = 0.0
     timing_from_operator: bool = False
@@ -113,6 +116,7 @@ class WalkerLegsConfig:
             "speed_scale",
             "max_speed_m_per_s",
             "min_single_stance_s",
+            "max_single_stance_s",
             "heading_time_constant_s",
             "ankle_cop_gain",
         ):
@@ -443,30 +447,39 @@ class WalkerStanceTiming:
     """The walker's stance state, per control tick: a foot lifts on the tick the operator's
     does (no weight shift first: the walker's balance is where its foot lands, not where its
     weight is), and lands at its first touch once it has swung ``min_single_stance_s`` and the
-    operator's single stance has ended; the double stance then lasts until the operator's
-    next lift-off. The paper's rules (`stance.StanceStateMachine`) held this walker in double
+    operator's single stance has ended (or, with ``max_single_stance_s`` > 0, once it has swung
+    that long: a frozen operator, as in an input dropout, then does not keep it on one leg);
+    the double stance then lasts until the operator's next lift-off. The paper's rules (`stance.StanceStateMachine`) held this walker in double
     stance for 0.4-0.6 s while the operator stood on one leg, and it fell backwards
     (docs/walk-investigation.md, session 11)."""
 
-    def __init__(self, min_single_stance_s: float) -> None:
+    def __init__(self, min_single_stance_s: float, max_single_stance_s: float = 0.0) -> None:
         self.min_single_stance_s = float(min_single_stance_s)
+        self.max_single_stance_s = float(max_single_stance_s)
         self.state = StanceState.DOUBLE_STANCE
         self._lifted_s = 0.0
+        # After a landing on ``max_single_stance_s``: the operator's single stance it cut
+        # short, which must end before the walker lifts a foot again.
+        self._cut_short: StanceState | None = None
 
     def update(
         self, operator_state: StanceState, feet_in_contact: dict[str, bool], time_s: float
     ) -> StanceState:
         """The state after this tick, from the operator's state and the character's contacts."""
         swing = self.state.swing_side
+        if operator_state is not self._cut_short:
+            self._cut_short = None
         if swing is None:
-            if operator_state.swing_side is not None:
+            if operator_state.swing_side is not None and self._cut_short is None:
                 self.state, self._lifted_s = operator_state, time_s
-        elif (
-            operator_state is not self.state
-            and time_s - self._lifted_s >= self.min_single_stance_s
-            and feet_in_contact[swing.value]
-        ):
-            self.state = StanceState.DOUBLE_STANCE
+        elif feet_in_contact[swing.value]:
+            swung_s = time_s - self._lifted_s
+            operator_landed = operator_state is not self.state
+            overdue = 0 < self.max_single_stance_s <= swung_s
+            if swung_s >= self.min_single_stance_s and (operator_landed or overdue):
+                if not operator_landed:
+                    self._cut_short = operator_state
+                self.state = StanceState.DOUBLE_STANCE
         return self.state
 
 

@@ -25,7 +25,7 @@ CANDIDATE_253_WALKER_LEGS = WalkerLegsConfig(
 def test_the_whole_body_law_walks_the_walk_clip_where_the_papers_falls(tmp_path) -> None:
     """clip:walk at 1.75 m, seed 0, 6 s: the paper's law falls at ~2 s (README); the
     whole-body law with the walker's legs stands, takes all but at most one of the operator's
-    steps, within the paper's sync delay (measured over 20 s: up, 32 of 32 steps, 0.120 s)."""
+    steps, within the paper's sync delay (measured over 20 s: up, 32 of 32 steps, 0.135 s)."""
     paper = TeleopConfig(
         source="clip:walk", duration_s=6.0, source_options=SourceOptions(operator_height_m=1.75)
     )

@@ -170,14 +170,13 @@ def max_survived_push_n_s(
     comes_from: str,
     iterations: int,
     scratch: Path,
-    base_config: TeleopConfig | None = None,
+    base_config: TeleopConfig,
 ) -> tuple[float, bool]:
     """The largest ball impulse [N s] from ``comes_from`` the loop survives on ``recording``
     (no fall until ``window_end_s``), by bisection in PUSH_IMPULSE_RANGE_N_S; and whether
     the impulses at MONOTONY_PROBES of it are survived too (bisection's assumption; probes
     too slow to be thrown before the run starts are skipped). ``base_config``: the runs'
     configuration (`run_pushes`)."""
-    base_config = base_config or TeleopConfig()
 
     def ball(impulse_n_s: float) -> BallHit:
         return BallHit.from_named(hit_time_s, comes_from, impulse_n_s)

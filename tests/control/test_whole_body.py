@@ -219,3 +219,29 @@ def test_the_com_rows_weight_ramps_to_the_standing_weight_in_a_long_double_stanc
     assert standing_com_weight_kg(config, 2.0) == 25.0
     step = dataclasses.replace(config, standing_ramp_s=0.0)
     assert (standing_com_weight_kg(step, 0.29), standing_com_weight_kg(step, 0.3)) == (5.0, 25.0)
+
+
+def test_the_lipm_sync_acceleration_is_eq_23_over_the_mass_in_single_stance():
+    from styleteleop.control.targets import HumanLipm
+    from styleteleop.motion.stance import StanceState
+
+    with World(WorldConfig()) as world:
+        character = Character(world)
+        model = character.model
+        controller = WholeBodyController(model, ControllerConfig(law="whole_body"))
+        state = character.read_state()
+    human = HumanLipm(np.array([0.05, 0.02, 0.0]), 0.9)
+    left_stance = dataclasses.replace(
+        start_pose_targets(state), stance=StanceState.LEFT_STANCE, human=human
+    )
+    ankle = state.link_frame_positions_in_world_m[model.link_index(FOOT_LINKS["left"])]
+    d_c = state.com_position_in_world_m - ankle
+    h_c = d_c[2]
+    # eq 22-23 by hand: g ((d_H / h_H)(h_C / h_H) - d_C / h_C)
+    expected = 9.8 * (np.array([0.05, 0.02]) / 0.9 * (h_c / 0.9) - d_c[:2] / h_c)
+    np.testing.assert_allclose(
+        controller._lipm_sync_acceleration_m_per_s2(state, left_stance), expected, rtol=1e-12
+    )
+    assert np.abs(expected).max() > 0.1
+    double = dataclasses.replace(left_stance, stance=StanceState.DOUBLE_STANCE)
+    np.testing.assert_array_equal(controller._lipm_sync_acceleration_m_per_s2(state, double), 0.0)

@@ -109,7 +109,9 @@ class WholeBodyConfig:
     5 kg kept 2 of 3 up and 20 kg 3 of 3, but 20 kg in every double stance fell the walk's grid
     at 4.0 s (9 of 9 up with 5). ``root_weight_kg_m2`` 5 (2 at first): the walk grid 9 of 9 up
     20 s against 7 of 9 (10 also 9 of 9, 1 fell the two 1.55 m runs at 4.0 and 6.9 s). The
-    rest are first choices (session 12)."""
+    rest are first choices (session 12). ``lipm_sync`` (with ``ControllerConfig.
+    use_compensation``): in single stance eq 23's synchronising force over the body's mass is
+    added to the COM row's target acceleration, as the paper adds it to the COM force."""
 
     joint_kp_per_s2: float = 400.0
     joint_kd_per_s: float = 40.0
@@ -131,6 +133,7 @@ class WholeBodyConfig:
     friction_coefficient: float = 0.6
     support_margin_m: float = 0.02
     contact_height_m: float = 0.07
+    lipm_sync: bool = False
     force_regularisation: float = 1e-3
     acceleration_regularisation: float = 1e-3
 

@@ -6,8 +6,9 @@ The targets are the paper's law's: the joints' poses, the root's orientation, th
 velocity, the stance. A foot counts as a contact when the stance puts it on the ground and its
 ankle is within ``contact_height_m`` of it (whether or not PyBullet reports a touch that
 step); a target COM outside the contacts' support polygon is moved inside it, with a zero
-velocity target there. Section 6's terms (eq 13-23) are not used: ``controller.*`` fields
-other than ``law`` and ``whole_body.*`` have no effect under this law.
+velocity target there. Section 6's terms (eq 13-23) are not used, but for eq 23's
+synchronising force with ``whole_body.lipm_sync``: ``controller.*`` fields other than ``law``,
+``use_compensation``, ``gravity_m_per_s2`` and ``whole_body.*`` have no effect under this law.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from styleteleop.control.compensation import lipm_sync_force_n
 from styleteleop.control.controller import (
     SLOW_TERM_NAMES,
     BalanceController,
@@ -130,6 +132,8 @@ class WholeBodyController:
         com_acceleration = config.com_kp_per_s2 * (
             com_target - state.com_position_in_world_m
         ) + config.com_kd_per_s * (com_velocity_target - state.com_velocity_in_world_m_per_s)
+        if config.lipm_sync and self.config.use_compensation:
+            com_acceleration[:2] += self._lipm_sync_acceleration_m_per_s2(state, targets)
         root_acceleration = config.root_kp_per_s2 * orientation_error_in_world(
             targets.root_orientation_in_world_xyzw, state.root_orientation_in_world_xyzw
         ) - config.root_kd_per_s * np.asarray(state.root_angular_velocity_in_world_rad_per_s)
@@ -179,6 +183,27 @@ class WholeBodyController:
         return ControlOutput(
             torques, {"pid": np.zeros(self.model.dof_count), **self._terms(total)}, total, ()
         )
+
+    def _lipm_sync_acceleration_m_per_s2(
+        self, state: CharacterState, targets: ControlTargets
+    ) -> np.ndarray:
+        """Eq 23's synchronising force over the body's mass [m/s^2, world x, y] in single
+        stance, the stance ankle as the character's centre of pressure (as the paper's law
+        takes it); zero in double stance or without an operator model."""
+        if targets.human is None or targets.stance.swing_side is None:
+            return np.zeros(2)
+        stance = targets.stance.swing_side.other.value
+        ankle = state.link_frame_positions_in_world_m[self.model.link_index(FOOT_LINKS[stance])]
+        com_minus_cop = state.com_position_in_world_m - ankle
+        force = lipm_sync_force_n(
+            self.model.total_mass_kg,
+            self.config.gravity_m_per_s2,
+            targets.human.com_minus_cop_horizontal_m,
+            targets.human.com_height_m,
+            com_minus_cop,
+            float(com_minus_cop[2]),
+        )
+        return force / self.model.total_mass_kg
 
     def _terms(self, torques_nm: np.ndarray) -> dict[str, np.ndarray]:
         terms = {name: np.zeros(self.model.dof_count) for name in SLOW_TERM_NAMES}

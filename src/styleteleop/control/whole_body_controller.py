@@ -103,37 +103,11 @@ class WholeBodyController:
                 dof_velocities,
             ]
         )
-        contacts, feet, sole_corners = {}, {}, {}
-        for side, link_name in FOOT_LINKS.items():
-            link = model.link_index(link_name)
-            ankle = state.link_frame_positions_in_world_m[link]
-            if not (targets.stance.in_contact(Side(side)) and ankle[2] < config.contact_height_m):
-                continue
-            corners, *_ = sole_points_in_world_m(
-                self._sole, ankle, state.link_orientations_in_world_xyzw[link]
-            )
-            sole_corners[side] = corners
-            com = state.link_com_positions_in_world_m[link]
-            contacts[side] = np.stack(
-                [point_jacobian_on_link(linear[link], angular[link], com, p) for p in corners]
-            )
-            feet[side] = np.concatenate([linear[link], angular[link]])
-        com_target = np.array(targets.com_position_in_world_m, dtype=float)
-        com_velocity_target = np.array(targets.com_velocity_in_world_m_per_s, dtype=float)
-        if contacts:
-            polygon = convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners.values()]))
-            within = point_within_polygon_2d(com_target[:2], polygon, config.support_margin_m)
-            if not np.array_equal(within, com_target[:2]):
-                com_target[:2] = within
-                com_velocity_target[:2] = 0.0
+        contacts, feet, sole_corners = self._stance_soles(state, targets, linear, angular)
         com_jacobian = (
             np.einsum("ikn,i->kn", linear, model.link_masses_kg) / model.link_masses_kg.sum()
         )
-        com_acceleration = config.com_kp_per_s2 * (
-            com_target - state.com_position_in_world_m
-        ) + config.com_kd_per_s * (com_velocity_target - state.com_velocity_in_world_m_per_s)
-        if config.lipm_sync and self.config.use_compensation:
-            com_acceleration[:2] += self._lipm_sync_acceleration_m_per_s2(state, targets)
+        com_acceleration = self._com_acceleration_m_per_s2(state, targets, sole_corners)
         root_acceleration = config.root_kp_per_s2 * orientation_error_in_world(
             targets.root_orientation_in_world_xyzw, state.root_orientation_in_world_xyzw
         ) - config.root_kd_per_s * np.asarray(state.root_angular_velocity_in_world_rad_per_s)
@@ -183,6 +157,58 @@ class WholeBodyController:
         return ControlOutput(
             torques, {"pid": np.zeros(self.model.dof_count), **self._terms(total)}, total, ()
         )
+
+    def _stance_soles(
+        self,
+        state: CharacterState,
+        targets: ControlTargets,
+        linear: np.ndarray,
+        angular: np.ndarray,
+    ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """Per contact side (the stance puts it down, its ankle under ``contact_height_m``):
+        the sole corners' Jacobians (4, 3, n), the foot's (6, n) and the corners (4, 3) [m]."""
+        model, config = self.model, self.config.whole_body
+        contacts, feet, sole_corners = {}, {}, {}
+        for side, link_name in FOOT_LINKS.items():
+            link = model.link_index(link_name)
+            ankle = state.link_frame_positions_in_world_m[link]
+            if not (targets.stance.in_contact(Side(side)) and ankle[2] < config.contact_height_m):
+                continue
+            corners, *_ = sole_points_in_world_m(
+                self._sole, ankle, state.link_orientations_in_world_xyzw[link]
+            )
+            sole_corners[side] = corners
+            com = state.link_com_positions_in_world_m[link]
+            contacts[side] = np.stack(
+                [point_jacobian_on_link(linear[link], angular[link], com, p) for p in corners]
+            )
+            feet[side] = np.concatenate([linear[link], angular[link]])
+        return contacts, feet, sole_corners
+
+    def _com_acceleration_m_per_s2(
+        self,
+        state: CharacterState,
+        targets: ControlTargets,
+        sole_corners: dict[str, np.ndarray],
+    ) -> np.ndarray:
+        """The COM row's target [m/s^2, world]: a PD towards the COM target moved inside the
+        contacts' support polygon (its velocity target zero when moved), plus eq 23's
+        synchronising acceleration with ``lipm_sync``."""
+        config = self.config.whole_body
+        com_target = np.array(targets.com_position_in_world_m, dtype=float)
+        com_velocity_target = np.array(targets.com_velocity_in_world_m_per_s, dtype=float)
+        if sole_corners:
+            polygon = convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners.values()]))
+            within = point_within_polygon_2d(com_target[:2], polygon, config.support_margin_m)
+            if not np.array_equal(within, com_target[:2]):
+                com_target[:2] = within
+                com_velocity_target[:2] = 0.0
+        com_acceleration = config.com_kp_per_s2 * (
+            com_target - state.com_position_in_world_m
+        ) + config.com_kd_per_s * (com_velocity_target - state.com_velocity_in_world_m_per_s)
+        if config.lipm_sync and self.config.use_compensation:
+            com_acceleration[:2] += self._lipm_sync_acceleration_m_per_s2(state, targets)
+        return com_acceleration
 
     def _lipm_sync_acceleration_m_per_s2(
         self, state: CharacterState, targets: ControlTargets

@@ -54,6 +54,13 @@ def _central_differences(character, pose, measure, step_rad: float) -> np.ndarra
     return np.stack([columns[d] for d in range(character.model.dof_count)], axis=-1)
 
 
+def _pose_state_and_jacobians(character):
+    """The character's pose (joint name -> position), state and link Jacobians."""
+    state = character.read_state()
+    pose = {name: np.asarray(value) for name, value in state.joint_positions.items()}
+    return pose, state, character_link_jacobians(state, character.model)
+
+
 def _sole_corners(state, model, side):
     link = model.link_index(FOOT_LINKS[side])
     corners, *_ = sole_points_in_world_m(
@@ -66,11 +73,7 @@ def _sole_corners(state, model, side):
 
 def test_sole_corner_jacobian_matches_finite_differences_and_the_root_columns(posed_character):
     character, model = posed_character, posed_character.model
-    pose = {
-        name: np.asarray(value) for name, value in character.read_state().joint_positions.items()
-    }
-    state = character.read_state()
-    linear, angular = character_link_jacobians(state, model)
+    pose, state, (linear, angular) = _pose_state_and_jacobians(character)
     link = model.link_index("left_ankle")
     corner = _sole_corners(state, model, "left")[1]  # the toe on the sole's negative side
     jacobian = point_jacobian_on_link(
@@ -92,11 +95,7 @@ def test_sole_corner_jacobian_matches_finite_differences_and_the_root_columns(po
 
 def test_gravity_forces_are_minus_the_potential_energys_gradient(posed_character):
     character, model = posed_character, posed_character.model
-    pose = {
-        name: np.asarray(value) for name, value in character.read_state().joint_positions.items()
-    }
-    state = character.read_state()
-    linear, _ = character_link_jacobians(state, model)
+    pose, state, (linear, _) = _pose_state_and_jacobians(character)
     forces = generalized_gravity_forces_n(linear, model.link_masses_kg, GRAVITY)
 
     def potential_energy_j(moved) -> float:

@@ -536,6 +536,29 @@ def test_the_stage_gives_the_walkers_legs_in_single_stance(rest_state) -> None:
         np.testing.assert_allclose(joints[name], value, atol=1e-12)
 
 
+def test_the_stages_walker_lifts_only_with_the_capture_point_near_the_stance_foot(
+    rest_state,
+) -> None:
+    """The lift-off set-up's character, held still, has its COM midway between the ankles:
+    its capture point is the COM, 0.085 m sideways of the coming (right) stance ankle. With
+    `max_lift_off_capture_offset_m` 0.07 the operator's lift-off leaves the walker in double
+    stance; with 0.10 it lifts the left foot."""
+    model, state = rest_state
+    lifted, moving = left_foot_lifting(model, state)
+    moving = dataclasses.replace(moving, com_velocity_in_world_m_per_s=np.zeros(3))
+    com = moving.com_position_in_world_m
+    ankle = moving.link_frame_positions_in_world_m[model.link_index("right_ankle")]
+    assert abs(com[1] - ankle[1]) == pytest.approx(0.085, abs=0.003)
+    for limit_m, expected in ((0.07, StanceState.DOUBLE_STANCE), (0.10, StanceState.RIGHT_STANCE)):
+        config = MotionConfig(
+            engage_s=0.0,
+            leg_targets="walker",
+            walker_legs=WalkerLegsConfig(max_lift_off_capture_offset_m=limit_m),
+        )
+        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+        assert stage.update(lifted, moving).stance is expected
+
+
 def test_the_walkers_ankle_strategy_reaches_the_targets_in_single_stance_only(rest_state) -> None:
     model, state = rest_state
     lifted, moving = left_foot_lifting(model, state)

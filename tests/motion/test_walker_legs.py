@@ -263,6 +263,35 @@ def test_a_walker_on_one_leg_too_long_lands_and_waits_for_the_operators_next_ste
     assert never.update(RS, down, 5.0) is RS
 
 
+def test_a_walker_lifts_only_with_its_capture_point_near_the_stance_foot() -> None:
+    """With max_lift_off_capture_offset_m (0.12 m) the operator's lift-off lifts the walker's
+    foot only while the capture point is that near to being over the coming stance foot:
+    until then it stays in double stance, and it lifts later in the same single stance once
+    the capture point comes over. The offsets are asked for only at a lift-off."""
+    timing = WalkerStanceTiming(min_single_stance_s=0.2, max_lift_off_capture_offset_m=0.12)
+    down = {"left": True, "right": True}
+    asked: list[float] = []
+
+    def offsets(left_m: float, right_m: float):
+        def off_feet() -> dict[Side, float]:
+            asked.append(left_m)
+            return {Side.LEFT: left_m, Side.RIGHT: right_m}
+
+        return off_feet
+
+    assert timing.update(DS, down, 0.0, offsets(0.3, 0.3)) is DS
+    assert asked == []  # no lift-off asked for
+    # LS: the right foot would lift with the left one as the stance, 0.28 m off: wait
+    assert timing.update(LS, down, 0.1, offsets(0.28, 0.01)) is DS
+    assert timing.update(LS, down, 0.2, offsets(0.121, 0.01)) is DS
+    assert timing.update(LS, down, 0.3, offsets(0.12, 0.01)) is LS  # at the limit: lifts
+    assert asked == [0.28, 0.121, 0.12]
+    gateless = WalkerStanceTiming(min_single_stance_s=0.2)
+    assert gateless.update(LS, down, 0.0) is LS  # off: no offsets needed
+    with pytest.raises(ValueError, match="capture_point_off_feet_m"):
+        WalkerStanceTiming(0.2, max_lift_off_capture_offset_m=0.1).update(LS, down, 0.0)
+
+
 def test_walker_legs_config_rejects_bad_values() -> None:
     with pytest.raises(ValueError, match="single_stance_s"):
         WalkerLegsConfig(single_stance_s=0.0)
@@ -272,6 +301,8 @@ def test_walker_legs_config_rejects_bad_values() -> None:
         WalkerLegsConfig(stance_knee_rad=0.1)
     with pytest.raises(ValueError, match="speed_scale"):
         WalkerLegsConfig(speed_scale=-1.0)
+    with pytest.raises(ValueError, match="max_lift_off_capture_offset_m"):
+        WalkerLegsConfig(max_lift_off_capture_offset_m=-0.1)
     with pytest.raises(ValueError, match="leg_targets"):
         MotionConfig(leg_targets="robot")
 

@@ -491,6 +491,7 @@ class MotionStage:
             WalkerStanceTiming(
                 self.config.walker_legs.min_single_stance_s,
                 self.config.walker_legs.max_single_stance_s,
+                self.config.walker_legs.max_lift_off_capture_offset_m,
             )
             if self.config.leg_targets == "walker"
             else None
@@ -576,7 +577,10 @@ class MotionStage:
         )
         if self._walker_timing is not None:
             stance = self._walker_timing.update(
-                self.fsm.operator_state, state.feet_in_contact, state.time_s
+                self.fsm.operator_state,
+                state.feet_in_contact,
+                state.time_s,
+                lambda: self._capture_point_off_feet_m(state),
             )
         if self._operator_step_timing is not None:
             single_stance_s, double_stance_s = self._operator_step_timing.update(
@@ -836,25 +840,30 @@ class MotionStage:
         (`MotionConfig.lift_off_criterion`): "com_near_ankle", the horizontal distance from
         the COM to the ankle; "capture_point_over_foot", how far the capture point is from
         being over the foot (`capture_point_off_foot_m`)."""
-        ankles = {side: self._ankle(state, side)[:2] for side in Side}
         if self.config.lift_off_criterion == "com_near_ankle":
             com_xy = state.com_position_in_world_m[:2]
             return tuple(
-                float(np.hypot(*(ankles[side] - com_xy))) for side in (Side.LEFT, Side.RIGHT)
+                float(np.hypot(*(self._ankle(state, side)[:2] - com_xy)))
+                for side in (Side.LEFT, Side.RIGHT)
             )
+        off_feet = self._capture_point_off_feet_m(state)
+        return off_feet[Side.LEFT], off_feet[Side.RIGHT]
+
+    def _capture_point_off_feet_m(self, state: CharacterState) -> dict[Side, float]:
+        """Each foot's `capture_point_off_foot_m` for the character's capture point [m]."""
         capture_point = capture_point_in_world_m(
             state.com_position_in_world_m,
             state.com_velocity_in_world_m_per_s,
             self.gravity_m_per_s2,
         )
-        return tuple(
-            capture_point_off_foot_m(
+        return {
+            side: capture_point_off_foot_m(
                 capture_point,
-                ankles[side],
+                self._ankle(state, side),
                 toes_in_world(state.link_orientations_in_world_xyzw[self._ankle_links[side]]),
             )
-            for side in (Side.LEFT, Side.RIGHT)
-        )
+            for side in Side
+        }
 
     def _operator_com_velocity(self, time_s: float, com_m: np.ndarray) -> np.ndarray:
         history = self._com_history

@@ -20,6 +20,7 @@ frame" is the world turned by the heading about z (x forward, y to the character
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,6 +68,11 @@ class WalkerLegsConfig:
             long [s] (the first loads of a lift-off are not a landing).
         max_single_stance_s: after this long [s] a swing foot's touch ends its single stance
             even while the operator is still on one leg (`WalkerStanceTiming`); 0: never.
+        max_lift_off_capture_offset_m: a foot lifts only while the capture point is at most
+            this far [m] from being over the stance foot (`stage.capture_point_off_foot_m`:
+            sideways, or behind its ankle); otherwise the walker stays in double stance while
+            the operator is on one leg (a lift-off with the weight far out over the other foot
+            falls: the punch clip's noisy standing, the jump's uneven take-off); 0: off.
         heading_time_constant_s: the gait's heading (and the root's target heading) is the
             operator's H low-passed with this time constant [s] (`MotionStage.
             _root_heading_rad`).
@@ -95,6 +101,7 @@ class WalkerLegsConfig:
     max_speed_m_per_s: float = 1.2
     min_single_stance_s: float = 0.2
     max_single_stance_s: float = 0.0
+    max_lift_off_capture_offset_m: float = 0.0
     heading_time_constant_s: float = 1.0
     ankle_cop_gain: float = 0.0
     timing_from_operator: bool = False
@@ -117,6 +124,7 @@ class WalkerLegsConfig:
             "max_speed_m_per_s",
             "min_single_stance_s",
             "max_single_stance_s",
+            "max_lift_off_capture_offset_m",
             "heading_time_constant_s",
             "ankle_cop_gain",
         ):
@@ -449,13 +457,21 @@ class WalkerStanceTiming:
     weight is), and lands at its first touch once it has swung ``min_single_stance_s`` and the
     operator's single stance has ended (or, with ``max_single_stance_s`` > 0, once it has swung
     that long: a frozen operator, as in an input dropout, then does not keep it on one leg);
-    the double stance then lasts until the operator's next lift-off. The paper's rules (`stance.StanceStateMachine`) held this walker in double
+    the double stance then lasts until the operator's next lift-off. With
+    ``max_lift_off_capture_offset_m`` > 0 a lift-off also waits, while the operator stays on
+    one leg, until the capture point is that near to being over the stance foot. The paper's rules (`stance.StanceStateMachine`) held this walker in double
     stance for 0.4-0.6 s while the operator stood on one leg, and it fell backwards
     (docs/walk-investigation.md, session 11)."""
 
-    def __init__(self, min_single_stance_s: float, max_single_stance_s: float = 0.0) -> None:
+    def __init__(
+        self,
+        min_single_stance_s: float,
+        max_single_stance_s: float = 0.0,
+        max_lift_off_capture_offset_m: float = 0.0,
+    ) -> None:
         self.min_single_stance_s = float(min_single_stance_s)
         self.max_single_stance_s = float(max_single_stance_s)
+        self.max_lift_off_capture_offset_m = float(max_lift_off_capture_offset_m)
         self.state = StanceState.DOUBLE_STANCE
         self._lifted_s = 0.0
         # After a landing on ``max_single_stance_s``: the operator's single stance it cut
@@ -463,14 +479,25 @@ class WalkerStanceTiming:
         self._cut_short: StanceState | None = None
 
     def update(
-        self, operator_state: StanceState, feet_in_contact: dict[str, bool], time_s: float
+        self,
+        operator_state: StanceState,
+        feet_in_contact: dict[str, bool],
+        time_s: float,
+        capture_point_off_feet_m: Callable[[], dict[Side, float]] | None = None,
     ) -> StanceState:
-        """The state after this tick, from the operator's state and the character's contacts."""
+        """The state after this tick, from the operator's state and the character's contacts;
+        ``capture_point_off_feet_m`` (asked only for a lift-off) gives each foot's
+        `stage.capture_point_off_foot_m`, needed when ``max_lift_off_capture_offset_m`` > 0."""
         swing = self.state.swing_side
         if operator_state is not self._cut_short:
             self._cut_short = None
         if swing is None:
-            if operator_state.swing_side is not None and self._cut_short is None:
+            lifting = operator_state.swing_side
+            if (
+                lifting is not None
+                and self._cut_short is None
+                and self._balanced_for(lifting.other, capture_point_off_feet_m)
+            ):
                 self.state, self._lifted_s = operator_state, time_s
         elif feet_in_contact[swing.value]:
             swung_s = time_s - self._lifted_s
@@ -481,6 +508,17 @@ class WalkerStanceTiming:
                     self._cut_short = operator_state
                 self.state = StanceState.DOUBLE_STANCE
         return self.state
+
+    def _balanced_for(
+        self,
+        stance_side: Side,
+        capture_point_off_feet_m: Callable[[], dict[Side, float]] | None,
+    ) -> bool:
+        if self.max_lift_off_capture_offset_m == 0:
+            return True
+        if capture_point_off_feet_m is None:
+            raise ValueError("max_lift_off_capture_offset_m > 0 needs capture_point_off_feet_m")
+        return capture_point_off_feet_m()[stance_side] <= self.max_lift_off_capture_offset_m
 
 
 def walker_double_stance_joint_targets(config: WalkerLegsConfig) -> dict[str, np.ndarray]:

@@ -355,6 +355,14 @@ ALL_SET_SECTIONS = (
 
 
 def _add_set_option(parser: argparse.ArgumentParser, sections: str) -> None:
+    from styleteleop.benchmarks.overrides import PRESETS
+
+    parser.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        help="a named list of --set overrides, applied before the --set options (README, "
+        '"The whole-body law")',
+    )
     parser.add_argument(
         "--set",
         action="append",
@@ -879,6 +887,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if getattr(args, "preset", None) is not None:
+        from styleteleop.benchmarks.overrides import PRESETS
+
+        args.set = [*PRESETS[args.preset], *args.set]
     try:
         return args.handler(args)
     except InputError as error:

@@ -43,6 +43,28 @@ from styleteleop.sim.world import WorldConfig
 from styleteleop.teleop import TeleopConfig
 
 OPTION = "--set"
+
+# ``--preset NAME``: named lists of overrides, applied before the command's own ``--set``
+# options (which therefore win). README "The whole-body law" has how each was measured.
+PRESETS: dict[str, tuple[str, ...]] = {
+    # Session 11's walker candidate 253 under the whole-body law (session 12), with the
+    # lift-off gate, no weight shift and the 6 cm support margin of session 13.
+    "whole-body-walker": (
+        "motion.leg_targets=walker",
+        "motion.walker_legs.step_width_m=0.146689",
+        "motion.walker_legs.speed_scale=0.114417",
+        "motion.walker_legs.clearance_m=0.0793437",
+        "motion.walker_legs.stance_knee_rad=-0.0467966",
+        "motion.walker_legs.min_step_width_m=0.0782406",
+        "motion.walker_legs.time_constant_scale=1.1565",
+        "motion.walker_legs.heading_time_constant_s=3.80357",
+        "motion.walker_legs.max_single_stance_s=0.6",
+        "motion.walker_legs.max_lift_off_capture_offset_m=0.12",
+        "motion.stance.max_weight_shift_s=0",
+        "controller.law=whole_body",
+        "controller.whole_body.support_margin_m=0.06",
+    ),
+}
 # section name -> the config class it sets
 SECTIONS: dict[str, type] = {
     "controller": ControllerConfig,

@@ -1,10 +1,12 @@
-"""Issue 5, session 12: the whole-body law (``controller.law="whole_body"``) with the walker's
-legs walks clip:walk where the paper's law falls."""
+"""Issue 5, sessions 12-13: the whole-body law (``controller.law="whole_body"``) with the
+walker's legs walks clip:walk where the paper's law falls, and with the lift-off gate of the
+``whole-body-walker`` preset stands through clip:punch."""
 
 from __future__ import annotations
 
 import dataclasses
 
+from styleteleop.benchmarks.overrides import PRESETS, parse_overrides
 from styleteleop.capture.source import SourceOptions
 from styleteleop.control.controller import ControllerConfig
 from styleteleop.motion.walker_legs import WalkerLegsConfig
@@ -42,3 +44,25 @@ def test_the_whole_body_law_walks_the_walk_clip_where_the_papers_falls(tmp_path)
     assert metrics["character_steps"] >= metrics["operator_steps"] - 1
     assert metrics["sync_delay_max_s"] <= 0.172
     assert TeleopRun(paper, tmp_path / "paper").run()["fell"]
+
+
+def test_the_lift_off_gate_keeps_the_walker_up_through_the_punch_clip(tmp_path) -> None:
+    """clip:punch at 1.75 m, seed 0, 7 s: the operator ends in a wide stance that the FSM
+    reads, through the sensor noise, as lift-offs; without the gate
+    (``max_lift_off_capture_offset_m=0``) the walker lifts a foot with its weight 0.28 m out
+    and falls (at 5.20 s), with the preset it stays on both feet (up over 20 s, README)."""
+    base = TeleopConfig(
+        source="clip:punch", duration_s=7.0, source_options=SourceOptions(operator_height_m=1.75)
+    )
+    preset = parse_overrides(PRESETS["whole-body-walker"]).teleop(base)
+    gateless = dataclasses.replace(
+        preset,
+        motion=dataclasses.replace(
+            preset.motion,
+            walker_legs=dataclasses.replace(
+                preset.motion.walker_legs, max_lift_off_capture_offset_m=0.0
+            ),
+        ),
+    )
+    assert not TeleopRun(preset, tmp_path / "gate").run()["fell"]
+    assert TeleopRun(gateless, tmp_path / "gateless").run()["fell"]

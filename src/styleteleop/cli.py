@@ -361,7 +361,7 @@ def _add_set_option(parser: argparse.ArgumentParser, sections: str) -> None:
         "--preset",
         choices=sorted(PRESETS),
         help="a named list of --set overrides, applied before the --set options (README, "
-        '"The whole-body law")',
+        '"The whole-body-walker preset")',
     )
     parser.add_argument(
         "--set",

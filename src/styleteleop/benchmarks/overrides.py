@@ -45,7 +45,7 @@ from styleteleop.teleop import TeleopConfig
 OPTION = "--set"
 
 # ``--preset NAME``: named lists of overrides, applied before the command's own ``--set``
-# options (which therefore win). README "The whole-body law" has how each was measured.
+# options (which therefore win). README "The whole-body-walker preset" has how it was measured.
 PRESETS: dict[str, tuple[str, ...]] = {
     # Session 11's walker candidate 253 under the whole-body law (session 12), with the
     # lift-off gate, no weight shift and the 6 cm support margin of session 13.

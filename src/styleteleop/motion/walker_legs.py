@@ -459,9 +459,10 @@ class WalkerStanceTiming:
     that long: a frozen operator, as in an input dropout, then does not keep it on one leg);
     the double stance then lasts until the operator's next lift-off. With
     ``max_lift_off_capture_offset_m`` > 0 a lift-off also waits, while the operator stays on
-    one leg, until the capture point is that near to being over the stance foot. The paper's rules (`stance.StanceStateMachine`) held this walker in double
-    stance for 0.4-0.6 s while the operator stood on one leg, and it fell backwards
-    (docs/walk-investigation.md, session 11)."""
+    one leg, until the capture point is that near to being over the stance foot. The paper's
+    rules (`stance.StanceStateMachine`) held this walker in double stance for 0.4-0.6 s while
+    the operator stood on one leg, and it fell backwards (docs/walk-investigation.md, session
+    11)."""
 
     def __init__(
         self,

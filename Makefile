@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: demo test lint bench-stand tune-stand tune-walk scenarios clean-venv
+.PHONY: demo test lint bench-stand tune-stand tune-walk scenarios scenarios-preset clean-venv
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -48,3 +48,13 @@ scenarios: $(STAMP)
 	$(BIN)/styleteleop scenario styles
 	$(BIN)/styleteleop scenario kick-ball
 	$(BIN)/styleteleop scenario-results runs/scenarios > runs/scenarios/RESULTS.md
+
+# The same under --preset (README "The whole-body-walker preset"), into runs/scenarios-PRESET/.
+PRESET ?= whole-body-walker
+scenarios-preset: $(STAMP)
+	for name in sync push-step push-wave styles kick-ball; do \
+		$(BIN)/styleteleop scenario $$name --preset $(PRESET) --out runs/scenarios-$(PRESET)/$$name || exit 1; \
+	done
+	$(BIN)/styleteleop scenario operators --preset $(PRESET) --out runs/scenarios-$(PRESET)/operators \
+		--squat ../shared/eval/dev/kinect/uiprmd_m01_deep_squat.k4a.json
+	$(BIN)/styleteleop scenario-results runs/scenarios-$(PRESET) > runs/scenarios-$(PRESET)/RESULTS.md

@@ -559,6 +559,47 @@ def test_the_stages_walker_lifts_only_with_the_capture_point_near_the_stance_foo
         assert stage.update(lifted, moving).stance is expected
 
 
+def test_the_walkers_hips_can_follow_the_operators_heading(rest_state) -> None:
+    """The neutral operator turns 90 deg in place, on both feet, after the first tick: the
+    walker's heading filter (time constant 1 s) has hardly moved, and relative to its pelvis
+    the hip targets twist each thigh by about 90 deg about its own (URDF y) axis. With
+    `hips_from_operator_heading` the legs are solved for a pelvis at the operator's H and
+    the twist stays under 5 deg."""
+    model, state = rest_state
+    reference = neutral_reference(model)
+    pelvis = np.array(reference.joint_positions_in_world_m[Joint.PELVIS])
+    pelvis[2] = 0.0
+    turn = Rotation.from_rotvec([0.0, 0.0, np.pi / 2])
+
+    def turned(points: np.ndarray) -> np.ndarray:
+        return turn.apply(np.asarray(points) - pelvis) + pelvis
+
+    facing_left = dataclasses.replace(
+        reference,
+        joint_positions_in_world_m=turned(reference.joint_positions_in_world_m),
+        com_position_in_world_m=turned(reference.com_position_in_world_m),
+        time_s=1.0 / 133.0,
+    )
+    twists = {}
+    for follow in (False, True):
+        config = MotionConfig(
+            engage_s=0.0,
+            leg_targets="walker",
+            walker_legs=WalkerLegsConfig(hips_from_operator_heading=follow),
+        )
+        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+        stage.update(reference, state)
+        output = stage.update(facing_left, state)
+        assert output.stance is StanceState.DOUBLE_STANCE
+        assert output.features.heading_rad == pytest.approx(np.pi / 2, abs=0.01)
+        twists[follow] = [
+            abs(Rotation.from_quat(output.targets.joint_positions[hip]).as_rotvec()[1])
+            for hip in ("left_hip", "right_hip")
+        ]
+    assert all(np.radians(80) < twist < np.radians(100) for twist in twists[False])
+    assert all(twist < np.radians(5) for twist in twists[True])
+
+
 def test_the_walkers_ankle_strategy_reaches_the_targets_in_single_stance_only(rest_state) -> None:
     model, state = rest_state
     lifted, moving = left_foot_lifting(model, state)

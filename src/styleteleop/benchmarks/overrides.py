@@ -48,7 +48,8 @@ OPTION = "--set"
 # options (which therefore win). README "The whole-body-walker preset" has how it was measured.
 PRESETS: dict[str, tuple[str, ...]] = {
     # Session 11's walker candidate 253 under the whole-body law (session 12), with the
-    # lift-off gate, no weight shift and the 6 cm support margin of session 13.
+    # lift-off gate, the hips at the operator's heading, no weight shift and the 6 cm support
+    # margin of session 13.
     "whole-body-walker": (
         "motion.leg_targets=walker",
         "motion.walker_legs.step_width_m=0.146689",
@@ -60,6 +61,7 @@ PRESETS: dict[str, tuple[str, ...]] = {
         "motion.walker_legs.heading_time_constant_s=3.80357",
         "motion.walker_legs.max_single_stance_s=0.6",
         "motion.walker_legs.max_lift_off_capture_offset_m=0.12",
+        "motion.walker_legs.hips_from_operator_heading=true",
         "motion.stance.max_weight_shift_s=0",
         "controller.law=whole_body",
         "controller.whole_body.support_margin_m=0.06",

@@ -644,8 +644,11 @@ class MotionStage:
         )
         if lift_off_shift is not None:
             swing_shift = lift_off_shift if swing_shift is None else swing_shift + lift_off_shift
+        legs_root = root_in_world_basis
+        if self._walker_timing is not None and self.config.walker_legs.hips_from_operator_heading:
+            legs_root = _from_quat(root_orientation_from_heading_xyzw(self._features.heading_rad))
         joints = self._joint_targets(
-            reference, state, stance, positions, root_in_world_basis, pelvis_shift, swing_shift
+            reference, state, stance, positions, legs_root, pelvis_shift, swing_shift
         )
         if engage < 1.0:
             joints = blend_joint_positions(self._rest_joints, joints, engage)

@@ -73,6 +73,12 @@ class WalkerLegsConfig:
             sideways, or behind its ankle); otherwise the walker stays in double stance while
             the operator is on one leg (a lift-off with the weight far out over the other foot
             falls: the punch clip's noisy standing, the jump's uneven take-off); 0: off.
+        hips_from_operator_heading: the hips the walker leaves to the operator (both in double
+            stance, the stance hip in single stance) are solved (section 5.3) for a pelvis at
+            the operator's heading H rather than at the walker's slow one. Relative to the slow
+            pelvis they turn with the operator: clip:dance_a spins through 360 deg in about a
+            second, and its hip targets twisted the planted legs by up to 172 deg about the
+            thighs (docs/walk-investigation.md, session 13).
         heading_time_constant_s: the gait's heading (and the root's target heading) is the
             operator's H low-passed with this time constant [s] (`MotionStage.
             _root_heading_rad`).
@@ -102,6 +108,7 @@ class WalkerLegsConfig:
     min_single_stance_s: float = 0.2
     max_single_stance_s: float = 0.0
     max_lift_off_capture_offset_m: float = 0.0
+    hips_from_operator_heading: bool = False
     heading_time_constant_s: float = 1.0
     ankle_cop_gain: float = 0.0
     timing_from_operator: bool = False

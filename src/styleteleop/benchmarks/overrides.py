@@ -48,8 +48,9 @@ OPTION = "--set"
 # options (which therefore win). README "The whole-body-walker preset" has how it was measured.
 PRESETS: dict[str, tuple[str, ...]] = {
     # Session 11's walker candidate 253 under the whole-body law (session 12), with the
-    # lift-off gate, the hips at the operator's heading, no weight shift and the 6 cm support
-    # margin of session 13.
+    # lift-off gate, no weight shift and the 6 cm support margin of session 13. Not
+    # ``walker_legs.hips_from_operator_heading``: with it the walk fell under bench robust's
+    # 20 mm jitter (README).
     "whole-body-walker": (
         "motion.leg_targets=walker",
         "motion.walker_legs.step_width_m=0.146689",
@@ -61,7 +62,6 @@ PRESETS: dict[str, tuple[str, ...]] = {
         "motion.walker_legs.heading_time_constant_s=3.80357",
         "motion.walker_legs.max_single_stance_s=0.6",
         "motion.walker_legs.max_lift_off_capture_offset_m=0.12",
-        "motion.walker_legs.hips_from_operator_heading=true",
         "motion.stance.max_weight_shift_s=0",
         "controller.law=whole_body",
         "controller.whole_body.support_margin_m=0.06",

@@ -25,6 +25,7 @@ from styleteleop.motion.walker_legs import (
     ankle_cop_torque_on_foot_in_world_nm,
     ankle_strategy_torque_in_world_nm,
     dcm_foot_placement_m,
+    forward_speed_m_per_s,
     gait_to_world,
     leg_ik,
     low_passed_heading_rad,
@@ -290,6 +291,13 @@ def test_a_walker_lifts_only_with_its_capture_point_near_the_stance_foot() -> No
     assert gateless.update(LS, down, 0.0) is LS  # off: no offsets needed
     with pytest.raises(ValueError, match="capture_point_off_feet_m"):
         WalkerStanceTiming(0.2, max_lift_off_capture_offset_m=0.1).update(LS, down, 0.0)
+
+
+def test_the_forward_speed_is_the_velocity_along_the_heading() -> None:
+    # heading 90 deg: forward is +y; (0.3, 0.8, -0.5) m/s has 0.8 m/s along it
+    assert forward_speed_m_per_s(np.pi / 2, np.array([0.3, 0.8, -0.5])) == pytest.approx(0.8)
+    # heading 180 deg: forward is -x
+    assert forward_speed_m_per_s(np.pi, np.array([0.3, 0.8, 0.0])) == pytest.approx(-0.3)
 
 
 def test_walker_legs_config_rejects_bad_values() -> None:

@@ -43,6 +43,7 @@ from styleteleop.motion.walker_legs import (
     WalkerLegsConfig,
     WalkerStanceTiming,
     ankle_strategy_torque_in_world_nm,
+    forward_speed_m_per_s,
     low_passed_heading_rad,
     swing_ankle_target_in_world_m,
     walker_double_stance_joint_targets,
@@ -583,14 +584,12 @@ class MotionStage:
                 lambda: self._capture_point_off_feet_m(state),
             )
         if self._operator_step_timing is not None:
-            single_stance_s, double_stance_s = self._operator_step_timing.update(
-                self.fsm.operator_state, state.time_s
-            )
-            self._walker_config = dataclasses.replace(
-                self.config.walker_legs,
-                single_stance_s=single_stance_s,
-                double_stance_s=double_stance_s,
-            )
+            timing = self._operator_step_timing.update(self.fsm.operator_state, state.time_s)
+            if timing != (self._walker_config.single_stance_s, self._walker_config.double_stance_s):
+                # Rebuilt (and validated) only when a whole stance of the operator's moved it.
+                self._walker_config = dataclasses.replace(
+                    self.config.walker_legs, single_stance_s=timing[0], double_stance_s=timing[1]
+                )
         self._features = extract_style_features(positions, com)
         root_in_world_basis = _from_quat(
             root_orientation_from_heading_xyzw(self._root_heading_rad(self._features.heading_rad))
@@ -658,7 +657,7 @@ class MotionStage:
             walker_joints, ankle_torques = self._walker_legs(stance, state, operator_velocity)
             joints.update(walker_joints)
             velocity = engage * walker_gait_velocity_in_world_m_per_s(
-                self.config.walker_legs, self._walker_heading_rad, operator_velocity
+                self._walker_config, self._walker_heading_rad, operator_velocity
             )
         targets = ControlTargets(
             joint_positions=joints,
@@ -713,8 +712,7 @@ class MotionStage:
             self._walker_swing = (swing, state.time_s, self._ankle(state, swing).copy())
         _, lifted_s, lift_off_ankle = self._walker_swing
         heading = self._walker_heading_rad
-        forward = np.array([math.cos(heading), math.sin(heading)])
-        operator_speed_m_per_s = float(forward @ operator_velocity_m_per_s[:2])
+        operator_speed_m_per_s = forward_speed_m_per_s(heading, operator_velocity_m_per_s)
         config = self._walker_config
         ankle_target = swing_ankle_target_in_world_m(
             config,

@@ -289,6 +289,12 @@ def _asked_speed_m_per_s(config: WalkerLegsConfig, operator_speed_m_per_s: float
     )
 
 
+def forward_speed_m_per_s(heading_rad: float, velocity_in_world_m_per_s: np.ndarray) -> float:
+    """The horizontal velocity's component along the heading [m/s]."""
+    forward = np.array([math.cos(heading_rad), math.sin(heading_rad)])
+    return float(forward @ np.asarray(velocity_in_world_m_per_s)[:2])
+
+
 def walker_gait_velocity_in_world_m_per_s(
     config: WalkerLegsConfig, heading_rad: float, operator_velocity_in_world_m_per_s: np.ndarray
 ) -> np.ndarray:
@@ -296,7 +302,7 @@ def walker_gait_velocity_in_world_m_per_s(
     forward speed, along the heading (the COM target's velocity in walker mode, so that the
     controller does not ask for the operator's speed while the steps are built for less)."""
     forward = np.array([math.cos(heading_rad), math.sin(heading_rad), 0.0])
-    operator_speed = float(forward[:2] @ np.asarray(operator_velocity_in_world_m_per_s)[:2])
+    operator_speed = forward_speed_m_per_s(heading_rad, operator_velocity_in_world_m_per_s)
     return _asked_speed_m_per_s(config, operator_speed) * forward
 
 

@@ -27,7 +27,7 @@ bench-stand: $(STAMP)
 tune-stand: $(STAMP)
 	$(BIN)/python scripts/tune_stand.py
 
-# CMA-ES over the loop's balance gains (scripts/tune_walk.py), about 1-2 min per generation.
+# CMA-ES over the paper's method's balance gains (scripts/tune_walk.py), 1-2 min per generation.
 tune-walk: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[dev,tune]'
 	$(BIN)/python scripts/tune_walk.py --out runs/tune_walk
@@ -49,8 +49,9 @@ scenarios: $(STAMP)
 	$(BIN)/styleteleop scenario kick-ball
 	$(BIN)/styleteleop scenario-results runs/scenarios > runs/scenarios/RESULTS.md
 
-# The same under --preset (README "The whole-body-walker preset"), into runs/scenarios-PRESET/.
-PRESET ?= whole-body-walker
+# The same under --preset (README "The two methods"; the default is whole-body-walker, so
+# PRESET=paper gives the paper's method), into runs/scenarios-PRESET/.
+PRESET ?= paper
 scenarios-preset: $(STAMP)
 	for name in sync push-step push-wave styles kick-ball; do \
 		$(BIN)/styleteleop scenario $$name --preset $(PRESET) --out runs/scenarios-$(PRESET)/$$name || exit 1; \

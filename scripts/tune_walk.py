@@ -1,4 +1,4 @@
-"""CMA-ES over the loop's balance gains: how long can the defaults' structure walk if tuned?
+"""CMA-ES over the paper's method's balance gains: how long can its structure walk if tuned?
 
 Run: ``make tune-walk`` or ``PYTHONPATH=src python scripts/tune_walk.py [--generations 30]
 [--popsize 12] [--jobs 2] [--out runs/tune_walk] [--set SECTION.FIELD=VALUE ...]``
@@ -8,8 +8,8 @@ Run: ``make tune-walk`` or ``PYTHONPATH=src python scripts/tune_walk.py [--gener
 standing); this is the same idea for walking, done offline and written down as a script, not
 a part of the method: the run itself stays a fixed controller. Each candidate is a set of
 ``--set`` overrides (`benchmarks.overrides`, the same options `styleteleop run` takes) drawn
-from `PARAMETERS`, each searched between its bounds (gains on a log scale) from the
-defaults. A candidate's score is the fraction of the simulated time it stayed up times how
+from `PARAMETERS` on top of ``--preset paper``, each searched between its bounds (gains on a
+log scale) from the paper's method's values. A candidate's score is the fraction of the simulated time it stayed up times how
 much of the operator's motion it followed (steps and COM travel, `following`) over the
 training runs (`TRAINING_RUNS`), weighted by group: walking, then the one-leg and standing
 operators (so a walk bought by falling while standing scores low, and standing still while
@@ -36,10 +36,11 @@ from pathlib import Path
 
 import numpy as np
 
-from styleteleop.benchmarks.overrides import parse_overrides
+from styleteleop.benchmarks.overrides import PRESETS, parse_overrides
 from styleteleop.benchmarks.walk_grid import GridCell, Variant, run_cell
 from styleteleop.control.controller import ControllerConfig
 from styleteleop.errors import InputError
+from styleteleop.presets import PAPER, papers_method, with_method
 from styleteleop.teleop import TeleopConfig
 
 PID_PREFIX = "controller.pid."
@@ -85,14 +86,14 @@ class Parameter:
 
 
 def default_value(parameter: Parameter) -> float:
-    """The default config's value of a searched parameter (a PID gain read from
-    ``ControllerConfig().pid_gains``)."""
+    """The paper's method's value of a searched parameter (`presets.papers_method`; a PID
+    gain read from ``ControllerConfig().pid_gains``)."""
     pid = parameter.pid_gain
     if pid is not None:
         gains = ControllerConfig().pid_gains[pid[0]]
         return {"kp": gains.kp_nm_per_rad, "kd": gains.kd_nm_s_per_rad}[pid[1]]
     section, _, name = parameter.option.rpartition(".")
-    config: object = TeleopConfig(source="clip:walk")
+    config: object = with_method(TeleopConfig(source="clip:walk"), papers_method())
     for part in section.split("."):
         config = getattr(config, part)
     return float(getattr(config, name))
@@ -291,6 +292,7 @@ def main() -> None:
             units = [start] if generation == 0 else strategy.ask()
             candidates = [
                 [
+                    *PRESETS[PAPER],
                     *args.set,
                     *candidate_options(
                         PARAMETERS, [p.from_unit(u) for p, u in zip(PARAMETERS, unit, strict=True)]

@@ -23,12 +23,16 @@ from typing import NoReturn
 
 import numpy as np
 
+from styleteleop.benchmarks.overrides import PRESETS
 from styleteleop.benchmarks.walk_grid import Variant, parse_variants, run_walk_grid
 from styleteleop.errors import InputError
+from styleteleop.presets import PAPER
 
-# The law every candidate shares: the walker's legs and timing, the torso rule, the root PD at
-# the PID's rate, and none of section 6's model terms (the reference walker has none).
+# The law every candidate shares: section 6's controller (the paper's method, `presets`) with
+# the walker's legs and timing, the torso rule, the root PD at the PID's rate, and none of
+# section 6's model terms (the reference walker has none).
 WALKER_LAW = (
+    *PRESETS[PAPER],
     "motion.leg_targets=walker",
     "controller.stance_hip_law=torso_rule",
     "controller.root_torque_at_pid_rate=true",

@@ -122,12 +122,26 @@ def test_a_stopped_run_closes_its_folder_with_what_it_had(
     assert (out / "operator.k4a.json").is_file()
 
 
-def test_events_name_their_kind_and_time(run_dir: Path) -> None:
+@pytest.fixture(scope="module")
+def paper_run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("run") / "walk_paper"
+    command = ["run", "clip:walk", "--duration", "1.0", "--preset", "paper", "--out", str(out)]
+    assert main(command) == 0
+    return out
+
+
+@pytest.mark.parametrize("method_run_dir", ["run_dir", "paper_run_dir"])
+def test_events_name_their_kind_and_time(method_run_dir: str, request) -> None:
+    run_dir = request.getfixturevalue(method_run_dir)
     events = read_json_lines(run_dir / "events.jsonl")
     metrics = json.loads((run_dir / "metrics.json").read_text())
     for event in events:
         assert event["kind"] in {"ipm_tilt", "ankle_flip", "fall"}, event
         assert 0 <= event["time_s"] <= metrics["duration_s"] + 1e-9
-    # The ankle flip bound (eq 26-27) acts in the PID path: its events reach the folder too.
-    kinds = {event["kind"] for event in events}
+
+
+def test_the_papers_ankle_flip_bound_reaches_the_events(paper_run_dir: Path) -> None:
+    """The ankle flip bound (eq 26-27) acts in section 6's PID path: its events reach the
+    folder too."""
+    kinds = {event["kind"] for event in read_json_lines(paper_run_dir / "events.jsonl")}
     assert "ankle_flip" in kinds

@@ -15,6 +15,7 @@ from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noi
 from styleteleop.capture.virtual_body import VirtualHumanBody, humanoid_skeleton
 from styleteleop.control.controller import ANKLE_FLIP_BOUNDS, ControllerConfig
 from styleteleop.control.force_distribution import SoleGeometry, sole_torque_share
+from styleteleop.presets import papers_method, with_method
 from styleteleop.sim.character import Character
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
@@ -163,12 +164,18 @@ def test_the_walking_character_steps_when_the_operator_does(tmp_path) -> None:
     """Issue 5, session 3: with session 2's weight shift (the COM within 0.03 m of the ankle,
     a 0.8 s timeout) the walk character stood in double stance while the operator walked (1
     step of 7 in 4.3 s). Over the walk clip's first 1.5 s (before its fall) the character
-    takes every step of the operator's but at most one, and session 2's settings do not."""
+    takes every step of the operator's but at most one, and session 2's settings do not (the
+    paper's method, whose FSM these are)."""
     from styleteleop.capture.source import SourceOptions
     from styleteleop.motion.stance import StanceConfig
 
-    config = TeleopConfig(
-        source="clip:walk", duration_s=1.5, source_options=SourceOptions(operator_height_m=1.75)
+    config = with_method(
+        TeleopConfig(
+            source="clip:walk",
+            duration_s=1.5,
+            source_options=SourceOptions(operator_height_m=1.75),
+        ),
+        papers_method(),
     )
     metrics = TeleopRun(config, tmp_path / "walk").run()
     assert not metrics["fell"]
@@ -202,8 +209,13 @@ def _torque_buzz_rms_nm(tmp_path, monkeypatch) -> float:
         return _COMMAND_TORQUES(self, torques)  # the unpatched method: calls never nest
 
     monkeypatch.setattr(Character, "command_torques", recording_command)
-    config = TeleopConfig(
-        source="clip:punch", duration_s=0.7, source_options=SourceOptions(operator_height_m=1.75)
+    config = with_method(
+        TeleopConfig(
+            source="clip:punch",
+            duration_s=0.7,
+            source_options=SourceOptions(operator_height_m=1.75),
+        ),
+        papers_method(),  # section 6's PID, whose damping cap this is
     )
     TeleopRun(config, tmp_path).run()
     loop_world = log[-1][0]  # the run's own world, not its standing-torque recording's

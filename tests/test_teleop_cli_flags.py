@@ -32,24 +32,20 @@ def test_set_reaches_the_runs_config_and_wins_over_no_compensation(tmp_path: Pat
     assert config["motion"]["stance"]["hysteresis_m"] == 0.02
 
 
-def test_a_preset_reaches_the_runs_config_and_a_set_wins_over_it(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    args = ["run", "clip:stand", "--duration", "0.2", "--out", str(out)]
-    sets = ["--preset", "whole-body-walker", "--set", "controller.whole_body.support_margin_m=0.03"]
-    assert main([*args, *sets]) == 0
-    config = json.loads((out / "config.json").read_text())["teleop"]
-    assert config["controller"]["law"] == "whole_body"
-    assert config["motion"]["leg_targets"] == "walker"
-    assert config["motion"]["walker_legs"]["max_lift_off_capture_offset_m"] == 0.12
-    assert config["controller"]["whole_body"]["support_margin_m"] == 0.03
-
-
-def test_every_preset_is_a_valid_set_of_overrides() -> None:
-    from styleteleop.benchmarks.overrides import PRESETS, parse_overrides
-
-    for name, options in PRESETS.items():
-        assert options, name
-        parse_overrides(options)  # raises InputError on a bad one
+def test_a_run_is_the_whole_body_walker_unless_the_paper_preset_is_asked(tmp_path: Path) -> None:
+    base = ["run", "clip:stand", "--duration", "0.2"]
+    assert main([*base, "--out", str(tmp_path / "default")]) == 0
+    default = json.loads((tmp_path / "default" / "config.json").read_text())["teleop"]
+    assert default["controller"]["law"] == "whole_body"
+    assert default["motion"]["leg_targets"] == "walker"
+    assert default["motion"]["walker_legs"]["max_lift_off_capture_offset_m"] == 0.12
+    sets = ["--preset", "paper", "--set", "motion.stance.max_weight_shift_s=0.3"]
+    assert main([*base, "--out", str(tmp_path / "paper"), *sets]) == 0
+    paper = json.loads((tmp_path / "paper" / "config.json").read_text())["teleop"]
+    assert paper["controller"]["law"] == "paper"
+    assert paper["motion"]["leg_targets"] == "operator"
+    assert paper["controller"]["whole_body"]["support_margin_m"] == 0.02
+    assert paper["motion"]["stance"]["max_weight_shift_s"] == 0.3  # the later --set wins
 
 
 def test_a_bad_set_is_one_error_line_and_writes_no_run(tmp_path: Path, capsys) -> None:

@@ -18,6 +18,7 @@ from pathlib import Path
 import pybullet
 import pytest
 
+from styleteleop.presets import papers_method, with_method
 from styleteleop.sim.honesty import NON_PHYSICAL_CALLS, Call, PyBulletCallLog
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
@@ -98,10 +99,13 @@ def test_the_check_sees_a_push_on_the_character(
 
 @pytest.fixture(scope="module")
 def walk_with_resets(tmp_path_factory: pytest.TempPathFactory):
-    """5 s of clip:walk with reset_on_fall, recorded: (metrics, calls, events, run folder)."""
+    """5 s of clip:walk with reset_on_fall under the paper's method (which falls on it),
+    recorded: (metrics, calls, events, run folder)."""
     out = tmp_path_factory.mktemp("resets")
     with pytest.MonkeyPatch.context() as monkeypatch:
-        config = TeleopConfig(source="clip:walk", duration_s=5.0, reset_on_fall=True)
+        config = with_method(
+            TeleopConfig(source="clip:walk", duration_s=5.0, reset_on_fall=True), papers_method()
+        )
         metrics, _, calls = record_a_run(out, monkeypatch, config)
     return metrics, calls, read_events(out / "run"), out / "run"
 

@@ -10,6 +10,7 @@ from styleteleop.benchmarks.overrides import PRESETS, parse_overrides
 from styleteleop.capture.source import SourceOptions
 from styleteleop.control.controller import ControllerConfig
 from styleteleop.motion.walker_legs import WalkerLegsConfig
+from styleteleop.presets import papers_method, with_method
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
 # scripts/walker_search.py's candidate 253 (session 11), its motion.walker_legs settings.
@@ -28,8 +29,13 @@ def test_the_whole_body_law_walks_the_walk_clip_where_the_papers_falls(tmp_path)
     """clip:walk at 1.75 m, seed 0, 6 s: the paper's law falls at ~2 s (README); the
     whole-body law with the walker's legs stands, takes all but at most one of the operator's
     steps, within the paper's sync delay (measured over 20 s: up, 32 of 32 steps, 0.135 s)."""
-    paper = TeleopConfig(
-        source="clip:walk", duration_s=6.0, source_options=SourceOptions(operator_height_m=1.75)
+    paper = with_method(
+        TeleopConfig(
+            source="clip:walk",
+            duration_s=6.0,
+            source_options=SourceOptions(operator_height_m=1.75),
+        ),
+        papers_method(),
     )
     whole_body = dataclasses.replace(
         paper,

@@ -354,15 +354,19 @@ ALL_SET_SECTIONS = (
 )
 
 
-def _add_set_option(parser: argparse.ArgumentParser, sections: str) -> None:
+def _add_set_option(
+    parser: argparse.ArgumentParser, sections: str, method_presets: bool = True
+) -> None:
     from styleteleop.benchmarks.overrides import PRESETS
 
-    parser.add_argument(
-        "--preset",
-        choices=sorted(PRESETS),
-        help="a named list of --set overrides, applied before the --set options (README, "
-        '"The whole-body-walker preset")',
-    )
+    if method_presets:
+        parser.add_argument(
+            "--preset",
+            choices=sorted(PRESETS),
+            help="the loop's method, as --set overrides applied before the --set options: "
+            "whole-body-walker (the default: the walker's legs under the whole-body law) or "
+            'paper (sections 5.3 and 6 as the paper writes them; README, "The two methods")',
+        )
     parser.add_argument(
         "--set",
         action="append",
@@ -594,7 +598,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--no-compensation",
         action="store_true",
-        help="switch off the model-based torque compensation of section 6.3",
+        help="switch off the model-based torque compensation of section 6.3 (the paper's law; "
+        "the whole-body law has it only with controller.whole_body.lipm_sync=true)",
     )
     _add_set_option(
         run,
@@ -725,7 +730,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="seconds of standing per controller (default 30)",
     )
-    _add_set_option(stand, "controller.FIELD: the full controller, and pid_only and no_crvc")
+    # Section 6's controller standing: the loop's methods (motion and law) do not apply.
+    _add_set_option(
+        stand,
+        "controller.FIELD: the full controller, and pid_only and no_crvc",
+        method_presets=False,
+    )
     _add_json_option(stand, "stand")
     stand.set_defaults(handler=_cmd_bench_stand)
     walk_grid = benches.add_parser(

@@ -36,6 +36,7 @@ from styleteleop.control.whole_body_controller import Controller, controller_for
 from styleteleop.metrics.anomalies import torque_over_limit
 from styleteleop.motion.input_watch import InputFallback, InputStatus, InputWatchConfig
 from styleteleop.motion.stage import MotionConfig, MotionOutput, MotionStage
+from styleteleop.presets import DEFAULT_PRESET, METHODS
 from styleteleop.processing.quaternion import vector_norm
 from styleteleop.processing.stage import ProcessingConfig, stage_for_recording
 from styleteleop.run_folder import RunFolder, to_jsonable
@@ -59,9 +60,12 @@ class TeleopConfig:
     source_options: SourceOptions = field(default_factory=SourceOptions)
     duration_s: float | None = DEFAULT_DURATION_S
     world: WorldConfig = field(default_factory=WorldConfig)
-    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    # The default method (`presets`): the walker's legs under the whole-body law.
+    controller: ControllerConfig = field(
+        default_factory=lambda: METHODS[DEFAULT_PRESET]().controller
+    )
     processing: ProcessingConfig = field(default_factory=ProcessingConfig)
-    motion: MotionConfig = field(default_factory=MotionConfig)
+    motion: MotionConfig = field(default_factory=lambda: METHODS[DEFAULT_PRESET]().motion)
     input_watch: InputWatchConfig = field(default_factory=InputWatchConfig)
     control_rate_hz: float = 133.0
     realtime: bool = False

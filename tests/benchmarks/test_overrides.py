@@ -7,10 +7,18 @@ import math
 
 import pytest
 
-from styleteleop.benchmarks.overrides import NO_OVERRIDES, parse_overrides
+from styleteleop.benchmarks.overrides import NO_OVERRIDES, PRESETS, parse_overrides
 from styleteleop.control.controller import ControllerConfig
 from styleteleop.control.pid import PidGains
 from styleteleop.errors import InputError
+from styleteleop.presets import (
+    DEFAULT_PRESET,
+    METHODS,
+    PAPER,
+    WHOLE_BODY_WALKER,
+    whole_body_walker,
+    with_method,
+)
 from styleteleop.teleop import TeleopConfig
 
 
@@ -160,3 +168,29 @@ def test_fields_that_depend_on_each_other_are_checked_together() -> None:
     with pytest.raises(InputError) as caught:
         parse_overrides(["controller.com_kp_n_per_m=500", "controller.sole_forces_min_share=0.4"])
     assert caught.value.place == "controller.sole_forces_min_share=0.4"
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+@pytest.mark.parametrize("base_name", sorted(METHODS))
+def test_a_presets_options_give_its_method_from_either_method(name: str, base_name: str) -> None:
+    """``--preset NAME`` (`preset_options`) turns a run of either method into NAME's
+    controller and motion configs, field for field; the rest of the run is kept."""
+    base = with_method(TeleopConfig(source="clip:kick", duration_s=3.0), METHODS[base_name]())
+    config = parse_overrides(PRESETS[name]).teleop(base)
+    method = METHODS[name]()
+    assert (config.controller, config.motion) == (method.controller, method.motion)
+    assert (config.source, config.duration_s, config.world) == ("clip:kick", 3.0, base.world)
+
+
+def test_the_presets_set_only_the_fields_they_differ_in() -> None:
+    paper, walker = (dict(o.split("=", 1) for o in PRESETS[n]) for n in (PAPER, WHOLE_BODY_WALKER))
+    assert paper.keys() == walker.keys()
+    assert all(paper[key] != walker[key] for key in paper)
+    assert walker["controller.law"] == "whole_body" and paper["controller.law"] == "paper"
+    assert walker["motion.walker_legs.max_lift_off_capture_offset_m"] == "0.12"
+
+
+def test_a_runs_default_method_is_the_whole_body_walker() -> None:
+    default, walker = TeleopConfig(), whole_body_walker()
+    assert (default.controller, default.motion) == (walker.controller, walker.motion)
+    assert DEFAULT_PRESET == WHOLE_BODY_WALKER

@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 
 from styleteleop.benchmarks.robust import FAULT_AT_S, format_robust_table, run_sensor_faults
+from styleteleop.presets import papers_method, with_method
+from styleteleop.teleop import TeleopConfig
 
 
 def test_sensor_fault_runs_report_falls_and_mpjpe() -> None:
@@ -35,7 +37,11 @@ def test_pushes_bisect_the_walk_and_report_its_baseline() -> None:
         run_pushes,
     )
 
-    pushes = run_pushes(iterations=1, sources=("clip:walk",), directions=("back",))
+    # The paper's method, which falls on the walk by itself (the default walks it: README).
+    paper = with_method(TeleopConfig(), papers_method())
+    pushes = run_pushes(
+        iterations=1, sources=("clip:walk",), directions=("back",), base_config=paper
+    )
     walk = pushes["clip:walk"]
     protocol = PUSH_PROTOCOLS["clip:walk"]
     assert walk["hit_time_s"] == protocol.hit_time_s
@@ -75,8 +81,6 @@ def test_push_window(protocol, baseline_fall_s, expected_s) -> None:
 def test_every_run_takes_the_base_config(monkeypatch) -> None:
     """The command's ``--set`` options reach every sensor-fault and push run."""
     from styleteleop.benchmarks import robust
-    from styleteleop.control.controller import ControllerConfig
-    from styleteleop.teleop import TeleopConfig
 
     seen = []
 
@@ -88,7 +92,7 @@ def test_every_run_takes_the_base_config(monkeypatch) -> None:
             return {"fell": False, "fall_time_s": None, "mpjpe_local_mm": 1.0, "duration_s": 1.0}
 
     monkeypatch.setattr(robust, "TeleopRun", RecordingRun)
-    base = TeleopConfig(controller=ControllerConfig(law="whole_body"))
+    base = with_method(TeleopConfig(), papers_method())  # not the default law
     run_sensor_faults(
         duration_s=FAULT_AT_S + 0.5,
         sources=("clip:stand",),
@@ -97,6 +101,6 @@ def test_every_run_takes_the_base_config(monkeypatch) -> None:
     )
     robust.run_pushes(iterations=2, sources=("clip:stand",), directions=("back",), base_config=base)
     assert len(seen) > 4
-    assert all(config.controller.law == "whole_body" for config in seen)
+    assert all(config.controller.law == "paper" for config in seen)
     assert {config.source for config in seen} == {"clip:stand"}
     assert any(config.balls for config in seen) and not all(config.balls for config in seen)

@@ -136,12 +136,12 @@ def test_tiny_real_grid_prints_the_table_and_writes_the_json(tmp_path: Path, cap
 
 
 def test_worker_processes_give_the_same_results_as_one(tmp_path: Path) -> None:
-    variants = parse_variants([], ["a:", "nocrvc:controller.use_crvc=false"])
+    variants = parse_variants([], ["a:", "margin:controller.whole_body.support_margin_m=0.02"])
     cells = dict(source="clip:stand", duration_s=0.3, heights_m=(1.55,), seeds=(0,))
     one = run_walk_grid(variants, jobs=1, **cells)
     two = run_walk_grid(variants, jobs=2, **cells)
     assert two["jobs"] == 2
-    for name in ("a", "nocrvc"):  # compared as JSON text: NaN (no sync delay) is not == NaN
+    for name in ("a", "margin"):  # compared as JSON text: NaN (no sync delay) is not == NaN
         runs = [
             json.dumps(
                 [
@@ -154,7 +154,7 @@ def test_worker_processes_give_the_same_results_as_one(tmp_path: Path) -> None:
         assert runs[0] == runs[1]
     # the variants really differ (the override reached the run)
     assert one["variants"]["a"]["runs"][0]["mpjpe_local_mm"] != pytest.approx(
-        one["variants"]["nocrvc"]["runs"][0]["mpjpe_local_mm"], rel=1e-9
+        one["variants"]["margin"]["runs"][0]["mpjpe_local_mm"], rel=1e-9
     )
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from styleteleop.benchmarks.overrides import parse_overrides
+from styleteleop.presets import papers_method, with_method
 from styleteleop.teleop import TeleopConfig
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "tune_walk.py"
@@ -21,10 +22,12 @@ def tune_walk(load_script):
     return load_script("tune_walk")
 
 
-def test_the_defaults_candidate_is_the_default_config(tune_walk) -> None:
+def test_the_defaults_candidate_is_the_papers_method(tune_walk) -> None:
+    """The search starts from the paper's method (`presets.papers_method`), whose gains it
+    tunes."""
     values = [tune_walk.default_value(p) for p in tune_walk.PARAMETERS]
     options = tune_walk.candidate_options(tune_walk.PARAMETERS, values)
-    base = TeleopConfig(source="clip:walk")
+    base = with_method(TeleopConfig(source="clip:walk"), papers_method())
     assert parse_overrides(options).teleop(base) == base
     # Every searched option is set by the candidate (PID gains two to an option).
     assert len(options) == len(tune_walk.PARAMETERS) - 3

@@ -36,6 +36,7 @@ from styleteleop.motion.balance import BalanceStrategyConfig
 from styleteleop.motion.stage import MotionConfig
 from styleteleop.motion.stance import StanceConfig
 from styleteleop.motion.walker_legs import WalkerLegsConfig
+from styleteleop.presets import METHODS, Method
 from styleteleop.processing.one_euro import OneEuroConfig
 from styleteleop.processing.side_swap import SideSwapConfig
 from styleteleop.processing.stage import ProcessingConfig
@@ -44,29 +45,6 @@ from styleteleop.teleop import TeleopConfig
 
 OPTION = "--set"
 
-# ``--preset NAME``: named lists of overrides, applied before the command's own ``--set``
-# options (which therefore win). README "The whole-body-walker preset" has how it was measured.
-PRESETS: dict[str, tuple[str, ...]] = {
-    # Session 11's walker candidate 253 under the whole-body law (session 12), with the
-    # lift-off gate, no weight shift and the 6 cm support margin of session 13. Not
-    # ``walker_legs.hips_from_operator_heading``: with it the walk fell under bench robust's
-    # 20 mm jitter (README).
-    "whole-body-walker": (
-        "motion.leg_targets=walker",
-        "motion.walker_legs.step_width_m=0.146689",
-        "motion.walker_legs.speed_scale=0.114417",
-        "motion.walker_legs.clearance_m=0.0793437",
-        "motion.walker_legs.stance_knee_rad=-0.0467966",
-        "motion.walker_legs.min_step_width_m=0.0782406",
-        "motion.walker_legs.time_constant_scale=1.1565",
-        "motion.walker_legs.heading_time_constant_s=3.80357",
-        "motion.walker_legs.max_single_stance_s=0.6",
-        "motion.walker_legs.max_lift_off_capture_offset_m=0.12",
-        "motion.stance.max_weight_shift_s=0",
-        "controller.law=whole_body",
-        "controller.whole_body.support_margin_m=0.06",
-    ),
-}
 # section name -> the config class it sets
 SECTIONS: dict[str, type] = {
     "controller": ControllerConfig,
@@ -168,6 +146,53 @@ class ConfigOverrides:
 
 
 NO_OVERRIDES = ConfigOverrides({})
+
+
+def _settable_fields(section: str, config: Any) -> dict[str, Any]:
+    """``SECTION.FIELD`` -> value for ``config``'s plain fields and its nested sections'."""
+    fields = {
+        f"{section}.{field.name}": getattr(config, field.name)
+        for field in dataclasses.fields(config)
+        if field.name not in NOT_FIELDS
+    }
+    for child, (parent, attribute) in NESTED_SECTIONS.items():
+        if parent == section:
+            fields |= _settable_fields(child, getattr(config, attribute))
+    return fields
+
+
+def _method_fields(method: Method) -> dict[str, Any]:
+    return _settable_fields("controller", method.controller) | _settable_fields(
+        "motion", method.motion
+    )
+
+
+def _option_value(value: Any) -> str:
+    """A field's value as ``--set`` reads it back (`parse_overrides`)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if value is None:
+        return "none"
+    if isinstance(value, int | float):
+        return repr(value)
+    if isinstance(value, str):
+        return value
+    raise TypeError(f"a preset's field value {value!r} has no --set form")
+
+
+def preset_options(name: str) -> tuple[str, ...]:
+    """``--preset NAME`` as ``--set`` options (`presets.METHODS`): every field in which the
+    presets differ, at preset ``name``'s value, so that the options give that method whatever
+    config they are applied to (tests/benchmarks/test_overrides.py)."""
+    values = {preset: _method_fields(method()) for preset, method in METHODS.items()}
+    differing = [
+        key for key in values[name] if len({repr(fields[key]) for fields in values.values()}) > 1
+    ]
+    return tuple(f"{key}={_option_value(values[name][key])}" for key in differing)
+
+
+# ``--preset NAME``: applied before the command's own ``--set`` options (which therefore win).
+PRESETS: dict[str, tuple[str, ...]] = {name: preset_options(name) for name in METHODS}
 
 
 def _replace(config: Any, overrides: Sequence[Override]) -> Any:

@@ -1,0 +1,89 @@
+"""The loop's two methods, by name (`--preset NAME`): which balance law and which legs.
+
+- ``whole-body-walker``, the default of every run (`teleop.TeleopConfig`): section 5's
+  motion stage with the reference walker's legs (`motion.walker_legs`: the operator sets
+  when a foot lifts and lands, the heading and the whole upper body; the swing foot lands at
+  the linear inverted pendulum's capture-point placement) under the whole-body law
+  (`control.whole_body`: one bounded least squares per tick over the joint accelerations,
+  contact forces and torques) instead of section 6's. Sessions 11-13 (docs/walk-investigation.md):
+  the walker's settings are scripts/walker_search.py's candidate 253, plus the lift-off gate,
+  no weight shift and the 6 cm support margin of session 13.
+- ``paper``: the paper's method as written, section 5.3's legs from the operator and section
+  6's PID, gravity compensation and CR-VC (`ControllerConfig()`, `MotionConfig()`). In
+  PyBullet it falls within 1-4 steps of every moving source (README, "Deviations from the
+  paper"); kept runnable for comparison, as DESIGN.md asks.
+
+Everything else (capture, processing, the features, the FSM of the operator's stance, the
+upper body) is the same in both. The presets are whole configs, not lists of options:
+`benchmarks.overrides.preset_options` writes each as the ``--set`` options that set every
+field in which the two differ.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+from styleteleop.control.controller import ControllerConfig
+from styleteleop.control.whole_body import WholeBodyConfig
+from styleteleop.motion.stage import MotionConfig
+from styleteleop.motion.walker_legs import WalkerLegsConfig
+
+WHOLE_BODY_WALKER = "whole-body-walker"
+PAPER = "paper"
+DEFAULT_PRESET = WHOLE_BODY_WALKER
+Config = TypeVar("Config", bound=Any)
+
+
+@dataclass(frozen=True)
+class Method:
+    """A preset: the controller and motion configs of a run."""
+
+    controller: ControllerConfig
+    motion: MotionConfig
+
+
+def whole_body_walker() -> Method:
+    """The default method: the walker's legs under the whole-body law (module docstring)."""
+    motion = MotionConfig()
+    return Method(
+        controller=ControllerConfig(
+            law="whole_body", whole_body=WholeBodyConfig(support_margin_m=0.06)
+        ),
+        motion=dataclasses.replace(
+            motion,
+            leg_targets="walker",
+            # Section 5.1's weight shift swung the COM target 0.15 m in 0.1 s on each lift-off
+            # the FSM read in a noisy wide stance; the walker has its own timing.
+            stance=dataclasses.replace(motion.stance, max_weight_shift_s=0.0),
+            walker_legs=WalkerLegsConfig(
+                # scripts/walker_search.py's candidate 253 (session 11).
+                step_width_m=0.146689,
+                speed_scale=0.114417,
+                clearance_m=0.0793437,
+                stance_knee_rad=-0.0467966,
+                min_step_width_m=0.0782406,
+                time_constant_scale=1.1565,
+                heading_time_constant_s=3.80357,
+                # Session 12: a frozen operator (an input dropout) does not hold it on one leg.
+                max_single_stance_s=0.6,
+                # Session 13: no lift-off with the capture point far off the stance foot. Not
+                # hips_from_operator_heading: with it the walk fell under 20 mm jitter.
+                max_lift_off_capture_offset_m=0.12,
+            ),
+        ),
+    )
+
+
+def papers_method() -> Method:
+    """Sections 5.3 and 6 as the paper writes them: the configs' own defaults."""
+    return Method(controller=ControllerConfig(), motion=MotionConfig())
+
+
+METHODS = {WHOLE_BODY_WALKER: whole_body_walker, PAPER: papers_method}
+
+
+def with_method(config: Config, method: Method) -> Config:
+    """A run config (`teleop.TeleopConfig`) with ``method``'s controller and motion configs."""
+    return dataclasses.replace(config, controller=method.controller, motion=method.motion)

@@ -9,6 +9,7 @@ from styleteleop.benchmarks.stand import (
     bisect_largest_survived,
     format_stand_table,
     run_standing,
+    survival_bracket,
 )
 from styleteleop.control.controller import TERM_NAMES, ControllerConfig
 
@@ -113,3 +114,15 @@ def test_cli_stand_refuses_motion_overrides(capsys):
     assert main(["bench", "stand", "--set", "motion.engage_s=0"]) == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert "--set: motion.engage_s=0: not used here: only controller overrides apply" in err
+
+
+def test_the_survival_bracket_narrows_around_the_threshold_without_asking_its_ends():
+    tried = []
+
+    def survives(impulse):
+        tried.append(impulse)
+        return impulse <= 7.3
+
+    low, high = survival_bracket(survives, 0.0, 40.0, 6)
+    assert (low, high) == (6.875, 7.5)  # 20, 10, 5, 7.5, 6.25, 6.875: 40 / 2**6 wide
+    assert tried == [20.0, 10.0, 5.0, 7.5, 6.25, 6.875]

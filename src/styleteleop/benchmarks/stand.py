@@ -140,13 +140,21 @@ def bisect_largest_survived(
     """
     if survives(high):
         return high
+    return survival_bracket(survives, low, high, iterations)[0]
+
+
+def survival_bracket(
+    survives: Callable[[float], bool], low: float, high: float, iterations: int
+) -> tuple[float, float]:
+    """[low, high] narrowed ``iterations`` times by bisection around where ``survives``
+    turns false, taking ``low`` as survived and ``high`` as not (neither is asked)."""
     for _ in range(iterations):
         middle = 0.5 * (low + high)
         if survives(middle):
             low = middle
         else:
             high = middle
-    return low
+    return low, high
 
 
 def max_survived_impulse_n_s(

@@ -60,6 +60,11 @@ class ScenarioResult:
         }
 
 
+def run_config(config: TeleopConfig) -> TeleopConfig:
+    """``config`` with the scenario's ``--preset`` and ``--set`` overrides (`RUN_OVERRIDES`)."""
+    return RUN_OVERRIDES.get().teleop(config)
+
+
 def run_one(
     result: ScenarioResult,
     out_dir: Path,
@@ -71,11 +76,11 @@ def run_one(
     progress: Progress | None,
 ) -> dict[str, Any]:
     """One teleoperation run into ``out_dir/run_name`` with its report; its metrics. The
-    scenario's ``--set`` overrides (`RUN_OVERRIDES`) apply to ``config``."""
+    scenario's overrides apply to ``config`` (`run_config`)."""
     if progress is not None:
         progress(f"{result.name}: {run_name}")
     run_dir = out_dir / run_name
-    metrics = TeleopRun(RUN_OVERRIDES.get().teleop(config), run_dir, recording).run()
+    metrics = TeleopRun(run_config(config), run_dir, recording).run()
     build_report(run_dir, video=video)
     result.runs[run_name] = metrics
     return metrics

@@ -10,13 +10,17 @@ whether this hit needs a recovery at all.
 Success (the paper's): no fall in the 5 s after the hit. The paper gives no impulse and names
 the direction only for the wave (a ball from the front: the character "tends to fall back").
 Both scenarios use that ball, at an impulse the standing-still operator's character does not
-survive (`bench robust`, pushes: the standing loop's limit from the front is lower than from
-the other sides), so the two recoveries and standing still are compared under one hit.
+survive, so the two recoveries and standing still are compared under a hit that needs one:
+each run finds it (`ball_that_fells_standing_still`, by bisection over standing-still runs
+under the run's own method and overrides), since what a character survives standing depends
+on its method (`bench robust`: 4.4 N s from the front under the paper's, 8.1 N s under the
+default). The quick form uses a fixed `BALL_IMPULSE_N_S`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +29,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
+from styleteleop.benchmarks.stand import survival_bracket
 from styleteleop.capture.reactive_operator import (
     Reaction,
     ReactiveOperator,
@@ -41,10 +46,10 @@ from styleteleop.report.plots import (
 from styleteleop.report.run_data import RunData, read_run_folder
 from styleteleop.report.run_report import figure_png
 from styleteleop.run_folder import write_json_atomic
-from styleteleop.scenarios.base import Check, Progress, ScenarioResult, run_one
+from styleteleop.scenarios.base import Check, Progress, ScenarioResult, run_config, run_one
 from styleteleop.sim.character import FOOT_LINKS
 from styleteleop.sim.pushes import BallHit
-from styleteleop.teleop import TeleopConfig
+from styleteleop.teleop import TeleopConfig, TeleopRun
 
 OBSERVE_AFTER_HIT_S = 5.0  # the paper's success window
 # The quick form checks the pipeline and the report, not the outcome: with the session-3
@@ -57,40 +62,79 @@ HIT_TIME_S = 3.0  # after the 1 s engage blend and the operator's watch start (2
 # the chest's COM), so "seen at" reads about -0.03 s.
 SEEING_ALLOWANCE_S = 0.15
 WAVE_SHOULDER_MIN_DEG = 90.0  # the character's arm swung at least this far from hanging
-# Measured, hit at 3 s from the front (seed 0, session-3 defaults): standing still falls at
-# 5.99 s; in the tick of the hit the COM velocity jumps by ~0.1 m/s (13-15 m/s^2, over the
-# reactive operator's 11 m/s^2 jolt threshold); its speed peaks at 0.17 m/s then, under
-# what the operator sees as a fall by speed alone (0.25 m/s).
+# The quick form's ball. Measured, hit at 3 s from the front (seed 0, session-3 defaults):
+# standing still falls at 5.99 s; in the tick of the hit the COM velocity jumps by ~0.1 m/s
+# (13-15 m/s^2, over the reactive operator's 11 m/s^2 jolt threshold); its speed peaks at
+# 0.17 m/s then, under what the operator sees as a fall by speed alone (0.25 m/s).
 BALL_IMPULSE_N_S = 5.0
+# The full form's search for the ball the standing-still character does not survive: the
+# range and the halvings of `bench robust`'s pushes (0.625 N s apart at the end).
+BALL_SEARCH_RANGE_N_S = (0.0, 40.0)
+BALL_SEARCH_HALVINGS = 6
 
 
 @dataclass(frozen=True)
 class PushScenario:
-    """One push scenario: the operator's strategy and the ball that hits the character."""
+    """One push scenario: the operator's strategy and where the ball comes from."""
 
     name: str
     strategy: str
     comes_from: str
-    impulse_n_s: float
     paper: str
 
 
 SCENARIOS = {
     "push-step": PushScenario(
-        "push-step",
-        "step",
-        "front",
-        BALL_IMPULSE_N_S,
-        "recovers by a left step, then a right one (Fig. 12a,b)",
+        "push-step", "step", "front", "recovers by a left step, then a right one (Fig. 12a,b)"
     ),
     "push-wave": PushScenario(
-        "push-wave",
-        "wave",
-        "front",
-        BALL_IMPULSE_N_S,
-        "recovers by waving the hands (Fig. 12c,d)",
+        "push-wave", "wave", "front", "recovers by waving the hands (Fig. 12c,d)"
     ),
 }
+
+
+def _standing_still_config(
+    operator_config: ReactiveOperatorConfig,
+) -> ReactiveOperatorConfig:
+    return dataclasses.replace(operator_config, strategy="none")
+
+
+def _push_run_config(source: ReactiveOperator, ball: BallHit, observe_s: float) -> TeleopConfig:
+    return TeleopConfig(
+        source=f"reactive:{source.config.strategy}",
+        duration_s=ball.hit_time_s + observe_s,
+        balls=(ball,),
+    )
+
+
+def ball_that_fells_standing_still(
+    scenario: PushScenario,
+    operator_config: ReactiveOperatorConfig,
+    hit_s: float,
+    observe_s: float,
+    scratch: Path,
+) -> tuple[BallHit, tuple[float, float]]:
+    """The ball from ``scenario.comes_from`` the standing-still operator's character does not
+    survive (a fall within ``observe_s`` of the hit), its impulse the top of the bisection's
+    last bracket in `BALL_SEARCH_RANGE_N_S` (`benchmarks.stand.survival_bracket`), and that
+    bracket [N s]: the largest impulse found survived, the smallest found to fell. Each probe
+    is a run under the scenario's method and overrides (`scenarios.base.run_config`)."""
+
+    def ball(impulse_n_s: float) -> BallHit:
+        return BallHit.from_named(hit_s, scenario.comes_from, impulse_n_s)
+
+    def survives(impulse_n_s: float) -> bool:
+        source = ReactiveOperator(_standing_still_config(operator_config))
+        config = run_config(_push_run_config(source, ball(impulse_n_s), observe_s))
+        return not TeleopRun(config, scratch / f"{impulse_n_s:.4f}", source).run()["fell"]
+
+    low, high = BALL_SEARCH_RANGE_N_S
+    bracket = (
+        (high, high)
+        if survives(high)
+        else survival_bracket(survives, low, high, BALL_SEARCH_HALVINGS)
+    )
+    return ball(bracket[1]), bracket
 
 
 def run_push_scenario(
@@ -106,25 +150,36 @@ def run_push_scenario(
     operator_config = dataclasses.replace(
         operator or ReactiveOperatorConfig(), strategy=scenario.strategy
     )
-    ball = BallHit.from_named(hit_s, scenario.comes_from, scenario.impulse_n_s)
+    if quick:
+        ball, search = BallHit.from_named(hit_s, scenario.comes_from, BALL_IMPULSE_N_S), None
+    else:
+        if progress is not None:
+            progress(f"{scenario.name}: finding the ball that fells standing still")
+        with tempfile.TemporaryDirectory(prefix="styleteleop-ball-") as scratch:
+            ball, bracket = ball_that_fells_standing_still(
+                scenario, operator_config, hit_s, observe_s, Path(scratch)
+            )
+        search = {
+            "range_n_s": list(BALL_SEARCH_RANGE_N_S),
+            "halvings": BALL_SEARCH_HALVINGS,
+            "largest_survived_n_s": bracket[0],
+            "smallest_felling_n_s": bracket[1],
+        }
     result = ScenarioResult(
         scenario.name,
         parameters={
             "ball": dataclasses.asdict(ball),
+            "ball_search": search,
             "observe_after_hit_s": observe_s,
             "operator": dataclasses.asdict(operator_config),
         },
     )
     operators = {
         scenario.strategy: ReactiveOperator(operator_config),
-        "standing_still": ReactiveOperator(dataclasses.replace(operator_config, strategy="none")),
+        "standing_still": ReactiveOperator(_standing_still_config(operator_config)),
     }
     for run_name, source in operators.items():
-        config = TeleopConfig(
-            source=f"reactive:{source.config.strategy}",
-            duration_s=hit_s + observe_s,
-            balls=(ball,),
-        )
+        config = _push_run_config(source, ball, observe_s)
         run_one(result, out_dir, run_name, config, source, video=not quick, progress=progress)
         write_json_atomic(
             out_dir / run_name / "reactive_operator.json",
@@ -150,7 +205,13 @@ def run_push_scenario(
     if quick:
         result.notes.append(
             f"quick form: {observe_s:g} s observed after the hit (the paper's window is "
-            f"{OBSERVE_AFTER_HIT_S:g} s)"
+            f"{OBSERVE_AFTER_HIT_S:g} s), a fixed {BALL_IMPULSE_N_S:g} N s ball"
+        )
+    else:
+        result.notes.append(
+            f"the ball: {ball.impulse_n_s:g} N s from the {scenario.comes_from}, the smallest "
+            f"found to fell the standing-still character (it survived "
+            f"{search['largest_survived_n_s']:g} N s)"
         )
     return result
 
@@ -177,7 +238,8 @@ def push_checks(
     checks = [
         Check(
             f"{scenario.strategy}: no fall after the hit",
-            f"no fall in the {observe_s:g} s after the hit",
+            f"no fall in the {observe_s:g} s after the hit ({ball.impulse_n_s:g} N s from the "
+            f"{scenario.comes_from})",
             outcome(reacted),
             not reacted["fell"],
             scenario.paper,

@@ -55,8 +55,9 @@ def test_the_whole_body_law_walks_the_walk_clip_where_the_papers_falls(tmp_path)
 def test_the_lift_off_gate_keeps_the_walker_up_through_the_punch_clip(tmp_path) -> None:
     """clip:punch at 1.75 m, seed 0, 7 s: the operator ends in a wide stance that the FSM
     reads, through the sensor noise, as lift-offs; without the gate
-    (``max_lift_off_capture_offset_m=0``) the walker lifts a foot with its weight 0.28 m out
-    and falls (at 5.20 s), with the preset it stays on both feet (up over 20 s, README)."""
+    (``max_lift_off_capture_offset_m=0``) the walker lifts a foot with its weight far out
+    over the other (0.28 m in session 13) and falls (at 5.24 s), with the default it stays on
+    both feet (up over 20 s, README)."""
     base = TeleopConfig(
         source="clip:punch", duration_s=7.0, source_options=SourceOptions(operator_height_m=1.75)
     )

@@ -7,7 +7,7 @@
   (`control.whole_body`: one bounded least squares per tick over the joint accelerations,
   contact forces and torques) instead of section 6's. Sessions 11-13 (docs/walk-investigation.md):
   the walker's settings are scripts/walker_search.py's candidate 253, plus the lift-off gate,
-  no weight shift and the 6 cm support margin of session 13.
+  no weight shift and the 6 cm support margin of session 13, and session 14's stance knee.
 - ``paper``: the paper's method as written, section 5.3's legs from the operator and section
   6's PID, gravity compensation and CR-VC (`ControllerConfig()`, `MotionConfig()`). In
   PyBullet it falls within 1-4 steps of every moving source (README, "Deviations from the
@@ -58,11 +58,16 @@ def whole_body_walker() -> Method:
             # the FSM read in a noisy wide stance; the walker has its own timing.
             stance=dataclasses.replace(motion.stance, max_weight_shift_s=0.0),
             walker_legs=WalkerLegsConfig(
-                # scripts/walker_search.py's candidate 253 (session 11).
+                # scripts/walker_search.py's candidate 253 (session 11), but its stance knee.
                 step_width_m=0.146689,
                 speed_scale=0.114417,
                 clearance_m=0.0793437,
-                stance_knee_rad=-0.0467966,
+                # Session 14: 0.4 rad (23 deg) of bend instead of the search's 0.047: the walk's
+                # max sync delay 0.107-0.173 s instead of 0.135-0.195 s (3 heights x 9 seeds),
+                # local MPJPE 21-26 mm instead of 28-37, punch 9 and jump 7 of 9 (seeds 0-2)
+                # instead of 7 and 6, the walk up under 30 mm jitter in 5 of 6 noise seeds
+                # instead of 3 (docs/walk-investigation.md, session 14).
+                stance_knee_rad=-0.4,
                 min_step_width_m=0.0782406,
                 time_constant_scale=1.1565,
                 heading_time_constant_s=3.80357,

@@ -72,7 +72,12 @@ def weight_shift_recording(stature_m: float, duration_s: float, rate_hz: float =
 def _com_sway(tmp_path, controller: ControllerConfig) -> tuple[bool, float, float]:
     """(fell, amplitude [m], correlation) of the character's lateral COM against the sway."""
     duration_s = SHIFT_SETTLE_S + SHIFT_PERIOD_S
-    config = TeleopConfig(duration_s=duration_s, operator_height_m=1.75, controller=controller)
+    config = TeleopConfig(  # section 6's ankle bounds: the paper's method's legs with them
+        duration_s=duration_s,
+        operator_height_m=1.75,
+        controller=controller,
+        motion=papers_method().motion,
+    )
     run = TeleopRun(config, tmp_path, recording=weight_shift_recording(1.75, duration_s + 0.5))
     metrics = run.run()
     ticks = [json.loads(line) for line in (tmp_path / "trajectory.jsonl").read_text().splitlines()]
@@ -104,7 +109,8 @@ def test_the_character_follows_a_weight_shift_under_either_ankle_bound(tmp_path)
 def test_a_standing_operator_keeps_the_character_standing(tmp_path) -> None:
     """Before eq 9 was read on leg lengths this fell at 1.1-1.6 s (the legs sank to 60 deg).
     Its ankles' recorded torques (in the foot frames) stay well within what the soles hold
-    under the feet's loads (measured: at most 0.24 of it, median 0.10)."""
+    under the feet's loads (measured, the default method: at most 0.46 of it, in the first
+    ticks on the ground, median 0.11; the paper's method: 0.24, median 0.10)."""
     config = TeleopConfig(duration_s=3.0, operator_height_m=1.75)
     metrics = TeleopRun(config, tmp_path, recording=standing_recording(1.75, 3.5)).run()
     assert not metrics["fell"]

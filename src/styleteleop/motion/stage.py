@@ -653,8 +653,12 @@ class MotionStage:
             joints = blend_joint_positions(self._rest_joints, joints, engage)
         ankle_torques = None
         if self.config.leg_targets == "walker":
-            # Not blended in: a swing foot's targets scaled towards the rest pose do not lift it.
             walker_joints, ankle_torques = self._walker_legs(stance, state, operator_velocity)
+            # A double stance's bent knees are blended in from the rest pose (a 0.4 rad step
+            # at the start jolted the ankles to 0.8 of what their soles hold); a swing is not:
+            # a swing foot's targets scaled towards the rest pose do not lift it.
+            if engage < 1.0 and stance.swing_side is None:
+                walker_joints = blend_joint_positions(self._rest_joints, walker_joints, engage)
             joints.update(walker_joints)
             velocity = engage * walker_gait_velocity_in_world_m_per_s(
                 self._walker_config, self._walker_heading_rad, operator_velocity

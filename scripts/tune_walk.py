@@ -9,11 +9,11 @@ standing); this is the same idea for walking, done offline and written down as a
 a part of the method: the run itself stays a fixed controller. Each candidate is a set of
 ``--set`` overrides (`benchmarks.overrides`, the same options `styleteleop run` takes) drawn
 from `PARAMETERS` on top of ``--preset paper``, each searched between its bounds (gains on a
-log scale) from the paper's method's values. A candidate's score is the fraction of the simulated time it stayed up times how
-much of the operator's motion it followed (steps and COM travel, `following`) over the
-training runs (`TRAINING_RUNS`), weighted by group: walking, then the one-leg and standing
-operators (so a walk bought by falling while standing scores low, and standing still while
-the operator walks scores nothing). The training runs use
+log scale) from the paper's method's values. A candidate's score is the fraction of the
+simulated time it stayed up times how much of the operator's motion it followed (steps and
+COM travel, `following`) over the training runs (`TRAINING_RUNS`), weighted by group:
+walking, then the one-leg and standing operators (so a walk bought by falling while standing
+scores low, and standing still while the operator walks scores nothing). The training runs use
 noise seeds (10, 11) that no bench uses, so `styleteleop bench walk-grid` and `bench falls`
 (seeds 0-2 and 0) measure the result on other noise (the clips and heights are the same;
 the one-leg and standing runs are shorter than the benches' 20 s).

@@ -1,4 +1,4 @@
-"""Issue 5, sessions 12-13: the whole-body law (``controller.law="whole_body"``) with the
+"""Issue 5, sessions 12-14: the whole-body law (``controller.law="whole_body"``) with the
 walker's legs walks clip:walk where the paper's law falls, and with the lift-off gate of the
 ``whole-body-walker`` preset stands through clip:punch."""
 
@@ -9,19 +9,16 @@ import dataclasses
 from styleteleop.benchmarks.overrides import PRESETS, parse_overrides
 from styleteleop.capture.source import SourceOptions
 from styleteleop.control.controller import ControllerConfig
-from styleteleop.motion.walker_legs import WalkerLegsConfig
-from styleteleop.presets import papers_method, with_method
+from styleteleop.presets import papers_method, whole_body_walker, with_method
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
-# scripts/walker_search.py's candidate 253 (session 11), its motion.walker_legs settings.
-CANDIDATE_253_WALKER_LEGS = WalkerLegsConfig(
-    step_width_m=0.146689,
-    speed_scale=0.114417,
-    clearance_m=0.0793437,
+# scripts/walker_search.py's candidate 253 (session 11), its motion.walker_legs settings: the
+# default's, with its own stance knee and without sessions 12-13's single-stance limits.
+CANDIDATE_253_WALKER_LEGS = dataclasses.replace(
+    whole_body_walker().motion.walker_legs,
     stance_knee_rad=-0.0467966,
-    min_step_width_m=0.0782406,
-    time_constant_scale=1.1565,
-    heading_time_constant_s=3.80357,
+    max_single_stance_s=0.0,
+    max_lift_off_capture_offset_m=0.0,
 )
 
 

@@ -63,10 +63,10 @@ def whole_body_walker() -> Method:
                 speed_scale=0.114417,
                 clearance_m=0.0793437,
                 # Session 14: 0.4 rad (23 deg) of bend instead of the search's 0.047: the walk's
-                # max sync delay 0.107-0.173 s instead of 0.135-0.195 s (3 heights x 9 seeds),
-                # local MPJPE 21-26 mm instead of 28-37, punch 9 and jump 7 of 9 (seeds 0-2)
-                # instead of 7 and 6, the walk up under 30 mm jitter in 5 of 6 noise seeds
-                # instead of 3 (docs/walk-investigation.md, session 14).
+                # max sync delay 0.105-0.173 s instead of 0.135-0.195 s (3 heights x 9 seeds),
+                # local MPJPE 21-26 mm instead of 28-37; seeds 0-2: punch 8, jump 7, kick 9 of 9
+                # instead of 7, 6, 8 (but the seed-0 punch at 1.95 m falls); the walk up under
+                # 30 mm jitter in 4 of 6 noise seeds instead of 3 (docs/walk-investigation.md).
                 stance_knee_rad=-0.4,
                 min_step_width_m=0.0782406,
                 time_constant_scale=1.1565,

@@ -13,7 +13,7 @@ Both scenarios use that ball, at an impulse the standing-still operator's charac
 survive, so the two recoveries and standing still are compared under a hit that needs one:
 each run finds it (`ball_that_fells_standing_still`, by bisection over standing-still runs
 under the run's own method and overrides), since what a character survives standing depends
-on its method (`bench robust`: 4.4 N s from the front under the paper's, 8.1 N s under the
+on its method (`bench robust`: 4.4 N s from the front under the paper's, 7.5 N s under the
 default). The quick form uses a fixed `BALL_IMPULSE_N_S`.
 """
 
@@ -117,8 +117,10 @@ def ball_that_fells_standing_still(
     """The ball from ``scenario.comes_from`` the standing-still operator's character does not
     survive (a fall within ``observe_s`` of the hit), its impulse the top of the bisection's
     last bracket in `BALL_SEARCH_RANGE_N_S` (`benchmarks.stand.survival_bracket`), and that
-    bracket [N s]: the largest impulse found survived, the smallest found to fell. Each probe
-    is a run under the scenario's method and overrides (`scenarios.base.run_config`)."""
+    bracket [N s]: the largest impulse found survived, the smallest found to fell (the range's
+    top twice when even that is survived: the scenario's check then says the hit needed no
+    recovery). Each probe is a run under the scenario's method and overrides
+    (`scenarios.base.run_config`)."""
 
     def ball(impulse_n_s: float) -> BallHit:
         return BallHit.from_named(hit_s, scenario.comes_from, impulse_n_s)

@@ -60,3 +60,22 @@ def standing_recording():
         )
 
     return make
+
+
+@pytest.fixture(scope="session")
+def papers_clip_config():
+    """A function (source, duration_s) -> the run config of ``source`` with the 1.75 m virtual
+    operator under the paper's method (`presets.papers_method`; the default is the walker's)."""
+    from styleteleop.capture.source import SourceOptions
+    from styleteleop.presets import papers_method, with_method
+    from styleteleop.teleop import TeleopConfig
+
+    def make(source: str, duration_s: float):
+        config = TeleopConfig(
+            source=source,
+            duration_s=duration_s,
+            source_options=SourceOptions(operator_height_m=1.75),
+        )
+        return with_method(config, papers_method())
+
+    return make

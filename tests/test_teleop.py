@@ -15,7 +15,7 @@ from styleteleop.capture.sensor_noise import SensorNoiseConfig, apply_sensor_noi
 from styleteleop.capture.virtual_body import VirtualHumanBody, humanoid_skeleton
 from styleteleop.control.controller import ANKLE_FLIP_BOUNDS, ControllerConfig
 from styleteleop.control.force_distribution import SoleGeometry, sole_torque_share
-from styleteleop.presets import papers_method, with_method
+from styleteleop.presets import papers_method
 from styleteleop.sim.character import Character
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
@@ -166,23 +166,15 @@ def test_the_noisy_standing_operator_stays_up_past_its_old_fall(tmp_path) -> Non
     assert metrics["duration_s"] >= 4.99
 
 
-def test_the_walking_character_steps_when_the_operator_does(tmp_path) -> None:
+def test_the_walking_character_steps_when_the_operator_does(tmp_path, papers_clip_config) -> None:
     """Issue 5, session 3: with session 2's weight shift (the COM within 0.03 m of the ankle,
     a 0.8 s timeout) the walk character stood in double stance while the operator walked (1
     step of 7 in 4.3 s). Over the walk clip's first 1.5 s (before its fall) the character
     takes every step of the operator's but at most one, and session 2's settings do not (the
     paper's method, whose FSM these are)."""
-    from styleteleop.capture.source import SourceOptions
     from styleteleop.motion.stance import StanceConfig
 
-    config = with_method(
-        TeleopConfig(
-            source="clip:walk",
-            duration_s=1.5,
-            source_options=SourceOptions(operator_height_m=1.75),
-        ),
-        papers_method(),
-    )
+    config = papers_clip_config("clip:walk", 1.5)
     metrics = TeleopRun(config, tmp_path / "walk").run()
     assert not metrics["fell"]
     assert metrics["operator_steps"] >= 2
@@ -201,11 +193,10 @@ def test_the_walking_character_steps_when_the_operator_does(tmp_path) -> None:
     assert old["character_steps"] < old["operator_steps"] - 1
 
 
-def _torque_buzz_rms_nm(tmp_path, monkeypatch) -> float:
+def _torque_buzz_rms_nm(tmp_path, monkeypatch, papers_clip_config) -> float:
     """clip:punch (1.75 m) for 0.7 s through the loop: the rms [N m] over 0.45-0.7 s of the
     torques' alternating part from one physics step to the next, (t[n+1] - 2 t[n] + t[n-1])/4
     (a +-A buzz at 300 Hz gives A)."""
-    from styleteleop.capture.source import SourceOptions
 
     log: list[tuple[int, float, np.ndarray]] = []
 
@@ -215,14 +206,7 @@ def _torque_buzz_rms_nm(tmp_path, monkeypatch) -> float:
         return _COMMAND_TORQUES(self, torques)  # the unpatched method: calls never nest
 
     monkeypatch.setattr(Character, "command_torques", recording_command)
-    config = with_method(
-        TeleopConfig(
-            source="clip:punch",
-            duration_s=0.7,
-            source_options=SourceOptions(operator_height_m=1.75),
-        ),
-        papers_method(),  # section 6's PID, whose damping cap this is
-    )
+    config = papers_clip_config("clip:punch", 0.7)  # section 6's PID, whose damping cap this is
     TeleopRun(config, tmp_path).run()
     loop_world = log[-1][0]  # the run's own world, not its standing-torque recording's
     torques = np.array(
@@ -232,17 +216,17 @@ def _torque_buzz_rms_nm(tmp_path, monkeypatch) -> float:
     return float(np.sqrt((alternating**2).mean()))
 
 
-def test_the_pid_does_not_buzz_at_300_hz(tmp_path, monkeypatch) -> None:
+def test_the_pid_does_not_buzz_at_300_hz(tmp_path, monkeypatch, papers_clip_config) -> None:
     """Session 9: with Kd capped on the child subtree's inertia the pelvis yaw mode went
     unstable on clip:punch from 0.505 s (measured: 80 N m rms over 0.45-0.7 s); capped on
     the free body's inertia, 2 N m."""
     from styleteleop.control import controller
     from styleteleop.control.damping import character_generalized_mass_matrix
 
-    assert _torque_buzz_rms_nm(tmp_path / "free_body", monkeypatch) < 10.0
+    assert _torque_buzz_rms_nm(tmp_path / "free_body", monkeypatch, papers_clip_config) < 10.0
     monkeypatch.setattr(
         controller,
         "character_free_body_dof_inertias_kg_m2",
         lambda state, model: character_generalized_mass_matrix(state, model).diagonal()[6:],
     )
-    assert _torque_buzz_rms_nm(tmp_path / "subtree", monkeypatch) > 40.0
+    assert _torque_buzz_rms_nm(tmp_path / "subtree", monkeypatch, papers_clip_config) > 40.0

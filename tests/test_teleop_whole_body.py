@@ -9,7 +9,7 @@ import dataclasses
 from styleteleop.benchmarks.overrides import PRESETS, parse_overrides
 from styleteleop.capture.source import SourceOptions
 from styleteleop.control.controller import ControllerConfig
-from styleteleop.presets import papers_method, whole_body_walker, with_method
+from styleteleop.presets import whole_body_walker
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
 # scripts/walker_search.py's candidate 253 (session 11), its motion.walker_legs settings: the
@@ -22,18 +22,13 @@ CANDIDATE_253_WALKER_LEGS = dataclasses.replace(
 )
 
 
-def test_the_whole_body_law_walks_the_walk_clip_where_the_papers_falls(tmp_path) -> None:
+def test_the_whole_body_law_walks_the_walk_clip_where_the_papers_falls(
+    tmp_path, papers_clip_config
+) -> None:
     """clip:walk at 1.75 m, seed 0, 6 s: the paper's law falls at ~2 s (README); the
     whole-body law with the walker's legs stands, takes all but at most one of the operator's
     steps, within the paper's sync delay (measured over 20 s: up, 32 of 32 steps, 0.135 s)."""
-    paper = with_method(
-        TeleopConfig(
-            source="clip:walk",
-            duration_s=6.0,
-            source_options=SourceOptions(operator_height_m=1.75),
-        ),
-        papers_method(),
-    )
+    paper = papers_clip_config("clip:walk", 6.0)
     whole_body = dataclasses.replace(
         paper,
         controller=ControllerConfig(law="whole_body"),

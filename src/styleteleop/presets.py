@@ -15,7 +15,7 @@
 
 Everything else (capture, processing, the features, the FSM of the operator's stance, the
 upper body) is the same in both. The presets are whole configs, not lists of options:
-`benchmarks.overrides.preset_options` writes each as the ``--set`` options that set every
+`benchmarks.overrides.presets_as_options` writes each as the ``--set`` options that set every
 field in which the two differ.
 """
 

@@ -173,7 +173,7 @@ def test_fields_that_depend_on_each_other_are_checked_together() -> None:
 @pytest.mark.parametrize("name", sorted(PRESETS))
 @pytest.mark.parametrize("base_name", sorted(METHODS))
 def test_a_presets_options_give_its_method_from_either_method(name: str, base_name: str) -> None:
-    """``--preset NAME`` (`preset_options`) turns a run of either method into NAME's
+    """``--preset NAME`` (`presets_as_options`) turns a run of either method into NAME's
     controller and motion configs, field for field; the rest of the run is kept."""
     base = with_method(TeleopConfig(source="clip:kick", duration_s=3.0), METHODS[base_name]())
     config = parse_overrides(PRESETS[name]).teleop(base)

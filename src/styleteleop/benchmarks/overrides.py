@@ -180,19 +180,21 @@ def _option_value(value: Any) -> str:
     raise TypeError(f"a preset's field value {value!r} has no --set form")
 
 
-def preset_options(name: str) -> tuple[str, ...]:
-    """``--preset NAME`` as ``--set`` options (`presets.METHODS`): every field in which the
-    presets differ, at preset ``name``'s value, so that the options give that method whatever
-    config they are applied to (tests/benchmarks/test_overrides.py)."""
+def presets_as_options() -> dict[str, tuple[str, ...]]:
+    """Each preset (`presets.METHODS`) as ``--set`` options: every field in which the presets
+    differ, at that preset's value, so that the options give its method whatever config they
+    are applied to (tests/benchmarks/test_overrides.py)."""
     values = {preset: _method_fields(method()) for preset, method in METHODS.items()}
-    differing = [
-        key for key in values[name] if len({repr(fields[key]) for fields in values.values()}) > 1
-    ]
-    return tuple(f"{key}={_option_value(values[name][key])}" for key in differing)
+    first = next(iter(values.values()))
+    differing = [key for key in first if len({repr(v[key]) for v in values.values()}) > 1]
+    return {
+        preset: tuple(f"{key}={_option_value(fields[key])}" for key in differing)
+        for preset, fields in values.items()
+    }
 
 
 # ``--preset NAME``: applied before the command's own ``--set`` options (which therefore win).
-PRESETS: dict[str, tuple[str, ...]] = {name: preset_options(name) for name in METHODS}
+PRESETS: dict[str, tuple[str, ...]] = presets_as_options()
 
 
 def _replace(config: Any, overrides: Sequence[Override]) -> Any:

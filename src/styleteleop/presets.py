@@ -49,7 +49,16 @@ def whole_body_walker() -> Method:
     motion = MotionConfig()
     return Method(
         controller=ControllerConfig(
-            law="whole_body", whole_body=WholeBodyConfig(support_margin_m=0.06)
+            law="whole_body",
+            whole_body=WholeBodyConfig(
+                support_margin_m=0.06,
+                # Session 15: near the double stance's edge the root row loosens from 5 to 2
+                # (the hip strategy). Seeds 0-2 x 3 heights: punch 9 of 9 up (8 without), jump
+                # 6 (7), walk, kick and stand 9 (9); the walk's 30 mm jitter 5 of 6 noise
+                # seeds (4); push-wave recovers (it fell). A root weight of 2 throughout fell
+                # the walk under 20 mm jitter and 2 s out of view (docs/walk-investigation.md).
+                hip_strategy_root_weight_kg_m2=2.0,
+            ),
         ),
         motion=dataclasses.replace(
             motion,

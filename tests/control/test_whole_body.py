@@ -17,6 +17,7 @@ from styleteleop.control.force_distribution import SoleGeometry, sole_points_in_
 from styleteleop.control.whole_body import (
     WholeBodyConfig,
     convex_hull_2d,
+    distance_outside_polygon_2d,
     friction_pyramid_edges,
     generalized_gravity_forces_n,
     point_jacobian_on_link,
@@ -141,6 +142,14 @@ def test_a_point_is_moved_inside_the_polygon_by_the_margin():
     np.testing.assert_allclose(corner, [1.0, 1.0] - 0.1 / np.sqrt(2))
 
 
+def test_a_points_distance_outside_a_polygon_is_signed():
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    assert distance_outside_polygon_2d([0.5, 0.3], square) == pytest.approx(-0.3)
+    assert distance_outside_polygon_2d([0.5, 1.25], square) == pytest.approx(0.25)
+    # Beyond a corner: the larger of the two edges' distances, not the Euclidean one.
+    assert distance_outside_polygon_2d([1.3, 1.4], square) == pytest.approx(0.4)
+
+
 def test_a_box_at_rest_is_carried_by_its_four_corners_equally():
     """One rigid body (no joints), 4 kg, on four corners 0.1 m below its COM: at rest the
     ground carries a quarter of its weight at each corner and no friction."""
@@ -166,6 +175,7 @@ def test_a_box_at_rest_is_carried_by_its_four_corners_equally():
         np.zeros(0),
         np.zeros(0),
         config.com_weight_kg,
+        config.root_weight_kg_m2,
         config,
     )
     np.testing.assert_allclose(solution.ground_forces_n["box"][:, 2], mass * 9.8 / 4, rtol=1e-4)
@@ -244,3 +254,48 @@ def test_the_lipm_sync_acceleration_is_eq_23_over_the_mass_in_single_stance():
     assert np.abs(expected).max() > 0.1
     double = dataclasses.replace(left_stance, stance=StanceState.DOUBLE_STANCE)
     np.testing.assert_array_equal(controller._lipm_sync_acceleration_m_per_s2(state, double), 0.0)
+
+
+def test_the_root_rows_weight_falls_to_the_hip_strategys_as_the_capture_point_nears_the_edge():
+    """Two soles making the unit square; COM 0.981 m up, so omega = sqrt(9.81 / 0.981) = sqrt 10
+    and the capture point is p + v / sqrt(10). The weight is the root's well inside, the hip
+    strategy's at or beyond the edge, and linear in the last ``hip_strategy_margin_m``."""
+    with World(WorldConfig()) as world:
+        character = Character(world)
+        rest = character.read_state()
+    config = ControllerConfig(
+        law="whole_body",
+        gravity_m_per_s2=9.81,
+        whole_body=WholeBodyConfig(
+            root_weight_kg_m2=5.0, hip_strategy_root_weight_kg_m2=2.0, hip_strategy_margin_m=0.02
+        ),
+    )
+    controller = WholeBodyController(character.model, config)
+    soles = {
+        "left": np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.4, 0.0], [0.0, 0.4, 0.0]]),
+        "right": np.array([[0.0, 0.6, 0.0], [1.0, 0.6, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]),
+    }
+    omega = np.sqrt(10.0)
+
+    def weight(com_xy, velocity_xy, sole_corners=soles):
+        state = dataclasses.replace(
+            rest,
+            com_position_in_world_m=np.array([*com_xy, 0.981]),
+            com_velocity_in_world_m_per_s=np.array([*velocity_xy, 0.0]),
+        )
+        return controller._root_weight_kg_m2(state, sole_corners)
+
+    assert weight((0.5, 0.5), (0.0, 0.0)) == pytest.approx(5.0)
+    assert weight((0.5, 0.99), (0.0, 0.0)) == pytest.approx(3.5)  # 1 cm in: half way
+    assert weight((0.5, 0.9), (0.0, 0.2 * omega)) == pytest.approx(2.0)  # the point at y = 1.1
+    assert weight((0.5, 0.97), (0.0, -0.1 * omega)) == pytest.approx(5.0)  # moving inwards
+    assert weight((0.5, 1.1), (0.0, 0.0), {"left": soles["left"]}) == pytest.approx(5.0)
+    off = WholeBodyController(
+        character.model,
+        dataclasses.replace(
+            config,
+            whole_body=dataclasses.replace(config.whole_body, hip_strategy_root_weight_kg_m2=0.0),
+        ),
+    )
+    state = dataclasses.replace(rest, com_position_in_world_m=np.array([0.5, 1.1, 0.981]))
+    assert off._root_weight_kg_m2(state, soles) == pytest.approx(5.0)

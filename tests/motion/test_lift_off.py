@@ -6,11 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from styleteleop.motion.stage import (
-    MotionConfig,
-    capture_point_in_world_m,
-    capture_point_off_foot_m,
-)
+from styleteleop.control.compensation import capture_point_in_world_m
+from styleteleop.motion.stage import MotionConfig, capture_point_off_foot_m
 
 
 def test_capture_point_is_com_plus_velocity_over_omega():

@@ -1,6 +1,9 @@
-"""Model-based torque compensation for the CR-VC, paper §6.3: IPM (eq 20) and LIPM (eq 21-23)."""
+"""Model-based torque compensation for the CR-VC, paper §6.3: IPM (eq 20) and LIPM (eq 21-23),
+and the LIPM's capture point (used by the walker's legs and the whole-body law)."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -64,3 +67,23 @@ def lipm_sync_force_n(
 def lipm_ankle_torque_nm(sync_force_n: float, character_com_height_m: float) -> float:
     """tau_ca = f_crv h_C (eq 25) [N m]: the ankle torque the synchronising force amounts to."""
     return sync_force_n * character_com_height_m
+
+
+def lipm_omega_per_s(com_height_m: float, gravity_m_per_s2: float) -> float:
+    """The linear inverted pendulum's natural frequency sqrt(g / z) [1/s], z the COM height
+    above the ground; a COM at or below the ground (a fallen character) is held 1 mm up."""
+    return math.sqrt(gravity_m_per_s2 / max(float(com_height_m), 1e-3))
+
+
+def capture_point_in_world_m(
+    com_position_in_world_m: np.ndarray,
+    com_velocity_in_world_m_per_s: np.ndarray,
+    gravity_m_per_s2: float,
+) -> np.ndarray:
+    """The linear inverted pendulum's instantaneous capture point on the ground [m, world]:
+    p + v / omega horizontally (`lipm_omega_per_s`)."""
+    omega_per_s = lipm_omega_per_s(com_position_in_world_m[2], gravity_m_per_s2)
+    point = np.asarray(com_position_in_world_m, dtype=np.float64).copy()
+    point[:2] += np.asarray(com_velocity_in_world_m_per_s)[:2] / omega_per_s
+    point[2] = 0.0
+    return point

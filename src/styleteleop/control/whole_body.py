@@ -95,6 +95,18 @@ def point_within_polygon_2d(point: np.ndarray, polygon: np.ndarray, margin_m: fl
     return centre if length <= margin_m else nearest + inward * (margin_m / length)
 
 
+def distance_outside_polygon_2d(point: np.ndarray, polygon: np.ndarray) -> float:
+    """How far [m] a point lies outside the convex, counter-clockwise polygon (k, 2): the
+    largest of its distances beyond the edges' lines (<= 0 inside: minus the distance to the
+    nearest edge)."""
+    following = np.roll(polygon, -1, axis=0)
+    edges = following - polygon
+    normals_out = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+    normals_out /= np.linalg.norm(normals_out, axis=1, keepdims=True)
+    offsets = np.asarray(point, dtype=float)[:2] - polygon
+    return float(np.max(np.einsum("kj,kj->k", offsets, normals_out)))
+
+
 @dataclass(frozen=True)
 class WholeBodyConfig:
     """Gains [1/s^2, 1/s] of the PD accelerations and weights of the least squares.
@@ -111,7 +123,10 @@ class WholeBodyConfig:
     20 s against 7 of 9 (10 also 9 of 9, 1 fell the two 1.55 m runs at 4.0 and 6.9 s). The
     rest are first choices (session 12). ``lipm_sync`` (with ``ControllerConfig.
     use_compensation``): in single stance eq 23's synchronising force over the body's mass is
-    added to the COM row's target acceleration, as the paper adds it to the COM force."""
+    added to the COM row's target acceleration, as the paper adds it to the COM force.
+    ``hip_strategy_root_weight_kg_m2`` (0: off) and ``hip_strategy_margin_m``: the root row's
+    weight in a double stance whose capture point nears the support polygon's edge
+    (`hip_strategy_root_weight_kg_m2`, the function; session 15)."""
 
     joint_kp_per_s2: float = 400.0
     joint_kd_per_s: float = 40.0
@@ -127,6 +142,8 @@ class WholeBodyConfig:
     standing_after_s: float = 0.3
     standing_ramp_s: float = 0.5
     root_weight_kg_m2: float = 5.0
+    hip_strategy_root_weight_kg_m2: float = 0.0
+    hip_strategy_margin_m: float = 0.02
     stance_leg_weight_kg_m2: float = 0.2
     swing_leg_weight_kg_m2: float = 2.0
     upper_body_weight_kg_m2: float = 0.5
@@ -170,6 +187,29 @@ def standing_com_weight_kg(config: WholeBodyConfig, double_stance_s: float | Non
     return config.com_weight_kg + progress * (config.standing_com_weight_kg - config.com_weight_kg)
 
 
+def hip_strategy_root_weight_kg_m2(
+    config: WholeBodyConfig, capture_point_beyond_support_m: float | None
+) -> float:
+    """The root row's weight [kg m^2] for a double stance whose capture point lies this far
+    [m] outside the soles' support polygon (`distance_outside_polygon_2d`; None: not in a
+    double stance): ``root_weight_kg_m2``, going linearly to ``hip_strategy_root_weight_kg_m2``
+    over the last ``hip_strategy_margin_m`` before the edge and staying there beyond it (0:
+    off). Near the edge the centre of pressure has no room left to push the COM back (the
+    LIPM's g / z times the distance from the edge); a looser root row lets the solve tilt the
+    trunk and take the arms' reaction instead, the hip strategy of standing balance."""
+    if config.hip_strategy_root_weight_kg_m2 == 0 or capture_point_beyond_support_m is None:
+        return config.root_weight_kg_m2
+    margin = config.hip_strategy_margin_m
+    progress = (
+        min(max((capture_point_beyond_support_m + margin) / margin, 0.0), 1.0)
+        if margin > 0
+        else float(capture_point_beyond_support_m >= 0)
+    )
+    return config.root_weight_kg_m2 + progress * (
+        config.hip_strategy_root_weight_kg_m2 - config.root_weight_kg_m2
+    )
+
+
 def solve_whole_body(
     mass_matrix: np.ndarray,
     gravity_forces_n: np.ndarray,
@@ -182,6 +222,7 @@ def solve_whole_body(
     joint_accelerations_rad_per_s2: np.ndarray,
     joint_weights: np.ndarray,
     com_weight_kg: float,
+    root_weight_kg_m2: float,
     config: WholeBodyConfig,
 ) -> WholeBodySolution:
     """The weighted bounded least squares of the module's docstring.
@@ -216,7 +257,7 @@ def solve_whole_body(
     add(com_weight_kg, com_jacobian, None, com_acceleration_m_per_s2)
     selector = np.zeros((3, size))
     selector[:, 3:6] = np.eye(3)
-    add(config.root_weight_kg_m2, selector, None, root_angular_acceleration_rad_per_s2)
+    add(root_weight_kg_m2, selector, None, root_angular_acceleration_rad_per_s2)
     joints = np.zeros((size - 6, size))
     joints[:, 6:] = np.eye(size - 6)
     add(joint_weights, joints, None, joint_accelerations_rad_per_s2)

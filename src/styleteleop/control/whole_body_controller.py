@@ -17,7 +17,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from styleteleop.control.compensation import lipm_sync_force_n
+from styleteleop.control.compensation import capture_point_in_world_m, lipm_sync_force_n
 from styleteleop.control.controller import (
     SLOW_TERM_NAMES,
     BalanceController,
@@ -33,7 +33,9 @@ from styleteleop.control.targets import ControlTargets
 from styleteleop.control.whole_body import (
     WholeBodySolution,
     convex_hull_2d,
+    distance_outside_polygon_2d,
     generalized_gravity_forces_n,
+    hip_strategy_root_weight_kg_m2,
     point_jacobian_on_link,
     point_within_polygon_2d,
     solve_whole_body,
@@ -137,6 +139,7 @@ class WholeBodyController:
             joint_acceleration,
             joint_weights,
             standing_com_weight_kg(config, self._double_stance_s(state.time_s, len(contacts) == 2)),
+            self._root_weight_kg_m2(state, sole_corners),
             config,
         )
         self.last_solution = solution
@@ -184,6 +187,22 @@ class WholeBodyController:
             )
             feet[side] = np.concatenate([linear[link], angular[link]])
         return contacts, feet, sole_corners
+
+    def _root_weight_kg_m2(
+        self, state: CharacterState, sole_corners: dict[str, np.ndarray]
+    ) -> float:
+        """`hip_strategy_root_weight_kg_m2` for the character's capture point."""
+        if self.config.whole_body.hip_strategy_root_weight_kg_m2 == 0 or len(sole_corners) != 2:
+            return hip_strategy_root_weight_kg_m2(self.config.whole_body, None)
+        capture_point = capture_point_in_world_m(
+            state.com_position_in_world_m,
+            state.com_velocity_in_world_m_per_s,
+            self.config.gravity_m_per_s2,
+        )
+        polygon = convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners.values()]))
+        return hip_strategy_root_weight_kg_m2(
+            self.config.whole_body, distance_outside_polygon_2d(capture_point, polygon)
+        )
 
     def _com_acceleration_m_per_s2(
         self,

@@ -22,6 +22,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.joints import Joint
+from styleteleop.control.compensation import capture_point_in_world_m, lipm_omega_per_s
 from styleteleop.control.targets import ControlTargets, HumanLipm
 from styleteleop.motion.balance import (
     BalanceStrategyConfig,
@@ -336,26 +337,6 @@ def com_over_ankle_in_world_m(
     """The weight-shift COM target [m, world]: over the coming stance ankle horizontally, at
     ``com_target_in_world_m``'s height (the paper is silent: section 5.1 lifts the foot at once)."""
     return np.array([ankle_in_world_m[0], ankle_in_world_m[1], com_target_in_world_m[2]])
-
-
-def lipm_omega_per_s(com_height_m: float, gravity_m_per_s2: float) -> float:
-    """The linear inverted pendulum's natural frequency sqrt(g / z) [1/s], z the COM height
-    above the ground; a COM at or below the ground (a fallen character) is held 1 mm up."""
-    return math.sqrt(gravity_m_per_s2 / max(float(com_height_m), 1e-3))
-
-
-def capture_point_in_world_m(
-    com_position_in_world_m: np.ndarray,
-    com_velocity_in_world_m_per_s: np.ndarray,
-    gravity_m_per_s2: float,
-) -> np.ndarray:
-    """The linear inverted pendulum's instantaneous capture point on the ground [m, world]:
-    p + v / omega horizontally (`lipm_omega_per_s`)."""
-    omega_per_s = lipm_omega_per_s(com_position_in_world_m[2], gravity_m_per_s2)
-    point = np.asarray(com_position_in_world_m, dtype=np.float64).copy()
-    point[:2] += np.asarray(com_velocity_in_world_m_per_s)[:2] / omega_per_s
-    point[2] = 0.0
-    return point
 
 
 def capture_point_off_foot_m(

@@ -16,10 +16,10 @@ from typing import Any
 
 import numpy as np
 
+from styleteleop.control.compensation import capture_point_in_world_m
 from styleteleop.control.force_distribution import SoleGeometry
 from styleteleop.metrics.anomalies import SIDES, sole_torque_shares
 from styleteleop.metrics.run_metrics import heading_of_root_rad
-from styleteleop.motion.stage import capture_point_in_world_m
 from styleteleop.motion.stance import StanceState
 from styleteleop.report.plots import character_link_names
 from styleteleop.report.run_data import RunData

@@ -283,7 +283,12 @@ def test_the_root_rows_weight_falls_to_the_hip_strategys_as_the_capture_point_ne
             com_position_in_world_m=np.array([*com_xy, 0.981]),
             com_velocity_in_world_m_per_s=np.array([*velocity_xy, 0.0]),
         )
-        return controller._root_weight_kg_m2(state, sole_corners)
+        polygon = (
+            convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners.values()]))
+            if len(sole_corners) == 2
+            else None
+        )
+        return controller._root_weight_kg_m2(state, polygon)
 
     assert weight((0.5, 0.5), (0.0, 0.0)) == pytest.approx(5.0)
     assert weight((0.5, 0.99), (0.0, 0.0)) == pytest.approx(3.5)  # 1 cm in: half way
@@ -298,4 +303,5 @@ def test_the_root_rows_weight_falls_to_the_hip_strategys_as_the_capture_point_ne
         ),
     )
     state = dataclasses.replace(rest, com_position_in_world_m=np.array([0.5, 1.1, 0.981]))
-    assert off._root_weight_kg_m2(state, soles) == pytest.approx(5.0)
+    square = convex_hull_2d(np.concatenate([c[:, :2] for c in soles.values()]))
+    assert off._root_weight_kg_m2(state, square) == pytest.approx(5.0)

@@ -72,29 +72,6 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def point_within_polygon_2d(point: np.ndarray, polygon: np.ndarray, margin_m: float) -> np.ndarray:
-    """The point [m] if it lies at least ``margin_m`` inside the convex, counter-clockwise
-    polygon (k, 2); else the nearest point of the polygon moved ``margin_m`` towards its
-    vertices' mean (or that mean, if nearer)."""
-    point = np.asarray(point, dtype=float)
-    following = np.roll(polygon, -1, axis=0)
-    edges = following - polygon
-    normals_out = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
-    normals_out /= np.linalg.norm(normals_out, axis=1, keepdims=True)
-    distances_out = np.einsum("kj,kj->k", point - polygon, normals_out)
-    if np.all(distances_out <= -margin_m):
-        return point
-    fractions = np.clip(
-        np.einsum("kj,kj->k", point - polygon, edges) / np.einsum("kj,kj->k", edges, edges), 0, 1
-    )
-    nearest_on_edges = polygon + fractions[:, None] * edges
-    nearest = nearest_on_edges[np.argmin(np.linalg.norm(nearest_on_edges - point, axis=1))]
-    centre = polygon.mean(axis=0)
-    inward = centre - nearest
-    length = float(np.linalg.norm(inward))
-    return centre if length <= margin_m else nearest + inward * (margin_m / length)
-
-
 def distance_outside_polygon_2d(point: np.ndarray, polygon: np.ndarray) -> float:
     """How far [m] a point lies outside the convex, counter-clockwise polygon (k, 2): the
     largest of its distances beyond the edges' lines (<= 0 inside: minus the distance to the
@@ -105,6 +82,25 @@ def distance_outside_polygon_2d(point: np.ndarray, polygon: np.ndarray) -> float
     normals_out /= np.linalg.norm(normals_out, axis=1, keepdims=True)
     offsets = np.asarray(point, dtype=float)[:2] - polygon
     return float(np.max(np.einsum("kj,kj->k", offsets, normals_out)))
+
+
+def point_within_polygon_2d(point: np.ndarray, polygon: np.ndarray, margin_m: float) -> np.ndarray:
+    """The point [m] if it lies at least ``margin_m`` inside the convex, counter-clockwise
+    polygon (k, 2); else the nearest point of the polygon moved ``margin_m`` towards its
+    vertices' mean (or that mean, if nearer)."""
+    point = np.asarray(point, dtype=float)
+    if distance_outside_polygon_2d(point, polygon) <= -margin_m:
+        return point
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    fractions = np.clip(
+        np.einsum("kj,kj->k", point - polygon, edges) / np.einsum("kj,kj->k", edges, edges), 0, 1
+    )
+    nearest_on_edges = polygon + fractions[:, None] * edges
+    nearest = nearest_on_edges[np.argmin(np.linalg.norm(nearest_on_edges - point, axis=1))]
+    centre = polygon.mean(axis=0)
+    inward = centre - nearest
+    length = float(np.linalg.norm(inward))
+    return centre if length <= margin_m else nearest + inward * (margin_m / length)
 
 
 @dataclass(frozen=True)

@@ -109,7 +109,13 @@ class WholeBodyController:
         com_jacobian = (
             np.einsum("ikn,i->kn", linear, model.link_masses_kg) / model.link_masses_kg.sum()
         )
-        com_acceleration = self._com_acceleration_m_per_s2(state, targets, sole_corners)
+        # The contacts' support polygon (k, 2) [m, world x, y], None with no foot down.
+        polygon = (
+            convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners.values()]))
+            if sole_corners
+            else None
+        )
+        com_acceleration = self._com_acceleration_m_per_s2(state, targets, polygon)
         root_acceleration = config.root_kp_per_s2 * orientation_error_in_world(
             targets.root_orientation_in_world_xyzw, state.root_orientation_in_world_xyzw
         ) - config.root_kd_per_s * np.asarray(state.root_angular_velocity_in_world_rad_per_s)
@@ -139,7 +145,7 @@ class WholeBodyController:
             joint_acceleration,
             joint_weights,
             standing_com_weight_kg(config, self._double_stance_s(state.time_s, len(contacts) == 2)),
-            self._root_weight_kg_m2(state, sole_corners),
+            self._root_weight_kg_m2(state, polygon if len(contacts) == 2 else None),
             config,
         )
         self.last_solution = solution
@@ -189,35 +195,35 @@ class WholeBodyController:
         return contacts, feet, sole_corners
 
     def _root_weight_kg_m2(
-        self, state: CharacterState, sole_corners: dict[str, np.ndarray]
+        self, state: CharacterState, double_stance_polygon: np.ndarray | None
     ) -> float:
-        """`hip_strategy_root_weight_kg_m2` for the character's capture point."""
-        if self.config.whole_body.hip_strategy_root_weight_kg_m2 == 0 or len(sole_corners) != 2:
+        """`hip_strategy_root_weight_kg_m2` for the character's capture point and the double
+        stance's support polygon (None: not in a double stance)."""
+        if double_stance_polygon is None:
             return hip_strategy_root_weight_kg_m2(self.config.whole_body, None)
         capture_point = capture_point_in_world_m(
             state.com_position_in_world_m,
             state.com_velocity_in_world_m_per_s,
             self.config.gravity_m_per_s2,
         )
-        polygon = convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners.values()]))
         return hip_strategy_root_weight_kg_m2(
-            self.config.whole_body, distance_outside_polygon_2d(capture_point, polygon)
+            self.config.whole_body,
+            distance_outside_polygon_2d(capture_point, double_stance_polygon),
         )
 
     def _com_acceleration_m_per_s2(
         self,
         state: CharacterState,
         targets: ControlTargets,
-        sole_corners: dict[str, np.ndarray],
+        polygon: np.ndarray | None,
     ) -> np.ndarray:
         """The COM row's target [m/s^2, world]: a PD towards the COM target moved inside the
-        contacts' support polygon (its velocity target zero when moved), plus eq 23's
-        synchronising acceleration with ``lipm_sync``."""
+        contacts' support polygon (its velocity target zero when moved; None: no contact),
+        plus eq 23's synchronising acceleration with ``lipm_sync``."""
         config = self.config.whole_body
         com_target = np.array(targets.com_position_in_world_m, dtype=float)
         com_velocity_target = np.array(targets.com_velocity_in_world_m_per_s, dtype=float)
-        if sole_corners:
-            polygon = convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners.values()]))
+        if polygon is not None:
             within = point_within_polygon_2d(com_target[:2], polygon, config.support_margin_m)
             if not np.array_equal(within, com_target[:2]):
                 com_target[:2] = within

@@ -24,6 +24,7 @@ from styleteleop.control.whole_body import (
     point_within_polygon_2d,
     solve_whole_body,
     standing_com_weight_kg,
+    support_polygon_2d,
 )
 from styleteleop.control.whole_body_controller import WholeBodyController, controller_for
 from styleteleop.sim.character import FOOT_LINKS, Character
@@ -277,16 +278,14 @@ def test_the_root_rows_weight_falls_to_the_hip_strategys_as_the_capture_point_ne
     }
     omega = np.sqrt(10.0)
 
-    def weight(com_xy, velocity_xy, sole_corners=soles):
+    square = support_polygon_2d(soles)
+    np.testing.assert_allclose(square, [[0, 0], [1, 0], [1, 1], [0, 1]])
+
+    def weight(com_xy, velocity_xy, polygon=square):
         state = dataclasses.replace(
             rest,
             com_position_in_world_m=np.array([*com_xy, 0.981]),
             com_velocity_in_world_m_per_s=np.array([*velocity_xy, 0.0]),
-        )
-        polygon = (
-            convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners.values()]))
-            if len(sole_corners) == 2
-            else None
         )
         return controller._root_weight_kg_m2(state, polygon)
 
@@ -294,7 +293,7 @@ def test_the_root_rows_weight_falls_to_the_hip_strategys_as_the_capture_point_ne
     assert weight((0.5, 0.99), (0.0, 0.0)) == pytest.approx(3.5)  # 1 cm in: half way
     assert weight((0.5, 0.9), (0.0, 0.2 * omega)) == pytest.approx(2.0)  # the point at y = 1.1
     assert weight((0.5, 0.97), (0.0, -0.1 * omega)) == pytest.approx(5.0)  # moving inwards
-    assert weight((0.5, 1.1), (0.0, 0.0), {"left": soles["left"]}) == pytest.approx(5.0)
+    assert weight((0.5, 1.1), (0.0, 0.0), None) == pytest.approx(5.0)  # not a double stance
     off = WholeBodyController(
         character.model,
         dataclasses.replace(
@@ -303,5 +302,4 @@ def test_the_root_rows_weight_falls_to_the_hip_strategys_as_the_capture_point_ne
         ),
     )
     state = dataclasses.replace(rest, com_position_in_world_m=np.array([0.5, 1.1, 0.981]))
-    square = convex_hull_2d(np.concatenate([c[:, :2] for c in soles.values()]))
     assert off._root_weight_kg_m2(state, square) == pytest.approx(5.0)

@@ -72,6 +72,12 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
+def support_polygon_2d(sole_corners_in_world_m: dict[str, np.ndarray]) -> np.ndarray:
+    """(k, 2) the support polygon [m, world x, y] of the soles' corners (each (4, 3)):
+    `convex_hull_2d` of their horizontal positions."""
+    return convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners_in_world_m.values()]))
+
+
 def distance_outside_polygon_2d(point: np.ndarray, polygon: np.ndarray) -> float:
     """How far [m] a point lies outside the convex, counter-clockwise polygon (k, 2): the
     largest of its distances beyond the edges' lines (<= 0 inside: minus the distance to the

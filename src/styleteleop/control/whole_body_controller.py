@@ -32,7 +32,6 @@ from styleteleop.control.pid import DesiredJointPose
 from styleteleop.control.targets import ControlTargets
 from styleteleop.control.whole_body import (
     WholeBodySolution,
-    convex_hull_2d,
     distance_outside_polygon_2d,
     generalized_gravity_forces_n,
     hip_strategy_root_weight_kg_m2,
@@ -40,6 +39,7 @@ from styleteleop.control.whole_body import (
     point_within_polygon_2d,
     solve_whole_body,
     standing_com_weight_kg,
+    support_polygon_2d,
 )
 from styleteleop.motion.geometry import Side
 from styleteleop.sim.character import FOOT_LINKS, CharacterModel, CharacterState
@@ -110,11 +110,7 @@ class WholeBodyController:
             np.einsum("ikn,i->kn", linear, model.link_masses_kg) / model.link_masses_kg.sum()
         )
         # The contacts' support polygon (k, 2) [m, world x, y], None with no foot down.
-        polygon = (
-            convex_hull_2d(np.concatenate([c[:, :2] for c in sole_corners.values()]))
-            if sole_corners
-            else None
-        )
+        polygon = support_polygon_2d(sole_corners) if sole_corners else None
         com_acceleration = self._com_acceleration_m_per_s2(state, targets, polygon)
         root_acceleration = config.root_kp_per_s2 * orientation_error_in_world(
             targets.root_orientation_in_world_xyzw, state.root_orientation_in_world_xyzw

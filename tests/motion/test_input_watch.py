@@ -21,7 +21,8 @@ from styleteleop.motion.input_watch import (
     root_heading_rad,
     standing_fallback_targets,
 )
-from styleteleop.motion.stage import LEG_JOINT_NAMES, character_lower_body_geometry, smoothstep
+from styleteleop.motion.interpolation import smoothstep
+from styleteleop.motion.stage import LEG_JOINT_NAMES, character_lower_body_geometry
 from styleteleop.motion.stance import StanceState
 from styleteleop.sim.character import Character
 from styleteleop.sim.world import World, WorldConfig

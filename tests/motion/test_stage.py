@@ -16,6 +16,7 @@ from styleteleop.capture.virtual_body import VirtualHumanBody
 from styleteleop.motion.balance import BalanceStrategyConfig, root_orientation_from_heading_xyzw
 from styleteleop.motion.features import extract_style_features
 from styleteleop.motion.geometry import Side
+from styleteleop.motion.interpolation import smoothstep
 from styleteleop.motion.lower_body import LegTarget, LowerBodyPose, optimise_lower_body_pose
 from styleteleop.motion.pose import hip_position_in_world_m, solve_leg_ik
 from styleteleop.motion.stage import (
@@ -28,7 +29,6 @@ from styleteleop.motion.stage import (
     lift_off_offset_remaining_m,
     lower_body_joint_positions,
     rotate_points,
-    smoothstep,
     velocity_over_window_m_per_s,
 )
 from styleteleop.motion.stance import StanceState

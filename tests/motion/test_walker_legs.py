@@ -5,6 +5,7 @@ the walker's stance timing on scripted contacts, the heading's low-pass. (The mo
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -30,6 +31,8 @@ from styleteleop.motion.walker_legs import (
     leg_ik,
     low_passed_heading_rad,
     nominal_capture_point_from_stance_ankle_m,
+    operator_step_line_m,
+    operator_swing_weight,
     predicted_capture_point_m,
     steady_foot_offset_from_capture_point_m,
     swing_ankle_target_in_world_m,
@@ -129,7 +132,9 @@ def test_the_heading_low_pass_goes_the_short_way_round() -> None:
     assert step == pytest.approx(math.radians(179.2))
 
 
-def _swing_target(config, t_s, heading=0.0, com_velocity=(0.0, 0.0, 0.0), speed=0.0):
+def _swing_target(
+    config, t_s, heading=0.0, com_velocity=(0.0, 0.0, 0.0), speed=0.0, operator_swing=None
+):
     return swing_ankle_target_in_world_m(
         config,
         Side.LEFT,
@@ -141,7 +146,89 @@ def _swing_target(config, t_s, heading=0.0, com_velocity=(0.0, 0.0, 0.0), speed=
         heading,
         speed,
         9.8,
+        operator_swing,
     )
+
+
+def test_the_operator_swing_weight_holds_then_hands_over_by_a_smoothstep() -> None:
+    assert operator_swing_weight(0.0, 0.5) == 1.0
+    assert operator_swing_weight(0.5, 0.5) == 1.0
+    assert operator_swing_weight(0.75, 0.5) == pytest.approx(0.5)  # smoothstep(1/2)
+    assert operator_swing_weight(0.625, 0.5) == pytest.approx(1 - 0.25**2 * (3 - 0.5))
+    assert operator_swing_weight(1.0, 0.5) == 0.0
+    assert operator_swing_weight(0.5, 0.0) == pytest.approx(0.5)
+
+
+def test_the_operator_swing_path_adds_a_kick_to_the_walkers_path() -> None:
+    """swing_path="operator" (until 0.5) against hand-computed targets: the operator's swing
+    ankle 0.1 m to the left of its stance ankle at the lift-off, and later 0.4 m ahead of it
+    and 0.3 m up, as in a kick from standing. Its step line stays at the lift-off (mirrored
+    through the stance ankle's lateral line, a point on that line is itself), so the whole
+    kick is added to the walker's path, and the height is the operator's."""
+    walker = WalkerLegsConfig(single_stance_s=0.5, double_stance_s=0.1, step_width_m=0.2)
+    config = dataclasses.replace(walker, swing_path="operator")
+    at_lift_off = np.array([0.0, 0.1, 0.0])
+    kick = np.array([0.4, 0.1, 0.3])
+    np.testing.assert_allclose(
+        _swing_target(config, 0.0, operator_swing=(at_lift_off, at_lift_off)),
+        _swing_target(walker, 0.0),
+    )
+    # Half-way (weight 1): the walker's (0, 0.05) plus the kick's (0.4, 0) off the line.
+    np.testing.assert_allclose(
+        _swing_target(config, 0.25, operator_swing=(kick, at_lift_off)),
+        [0.4, 0.05, ANKLE_HEIGHT_M + 0.3],
+        atol=1e-12,
+    )
+    # Three-quarters (weight 1/2): half of the kick added, half-way to the operator's height.
+    own = _swing_target(walker, 0.375)
+    np.testing.assert_allclose(
+        _swing_target(config, 0.375, operator_swing=(kick, at_lift_off)),
+        [own[0] + 0.2, own[1], own[2] + 0.5 * (ANKLE_HEIGHT_M + 0.3 - own[2])],
+        atol=1e-12,
+    )
+    # The path's end: the walker's landing, whatever the operator does.
+    np.testing.assert_allclose(
+        _swing_target(config, 0.5, operator_swing=(kick, at_lift_off)),
+        _swing_target(walker, 0.5),
+        atol=1e-12,
+    )
+    with pytest.raises(ValueError, match="operator_swing_m"):
+        _swing_target(config, 0.1)
+
+
+@pytest.mark.parametrize("heading", [0.0, 0.7])
+def test_a_plain_operator_step_leaves_the_walkers_placement_alone(heading) -> None:
+    """An operator's ankle that lifts 0.3 m behind and moves (eased as the path is) to 0.3 m
+    ahead, in the heading's direction, is on its step line: only its height reaches the
+    target. The step line of a lift-off behind and to the side, by hand: (-0.3, 0.2) to
+    (0.3, 0.2) in the gait frame."""
+    forward = gait_to_world(heading)[:, 0]
+    side = gait_to_world(heading)[:, 1]
+    lifted = -0.3 * forward + 0.2 * side
+    np.testing.assert_allclose(operator_step_line_m(lifted, 0.5, forward), 0.2 * side, atol=1e-12)
+    np.testing.assert_allclose(
+        operator_step_line_m(lifted, 1.0, forward), 0.3 * forward + 0.2 * side, atol=1e-12
+    )
+    walker = WalkerLegsConfig(single_stance_s=0.5, double_stance_s=0.1, step_width_m=0.2)
+    config = dataclasses.replace(walker, swing_path="operator")
+    for t_s in (0.1, 0.25, 0.4):
+        eased = (t_s / 0.5) ** 2 * (3 - 2 * t_s / 0.5)
+        on_line = operator_step_line_m(lifted, eased, forward)
+        now = np.array([on_line[0], on_line[1], 0.12])
+        target = _swing_target(config, t_s, heading, operator_swing=(now, np.r_[lifted, 0.0]))
+        own = _swing_target(walker, t_s, heading)
+        np.testing.assert_allclose(target[:2], own[:2], atol=1e-12)
+        follow = operator_swing_weight(t_s / 0.5, 0.5)
+        assert target[2] == pytest.approx(own[2] + follow * (ANKLE_HEIGHT_M + 0.12 - own[2]))
+
+
+@pytest.mark.parametrize(
+    "fields",
+    [{"swing_path": "kick"}, {"operator_swing_until": 1.0}, {"operator_swing_until": -0.1}],
+)
+def test_the_swing_path_settings_are_checked(fields) -> None:
+    with pytest.raises(ValueError, match="WalkerLegsConfig"):
+        WalkerLegsConfig(**fields)
 
 
 def test_the_swing_starts_where_it_lifted_and_lands_on_the_placement() -> None:

@@ -1,4 +1,5 @@
-"""Spherical interpolation of two rotations on float quaternions, bit-identical to scipy.
+"""Interpolation: a smoothstep weight, and the spherical interpolation of two rotations on
+float quaternions, bit-identical to scipy.
 
 `scipy.spatial.transform.Slerp` costs ~150 us to build and call for one pair of rotations
 (`slerp` ~3 us); the motion stage slerps up to ten pairs a tick (the engage blend, eq 11).
@@ -30,3 +31,9 @@ def slerp(start: np.ndarray, end: np.ndarray, weight: float) -> Quaternion:
     target = quaternion.normalized(tuple(np.asarray(end, dtype=np.float64).tolist()))
     x, y, z = quaternion.as_rotvec(quaternion.compose(quaternion.inverse(origin), target))
     return quaternion.compose(origin, quaternion.from_rotvec((x * weight, y * weight, z * weight)))
+
+
+def smoothstep(x: float) -> float:
+    """0 below 0, 1 above 1, C1-smooth in between."""
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)

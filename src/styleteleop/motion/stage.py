@@ -36,7 +36,7 @@ from styleteleop.motion.balance import (
 )
 from styleteleop.motion.features import StyleFeatures, extract_style_features, heading_rad
 from styleteleop.motion.geometry import LegGeometry, LowerBodyGeometry, Side
-from styleteleop.motion.interpolation import slerp
+from styleteleop.motion.interpolation import slerp, smoothstep
 from styleteleop.motion.lower_body import LowerBodyPose, optimise_lower_body_pose
 from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
 from styleteleop.motion.walker_legs import (
@@ -357,12 +357,6 @@ def capture_point_off_foot_m(
     return float(np.hypot(sideways_m, min(0.0, forward_m)))
 
 
-def smoothstep(x: float) -> float:
-    """0 below 0, 1 above 1, C1-smooth in between."""
-    x = min(max(x, 0.0), 1.0)
-    return x * x * (3.0 - 2.0 * x)
-
-
 def operator_step_m(operator_positions_in_world_m: np.ndarray, swing: Side) -> np.ndarray:
     """The operator's swing ankle from their stance ankle [m, world x, y]: the step 5.3 scales
     onto the character's stance ankle (`lower_body.optimise_lower_body_pose`)."""
@@ -490,8 +484,9 @@ class MotionStage:
         )
         self._control_period_s = float(control_period_s)
         self._walker_heading_rad: float | None = None  # `_root_heading_rad`'s filter state
-        # ``leg_targets="walker"``: (swing side, lift-off time [s], lift-off ankle [m, world]).
-        self._walker_swing: tuple[Side, float, np.ndarray] | None = None
+        # ``leg_targets="walker"``: (swing side, lift-off time [s], lift-off ankle [m, world],
+        # the operator's swing ankle from its stance ankle then, scaled [m, world axes]).
+        self._walker_swing: tuple[Side, float, np.ndarray, np.ndarray] | None = None
         # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
         # it swings. Both feet stand at the start.
         self._planted_ankles: dict[Side, np.ndarray | None] = {
@@ -634,7 +629,9 @@ class MotionStage:
             joints = blend_joint_positions(self._rest_joints, joints, engage)
         ankle_torques = None
         if self.config.leg_targets == "walker":
-            walker_joints, ankle_torques = self._walker_legs(stance, state, operator_velocity)
+            walker_joints, ankle_torques = self._walker_legs(
+                stance, state, operator_velocity, positions
+            )
             # A double stance's bent knees are blended in from the rest pose (a 0.4 rad step
             # at the start jolted the ankles to 0.8 of what their soles hold); a swing is not:
             # a swing foot's targets scaled towards the rest pose do not lift it.
@@ -684,7 +681,11 @@ class MotionStage:
         return self._walker_heading_rad
 
     def _walker_legs(
-        self, stance: StanceState, state: CharacterState, operator_velocity_m_per_s: np.ndarray
+        self,
+        stance: StanceState,
+        state: CharacterState,
+        operator_velocity_m_per_s: np.ndarray,
+        operator_positions_m: np.ndarray,
     ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:
         """``leg_targets="walker"``: the legs' targets of `walker_legs` (in single stance the
         swing timed from the tick it lifted), and the stance ankle's torque of the ankle
@@ -693,9 +694,18 @@ class MotionStage:
         if swing is None:
             self._walker_swing = None
             return walker_double_stance_joint_targets(self.config.walker_legs), None
+        operator_swing = self._leg_scale * (
+            operator_positions_m[_OPERATOR_ANKLE[swing]]
+            - operator_positions_m[_OPERATOR_ANKLE[swing.other]]
+        )
         if self._walker_swing is None or self._walker_swing[0] is not swing:
-            self._walker_swing = (swing, state.time_s, self._ankle(state, swing).copy())
-        _, lifted_s, lift_off_ankle = self._walker_swing
+            self._walker_swing = (
+                swing,
+                state.time_s,
+                self._ankle(state, swing).copy(),
+                operator_swing,
+            )
+        _, lifted_s, lift_off_ankle, operator_swing_at_lift_off = self._walker_swing
         heading = self._walker_heading_rad
         operator_speed_m_per_s = forward_speed_m_per_s(heading, operator_velocity_m_per_s)
         config = self._walker_config
@@ -710,6 +720,7 @@ class MotionStage:
             heading,
             operator_speed_m_per_s,
             self.gravity_m_per_s2,
+            (operator_swing, operator_swing_at_lift_off),
         )
         links = state.link_orientations_in_world_xyzw
         joints = walker_leg_joint_targets(

@@ -27,6 +27,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from styleteleop.motion.geometry import Side
+from styleteleop.motion.interpolation import smoothstep
 from styleteleop.motion.stance import StanceState
 from styleteleop.sim.character import URDF_TO_WORLD_XYZW
 
@@ -41,6 +42,7 @@ LEFT_SIGN = {"left": 1.0, "right": -1.0}  # the character's left is the gait fra
 # (back, right), (forward, left). The sole reaches 0.0435 m behind the ankle, 0.1335 m ahead
 # and 0.045 m to each side (`control.force_distribution.SoleGeometry`): about 0.7 of that.
 ANKLE_COP_LIMITS_M = ((-0.03, -0.03), (0.09, 0.03))
+SWING_PATHS = ("walker", "operator")
 
 
 @dataclass(frozen=True)
@@ -91,6 +93,14 @@ class WalkerLegsConfig:
             times the capture point's error from the steady gait's
             (`nominal_capture_point_from_stance_ankle_m`), within `ANKLE_COP_LIMITS_M`
             (`ankle_cop_torque_on_foot_in_world_nm`): the ankle strategy; 0: off.
+        swing_path: "walker", the swing ankle's path is the walker's own (a smoothstep to the
+            foot placement under a sine of ``clearance_m``); "operator", it follows the
+            operator's swing ankle (scaled, from the stance ankle) through the first
+            ``operator_swing_until`` of the path's time and is handed over to the walker's
+            path by a smoothstep over the rest (`operator_swing_weight`), so that the
+            operator's kicks and foot heights reach the character while the walker still
+            places the landing (`swing_ankle_target_in_world_m`).
+        operator_swing_until: see ``swing_path``, in [0, 1).
     """
 
     single_stance_s: float = 0.5
@@ -113,8 +123,19 @@ class WalkerLegsConfig:
     ankle_cop_gain: float = 0.0
     timing_from_operator: bool = False
     operator_timing_gain: float = 0.5
+    swing_path: str = "walker"
+    operator_swing_until: float = 0.5
 
     def __post_init__(self) -> None:
+        if self.swing_path not in SWING_PATHS:
+            raise ValueError(
+                f"WalkerLegsConfig.swing_path must be one of {SWING_PATHS}, got {self.swing_path!r}"
+            )
+        if not 0 <= self.operator_swing_until < 1:
+            raise ValueError(
+                "WalkerLegsConfig.operator_swing_until must be in [0, 1), got "
+                f"{self.operator_swing_until}"
+            )
         for name in (
             "single_stance_s",
             "step_width_m",
@@ -360,12 +381,20 @@ def swing_ankle_target_in_world_m(
     heading_rad: float,
     speed_m_per_s: float,
     gravity_m_per_s2: float,
+    operator_swing_m: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """The swing ankle's target now [m, world] (``speed_m_per_s``: the operator's forward
     speed, scaled to the character): on a smoothstep path from the lift-off to the
     foot placement (`dcm_foot_placement_m`, re-aimed every tick, within the step limits),
     lifted by a sine of ``clearance_m`` and aimed ``landing_depth_m`` down once
-    ``single_stance_s`` is up."""
+    ``single_stance_s`` is up.
+
+    With ``swing_path="operator"``, ``operator_swing_m`` is the operator's swing ankle from
+    its stance ankle, scaled to the character [m, world axes], now and at the lift-off. The
+    target is then `operator_swing_weight` of the way from that path to the operator's: its
+    swing ankle put on the character's stance ankle (height over it added to the standing
+    ankle height), moved by the character's own lift-off offset from it, which fades out by
+    the same smoothstep as the walker's path."""
     time_constant_s = config.time_constant_s(gravity_m_per_s2)
     to_world = gait_to_world(heading_rad)
     stance_xy = np.asarray(stance_ankle_in_world_m)[:2]
@@ -389,14 +418,43 @@ def swing_ankle_target_in_world_m(
     )
     placement[0] = np.clip(placement[0], -config.max_step_length_m, config.max_step_length_m)
     progress = min(swing_time_s / config.single_stance_s, 1.0)
-    eased = progress * progress * (3.0 - 2.0 * progress)
+    eased = smoothstep(progress)
     lift_off = np.asarray(lift_off_ankle_in_world_m)[:2]
     landing = stance_xy + to_world @ placement
     horizontal = lift_off + eased * (landing - lift_off)
     height = ANKLE_HEIGHT_M + config.clearance_m * math.sin(math.pi * progress)
+    if config.swing_path == "operator":
+        if operator_swing_m is None:
+            raise ValueError('swing_path="operator" needs operator_swing_m')
+        now, at_lift_off = (np.asarray(offset, dtype=float) for offset in operator_swing_m)
+        follow = operator_swing_weight(progress, config.operator_swing_until)
+        step = operator_step_line_m(at_lift_off[:2], eased, to_world[:, 0])
+        horizontal = horizontal + follow * (now[:2] - step)
+        height += follow * (ANKLE_HEIGHT_M + now[2] - height)
     if progress >= 1.0:
         height -= config.landing_depth_m
     return np.array([horizontal[0], horizontal[1], height])
+
+
+def operator_step_line_m(
+    swing_at_lift_off_m: np.ndarray, eased: float, forward_in_world: np.ndarray
+) -> np.ndarray:
+    """The operator's swing ankle, from its stance ankle [m, horizontal], as a plain step
+    would move it: ``eased`` of the way from where it lifted to that point mirrored through
+    the stance ankle's lateral line (a walking step lands about as far ahead as it lifted
+    behind; a kick from standing lifts and lands beside the stance foot, so its whole path
+    is off this line)."""
+    lifted = np.asarray(swing_at_lift_off_m, dtype=float)
+    forward = np.asarray(forward_in_world, dtype=float)[:2]
+    mirrored = lifted - 2.0 * float(lifted @ forward) * forward
+    return lifted + eased * (mirrored - lifted)
+
+
+def operator_swing_weight(progress: float, until: float) -> float:
+    """How much of the swing ankle's target is the operator's (``swing_path="operator"``)
+    at ``progress`` in [0, 1] of the swing path's time: 1 through ``until``, then down by a
+    smoothstep to 0 at the path's end."""
+    return 1.0 - smoothstep((progress - until) / (1.0 - until))
 
 
 def walker_leg_joint_targets(

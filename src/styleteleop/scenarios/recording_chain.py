@@ -26,7 +26,7 @@ from styleteleop.capture.joints import Joint
 
 # The motion stage's own heading and blend weight, so the chain aligns what the stage reads.
 from styleteleop.motion.features import heading_rad
-from styleteleop.motion.stage import smoothstep
+from styleteleop.motion.interpolation import smoothstep
 
 HEADING_WINDOW_S = 1.0  # about one stride of the shared walks
 MIN_TRAVEL_M = 0.1

@@ -179,21 +179,51 @@ def test_the_operator_swing_path_adds_a_kick_to_the_walkers_path() -> None:
         [0.4, 0.05, ANKLE_HEIGHT_M + 0.3],
         atol=1e-12,
     )
-    # Three-quarters (weight 1/2): half of the kick added, half-way to the operator's height.
+    # Three-quarters: the path's weight is 1/2, but a kick at or over 0.3 m is followed
+    # whole; an ankle at a step's height (0.1 m) only pulls the height half-way to its own.
     own = _swing_target(walker, 0.375)
     np.testing.assert_allclose(
         _swing_target(config, 0.375, operator_swing=(kick, at_lift_off)),
-        [own[0] + 0.2, own[1], own[2] + 0.5 * (ANKLE_HEIGHT_M + 0.3 - own[2])],
+        [own[0] + 0.4, own[1], ANKLE_HEIGHT_M + 0.3],
         atol=1e-12,
     )
-    # The path's end: the walker's landing, whatever the operator does.
+    low = np.array([0.4, 0.1, 0.1])
+    np.testing.assert_allclose(
+        _swing_target(config, 0.375, operator_swing=(low, at_lift_off)),
+        [own[0], own[1], own[2] + 0.5 * (ANKLE_HEIGHT_M + 0.1 - own[2])],
+        atol=1e-12,
+    )
+    # The path's time is up but the kick is still high (at or over 0.3 m): still followed,
+    # the landing's depth aside; once the operator's foot is down, the walker's landing.
+    landing = _swing_target(walker, 0.5)
     np.testing.assert_allclose(
         _swing_target(config, 0.5, operator_swing=(kick, at_lift_off)),
-        _swing_target(walker, 0.5),
+        [landing[0] + 0.4, landing[1], ANKLE_HEIGHT_M + 0.3 - walker.landing_depth_m],
         atol=1e-12,
+    )
+    down = np.array([0.3, 0.1, 0.0])
+    np.testing.assert_allclose(
+        _swing_target(config, 0.5, operator_swing=(down, at_lift_off)), landing, atol=1e-12
     )
     with pytest.raises(ValueError, match="operator_swing_m"):
         _swing_target(config, 0.1)
+
+
+@pytest.mark.parametrize(("height_m", "kicking"), [(0.1, 0.0), (0.15, 0.0), (0.225, 0.5)])
+def test_an_operator_ankle_off_its_step_line_but_low_is_a_step_not_a_kick(
+    height_m, kicking
+) -> None:
+    """The same 0.4 m off the step line at the half-way point, with the operator's ankle at
+    a step's height (the punch clip's lunge across: 0.11 m) adds nothing; half-way up the
+    kick band (`KICK_LIFT_M`, 0.15-0.3 m) adds smoothstep(1/2) = 1/2 of it."""
+    config = WalkerLegsConfig(
+        single_stance_s=0.5, double_stance_s=0.1, step_width_m=0.2, swing_path="operator"
+    )
+    at_lift_off = np.array([0.0, 0.1, 0.0])
+    target = _swing_target(
+        config, 0.25, operator_swing=(np.array([0.4, 0.1, height_m]), at_lift_off)
+    )
+    np.testing.assert_allclose(target, [kicking * 0.4, 0.05, ANKLE_HEIGHT_M + height_m], atol=1e-12)
 
 
 @pytest.mark.parametrize("heading", [0.0, 0.7])

@@ -43,6 +43,13 @@ LEFT_SIGN = {"left": 1.0, "right": -1.0}  # the character's left is the gait fra
 # and 0.045 m to each side (`control.force_distribution.SoleGeometry`): about 0.7 of that.
 ANKLE_COP_LIMITS_M = ((-0.03, -0.03), (0.09, 0.03))
 SWING_PATHS = ("walker", "operator")
+# swing_path="operator": the operator's swing ankle (scaled, over its stance ankle) adds its
+# path off the step line only as it rises from the first height to the second [m], by a
+# smoothstep. Its steps stay under it: clip:walk's at most 0.18 m, clip:punch's lunge of
+# 1.1 m to the other side at 0.11 m (added, it felled the punch at every height), while
+# clip:kick's kick rises to 1.15 m (without its path the leg kicked straight up and fell;
+# handed over to the walker's landing on the path's time, it fell 4 of 9 runs backwards).
+KICK_LIFT_M = (0.15, 0.3)
 
 
 @dataclass(frozen=True)
@@ -94,12 +101,14 @@ class WalkerLegsConfig:
             (`nominal_capture_point_from_stance_ankle_m`), within `ANKLE_COP_LIMITS_M`
             (`ankle_cop_torque_on_foot_in_world_nm`): the ankle strategy; 0: off.
         swing_path: "walker", the swing ankle's path is the walker's own (a smoothstep to the
-            foot placement under a sine of ``clearance_m``); "operator", it follows the
-            operator's swing ankle (scaled, from the stance ankle) through the first
-            ``operator_swing_until`` of the path's time and is handed over to the walker's
-            path by a smoothstep over the rest (`operator_swing_weight`), so that the
-            operator's kicks and foot heights reach the character while the walker still
-            places the landing (`swing_ankle_target_in_world_m`).
+            foot placement under a sine of ``clearance_m``); "operator", its height is the
+            operator's swing ankle's (scaled, over the stance ankle) and a kick's path off a
+            plain step is added to it, through the first ``operator_swing_until`` of the
+            path's time, then handed over to the walker's path by a smoothstep over the rest
+            (`operator_swing_weight`; a kick, until the operator's foot comes down): the
+            operator's kicks and foot heights reach the
+            character while the walker still places the landing
+            (`swing_ankle_target_in_world_m`).
         operator_swing_until: see ``swing_path``, in [0, 1).
     """
 
@@ -390,11 +399,14 @@ def swing_ankle_target_in_world_m(
     ``single_stance_s`` is up.
 
     With ``swing_path="operator"``, ``operator_swing_m`` is the operator's swing ankle from
-    its stance ankle, scaled to the character [m, world axes], now and at the lift-off. The
-    target is then `operator_swing_weight` of the way from that path to the operator's: its
-    swing ankle put on the character's stance ankle (height over it added to the standing
-    ankle height), moved by the character's own lift-off offset from it, which fades out by
-    the same smoothstep as the walker's path."""
+    its stance ankle, scaled to the character [m, world axes], now and at the lift-off. With
+    the weight w of `operator_swing_weight`, the target's height goes w of the way to the
+    operator's (its height over its stance ankle over the standing ankle height), and w times
+    the operator's ankle's offset from its step line (`operator_step_line_m`) is added to the
+    horizontal target, once that ankle is lifted above a step's height (`KICK_LIFT_M`); a
+    kick that is still high holds w up (to its smoothstep in that band) past the path's time.
+    The walker still places the steps; the operator's foot heights and kicks reach the
+    character."""
     time_constant_s = config.time_constant_s(gravity_m_per_s2)
     to_world = gait_to_world(heading_rad)
     stance_xy = np.asarray(stance_ankle_in_world_m)[:2]
@@ -427,9 +439,11 @@ def swing_ankle_target_in_world_m(
         if operator_swing_m is None:
             raise ValueError('swing_path="operator" needs operator_swing_m')
         now, at_lift_off = (np.asarray(offset, dtype=float) for offset in operator_swing_m)
-        follow = operator_swing_weight(progress, config.operator_swing_until)
         step = operator_step_line_m(at_lift_off[:2], eased, to_world[:, 0])
-        horizontal = horizontal + follow * (now[:2] - step)
+        kicking = smoothstep((now[2] - KICK_LIFT_M[0]) / (KICK_LIFT_M[1] - KICK_LIFT_M[0]))
+        # A kick is followed until the operator's foot comes down, past the path's time.
+        follow = max(operator_swing_weight(progress, config.operator_swing_until), kicking)
+        horizontal = horizontal + follow * kicking * (now[:2] - step)
         height += follow * (ANKLE_HEIGHT_M + now[2] - height)
     if progress >= 1.0:
         height -= config.landing_depth_m

@@ -209,6 +209,17 @@ def test_the_operator_swing_path_adds_a_kick_to_the_walkers_path() -> None:
         _swing_target(config, 0.1)
 
 
+def test_an_operator_foot_below_the_walkers_clearance_leaves_the_height_alone() -> None:
+    """Half-way, the walker's ankle is at its full clearance; a shuffling operator's 2 cm does
+    not pull it down (a noisy operator's foot heights felled the walk under jitter)."""
+    walker = WalkerLegsConfig(single_stance_s=0.5, double_stance_s=0.1, step_width_m=0.2)
+    config = dataclasses.replace(walker, swing_path="operator")
+    shuffle = np.array([0.0, 0.1, 0.02])
+    target = _swing_target(config, 0.25, operator_swing=(shuffle, shuffle))
+    assert target[2] == pytest.approx(ANKLE_HEIGHT_M + walker.clearance_m)
+    np.testing.assert_allclose(target, _swing_target(walker, 0.25), atol=1e-12)
+
+
 @pytest.mark.parametrize(("height_m", "kicking"), [(0.1, 0.0), (0.15, 0.0), (0.225, 0.5)])
 def test_an_operator_ankle_off_its_step_line_but_low_is_a_step_not_a_kick(
     height_m, kicking

@@ -102,7 +102,8 @@ class WalkerLegsConfig:
             (`ankle_cop_torque_on_foot_in_world_nm`): the ankle strategy; 0: off.
         swing_path: "walker", the swing ankle's path is the walker's own (a smoothstep to the
             foot placement under a sine of ``clearance_m``); "operator", its height is the
-            operator's swing ankle's (scaled, over the stance ankle) and a kick's path off a
+            operator's swing ankle's (scaled, over the stance ankle) where that is higher, and
+            a kick's path off a
             plain step is added to it, through the first ``operator_swing_until`` of the
             path's time, then handed over to the walker's path by a smoothstep over the rest
             (`operator_swing_weight`; a kick, until the operator's foot comes down): the
@@ -400,8 +401,9 @@ def swing_ankle_target_in_world_m(
 
     With ``swing_path="operator"``, ``operator_swing_m`` is the operator's swing ankle from
     its stance ankle, scaled to the character [m, world axes], now and at the lift-off. With
-    the weight w of `operator_swing_weight`, the target's height goes w of the way to the
-    operator's (its height over its stance ankle over the standing ankle height), and w times
+    the weight w of `operator_swing_weight`, the target's height goes w of the way up to the
+    operator's (its height over its stance ankle over the standing ankle height) where that
+    is higher than the walker's own, and w times
     the operator's ankle's offset from its step line (`operator_step_line_m`) is added to the
     horizontal target, once that ankle is lifted above a step's height (`KICK_LIFT_M`); a
     kick that is still high holds w up (to its smoothstep in that band) past the path's time.
@@ -444,7 +446,9 @@ def swing_ankle_target_in_world_m(
         # A kick is followed until the operator's foot comes down, past the path's time.
         follow = max(operator_swing_weight(progress, config.operator_swing_until), kicking)
         horizontal = horizontal + follow * kicking * (now[:2] - step)
-        height += follow * (ANKLE_HEIGHT_M + now[2] - height)
+        # Never below the walker's own clearance: followed down to a noisy operator's foot
+        # heights, the walk fell under 30 mm jitter in 3 of 6 noise seeds (1 above it).
+        height += follow * max(ANKLE_HEIGHT_M + now[2] - height, 0.0)
     if progress >= 1.0:
         height -= config.landing_depth_m
     return np.array([horizontal[0], horizontal[1], height])

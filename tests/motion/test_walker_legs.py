@@ -159,15 +159,14 @@ def test_the_operator_swing_weight_holds_then_hands_over_by_a_smoothstep() -> No
     assert operator_swing_weight(0.5, 0.0) == pytest.approx(0.5)
 
 
-@pytest.mark.parametrize("swing_path", ["kicks", "operator"])
-def test_the_operator_swing_path_adds_a_kick_to_the_walkers_path(swing_path) -> None:
-    """swing_path "kicks" and "operator" (until 0.5) against hand-computed targets: the swing
+def test_the_operator_swing_path_adds_a_kick_to_the_walkers_path() -> None:
+    """swing_path="operator" (until 0.5) against hand-computed targets: the swing
     ankle (the operator's) 0.1 m to the left of its stance ankle at the lift-off, then 0.4 m ahead
     of it and 0.3 m up, as in a kick from standing. Its step line stays at the lift-off (mirrored
     through the stance ankle's lateral line, a point on that line is itself), so the whole
     kick is added to the walker's path, and the height is the operator's."""
     walker = WalkerLegsConfig(single_stance_s=0.5, double_stance_s=0.1, step_width_m=0.2)
-    config = dataclasses.replace(walker, swing_path=swing_path)
+    config = dataclasses.replace(walker, swing_path="operator")
     at_lift_off = np.array([0.0, 0.1, 0.0])
     kick = np.array([0.4, 0.1, 0.3])
     np.testing.assert_allclose(
@@ -181,7 +180,7 @@ def test_the_operator_swing_path_adds_a_kick_to_the_walkers_path(swing_path) -> 
         atol=1e-12,
     )
     # Three-quarters: the path's weight is 1/2, but a kick at or over 0.3 m is followed
-    # whole; an ankle at a step's height (0.1 m) pulls the height ("operator") half-way.
+    # whole; an ankle at a step's height (0.1 m) pulls only the height half-way to its own.
     own = _swing_target(walker, 0.375)
     np.testing.assert_allclose(
         _swing_target(config, 0.375, operator_swing=(kick, at_lift_off)),
@@ -189,10 +188,9 @@ def test_the_operator_swing_path_adds_a_kick_to_the_walkers_path(swing_path) -> 
         atol=1e-12,
     )
     low = np.array([0.4, 0.1, 0.1])
-    lifts = 1.0 if swing_path == "operator" else 0.0  # a step's height: "kicks" leaves it
     np.testing.assert_allclose(
         _swing_target(config, 0.375, operator_swing=(low, at_lift_off)),
-        [own[0], own[1], own[2] + lifts * 0.5 * (ANKLE_HEIGHT_M + 0.1 - own[2])],
+        [own[0], own[1], own[2] + 0.5 * (ANKLE_HEIGHT_M + 0.1 - own[2])],
         atol=1e-12,
     )
     # The path's time is up but the kick is still high (at or over 0.3 m): still followed,
@@ -211,10 +209,9 @@ def test_the_operator_swing_path_adds_a_kick_to_the_walkers_path(swing_path) -> 
         _swing_target(config, 0.1)
 
 
-def test_a_shuffling_operator_foot_pulls_the_height_down_only_with_swing_path_operator() -> None:
-    """Half-way, the walker's ankle is at its full clearance. A shuffling operator's 2 cm
-    brings it down to 2 cm over the standing height with "operator"; with "kicks", a foot
-    under the kick band leaves the walker's path exactly as it is."""
+def test_a_shuffling_operator_foot_brings_the_swing_height_down_to_its_own() -> None:
+    """Half-way, the walker's ankle is at its full clearance; a shuffling operator's 2 cm
+    brings it down to 2 cm over the standing height, its path unchanged."""
     walker = WalkerLegsConfig(single_stance_s=0.5, double_stance_s=0.1, step_width_m=0.2)
     shuffle = np.array([0.05, 0.12, 0.02])
     lifted = np.array([0.0, 0.1, 0.0])
@@ -226,12 +223,6 @@ def test_a_shuffling_operator_foot_pulls_the_height_down_only_with_swing_path_op
         [own[0], own[1], ANKLE_HEIGHT_M + 0.02],
         atol=1e-12,
     )
-    kicks = dataclasses.replace(walker, swing_path="kicks")
-    for t_s in (0.0, 0.25, 0.4, 0.5, 0.6):
-        np.testing.assert_array_equal(
-            _swing_target(kicks, t_s, operator_swing=(shuffle, lifted)),
-            _swing_target(walker, t_s),
-        )
 
 
 @pytest.mark.parametrize(("height_m", "kicking"), [(0.1, 0.0), (0.15, 0.0), (0.225, 0.5)])
@@ -244,20 +235,10 @@ def test_an_operator_ankle_off_its_step_line_but_low_is_a_step_not_a_kick(
     walker = WalkerLegsConfig(single_stance_s=0.5, double_stance_s=0.1, step_width_m=0.2)
     at_lift_off = np.array([0.0, 0.1, 0.0])
     now = np.array([0.4, 0.1, height_m])
-    own = _swing_target(walker, 0.25)
     target = _swing_target(
         dataclasses.replace(walker, swing_path="operator"), 0.25, operator_swing=(now, at_lift_off)
     )
     np.testing.assert_allclose(target, [kicking * 0.4, 0.05, ANKLE_HEIGHT_M + height_m], atol=1e-12)
-    # "kicks": the height too only by the kick band's weight.
-    kicks = _swing_target(
-        dataclasses.replace(walker, swing_path="kicks"), 0.25, operator_swing=(now, at_lift_off)
-    )
-    np.testing.assert_allclose(
-        kicks,
-        [kicking * 0.4, 0.05, own[2] + kicking * (ANKLE_HEIGHT_M + height_m - own[2])],
-        atol=1e-12,
-    )
 
 
 @pytest.mark.parametrize("heading", [0.0, 0.7])

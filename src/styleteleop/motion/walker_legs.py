@@ -42,10 +42,10 @@ LEFT_SIGN = {"left": 1.0, "right": -1.0}  # the character's left is the gait fra
 # (back, right), (forward, left). The sole reaches 0.0435 m behind the ankle, 0.1335 m ahead
 # and 0.045 m to each side (`control.force_distribution.SoleGeometry`): about 0.7 of that.
 ANKLE_COP_LIMITS_M = ((-0.03, -0.03), (0.09, 0.03))
-SWING_PATHS = ("walker", "kicks", "operator")
-# swing_path "kicks" / "operator": the operator's swing ankle (scaled, over its stance ankle)
-# adds its path off the step line (and with "kicks" its height) only as it rises from the
-# first height to the second [m], by a smoothstep. Its steps stay under it: clip:walk's at most 0.18 m, clip:punch's lunge of
+SWING_PATHS = ("walker", "operator")
+# swing_path="operator": the operator's swing ankle (scaled, over its stance ankle) adds its
+# path off the step line only as it rises from the first height to the second [m], by a
+# smoothstep. Its steps stay under it: clip:walk's at most 0.18 m, clip:punch's lunge of
 # 1.1 m to the other side at 0.11 m (added, it felled the punch at every height), while
 # clip:kick's kick rises to 1.15 m (without its path the leg kicked straight up and fell;
 # handed over to the walker's landing on the path's time, it fell 4 of 9 runs backwards).
@@ -101,12 +101,11 @@ class WalkerLegsConfig:
             (`nominal_capture_point_from_stance_ankle_m`), within `ANKLE_COP_LIMITS_M`
             (`ankle_cop_torque_on_foot_in_world_nm`): the ankle strategy; 0: off.
         swing_path: "walker", the swing ankle's path is the walker's own (a smoothstep to the
-            foot placement under a sine of ``clearance_m``); "kicks", the operator's kicks
-            (its swing ankle, scaled, lifted above a step's height over its stance ankle) are
-            added to it, height and path off a plain step, until the operator's foot comes
-            down; "operator", the operator's swing ankle's height is followed too, at any
-            height. Either through the first ``operator_swing_until`` of the path's time, then
-            handed over to the walker's landing by a smoothstep over the rest
+            foot placement under a sine of ``clearance_m``); "operator", the operator's swing
+            ankle's height (scaled, over its stance ankle) is followed, and its kicks (the
+            ankle lifted above a step's height) are added to the path until the operator's
+            foot comes down; through the first ``operator_swing_until`` of the path's time,
+            then handed over to the walker's landing by a smoothstep over the rest
             (`operator_swing_weight`, `swing_ankle_target_in_world_m`).
         operator_swing_until: see ``swing_path``, in [0, 1).
     """
@@ -397,15 +396,14 @@ def swing_ankle_target_in_world_m(
     lifted by a sine of ``clearance_m`` and aimed ``landing_depth_m`` down once
     ``single_stance_s`` is up.
 
-    With ``swing_path`` "kicks" or "operator", ``operator_swing_m`` is the operator's swing
-    ankle from its stance ankle, scaled to the character [m, world axes], now and at the
-    lift-off. Once that ankle is lifted above a step's height (k, a smoothstep over
-    `KICK_LIFT_M`), k w times its offset from its step line (`operator_step_line_m`) is added
-    to the horizontal target, w the weight of `operator_swing_weight` (held up to k past the
-    path's time, so a kick is followed until the operator's foot comes down), and the height
-    goes k w of the way to the operator's (its height over its stance ankle over the standing
-    ankle height); with "operator", w of the way, at any height. Below the kick band "kicks"
-    is the walker's path exactly. The walker still places the steps."""
+    With ``swing_path="operator"``, ``operator_swing_m`` is the operator's swing ankle from
+    its stance ankle, scaled to the character [m, world axes], now and at the lift-off. The
+    height goes w of the way to the operator's (its height over its stance ankle over the
+    standing ankle height), w the weight of `operator_swing_weight`. Once that ankle is
+    lifted above a step's height (k, a smoothstep over `KICK_LIFT_M`), k w times its offset
+    from its step line (`operator_step_line_m`) is added to the horizontal target, and w is
+    held up to k past the path's time, so that a kick is followed until the operator's foot
+    comes down. The walker still places the steps."""
     time_constant_s = config.time_constant_s(gravity_m_per_s2)
     to_world = gait_to_world(heading_rad)
     stance_xy = np.asarray(stance_ankle_in_world_m)[:2]
@@ -434,17 +432,16 @@ def swing_ankle_target_in_world_m(
     landing = stance_xy + to_world @ placement
     horizontal = lift_off + eased * (landing - lift_off)
     height = ANKLE_HEIGHT_M + config.clearance_m * math.sin(math.pi * progress)
-    if config.swing_path != "walker":
+    if config.swing_path == "operator":
         if operator_swing_m is None:
-            raise ValueError(f"swing_path={config.swing_path!r} needs operator_swing_m")
+            raise ValueError('swing_path="operator" needs operator_swing_m')
         now, at_lift_off = (np.asarray(offset, dtype=float) for offset in operator_swing_m)
         step = operator_step_line_m(at_lift_off[:2], eased, to_world[:, 0])
         kicking = smoothstep((now[2] - KICK_LIFT_M[0]) / (KICK_LIFT_M[1] - KICK_LIFT_M[0]))
         # A kick is followed until the operator's foot comes down, past the path's time.
         follow = max(operator_swing_weight(progress, config.operator_swing_until), kicking)
         horizontal = horizontal + follow * kicking * (now[:2] - step)
-        lift = follow if config.swing_path == "operator" else follow * kicking
-        height += lift * (ANKLE_HEIGHT_M + now[2] - height)
+        height += follow * (ANKLE_HEIGHT_M + now[2] - height)
     if progress >= 1.0:
         height -= config.landing_depth_m
     return np.array([horizontal[0], horizontal[1], height])

@@ -7,7 +7,8 @@
   (`control.whole_body`: one bounded least squares per tick over the joint accelerations,
   contact forces and torques) instead of section 6's. Sessions 11-13 (docs/walk-investigation.md):
   the walker's settings are scripts/walker_search.py's candidate 253, plus the lift-off gate,
-  no weight shift and the 6 cm support margin of session 13, and session 14's stance knee.
+  no weight shift and the 6 cm support margin of session 13, session 14's stance knee, and
+  session 16's swing with the operator's foot heights and kicks.
 - ``paper``: the paper's method as written, section 5.3's legs from the operator and section
   6's PID, gravity compensation and CR-VC (`ControllerConfig()`, `MotionConfig()`). In
   PyBullet it falls within 1-4 steps of every moving source (README, "Deviations from the
@@ -85,6 +86,13 @@ def whole_body_walker() -> Method:
                 # Session 13: no lift-off with the capture point far off the stance foot. Not
                 # hips_from_operator_heading: with it the walk fell under 20 mm jitter.
                 max_lift_off_capture_offset_m=0.12,
+                # Session 16: the operator's foot heights and kicks in the swing. Seeds 0-2 x 3
+                # heights: kick 9 of 9 up with max sync 0.060-0.083 s (the walker's own path:
+                # 9, 0.112-0.435 s, and no kick), jump 8 (6), punch, stand 9 (9); the walk 27
+                # of 27 over seeds 0-8, max sync 0.090-0.165 s (0.105-0.173). Its cost: the
+                # walk under 30 mm jitter up in 3 of 6 noise seeds (5), 20 mm jitter and 2 s
+                # out of view 5 (6) (docs/walk-investigation.md, "Session 16").
+                swing_path="operator",
             ),
         ),
     )

@@ -6,19 +6,24 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 from styleteleop.benchmarks.overrides import PRESETS, parse_overrides
 from styleteleop.capture.source import SourceOptions
 from styleteleop.control.controller import ControllerConfig
 from styleteleop.presets import whole_body_walker
+from styleteleop.report.plots import character_link_names
+from styleteleop.report.run_data import read_run_folder
 from styleteleop.teleop import TeleopConfig, TeleopRun
 
 # scripts/walker_search.py's candidate 253 (session 11), its motion.walker_legs settings: the
-# default's, with its own stance knee and without sessions 12-13's single-stance limits.
+# default's, with its own stance knee and swing, without sessions 12-13's single-stance limits.
 CANDIDATE_253_WALKER_LEGS = dataclasses.replace(
     whole_body_walker().motion.walker_legs,
     stance_knee_rad=-0.0467966,
     max_single_stance_s=0.0,
     max_lift_off_capture_offset_m=0.0,
+    swing_path="walker",
 )
 
 
@@ -65,3 +70,35 @@ def test_the_lift_off_gate_keeps_the_walker_up_through_the_punch_clip(tmp_path) 
     )
     assert not TeleopRun(preset, tmp_path / "gate").run()["fell"]
     assert TeleopRun(gateless, tmp_path / "gateless").run()["fell"]
+
+
+def test_the_default_character_kicks_when_the_operator_kicks(tmp_path) -> None:
+    """clip:kick at 1.75 m, seed 0, the first 1.6 s (the kick peaks at ~0.7 s): with the
+    operator's swing (session 16, the default) the kicking ankle goes up 1.17 m at 4.9 m/s
+    (README, "The operator's swing"); with the walker's own swing it stays under 0.12 m
+    and 0.6 m/s."""
+    base = TeleopConfig(
+        source="clip:kick", duration_s=1.6, source_options=SourceOptions(operator_height_m=1.75)
+    )
+    own_swing = dataclasses.replace(
+        base,
+        motion=dataclasses.replace(
+            base.motion,
+            walker_legs=dataclasses.replace(base.motion.walker_legs, swing_path="walker"),
+        ),
+    )
+    ankle = character_link_names().index("right_ankle")
+    peaks = {}
+    for name, config in (("operator", base), ("walker", own_swing)):
+        metrics = TeleopRun(config, tmp_path / name).run()
+        assert not metrics["fell"], (name, metrics["fall_time_s"])
+        links = read_run_folder(tmp_path / name).series(
+            "link_positions_m", shape=(len(character_link_names()), 3)
+        )
+        heights = links.values[:, ankle, 2]
+        speeds = np.linalg.norm(
+            np.gradient(links.values[:, ankle, :2], links.times_s, axis=0), axis=1
+        )
+        peaks[name] = (heights.max(), speeds.max())
+    assert peaks["operator"][0] > 0.5 and peaks["operator"][1] > 2.5, peaks
+    assert peaks["walker"][0] < 0.2 and peaks["walker"][1] < 1.0, peaks

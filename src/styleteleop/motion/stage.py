@@ -485,8 +485,9 @@ class MotionStage:
         self._control_period_s = float(control_period_s)
         self._walker_heading_rad: float | None = None  # `_root_heading_rad`'s filter state
         # ``leg_targets="walker"``: (swing side, lift-off time [s], lift-off ankle [m, world],
-        # the operator's swing ankle from its stance ankle then, scaled [m, world axes]).
-        self._walker_swing: tuple[Side, float, np.ndarray, np.ndarray] | None = None
+        # with ``swing_path="operator"`` the operator's swing ankle from its stance ankle
+        # then, scaled [m, world axes]).
+        self._walker_swing: tuple[Side, float, np.ndarray, np.ndarray | None] | None = None
         # Where each foot the FSM puts on the ground was planted (ankle [m, world]); None while
         # it swings. Both feet stand at the start.
         self._planted_ankles: dict[Side, np.ndarray | None] = {
@@ -694,9 +695,14 @@ class MotionStage:
         if swing is None:
             self._walker_swing = None
             return walker_double_stance_joint_targets(self.config.walker_legs), None
-        operator_swing = self._leg_scale * (
-            operator_positions_m[_OPERATOR_ANKLE[swing]]
-            - operator_positions_m[_OPERATOR_ANKLE[swing.other]]
+        operator_swing = (
+            self._leg_scale
+            * (
+                operator_positions_m[_OPERATOR_ANKLE[swing]]
+                - operator_positions_m[_OPERATOR_ANKLE[swing.other]]
+            )
+            if self.config.walker_legs.swing_path == "operator"
+            else None
         )
         if self._walker_swing is None or self._walker_swing[0] is not swing:
             self._walker_swing = (
@@ -720,7 +726,7 @@ class MotionStage:
             heading,
             operator_speed_m_per_s,
             self.gravity_m_per_s2,
-            (operator_swing, operator_swing_at_lift_off),
+            None if operator_swing is None else (operator_swing, operator_swing_at_lift_off),
         )
         links = state.link_orientations_in_world_xyzw
         joints = walker_leg_joint_targets(

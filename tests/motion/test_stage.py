@@ -509,13 +509,19 @@ def test_a_swing_starts_where_the_foot_lifted_and_reaches_the_step_target(
         )
 
 
-def test_the_stage_gives_the_walkers_legs_in_single_stance(rest_state) -> None:
+@pytest.mark.parametrize("swing_path", ["walker", "operator"])
+def test_the_stage_gives_the_walkers_legs_in_single_stance(rest_state, swing_path) -> None:
     """`leg_targets="walker"` on the lift-off set-up of tests/motion/test_stage.py: the walker's
     timing lifts the left foot on the operator's lift-off, and the legs' targets are
-    `walker_leg_joint_targets` of its first tick (the swing at its lift-off ankle)."""
+    `walker_leg_joint_targets` of its first tick (the swing at its lift-off ankle). With
+    ``swing_path="operator"`` that ankle is aimed higher by the operator's left ankle's 0.2 m
+    lift times H_C / H_H (the legs' ratio, `MotionStage.geometry`'s leg over the operator's
+    0.85 m): on the first tick the operator's weight is 1."""
     model, state = rest_state
     lifted, moving = left_foot_lifting(model, state)
-    config = MotionConfig(engage_s=0.0, leg_targets="walker")
+    config = MotionConfig(
+        engage_s=0.0, leg_targets="walker", walker_legs=WalkerLegsConfig(swing_path=swing_path)
+    )
     stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
     output = stage.update(lifted, moving)
     assert output.stance is StanceState.RIGHT_STANCE
@@ -523,39 +529,12 @@ def test_the_stage_gives_the_walkers_legs_in_single_stance(rest_state) -> None:
     joints = output.targets.joint_positions
     ankle = moving.link_frame_positions_in_world_m[model.link_index("left_ankle")]
     heading = output.features.heading_rad  # the filter starts at the operator's H
-    expected = walker_leg_joint_targets(
-        config.walker_legs,
-        Side.LEFT,
-        np.array([ankle[0], ankle[1], ANKLE_HEIGHT_M]),
-        moving.link_frame_positions_in_world_m[model.link_index("left_hip")],
-        Rotation.from_quat(moving.root_orientation_in_world_xyzw),
-        Rotation.from_quat(moving.link_orientations_in_world_xyzw[model.link_index("left_knee")]),
-        heading,
-    )
-    for name, value in expected.items():
-        np.testing.assert_allclose(joints[name], value, atol=1e-12)
-
-
-def test_the_stages_walker_swing_takes_the_operators_swing_ankle_height(rest_state) -> None:
-    """``swing_path="operator"`` on the same lift-off: the operator's left ankle is 0.2 m up,
-    so on the swing's first tick (the path at its lift-off, the operator's weight 1) the
-    swing ankle is aimed at the character's own lift-off ankle, 0.2 m x H_C / H_H (the legs'
-    ratio, `MotionStage.geometry`'s leg over the operator's 0.85 m) over the standing height."""
-    model, state = rest_state
-    lifted, moving = left_foot_lifting(model, state)
-    config = MotionConfig(
-        engage_s=0.0,
-        leg_targets="walker",
-        walker_legs=WalkerLegsConfig(swing_path="operator"),
-    )
-    stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
-    output = stage.update(lifted, moving)
-    assert output.stance is StanceState.RIGHT_STANCE
     positions = lifted.joint_positions_in_world_m
     lift_m = positions[Joint.ANKLE_LEFT][2] - positions[Joint.ANKLE_RIGHT][2]
     assert lift_m == pytest.approx(0.2)
-    ankle = moving.link_frame_positions_in_world_m[model.link_index("left_ankle")]
-    height = ANKLE_HEIGHT_M + stage.geometry.leg_length_m / 0.85 * lift_m
+    height = ANKLE_HEIGHT_M
+    if swing_path == "operator":
+        height += stage.geometry.leg_length_m / 0.85 * lift_m
     expected = walker_leg_joint_targets(
         config.walker_legs,
         Side.LEFT,
@@ -563,10 +542,10 @@ def test_the_stages_walker_swing_takes_the_operators_swing_ankle_height(rest_sta
         moving.link_frame_positions_in_world_m[model.link_index("left_hip")],
         Rotation.from_quat(moving.root_orientation_in_world_xyzw),
         Rotation.from_quat(moving.link_orientations_in_world_xyzw[model.link_index("left_knee")]),
-        output.features.heading_rad,
+        heading,
     )
     for name, value in expected.items():
-        np.testing.assert_allclose(output.targets.joint_positions[name], value, atol=1e-12)
+        np.testing.assert_allclose(joints[name], value, atol=1e-12)
 
 
 def test_the_stages_walker_lifts_only_with_the_capture_point_near_the_stance_foot(

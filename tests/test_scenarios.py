@@ -124,3 +124,29 @@ def test_only_operators_takes_heights(capsys) -> None:
 
     assert main(["scenario", "sync", "--heights", "1.6"]) == 2
     assert "only the operators scenario takes heights" in capsys.readouterr().err
+
+
+def test_a_scenarios_seed_reaches_its_virtual_sensor(tmp_path: Path) -> None:
+    """``--seed`` is the noise seed of the scenario's clip: the quick sync's walk at seed 3
+    records it in scenario.json and in each run's config, and its noisy frames differ from
+    seed 0's (the same clip, the same length)."""
+    from styleteleop.cli import main
+
+    frames = {}
+    for seed in (0, 3):
+        out = tmp_path / f"seed{seed}"
+        assert main(["scenario", "sync", "--quick", "--seed", str(seed), "--out", str(out)]) == 0
+        assert json.loads((out / "scenario.json").read_text())["parameters"]["seed"] == seed
+        config = json.loads((out / "with_compensation" / "config.json").read_text())
+        assert config["teleop"]["source_options"]["seed"] == seed
+        operator = json.loads((out / "with_compensation" / "operator.k4a.json").read_text())
+        frames[seed] = operator["frames"][5]
+    assert frames[0] != frames[3]
+
+
+def test_the_styles_scenario_takes_no_seed(capsys) -> None:
+    from styleteleop.cli import main
+
+    assert main(["scenario", "styles", "--seed", "1"]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "noiseless mocap walks" in error

@@ -260,6 +260,10 @@ def _cmd_scenario(args: argparse.Namespace) -> int:
         if args.name not in ("styles", "kick-ball"):
             raise InputError("--bvh", "", "only the styles and kick-ball scenarios take walks")
         options["bvh_files"] = [Path(path) for path in args.bvh]
+    if args.seed is not None:
+        if args.name == "styles":
+            raise InputError("--seed", "", "the styles scenario plays noiseless mocap walks")
+        options["seed"] = args.seed
     if args.heights is not None:
         if args.name != "operators":
             raise InputError("--heights", "", "only the operators scenario takes heights")
@@ -648,6 +652,15 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="M,M,...",
         help="operators: the operator heights [m] (default 1.55,1.75,1.95; --quick 1.75)",
+    )
+    scenario.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        metavar="N",
+        help="the virtual sensor's noise seed (default 0) of the clips and the reactive "
+        "operator: sync, push-step, push-wave, operators (the jump), kick-ball (clip:walk and "
+        "the kick after it); recorded in scenario.json",
     )
     _add_set_option(
         scenario,

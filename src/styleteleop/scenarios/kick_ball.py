@@ -142,11 +142,14 @@ def ball_centre_for_strike(strike: Strike, ball_radius_m: float) -> np.ndarray:
     return np.array([xy[0], xy[1], ball_radius_m])
 
 
-def kick_recording(walk: str, walk_s: float, still_after_s: float) -> tuple[Recording, Kick]:
+def kick_recording(
+    walk: str, walk_s: float, still_after_s: float, seed: int = 0
+) -> tuple[Recording, Kick]:
     """The operator: ``walk`` (a file or ``clip:walk``) for ``walk_s``, then the kick clip at
-    the walk's stature and frame rate, then standing still; and the clip's kick."""
+    the walk's stature and frame rate, then standing still; and the clip's kick. ``seed``: a
+    clip's sensor noise."""
     is_clip = walk.startswith("clip:")
-    walking = load_recording(walk, SourceOptions(duration_s=walk_s))
+    walking = load_recording(walk, SourceOptions(duration_s=walk_s, seed=seed))
     # Mocap walks are noiseless: the kick that follows them is too; a clip walk's is not.
     kick = load_recording(
         KICK_CLIP,
@@ -154,6 +157,7 @@ def kick_recording(walk: str, walk_s: float, still_after_s: float) -> tuple[Reco
             operator_height_m=operator_stature(walking)[0],
             capture_rate_hz=walking.rate_hz,
             noise="default" if is_clip else "none",
+            seed=seed,
         ),
     )
     chained = chain_recordings(walking, kick, BLEND_S)
@@ -273,8 +277,10 @@ def run_kick_ball(
     quick: bool = False,
     progress: Progress | None = None,
     bvh_files: Sequence[Path] | None = None,
+    seed: int = 0,
 ) -> ScenarioResult:
-    """Walk to the ball and kick it, per walk (one in the quick form), into ``out_dir``."""
+    """Walk to the ball and kick it, per walk (one in the quick form), into ``out_dir``;
+    ``seed``: the clips' sensor noise (the mocap walks and the kick after them have none)."""
     walks = walk_specs(bvh_files)
     if quick:
         walks = dict(list(walks.items())[:1])
@@ -291,10 +297,13 @@ def run_kick_ball(
             "ball_radius_m": SOCCER_BALL_RADIUS_M,
             "ball_mass_kg": SOCCER_BALL_MASS_KG,
             "min_ball_travel_m": MIN_BALL_TRAVEL_M,
+            "seed": seed,
         },
     )
     # Every operator built (and its ball placed) before the first run: bad input fails at once.
-    operators = {style: kick_recording(walk, walk_s, still_s) for style, walk in walks.items()}
+    operators = {
+        style: kick_recording(walk, walk_s, still_s, seed) for style, walk in walks.items()
+    }
     tracks: dict[str, KickTrack] = {}
     for style, (recording, kick) in operators.items():
         strike, _, toes = predicted_strike(recording, kick)

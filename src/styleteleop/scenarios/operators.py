@@ -43,8 +43,10 @@ def run_operators(
     progress: Progress | None = None,
     squat_file: Path | None = None,
     heights_m: tuple[float, ...] | None = None,
+    seed: int = 0,
 ) -> ScenarioResult:
-    """The runs and checks; ``heights_m`` replaces `HEIGHTS_M` (``--quick``: 1.75 m)."""
+    """The runs and checks; ``heights_m`` replaces `HEIGHTS_M` (``--quick``: 1.75 m); the
+    jump clip's virtual sensor noise seeded ``seed`` (a squat file is played as recorded)."""
     heights = heights_m if heights_m is not None else ((1.75,) if quick else HEIGHTS_M)
     result = ScenarioResult(
         "operators",
@@ -52,6 +54,7 @@ def run_operators(
             "heights_m": heights,
             "squat_file": str(squat_file) if squat_file else None,
             "settle_s": SETTLE_S,
+            "seed": seed,
         },
     )
     squat = None
@@ -69,7 +72,7 @@ def run_operators(
             )
         jump_s = 2.0 if quick else None
         jump = load_recording(
-            "clip:jump", SourceOptions(operator_height_m=height, duration_s=jump_s)
+            "clip:jump", SourceOptions(operator_height_m=height, duration_s=jump_s, seed=seed)
         )
         runs[f"jump_{height:.2f}m"] = (
             TeleopConfig(source="clip:jump", duration_s=None),

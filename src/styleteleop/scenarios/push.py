@@ -381,12 +381,18 @@ def draw_push_recovery(run: RunData, operator: ReactiveOperator, ball: BallHit) 
 
 
 def run_push_step(
-    out_dir: Path, quick: bool = False, progress: Progress | None = None
+    out_dir: Path, quick: bool = False, progress: Progress | None = None, seed: int = 0
 ) -> ScenarioResult:
-    return run_push_scenario(SCENARIOS["push-step"], out_dir, quick, progress)
+    """push-step with the reactive operator's sensor noise seeded ``seed``."""
+    return run_push_scenario(
+        SCENARIOS["push-step"], out_dir, quick, progress, ReactiveOperatorConfig(seed=seed)
+    )
 
 
 def run_push_wave(
-    out_dir: Path, quick: bool = False, progress: Progress | None = None
+    out_dir: Path, quick: bool = False, progress: Progress | None = None, seed: int = 0
 ) -> ScenarioResult:
-    return run_push_scenario(SCENARIOS["push-wave"], out_dir, quick, progress)
+    """push-wave with the reactive operator's sensor noise seeded ``seed``."""
+    return run_push_scenario(
+        SCENARIOS["push-wave"], out_dir, quick, progress, ReactiveOperatorConfig(seed=seed)
+    )

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
+from styleteleop.capture.source import SourceOptions
 from styleteleop.report.plots import draw_stance_timelines
 from styleteleop.report.run_data import read_run_folder
 from styleteleop.report.run_report import figure_png
@@ -22,11 +23,16 @@ PAPER_MAX_DELAY_WITHOUT_S = 0.798
 
 
 def run_sync(
-    out_dir: Path, quick: bool = False, progress: Progress | None = None
+    out_dir: Path, quick: bool = False, progress: Progress | None = None, seed: int = 0
 ) -> ScenarioResult:
+    """The walk with and without compensation, its virtual sensor's noise seeded ``seed``."""
     duration_s = 4.0 if quick else 20.0
-    result = ScenarioResult("sync", parameters={"source": "clip:walk", "duration_s": duration_s})
-    base = TeleopConfig(source="clip:walk", duration_s=duration_s)
+    result = ScenarioResult(
+        "sync", parameters={"source": "clip:walk", "duration_s": duration_s, "seed": seed}
+    )
+    base = TeleopConfig(
+        source="clip:walk", duration_s=duration_s, source_options=SourceOptions(seed=seed)
+    )
     runs = {
         "with_compensation": base,
         "without_compensation": dataclasses.replace(

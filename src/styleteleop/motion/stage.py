@@ -357,11 +357,18 @@ def capture_point_off_foot_m(
     return float(np.hypot(sideways_m, min(0.0, forward_m)))
 
 
+def operator_swing_ankle_from_stance_m(
+    operator_positions_in_world_m: np.ndarray, swing: Side
+) -> np.ndarray:
+    """The operator's swing ankle from their stance ankle [m, world x, y, z]."""
+    positions = operator_positions_in_world_m
+    return positions[_OPERATOR_ANKLE[swing]] - positions[_OPERATOR_ANKLE[swing.other]]
+
+
 def operator_step_m(operator_positions_in_world_m: np.ndarray, swing: Side) -> np.ndarray:
     """The operator's swing ankle from their stance ankle [m, world x, y]: the step 5.3 scales
     onto the character's stance ankle (`lower_body.optimise_lower_body_pose`)."""
-    positions = operator_positions_in_world_m
-    return (positions[_OPERATOR_ANKLE[swing]] - positions[_OPERATOR_ANKLE[swing.other]])[:2]
+    return operator_swing_ankle_from_stance_m(operator_positions_in_world_m, swing)[:2]
 
 
 def lift_off_offset_remaining_m(
@@ -695,13 +702,10 @@ class MotionStage:
         if swing is None:
             self._walker_swing = None
             return walker_double_stance_joint_targets(self.config.walker_legs), None
+        config = self._walker_config
         operator_swing = (
-            self._leg_scale
-            * (
-                operator_positions_m[_OPERATOR_ANKLE[swing]]
-                - operator_positions_m[_OPERATOR_ANKLE[swing.other]]
-            )
-            if self.config.walker_legs.swing_path == "operator"
+            self._leg_scale * operator_swing_ankle_from_stance_m(operator_positions_m, swing)
+            if config.swing_path == "operator"
             else None
         )
         if self._walker_swing is None or self._walker_swing[0] is not swing:
@@ -714,7 +718,6 @@ class MotionStage:
         _, lifted_s, lift_off_ankle, operator_swing_at_lift_off = self._walker_swing
         heading = self._walker_heading_rad
         operator_speed_m_per_s = forward_speed_m_per_s(heading, operator_velocity_m_per_s)
-        config = self._walker_config
         ankle_target = swing_ankle_target_in_world_m(
             config,
             swing,

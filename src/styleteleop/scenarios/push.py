@@ -380,19 +380,15 @@ def draw_push_recovery(run: RunData, operator: ReactiveOperator, ball: BallHit) 
     return figure
 
 
-def run_push_step(
-    out_dir: Path, quick: bool = False, progress: Progress | None = None, seed: int = 0
+def run_push(
+    name: str,
+    out_dir: Path,
+    quick: bool = False,
+    progress: Progress | None = None,
+    seed: int = 0,
 ) -> ScenarioResult:
-    """push-step with the reactive operator's sensor noise seeded ``seed``."""
+    """The push scenario ``name`` (push-step, push-wave) with the reactive operator's sensor
+    noise seeded ``seed``."""
     return run_push_scenario(
-        SCENARIOS["push-step"], out_dir, quick, progress, ReactiveOperatorConfig(seed=seed)
-    )
-
-
-def run_push_wave(
-    out_dir: Path, quick: bool = False, progress: Progress | None = None, seed: int = 0
-) -> ScenarioResult:
-    """push-wave with the reactive operator's sensor noise seeded ``seed``."""
-    return run_push_scenario(
-        SCENARIOS["push-wave"], out_dir, quick, progress, ReactiveOperatorConfig(seed=seed)
+        SCENARIOS[name], out_dir, quick, progress, ReactiveOperatorConfig(seed=seed)
     )

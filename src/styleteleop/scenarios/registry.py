@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -10,7 +11,7 @@ from styleteleop.errors import InputError
 from styleteleop.scenarios.base import RUN_OVERRIDES, Progress, write_scenario
 from styleteleop.scenarios.kick_ball import run_kick_ball
 from styleteleop.scenarios.operators import run_operators
-from styleteleop.scenarios.push import run_push_step, run_push_wave
+from styleteleop.scenarios.push import run_push
 from styleteleop.scenarios.styles import run_styles
 from styleteleop.scenarios.sync import run_sync
 
@@ -19,8 +20,8 @@ SCENARIOS = {
     "operators": run_operators,
     "styles": run_styles,
     "kick-ball": run_kick_ball,
-    "push-step": run_push_step,
-    "push-wave": run_push_wave,
+    "push-step": partial(run_push, "push-step"),
+    "push-wave": partial(run_push, "push-wave"),
 }
 
 

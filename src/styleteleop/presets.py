@@ -7,8 +7,9 @@
   (`control.whole_body`: one bounded least squares per tick over the joint accelerations,
   contact forces and torques) instead of section 6's. Sessions 11-13 (docs/walk-investigation.md):
   the walker's settings are scripts/walker_search.py's candidate 253, plus the lift-off gate,
-  no weight shift and the 6 cm support margin of session 13, session 14's stance knee, and
-  session 16's swing with the operator's foot heights and kicks.
+  no weight shift and the 6 cm support margin of session 13, session 14's stance knee,
+  session 16's swing with the operator's foot heights and kicks, and session 17's looser
+  sideways COM row in single stance.
 - ``paper``: the paper's method as written, section 5.3's legs from the operator and section
   6's PID, gravity compensation and CR-VC (`ControllerConfig()`, `MotionConfig()`). In
   PyBullet it falls within 1-4 steps of every moving source (README, "Deviations from the
@@ -59,6 +60,13 @@ def whole_body_walker() -> Method:
                 # seeds (4); push-wave recovers (it fell). A root weight of 2 throughout fell
                 # the walk under 20 mm jitter and 2 s out of view (docs/walk-investigation.md).
                 hip_strategy_root_weight_kg_m2=2.0,
+                # Session 17: in single stance a quarter of the COM row's sideways pull. Whole,
+                # it held the COM over the stance sole, the next step's width limit clipped, and
+                # the character side-stepped away from the operator's path (the normal BVH walk
+                # at 62 deg to it); at 0 the steps widened to the 0.4 m limit and the
+                # not-confident walk stood still in a wide double stance (7 of 13 steps)
+                # (docs/walk-investigation.md, "Session 17").
+                single_stance_lateral_com_kp_scale=0.25,
             ),
         ),
         motion=dataclasses.replace(

@@ -18,6 +18,7 @@ def test_reduced_falls_bench() -> None:
             "character_steps",
             "operator_steps",
             "com_travel_ratio",
+            "com_travel_direction_error_deg",
         }
         assert 0 < row["duration_s"] <= 1.0 + 1e-9
         assert row["character_steps"] >= 0 and row["operator_steps"] >= 0

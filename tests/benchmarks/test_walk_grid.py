@@ -31,6 +31,7 @@ RUN_KEYS = {
     "character_steps",
     "operator_steps",
     "com_travel_ratio",
+    "com_travel_direction_error_deg",
     "wall_s",
 }
 SUMMARY_KEYS = {"mean_fall_time_s", "min_fall_time_s", "stood", "runs"}

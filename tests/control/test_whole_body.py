@@ -16,6 +16,7 @@ from styleteleop.control.damping import character_link_jacobians
 from styleteleop.control.force_distribution import SoleGeometry, sole_points_in_world_m
 from styleteleop.control.whole_body import (
     WholeBodyConfig,
+    com_row_acceleration_m_per_s2,
     convex_hull_2d,
     distance_outside_polygon_2d,
     friction_pyramid_edges,
@@ -303,3 +304,54 @@ def test_the_root_rows_weight_falls_to_the_hip_strategys_as_the_capture_point_ne
     )
     state = dataclasses.replace(rest, com_position_in_world_m=np.array([0.5, 1.1, 0.981]))
     assert off._root_weight_kg_m2(state, square) == pytest.approx(5.0)
+
+
+def test_the_com_rows_lateral_position_gain_is_scaled_along_the_axis_only():
+    """kp 60, kd 15; error (0.1, 0.2, 0.05) m, (0.4, -0.2, 0) m/s; lateral axis y, scale 0.25:
+    x 6 + 6, y 0.25 * 12 - 3, z 3."""
+    error, rate = np.array([0.1, 0.2, 0.05]), np.array([0.4, -0.2, 0.0])
+    np.testing.assert_allclose(
+        com_row_acceleration_m_per_s2(60.0, 15.0, error, rate), [12.0, 9.0, 3.0]
+    )
+    np.testing.assert_allclose(
+        com_row_acceleration_m_per_s2(60.0, 15.0, error, rate, np.array([0.0, 1.0, 0.0]), 0.25),
+        [12.0, 0.0, 3.0],
+    )
+    # Along a diagonal axis only that part goes: the part along (1, -1) stays whole.
+    diagonal = np.array([1.0, 1.0, 0.0]) / np.sqrt(2.0)
+    scaled = com_row_acceleration_m_per_s2(60.0, 15.0, error, np.zeros(3), diagonal, 0.0)
+    np.testing.assert_allclose(scaled @ diagonal, 0.0, atol=1e-12)
+    np.testing.assert_allclose(scaled[0] - scaled[1], 60.0 * (0.1 - 0.2))
+
+
+def test_in_single_stance_the_sideways_pull_is_across_the_roots_target_heading():
+    """The character's rest state, its COM target 0.1 m off in x and in y, the root's target
+    turned to face +y (so the lateral axis is -x); at scale 0 the single stance's row keeps
+    only the y pull (kp 0.1), the double stance's both."""
+    from scipy.spatial.transform import Rotation
+
+    from styleteleop.conventions import Y_UP_TO_Z_UP
+    from styleteleop.motion.stance import StanceState
+
+    with World(WorldConfig()) as world:
+        character = Character(world)
+        state = character.read_state()
+    config = ControllerConfig(
+        law="whole_body", whole_body=WholeBodyConfig(single_stance_lateral_com_kp_scale=0.0)
+    )
+    controller = WholeBodyController(character.model, config)
+    facing_y = (Rotation.from_euler("z", 90.0, degrees=True) * Y_UP_TO_Z_UP).as_quat()
+    targets = dataclasses.replace(
+        start_pose_targets(state),
+        root_orientation_in_world_xyzw=facing_y,
+        com_position_in_world_m=state.com_position_in_world_m + np.array([0.1, 0.1, 0.0]),
+        stance=StanceState.LEFT_STANCE,
+    )
+    still = dataclasses.replace(state, com_velocity_in_world_m_per_s=np.zeros(3))
+    kp = config.whole_body.com_kp_per_s2
+    single = controller._com_acceleration_m_per_s2(still, targets, None)
+    np.testing.assert_allclose(single, [0.0, kp * 0.1, 0.0], atol=1e-9)
+    double = dataclasses.replace(targets, stance=StanceState.DOUBLE_STANCE)
+    np.testing.assert_allclose(
+        controller._com_acceleration_m_per_s2(still, double, None), [kp * 0.1, kp * 0.1, 0.0]
+    )

@@ -18,13 +18,12 @@ from styleteleop.motion.input_watch import (
     fallback_lower_body_pose,
     feet_middle_xy,
     ramp_progress,
-    root_heading_rad,
     standing_fallback_targets,
 )
 from styleteleop.motion.interpolation import smoothstep
 from styleteleop.motion.stage import LEG_JOINT_NAMES, character_lower_body_geometry
 from styleteleop.motion.stance import StanceState
-from styleteleop.sim.character import Character
+from styleteleop.sim.character import Character, root_heading_rad
 from styleteleop.sim.world import World, WorldConfig
 
 UPPER_BODY = ("chest", "neck", "right_shoulder", "right_elbow", "left_shoulder", "left_elbow")

@@ -11,11 +11,12 @@ import pytest
 from styleteleop.capture.frame import JointConfidence, OperatorFrame, Recording
 from styleteleop.capture.joints import JOINT_COUNT, Joint
 from styleteleop.metrics.locomotion import horizontal_travel_m
+from styleteleop.report.run_data import RunData
 from styleteleop.scenarios import kick_ball
 from styleteleop.scenarios.kick_ball import (
-    Strike,
-    ball_centre_for_strike,
+    ball_centre_ahead_m,
     kick_of,
+    measured_practice,
     strike_on_path,
     walk_specs,
 )
@@ -59,14 +60,62 @@ def test_the_strike_is_where_the_rising_toe_crosses_the_balls_centre_height() ->
     assert strike.time_s == pytest.approx(0.26)
     np.testing.assert_allclose(strike.toe_in_world_m, [0.26, 0.0, 0.11])
     np.testing.assert_allclose(strike.direction_in_world_xy, [1.0, 0.0])
-    np.testing.assert_allclose(ball_centre_for_strike(strike, 0.11), [0.37, 0.0, 0.11])
     with pytest.raises(ValueError, match="never below"):
         strike_on_path(times, toe + [0, 0, 0.2], peak_index=4, ball_radius_m=0.11)
 
 
-def test_the_ball_goes_one_radius_ahead_along_the_toes_motion() -> None:
-    strike = Strike(1.0, np.array([1.0, 2.0, 0.11]), np.array([0.6, -0.8]))
-    np.testing.assert_allclose(ball_centre_for_strike(strike, 0.5), [1.3, 1.6, 0.5])
+def test_the_ball_goes_beyond_the_strike_along_the_way() -> None:
+    """Strike (1, 2), way (0.6, -0.8), 0.5 m beyond, radius 0.1: centre 0.6 m along the way."""
+    centre = ball_centre_ahead_m(np.array([1.0, 2.0]), np.array([0.6, -0.8]), 0.5, 0.1)
+    np.testing.assert_allclose(centre, [1.36, 1.52, 0.1])
+
+
+def practice_run(heading_rad: float) -> RunData:
+    """A hand-made practice run at 0.1 s ticks: the COM still at (1, 2), the root facing
+    ``heading_rad``, the right foot flat and facing it, its ankle 0.05 m up, 5 (t - 0.3)^2 m
+    along the heading from 0.3 s (speeding up) and rising 0.1 m per tick from 0.4 s."""
+    from scipy.spatial.transform import Rotation
+
+    from styleteleop.conventions import Y_UP_TO_Z_UP
+    from styleteleop.report.plots import character_link_names
+
+    names = character_link_names()
+    facing = (Rotation.from_euler("z", heading_rad) * Y_UP_TO_Z_UP).as_quat().tolist()
+    forward = np.array([np.cos(heading_rad), np.sin(heading_rad), 0.0])
+    ticks = []
+    for k in range(10):
+        t = 0.1 * k
+        ankle = np.array([1.0, 2.0, 0.05]) + 5.0 * max(t - 0.3, 0.0) ** 2 * forward
+        ankle[2] += 0.1 * max(k - 4, 0)
+        links = np.zeros((len(names), 3))
+        links[names.index("right_ankle")] = ankle
+        ticks.append(
+            {
+                "time_s": t,
+                "com_position_m": [1.0, 2.0, 0.9],
+                "root_orientation_xyzw": facing,
+                "link_positions_m": links.tolist(),
+                "foot_orientations_xyzw": {"right": facing, "left": facing},
+            }
+        )
+    return RunData(Path("practice"), {}, None, (), tuple(ticks), None)
+
+
+@pytest.mark.parametrize("heading_rad", [0.0, np.pi / 2])
+def test_the_practice_reach_is_the_toes_strike_from_the_com_in_the_heading_frame(heading_rad):
+    """The toe is 0.1335 m ahead of the ankle, 0.05 m below it (the sole's front): 0.1 m up at
+    0.5 s, 0.2 m at 0.6 s, so it crosses 0.11 m a tenth of the way, at 0.51 s and (linearly
+    between 0.2 and 0.45 m) 0.225 m ahead: the reach is (0.1335 + 0.225, 0) m, 0.51 s after a
+    kick started at 0."""
+    practice = measured_practice(practice_run(heading_rad), "right", 0.0, 0.9)
+    x, y = practice.reach.strike_from_com_in_heading_m
+    assert (x, y) == (pytest.approx(0.1335 + 0.225), pytest.approx(0.0, abs=1e-12))
+    assert practice.reach.delay_s == pytest.approx(0.51)
+    forward = np.array([np.cos(heading_rad), np.sin(heading_rad)])
+    np.testing.assert_allclose(practice.way_in_world, forward, atol=1e-12)
+    np.testing.assert_allclose(practice.strike_in_world_m, [1.0, 2.0] + x * forward, atol=1e-12)
+    with pytest.raises(ValueError, match="ends before"):
+        measured_practice(practice_run(heading_rad), "right", 2.0, 0.9)
 
 
 def test_horizontal_displacement_ignores_height() -> None:
@@ -128,7 +177,7 @@ def test_the_ball_is_recorded_every_tick_from_where_it_was_placed(quick_kick) ->
 
 def test_the_prediction_maps_the_operator_as_the_run_did(quick_kick) -> None:
     """The predicted path's mapping is the motion stage's: the operator's scaled pelvis it
-    predicts is the run's recorded ``target_root_position_m`` (horizontally; ticks fall on
+    predicts is the practice run's recorded ``target_root_position_m`` (horizontally; ticks fall on
     physics steps, so the times differ by under one step)."""
     from styleteleop.scenarios.kick_ball import (
         QUICK_STILL_AFTER_S,
@@ -138,9 +187,10 @@ def test_the_prediction_maps_the_operator_as_the_run_did(quick_kick) -> None:
     )
 
     _, out, walk = quick_kick
-    recording, _ = kick_recording(str(walk), QUICK_WALK_S, QUICK_STILL_AFTER_S)
+    recording, _, _ = kick_recording(str(walk), QUICK_WALK_S, QUICK_STILL_AFTER_S)
     times, pelvis = predicted_joint_path(recording, Joint.PELVIS)
-    ticks = [json.loads(line) for line in (out / "normal" / "trajectory.jsonl").open()]
+    practice = out / "normal-practice" / "trajectory.jsonl"
+    ticks = [json.loads(line) for line in practice.open()]
     driven = [tick for tick in ticks if "target_root_position_m" in tick]
     assert len(driven) > 100
     run_times = np.array([tick["time_s"] for tick in driven])

@@ -69,6 +69,17 @@ def test_the_second_starts_where_the_first_ends_facing_its_way() -> None:
     assert np.all(np.diff(chained.timestamps_s) > 0)
 
 
+def test_a_turned_second_faces_that_much_further() -> None:
+    """Turned 30 deg further: heading 120 deg, the head 0.5 m ahead along it."""
+    turned = chain_recordings(walk_along_y(), standing_facing_x(), 0.0, turn_rad=np.pi / 6)
+    placed = turned.frames[10]
+    np.testing.assert_allclose(placed.position(Joint.PELVIS), [0.0, 0.9, 0.9], atol=1e-12)
+    assert heading_rad(placed.positions_in_world_m) == pytest.approx(2 * np.pi / 3)
+    ahead = 0.5 * np.array([np.cos(2 * np.pi / 3), np.sin(2 * np.pi / 3), 0.0])
+    np.testing.assert_allclose(placed.position(Joint.HEAD), [0.0, 0.9, 0.9] + ahead, atol=1e-12)
+    assert turned.metadata["chain"]["yaw_rad"] == pytest.approx(2 * np.pi / 3)
+
+
 def test_the_blend_starts_on_the_held_last_pose_and_ends_on_the_second() -> None:
     first, second = walk_along_y(), standing_facing_x()
     unblended = chain_recordings(first, second, blend_s=0.0)

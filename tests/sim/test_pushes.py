@@ -9,13 +9,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from styleteleop.conventions import Y_UP_TO_Z_UP
+from styleteleop.sim.character import root_heading_rad
 from styleteleop.sim.pushes import (
     BALL_START_DISTANCE_M,
     BallHit,
     BallSchedule,
     aim_point_in_world_m,
     direction_in_world,
-    heading_yaw_rad,
 )
 
 # The character as loaded (root authored Y-up), then turned to face +y (yaw +90 deg).
@@ -23,9 +23,9 @@ LOADED_XYZW = Y_UP_TO_Z_UP.as_quat()
 FACING_LEFT_XYZW = (Rotation.from_euler("z", 90.0, degrees=True) * Y_UP_TO_Z_UP).as_quat()
 
 
-def test_heading_yaw_of_the_loaded_and_the_turned_character() -> None:
-    assert heading_yaw_rad(LOADED_XYZW) == pytest.approx(0.0, abs=1e-12)
-    assert heading_yaw_rad(FACING_LEFT_XYZW) == pytest.approx(math.pi / 2)
+def test_root_heading_of_the_loaded_and_the_turned_character() -> None:
+    assert root_heading_rad(LOADED_XYZW) == pytest.approx(0.0, abs=1e-12)
+    assert root_heading_rad(FACING_LEFT_XYZW) == pytest.approx(math.pi / 2)
 
 
 def test_a_ball_from_the_front_moves_against_the_heading() -> None:

@@ -37,13 +37,14 @@ RUN_ROW_KEYS = (
     "character_steps",
     "operator_steps",
     "com_travel_ratio",
+    "com_travel_direction_error_deg",
 )
 
 
 def run_row(metrics: dict[str, Any]) -> dict[str, Any]:
     """One run's row of a bench: fell?, the first fall, simulated time, max sync delay, MPJPE,
-    the steps the character and the operator took and how far the character went
-    (`metrics.locomotion`: a character that stands still while the operator walks does not
+    the steps the character and the operator took, how far the character went and how far
+    off the operator's direction (`metrics.locomotion`: a character that stands still while the operator walks does not
     fall either)."""
     return {key: metrics.get(key) for key in RUN_ROW_KEYS}
 
@@ -127,8 +128,8 @@ def format_falls_table(result: dict[str, Any]) -> str:
     """A markdown table of the runs, then the sync delays and the verdict."""
     lines = [
         "| run | fell | fall time | simulated | max sync delay | MPJPE local | steps (character / "
-        "operator) | COM travel |",
-        "|---|---|---|---|---|---|---|---|",
+        "operator) | COM travel | travel direction off the operator's |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
 
     def shown(value: Any, pattern: str) -> str:
@@ -142,7 +143,8 @@ def format_falls_table(result: dict[str, Any]) -> str:
             f"| {shown(row['duration_s'], '{:.2f} s')} | {shown(row['sync_delay_max_s'], '{:.3f} s')} "
             f"| {shown(row['mpjpe_local_mm'], '{:.0f} mm')} "
             f"| {shown(row.get('character_steps'), '{}')} / {shown(row.get('operator_steps'), '{}')} "
-            f"| {shown(row.get('com_travel_ratio'), '{:.2f}')} |"
+            f"| {shown(row.get('com_travel_ratio'), '{:.2f}')} "
+            f"| {shown(row.get('com_travel_direction_error_deg'), '{:+.0f} deg')} |"
         )
     sync = result["walk_sync"]
     if sync:

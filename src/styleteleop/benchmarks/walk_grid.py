@@ -138,7 +138,7 @@ def grid_cells(
 
 def run_cell(cell: GridCell) -> dict[str, Any]:
     """Run one cell (in this process): fell?, fall time, simulated time, max sync delay,
-    local MPJPE, the steps taken and the COM travel (`falls.run_row`), with its variant,
+    local MPJPE, the steps taken and the COM travel and its direction (`falls.run_row`), with its variant,
     height, seed and wall time."""
     start = time.perf_counter()
     row = run_row(TeleopRun(cell.config(), cell.run_dir).run())
@@ -156,6 +156,7 @@ def run_cell(cell: GridCell) -> dict[str, Any]:
         "character_steps": row["character_steps"],
         "operator_steps": row["operator_steps"],
         "com_travel_ratio": row["com_travel_ratio"],
+        "com_travel_direction_error_deg": row["com_travel_direction_error_deg"],
         "wall_s": time.perf_counter() - start,
     }
 

@@ -128,7 +128,12 @@ class WholeBodyConfig:
     added to the COM row's target acceleration, as the paper adds it to the COM force.
     ``hip_strategy_root_weight_kg_m2`` (0: off) and ``hip_strategy_margin_m``: the root row's
     weight in a double stance whose capture point nears the support polygon's edge
-    (`hip_strategy_root_weight_kg_m2`, the function; session 15)."""
+    (`hip_strategy_root_weight_kg_m2`, the function; session 15).
+    ``single_stance_lateral_com_kp_scale``: in single stance the COM row's position gain
+    across the root's heading is ``com_kp_per_s2`` times this (`com_row_acceleration_m_per_s2`;
+    1: as along it; 0: the sideways velocity damped only). A foot-placing walker carries the
+    COM sideways by its steps, as the pendulum it plans with; the pull over the stance sole
+    stops that sway inside the foot (session 17)."""
 
     joint_kp_per_s2: float = 400.0
     joint_kd_per_s: float = 40.0
@@ -153,6 +158,7 @@ class WholeBodyConfig:
     support_margin_m: float = 0.02
     contact_height_m: float = 0.07
     lipm_sync: bool = False
+    single_stance_lateral_com_kp_scale: float = 1.0
     force_regularisation: float = 1e-3
     acceleration_regularisation: float = 1e-3
 
@@ -172,6 +178,24 @@ class WholeBodySolution:
     torques_nm: np.ndarray
     accelerations: np.ndarray
     ground_forces_n: dict[str, np.ndarray]
+
+
+def com_row_acceleration_m_per_s2(
+    kp_per_s2: float,
+    kd_per_s: float,
+    position_error_m: np.ndarray,
+    velocity_error_m_per_s: np.ndarray,
+    lateral_axis: np.ndarray | None = None,
+    lateral_kp_scale: float = 1.0,
+) -> np.ndarray:
+    """The COM row's PD acceleration [m/s^2, world]: kp e + kd e', the position term's
+    component along ``lateral_axis`` (a horizontal unit vector; None: none) scaled by
+    ``lateral_kp_scale``."""
+    position_term = kp_per_s2 * np.asarray(position_error_m, dtype=float)
+    if lateral_axis is not None:
+        axis = np.asarray(lateral_axis, dtype=float)
+        position_term -= (1.0 - lateral_kp_scale) * float(position_term @ axis) * axis
+    return position_term + kd_per_s * np.asarray(velocity_error_m_per_s, dtype=float)
 
 
 def standing_com_weight_kg(config: WholeBodyConfig, double_stance_s: float | None) -> float:

@@ -13,6 +13,7 @@ synchronising force with ``whole_body.lipm_sync``: ``controller.*`` fields other
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -32,6 +33,7 @@ from styleteleop.control.pid import DesiredJointPose
 from styleteleop.control.targets import ControlTargets
 from styleteleop.control.whole_body import (
     WholeBodySolution,
+    com_row_acceleration_m_per_s2,
     distance_outside_polygon_2d,
     generalized_gravity_forces_n,
     hip_strategy_root_weight_kg_m2,
@@ -42,7 +44,7 @@ from styleteleop.control.whole_body import (
     support_polygon_2d,
 )
 from styleteleop.motion.geometry import Side
-from styleteleop.sim.character import FOOT_LINKS, CharacterModel, CharacterState
+from styleteleop.sim.character import FOOT_LINKS, CharacterModel, CharacterState, root_heading_rad
 
 LEG_JOINTS = ("hip", "knee", "ankle")
 TERM = "whole_body"
@@ -215,7 +217,9 @@ class WholeBodyController:
     ) -> np.ndarray:
         """The COM row's target [m/s^2, world]: a PD towards the COM target moved inside the
         contacts' support polygon (its velocity target zero when moved; None: no contact),
-        plus eq 23's synchronising acceleration with ``lipm_sync``."""
+        plus eq 23's synchronising acceleration with ``lipm_sync``; in single stance the
+        position gain across the root's target heading is scaled by
+        ``single_stance_lateral_com_kp_scale``."""
         config = self.config.whole_body
         com_target = np.array(targets.com_position_in_world_m, dtype=float)
         com_velocity_target = np.array(targets.com_velocity_in_world_m_per_s, dtype=float)
@@ -224,9 +228,18 @@ class WholeBodyController:
             if not np.array_equal(within, com_target[:2]):
                 com_target[:2] = within
                 com_velocity_target[:2] = 0.0
-        com_acceleration = config.com_kp_per_s2 * (
-            com_target - state.com_position_in_world_m
-        ) + config.com_kd_per_s * (com_velocity_target - state.com_velocity_in_world_m_per_s)
+        lateral_axis = None
+        if targets.stance.swing_side is not None and config.single_stance_lateral_com_kp_scale != 1:
+            heading = root_heading_rad(targets.root_orientation_in_world_xyzw)
+            lateral_axis = np.array([-math.sin(heading), math.cos(heading), 0.0])
+        com_acceleration = com_row_acceleration_m_per_s2(
+            config.com_kp_per_s2,
+            config.com_kd_per_s,
+            com_target - state.com_position_in_world_m,
+            com_velocity_target - state.com_velocity_in_world_m_per_s,
+            lateral_axis,
+            config.single_stance_lateral_com_kp_scale,
+        )
         if config.lipm_sync and self.config.use_compensation:
             com_acceleration[:2] += self._lipm_sync_acceleration_m_per_s2(state, targets)
         return com_acceleration

@@ -18,7 +18,11 @@ from styleteleop.metrics.anomalies import (
     detect_anomalies,
 )
 from styleteleop.metrics.com_lag import com_lag_s
-from styleteleop.metrics.locomotion import com_travel_ratio, single_stances_entered
+from styleteleop.metrics.locomotion import (
+    com_travel_direction_error_deg,
+    com_travel_ratio,
+    single_stances_entered,
+)
 from styleteleop.metrics.mpjpe import mpjpe_global_mm, mpjpe_local_mm
 from styleteleop.metrics.style_fidelity import style_fidelity
 from styleteleop.metrics.sync import sync_delays
@@ -148,15 +152,16 @@ def compute_run_metrics(
         metrics["operator_to_character_scale"] = float(operator_to_character_scale)
         metrics["style_fidelity"] = style_fidelity(ticks, link_names, operator_to_character_scale)
         with_operator = [tick for tick in driven if "operator_com_position_m" in tick]
-        metrics["com_travel_ratio"] = (
-            com_travel_ratio(
-                np.array([tick["com_position_m"] for tick in with_operator]),
-                np.array([tick["operator_com_position_m"] for tick in with_operator]),
-                operator_to_character_scale,
+        metrics["com_travel_ratio"] = metrics["com_travel_direction_error_deg"] = float("nan")
+        if len(with_operator) >= 2:
+            character_com = np.array([tick["com_position_m"] for tick in with_operator])
+            operator_com = np.array([tick["operator_com_position_m"] for tick in with_operator])
+            metrics["com_travel_ratio"] = com_travel_ratio(
+                character_com, operator_com, operator_to_character_scale
             )
-            if len(with_operator) >= 2
-            else float("nan")
-        )
+            metrics["com_travel_direction_error_deg"] = com_travel_direction_error_deg(
+                character_com, operator_com
+            )
     if link_names is not None and ticks:
         anomalies = detect_anomalies(ticks, events, link_names=link_names, sole=SoleGeometry())
         metrics["anomalies"] = anomaly_summary(anomalies, metrics["fall_time_s"])

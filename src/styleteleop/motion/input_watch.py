@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from styleteleop.control.targets import ControlTargets
 from styleteleop.motion.balance import root_orientation_from_heading_xyzw
@@ -45,7 +44,7 @@ from styleteleop.motion.stage import (
 )
 from styleteleop.motion.stance import StanceState
 from styleteleop.processing.joint_map import character_root_quaternion
-from styleteleop.sim.character import CharacterModel, CharacterState
+from styleteleop.sim.character import CharacterModel, CharacterState, root_heading_rad
 
 # A leg asked to reach further than this fraction of thigh + shank lowers the pelvis instead:
 # a straight knee is a singular target (no knee torque raises the pelvis). 0.995 bends the
@@ -141,12 +140,6 @@ class InputWatch:
         ramp_s = config.blend_to_fallback_s if lost else config.blend_to_operator_s
         self._progress = ramp_progress(self._progress, dt_s, ramp_s, towards_one=lost)
         return InputStatus(lost, smoothstep(self._progress), event)
-
-
-def root_heading_rad(root_orientation_in_world_xyzw: np.ndarray) -> float:
-    """Yaw [rad] of the character's root: its local +x (forward, `sim.character`) in world."""
-    forward = Rotation.from_quat(root_orientation_in_world_xyzw).apply([1.0, 0.0, 0.0])
-    return float(math.atan2(forward[1], forward[0]))
 
 
 def feet_middle_xy(state: CharacterState, model: CharacterModel) -> np.ndarray:

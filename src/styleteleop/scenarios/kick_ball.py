@@ -2,29 +2,34 @@
 
 The paper's operator walked to a football in each of the three walking styles and kicked it.
 Here each operator is a recorded walk (the styled BVH walks, style from the file name as in
-`scenarios.styles`, or ``clip:walk``) cut to its first `WALK_S` seconds (a few steps), then
-DeepMimic's ``clip:kick``, chained into one recording (`scenarios.recording_chain.chain_recordings`:
-the kick placed where the walk ends, heading aligned, a `BLEND_S` blend), then the operator
-standing still for `STILL_AFTER_S` so the ball can be watched. The kick clip is read at the
-walk's stature and frame rate. Which leg kicks and when is read from the clip (`kick_of`).
+`scenarios.styles`, or ``clip:walk``) followed by DeepMimic's ``clip:kick``, chained into one
+recording (`scenarios.recording_chain.chain_recordings`: the kick placed where the walk stops,
+heading aligned, a `BLEND_S` blend), then standing still for `STILL_AFTER_S` so the ball can be
+watched. The kick clip is read at the walk's stature and frame rate. Which leg kicks and when
+is read from the clip (`kick_of`).
 
-Where the ball goes (the spec's "had the character tracked the operator"): the chained
-recording is played through the processing stage exactly as a run does (`process_recording`)
-and mapped into the character's world as the motion stage maps it (its alignment of the
-operator's start to the character's start, displacements scaled by H_C / H_H): that is the
-kicking toe's path the character is asked to follow. The strike is where that toe, rising
-towards its peak speed, crosses the ball's centre height (`strike_on_path`); the ball is put on
-the ground one radius beyond that point along the toe's horizontal motion
-(`ball_centre_for_strike`), so the toe meets the back of the ball at its equator.
+Where the ball goes, and when the kick comes. The character walks at a fraction of the
+operator's pace, so a kick timed by the recording alone comes 1-2 m short of a ball put where
+the operator's own toe would strike (sessions 6-16). The operator is therefore the reactive
+one of `scenarios.approaching_kicker`, as the paper's watched the screen: first a practice
+kick without a ball (the walk for `WALK_S`, then the kick: `kick_recording`) measures the
+character's reach (`measured_practice`: its kicking toe's strike point, where the toe rising
+towards its peak speed crosses the ball's centre height, from its COM at the kick's start, in
+its heading frame). The ball is then put on the ground `BALL_BEYOND_REACH_M` beyond that
+strike, along the character's heading there: the approach plays the same walk, so its first
+steps are the practice's. The operator walks (the recorded walk, walked again from its start
+when it ends, up to `APPROACH_S`) until it sees the character in reach, then kicks, aimed at
+the ball (`scenarios.approaching_kicker`).
 
 The ball is pybullet_data's soccer ball at 0.11 m and 0.43 kg, with its URDF's rolling and
 spinning friction (0.03): rolling from 2 m/s it stops after 1.1 m, from 3 m/s after 2.1 m
 (measured, PyBullet 3.2.7), so the 1 m target asks for a kick that sends it off at ~2 m/s.
 
 Targets (issue 6): the ball moves at least `MIN_BALL_TRAVEL_M` horizontally by the run's end,
-for every style; and (Figure 15b's "reaches the feasible kicking area") the character is still
-standing at the predicted strike. A run stops at its first fall, so a fall before the strike
-leaves the ball where it was placed, and the checks say so.
+for every style; and (Figure 15b's "reaches the feasible kicking area") the operator saw the
+character in reach before its walk ended and the character is still standing at the expected
+strike. A run stops at its first fall, so a fall before the strike leaves the ball where it was
+placed, and the checks say so.
 """
 
 from __future__ import annotations
@@ -35,11 +40,14 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from styleteleop.capture.frame import Recording
 from styleteleop.capture.joints import Joint
+from styleteleop.capture.reactive_operator import ReactiveOperatorConfig
 from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.capture.summary import operator_stature
+from styleteleop.control.force_distribution import SoleGeometry
 from styleteleop.metrics.locomotion import horizontal_travel_m
 from styleteleop.report.plots import (
     KickTrack,
@@ -47,12 +55,23 @@ from styleteleop.report.plots import (
     draw_ball_distance,
     draw_kick_paths,
 )
-from styleteleop.report.run_data import read_run_folder
+from styleteleop.report.run_data import RunData, read_run_folder
 from styleteleop.report.run_report import figure_png
+from styleteleop.scenarios.approaching_kicker import (
+    ApproachingKicker,
+    KickDecision,
+    KickReach,
+    heading_rotation_2d,
+)
 from styleteleop.scenarios.base import Check, Progress, ScenarioResult, run_one
-from styleteleop.scenarios.recording_chain import chain_recordings, hold_last_frame
+from styleteleop.scenarios.recording_chain import (
+    chain_recordings,
+    hold_last_frame,
+    repeated_recording,
+)
 from styleteleop.scenarios.styles import DEFAULT_WALKS, DEFAULT_WALKS_DIR, styles_of_files
-from styleteleop.sim.world import SOCCER_BALL_MASS_KG, SOCCER_BALL_RADIUS_M
+from styleteleop.sim.character import Character, root_heading_rad
+from styleteleop.sim.world import SOCCER_BALL_MASS_KG, SOCCER_BALL_RADIUS_M, World
 from styleteleop.teleop import TeleopConfig
 
 KICK_CLIP = "clip:kick"
@@ -63,7 +82,16 @@ BLEND_S = 0.3
 STILL_AFTER_S = 1.0
 QUICK_STILL_AFTER_S = 0.3
 MIN_BALL_TRAVEL_M = 1.0
-PEAK_SEARCH_S = 0.2  # the processed toe's speed peak is looked for this close to the clip's
+# The ball's back this far beyond the practice kick's strike [m]: some steps to walk at the
+# character's pace (clip:walk ~0.14 m/s, session 17), a first choice.
+BALL_BEYOND_REACH_M = 0.5
+QUICK_BALL_BEYOND_REACH_M = 0.05
+# The approach walks this long at most [s]: a clip loops, a shorter file is walked again from
+# its start (`repeated_recording`). The character's pace on the not-confident walk is ~0.05
+# of the operator's (`bench falls`, session 17): ~0.06 m/s.
+APPROACH_S = 20.0
+QUICK_APPROACH_S = 1.5
+REACTION_TIME_S = ReactiveOperatorConfig().reaction_time_s
 FOOT_JOINTS = {"left": Joint.FOOT_LEFT, "right": Joint.FOOT_RIGHT}
 CHARACTER_FEET = {"left": "left_ankle", "right": "right_ankle"}
 
@@ -135,19 +163,21 @@ def strike_on_path(
     return Strike(time_s, point, motion / np.linalg.norm(motion))
 
 
-def ball_centre_for_strike(strike: Strike, ball_radius_m: float) -> np.ndarray:
-    """The resting ball's centre [m, world] whose back, at its equator, is the strike point:
-    one radius ahead of the toe along its motion, on the ground (z = radius)."""
-    xy = strike.toe_in_world_m[:2] + ball_radius_m * strike.direction_in_world_xy
+def ball_centre_ahead_m(
+    strike_in_world_m: np.ndarray, way_in_world: np.ndarray, beyond_m: float, ball_radius_m: float
+) -> np.ndarray:
+    """The resting ball's centre [m, world]: its back ``beyond_m`` ahead of a strike point along
+    the horizontal unit vector ``way_in_world``, on the ground (z = radius)."""
+    xy = np.asarray(strike_in_world_m)[:2] + (beyond_m + ball_radius_m) * np.asarray(way_in_world)
     return np.array([xy[0], xy[1], ball_radius_m])
 
 
 def kick_recording(
     walk: str, walk_s: float, still_after_s: float, seed: int = 0
-) -> tuple[Recording, Kick]:
-    """The operator: ``walk`` (a file or ``clip:walk``) for ``walk_s``, then the kick clip at
-    the walk's stature and frame rate, then standing still; and the clip's kick. ``seed``: a
-    clip's sensor noise."""
+) -> tuple[Recording, Recording, Kick]:
+    """The practice operator: ``walk`` (a file or ``clip:walk``) for ``walk_s``, then the kick
+    clip at the walk's stature and frame rate, then standing still; the kick clip as read; and
+    its kick. ``seed``: a clip's sensor noise."""
     is_clip = walk.startswith("clip:")
     walking = load_recording(walk, SourceOptions(duration_s=walk_s, seed=seed))
     # Mocap walks are noiseless: the kick that follows them is too; a clip walk's is not.
@@ -161,7 +191,7 @@ def kick_recording(
         ),
     )
     chained = chain_recordings(walking, kick, BLEND_S)
-    return hold_last_frame(chained, still_after_s), kick_of(kick)
+    return hold_last_frame(chained, still_after_s), kick, kick_of(kick)
 
 
 def predicted_joint_path(recording: Recording, joint: Joint) -> tuple[np.ndarray, np.ndarray]:
@@ -171,8 +201,6 @@ def predicted_joint_path(recording: Recording, joint: Joint) -> tuple[np.ndarray
     scaled by H_C / H_H: horizontally from the character's start, vertically from the floor."""
     from styleteleop.motion.stage import MotionStage
     from styleteleop.processing.stage import process_recording
-    from styleteleop.sim.character import Character
-    from styleteleop.sim.world import World
     from styleteleop.teleop import operator_leg_length_m
 
     with World() as world:
@@ -199,17 +227,58 @@ def predicted_joint_path(recording: Recording, joint: Joint) -> tuple[np.ndarray
     return times, scaled
 
 
-def predicted_strike(recording: Recording, kick: Kick) -> tuple[Strike, np.ndarray, np.ndarray]:
-    """The strike on the predicted toe path near the clip's peak (`PEAK_SEARCH_S`), with the
-    path (times [s], positions [m])."""
-    times, toes = predicted_joint_path(recording, FOOT_JOINTS[kick.side])
-    clip_peak_s = recording.metadata["chain"]["second_start_s"] + kick.peak_time_s
-    window = np.flatnonzero(np.abs(times - clip_peak_s) <= PEAK_SEARCH_S)
+def character_toe_path(run: RunData, side: str) -> tuple[np.ndarray, np.ndarray]:
+    """A run's kicking toe: (times [s of the run], (n, 3) positions [m, world]), the front of
+    the ``side`` foot's sole (`SoleGeometry`) at every tick."""
+    links = run.series("link_positions_m", shape=(len(character_link_names()), 3))
+    ankle = links.values[:, character_link_names().index(CHARACTER_FEET[side])]
+    feet = run.series("foot_orientations_xyzw", side, shape=(4,))
+    sole = SoleGeometry()
+    toe_in_foot = np.asarray(sole.centre_in_foot_m) + sole.half_length_m * np.asarray(
+        sole.forward_axis_in_foot
+    )
+    return links.times_s, ankle + Rotation.from_quat(feet.values).apply(toe_in_foot)
+
+
+@dataclass(frozen=True)
+class Practice:
+    """What a practice kick showed: the character's reach, where its toe struck [m, world,
+    horizontal] and the way it was going (its root's heading at the kick's start, a horizontal
+    unit vector)."""
+
+    reach: KickReach
+    strike_in_world_m: np.ndarray
+    way_in_world: np.ndarray
+
+
+def measured_practice(
+    run: RunData, side: str, kick_start_s: float, kick_length_s: float
+) -> Practice:
+    """The character's kick in a practice run (module docstring): the strike (`strike_on_path`)
+    before its kicking toe's peak horizontal speed within the kick (``kick_start_s`` to
+    ``kick_start_s + kick_length_s`` [s of the run]); the reach from the COM at the kick's
+    start, turned into the root's heading there.
+
+    Raises:
+        ValueError: the run ended before the kick, or its toe never strikes (a fall).
+    """
+    times, toes = character_toe_path(run, side)
+    window = np.flatnonzero((times >= kick_start_s) & (times <= kick_start_s + kick_length_s))
     if window.size == 0:
-        raise ValueError(f"the recording ends before the kick's peak at {clip_peak_s:.2f} s")
+        raise ValueError(f"the practice run ends before its kick at {kick_start_s:.2f} s")
     speeds = horizontal_speeds_m_per_s(times, toes)
-    peak = int(window[np.argmax(speeds[window])])
-    return strike_on_path(times, toes, peak, SOCCER_BALL_RADIUS_M), times, toes
+    strike = strike_on_path(
+        times, toes, int(window[np.argmax(speeds[window])]), SOCCER_BALL_RADIUS_M
+    )
+    start = int(window[0])
+    com = run.series("com_position_m", shape=(3,)).values
+    heading = root_heading_rad(run.series("root_orientation_xyzw", shape=(4,)).values[start])
+    reach = heading_rotation_2d(heading).T @ (strike.toe_in_world_m[:2] - com[start, :2])
+    return Practice(
+        KickReach((float(reach[0]), float(reach[1])), float(strike.time_s - times[start])),
+        strike.toe_in_world_m[:2].copy(),
+        heading_rotation_2d(heading)[:, 0],
+    )
 
 
 def walk_specs(bvh_files: Sequence[Path] | None) -> dict[str, str]:
@@ -222,7 +291,9 @@ def walk_specs(bvh_files: Sequence[Path] | None) -> dict[str, str]:
     return {"clip-walk": FALLBACK_WALK}
 
 
-def _track(run_dir: Path, strike: Strike, side: str, toes: np.ndarray) -> KickTrack:
+def _track(
+    run_dir: Path, strike_time_s: float, strike: np.ndarray, side: str, toes: np.ndarray
+) -> KickTrack:
     run = read_run_folder(run_dir)
     com = run.series("com_position_m", shape=(3,))
     ball = run.series("ball_position_m", shape=(3,))
@@ -235,28 +306,37 @@ def _track(run_dir: Path, strike: Strike, side: str, toes: np.ndarray) -> KickTr
         kicking_foot_in_world_m=links.values[:, foot],
         ball_in_world_m=ball.values,
         predicted_toe_in_world_m=toes,
-        strike_time_s=strike.time_s,
-        strike_in_world_m=strike.toe_in_world_m,
+        strike_time_s=strike_time_s,
+        strike_in_world_m=strike,
         fall_time_s=run.fall_time_s,
     )
 
 
-def _checks(result: ScenarioResult, style: str, track: KickTrack) -> None:
+def _checks(
+    result: ScenarioResult, style: str, track: KickTrack, decision: KickDecision | None
+) -> None:
     travel = float(horizontal_travel_m(track.ball_in_world_m)[-1])
     centre_distance = np.linalg.norm(track.kicking_foot_in_world_m - track.ball_in_world_m, axis=1)
     fall = track.fall_time_s
+    in_reach = decision is not None and decision.reason == "in reach"
     standing = fall is None or fall > track.strike_time_s
-    if standing:
-        reached = f"standing at {track.strike_time_s:.2f} s"
-    else:
+    if decision is None:
+        reached = f"falls at {fall:.2f} s, before the operator kicks"
+    elif not in_reach:
         gap = np.linalg.norm(track.com_in_world_m[-1, :2] - track.ball_in_world_m[0, :2])
-        reached = f"falls at {fall:.2f} s, its COM {gap:.2f} m from the ball"
+        reached = (
+            f"the walk ended first: the kick came at its end, the COM {gap:.2f} m from the ball"
+        )
+    elif standing:
+        reached = f"in reach at {decision.seen_at_s:.2f} s, standing at {track.strike_time_s:.2f} s"
+    else:
+        reached = f"in reach at {decision.seen_at_s:.2f} s, falls at {fall:.2f} s"
     result.checks.append(
         Check(
             f"{style}: the character reaches the ball standing",
-            f"no fall before the predicted strike at {track.strike_time_s:.2f} s",
+            "the operator sees it in reach before its walk ends; no fall before the strike",
             reached,
-            standing,
+            in_reach and standing,
             "Figure 15b: reaches the feasible kicking area",
         )
     )
@@ -279,19 +359,25 @@ def run_kick_ball(
     bvh_files: Sequence[Path] | None = None,
     seed: int = 0,
 ) -> ScenarioResult:
-    """Walk to the ball and kick it, per walk (one in the quick form), into ``out_dir``;
-    ``seed``: the clips' sensor noise (the mocap walks and the kick after them have none)."""
+    """Per walk (one in the quick form) into ``out_dir``: a practice kick, then the walk to the
+    ball and the kick (module docstring); ``seed``: the clips' sensor noise (the mocap walks and
+    the kick after them have none)."""
     walks = walk_specs(bvh_files)
     if quick:
         walks = dict(list(walks.items())[:1])
     walk_s = QUICK_WALK_S if quick else WALK_S
     still_s = QUICK_STILL_AFTER_S if quick else STILL_AFTER_S
+    beyond_m = QUICK_BALL_BEYOND_REACH_M if quick else BALL_BEYOND_REACH_M
+    approach_s = QUICK_APPROACH_S if quick else APPROACH_S
     result = ScenarioResult(
         "kick-ball",
         parameters={
             "walks": walks,
             "kick": KICK_CLIP,
-            "walk_s": walk_s,
+            "practice_walk_s": walk_s,
+            "approach_walk_s": approach_s,
+            "ball_beyond_reach_m": beyond_m,
+            "reaction_time_s": REACTION_TIME_S,
             "blend_s": BLEND_S,
             "still_after_s": still_s,
             "ball_radius_m": SOCCER_BALL_RADIUS_M,
@@ -300,35 +386,81 @@ def run_kick_ball(
             "seed": seed,
         },
     )
-    # Every operator built (and its ball placed) before the first run: bad input fails at once.
-    operators = {
+    # Every operator built before the first run: bad input fails at once.
+    practices = {
         style: kick_recording(walk, walk_s, still_s, seed) for style, walk in walks.items()
     }
     tracks: dict[str, KickTrack] = {}
-    for style, (recording, kick) in operators.items():
-        strike, _, toes = predicted_strike(recording, kick)
-        ball = ball_centre_for_strike(strike, SOCCER_BALL_RADIUS_M)
+    for style, (practice, kick_clip, kick) in practices.items():
+        stature = operator_stature(practice)[0]
+        practice_config = TeleopConfig(
+            source=walks[style], duration_s=None, operator_height_m=stature
+        )
+        practice_name = f"{style}-practice"
+        run_one(
+            result,
+            out_dir,
+            practice_name,
+            practice_config,
+            practice,
+            video=False,
+            progress=progress,
+        )
+        start_s = practice.frames[0].timestamp_s
+        kick_length_s = kick_clip.frames[-1].timestamp_s - kick_clip.frames[0].timestamp_s
+        practice_kick = measured_practice(
+            read_run_folder(out_dir / practice_name),
+            kick.side,
+            practice.metadata["chain"]["second_start_s"] - start_s,
+            kick_length_s,
+        )
+        reach, way = practice_kick.reach, practice_kick.way_in_world
+        ball = ball_centre_ahead_m(
+            practice_kick.strike_in_world_m, way, beyond_m, SOCCER_BALL_RADIUS_M
+        )
+        walk = repeated_recording(
+            load_recording(walks[style], SourceOptions(duration_s=approach_s, seed=seed)),
+            approach_s,
+            BLEND_S,
+        )
+        end_s = walk.frames[-1].timestamp_s + REACTION_TIME_S + BLEND_S + kick_length_s + still_s
+        operator = ApproachingKicker(
+            walk, kick_clip, ball, SOCCER_BALL_RADIUS_M, reach, REACTION_TIME_S, BLEND_S, end_s
+        )
         config = TeleopConfig(
             source=walks[style],
-            duration_s=None,
-            operator_height_m=operator_stature(recording)[0],
+            duration_s=end_s - walk.frames[0].timestamp_s,
+            operator_height_m=stature,
             ball_position_in_world_m=tuple(float(v) for v in ball),
         )
-        run_one(result, out_dir, style, config, recording, video=not quick, progress=progress)
+        run_one(result, out_dir, style, config, operator, video=not quick, progress=progress)
+        decision = operator.decision
+        strike_time_s = (
+            float("inf")
+            if decision is None
+            else decision.starts_at_s - walk.frames[0].timestamp_s + reach.delay_s
+        )
+        result.parameters[f"{style}_reach_in_heading_m"] = list(reach.strike_from_com_in_heading_m)
+        result.parameters[f"{style}_reach_delay_s"] = reach.delay_s
         result.parameters[f"{style}_ball_in_world_m"] = ball.tolist()
-        result.parameters[f"{style}_strike_time_s"] = strike.time_s
+        result.parameters[f"{style}_kick_decision"] = (
+            None if decision is None else decision.to_dict()
+        )
         result.parameters[f"{style}_kicking_side"] = kick.side
-        tracks[style] = _track(out_dir / style, strike, kick.side, toes)
-        _checks(result, style, tracks[style])
+        _, toes = predicted_joint_path(operator.recording, FOOT_JOINTS[kick.side])
+        expected = ball[:2] - SOCCER_BALL_RADIUS_M * way
+        tracks[style] = _track(out_dir / style, strike_time_s, expected, kick.side, toes)
+        _checks(result, style, tracks[style], decision)
     result.notes.append(
-        f"The ball sits where the operator's kicking toe, mapped and scaled to the character, "
-        f"rises through the ball's centre height ({SOCCER_BALL_RADIUS_M:.2f} m) before its peak "
-        "speed; the run stops at the character's first fall."
+        "A practice kick without a ball measures the character's reach; the ball's back is "
+        f"put {beyond_m:.2f} m beyond that kick's strike, along the character's heading there, "
+        "and the operator walks until it sees the character in reach, then kicks after "
+        f"{REACTION_TIME_S:.2f} s. The run stops at the character's first fall."
     )
     figures = (
         (
             "Figure 15b-like: from above, the character's COM and kicking ankle, the operator's "
-            "scaled kicking toe, the ball's path; x marks the predicted strike",
+            "scaled kicking toe, the ball's path; x marks the ball's back, where the strike was aimed",
             draw_kick_paths(tracks, SOCCER_BALL_RADIUS_M),
         ),
         (

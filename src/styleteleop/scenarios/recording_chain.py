@@ -120,9 +120,14 @@ def blended_frame(held: OperatorFrame, moving: OperatorFrame, weight: float) -> 
 
 
 def chain_recordings(
-    first: Recording, second: Recording, blend_s: float, heading_window_s: float = HEADING_WINDOW_S
+    first: Recording,
+    second: Recording,
+    blend_s: float,
+    heading_window_s: float = HEADING_WINDOW_S,
+    turn_rad: float = 0.0,
 ) -> Recording:
-    """``first`` then ``second``, placed and blended as the module says.
+    """``first`` then ``second``, placed and blended as the module says, the second turned
+    ``turn_rad`` further (counter-clockwise from above: an operator aiming it).
 
     The headings matched: the first's `travel_heading_rad` over its last ``heading_window_s``
     and the second's `mean_heading_rad` over its first ``blend_s`` (at least one frame each). The chain keeps the first's format,
@@ -143,7 +148,7 @@ def chain_recordings(
     start_s = second.frames[0].timestamp_s
     first_heading = travel_heading_rad(frames_within(first.frames, end_s - heading_window_s, end_s))
     second_heading = mean_heading_rad(frames_within(second.frames, start_s, start_s + blend_s))
-    yaw_rad = float(np.angle(np.exp(1j * (first_heading - second_heading))))
+    yaw_rad = float(np.angle(np.exp(1j * (first_heading - second_heading + turn_rad))))
     yaw = Rotation.from_euler("z", yaw_rad)
     keep_orientations = (
         first.format == second.format
@@ -181,6 +186,25 @@ def chain_recordings(
         body_id=first.body_id,
         body_ids=first.body_ids,
         metadata=metadata,
+    )
+
+
+def repeated_recording(recording: Recording, until_s: float, blend_s: float) -> Recording:
+    """``recording`` chained onto itself (`chain_recordings`, ``blend_s``) until it lasts at
+    least ``until_s`` [s]: an operator who goes on walking. Its metadata are the first's."""
+    if not until_s > 0:
+        raise ValueError(f"until_s must be > 0, got {until_s}")
+    repeated = recording
+    start_s = recording.frames[0].timestamp_s
+    while repeated.frames[-1].timestamp_s - start_s < until_s:
+        repeated = chain_recordings(repeated, recording, blend_s)
+    return Recording(
+        source=recording.source,
+        format=repeated.format,
+        frames=repeated.frames,
+        body_id=recording.body_id,
+        body_ids=recording.body_ids,
+        metadata=dict(recording.metadata),
     )
 
 

@@ -146,6 +146,13 @@ class CharacterState:
     foot_normal_forces_n: Mapping[str, float]
 
 
+def root_heading_rad(root_orientation_in_world_xyzw: np.ndarray) -> float:
+    """Yaw [rad] of the character's root: its local +x (forward) in the world, projected on
+    the ground."""
+    forward = Rotation.from_quat(root_orientation_in_world_xyzw).apply([1.0, 0.0, 0.0])
+    return float(math.atan2(forward[1], forward[0]))
+
+
 def _read_only(array: np.ndarray) -> np.ndarray:
     array = np.array(array, dtype=float)
     array.setflags(write=False)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from styleteleop.sim.character import Character
+from styleteleop.sim.character import Character, root_heading_rad
 from styleteleop.sim.world import World
 
 BALL_MASS_KG = 2.0
@@ -124,18 +124,12 @@ class BallHit:
         return self.hit_time_s - self.flight_time_s
 
 
-def heading_yaw_rad(root_orientation_in_world_xyzw: np.ndarray) -> float:
-    """Yaw [rad] of the root's forward axis (its x axis) projected on the ground."""
-    forward = Rotation.from_quat(root_orientation_in_world_xyzw).apply([1.0, 0.0, 0.0])
-    return math.atan2(forward[1], forward[0])
-
-
 def direction_in_world(hit: BallHit, root_orientation_in_world_xyzw: np.ndarray) -> np.ndarray:
     """The ball's velocity direction in the world: a heading-frame one turned by the yaw."""
     direction = np.asarray(hit.direction)
     if hit.direction_frame == "world":
         return direction
-    yaw = heading_yaw_rad(root_orientation_in_world_xyzw)
+    yaw = root_heading_rad(root_orientation_in_world_xyzw)
     return Rotation.from_euler("z", yaw).apply(direction)
 
 

@@ -63,7 +63,7 @@ def whole_body_walker() -> Method:
                 # Session 17: in single stance a quarter of the COM row's sideways pull. Whole,
                 # it held the COM over the stance sole, the next step's width limit clipped, and
                 # the character side-stepped away from the operator's path (the normal BVH walk
-                # at 62 deg to it); at 0 the steps widened to the 0.4 m limit and the
+                # at 52 deg to its path); at 0 the steps widened to the 0.4 m limit and the
                 # not-confident walk stood still in a wide double stance (7 of 13 steps)
                 # (docs/walk-investigation.md, "Session 17").
                 single_stance_lateral_com_kp_scale=0.25,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -116,6 +117,11 @@ def test_the_practice_reach_is_the_toes_strike_from_the_com_in_the_heading_frame
     np.testing.assert_allclose(practice.strike_in_world_m, [1.0, 2.0] + x * forward, atol=1e-12)
     with pytest.raises(ValueError, match="ends before"):
         measured_practice(practice_run(heading_rad), "right", 2.0, 0.9)
+    with pytest.raises(ValueError, match="before the kick's start"):
+        measured_practice(practice_run(heading_rad), "right", 0.55, 0.9)
+    fell = dataclasses.replace(practice_run(heading_rad), events=({"kind": "fall", "time_s": 0.5},))
+    with pytest.raises(ValueError, match="fell at 0.50 s"):
+        measured_practice(fell, "right", 0.0, 0.9)
 
 
 def test_horizontal_displacement_ignores_height() -> None:

@@ -260,8 +260,12 @@ def measured_practice(
     start, turned into the root's heading there.
 
     Raises:
-        ValueError: the run ended before the kick, or its toe never strikes (a fall).
+        ValueError: the run fell before the kick's end or ended before the kick, or its toe
+            does not strike within it.
     """
+    fall_s = run.fall_time_s
+    if fall_s is not None and fall_s <= kick_start_s + kick_length_s:
+        raise ValueError(f"the character fell at {fall_s:.2f} s, before its kick's end")
     times, toes = character_toe_path(run, side)
     window = np.flatnonzero((times >= kick_start_s) & (times <= kick_start_s + kick_length_s))
     if window.size == 0:
@@ -270,6 +274,8 @@ def measured_practice(
     strike = strike_on_path(
         times, toes, int(window[np.argmax(speeds[window])]), SOCCER_BALL_RADIUS_M
     )
+    if strike.time_s < kick_start_s:
+        raise ValueError("the toe last rose through the ball's height before the kick's start")
     start = int(window[0])
     com = run.series("com_position_m", shape=(3,)).values
     heading = root_heading_rad(run.series("root_orientation_xyzw", shape=(4,)).values[start])
@@ -408,12 +414,24 @@ def run_kick_ball(
         )
         start_s = practice.frames[0].timestamp_s
         kick_length_s = kick_clip.frames[-1].timestamp_s - kick_clip.frames[0].timestamp_s
-        practice_kick = measured_practice(
-            read_run_folder(out_dir / practice_name),
-            kick.side,
-            practice.metadata["chain"]["second_start_s"] - start_s,
-            kick_length_s,
-        )
+        try:
+            practice_kick = measured_practice(
+                read_run_folder(out_dir / practice_name),
+                kick.side,
+                practice.metadata["chain"]["second_start_s"] - start_s,
+                kick_length_s,
+            )
+        except ValueError as error:  # the practice fell before its kick: no reach to know
+            result.checks.append(
+                Check(
+                    f"{style}: the practice kick strikes",
+                    "the character kicks without a ball and stays up",
+                    f"no strike ({error})",
+                    False,
+                    "Figure 15b: the character kicks the football in each walk",
+                )
+            )
+            continue
         reach, way = practice_kick.reach, practice_kick.way_in_world
         ball = ball_centre_ahead_m(
             practice_kick.strike_in_world_m, way, beyond_m, SOCCER_BALL_RADIUS_M
@@ -457,6 +475,8 @@ def run_kick_ball(
         "and the operator walks until it sees the character in reach, then kicks after "
         f"{REACTION_TIME_S:.2f} s. The run stops at the character's first fall."
     )
+    if not tracks:
+        return result
     figures = (
         (
             "Figure 15b-like: from above, the character's COM and kicking ankle, the operator's "

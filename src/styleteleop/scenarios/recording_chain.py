@@ -18,6 +18,8 @@ without orientations gives.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
@@ -198,14 +200,7 @@ def repeated_recording(recording: Recording, until_s: float, blend_s: float) -> 
     start_s = recording.frames[0].timestamp_s
     while repeated.frames[-1].timestamp_s - start_s < until_s:
         repeated = chain_recordings(repeated, recording, blend_s)
-    return Recording(
-        source=recording.source,
-        format=repeated.format,
-        frames=repeated.frames,
-        body_id=recording.body_id,
-        body_ids=recording.body_ids,
-        metadata=dict(recording.metadata),
-    )
+    return dataclasses.replace(repeated, source=recording.source, metadata=dict(recording.metadata))
 
 
 def hold_last_frame(recording: Recording, hold_s: float) -> Recording:

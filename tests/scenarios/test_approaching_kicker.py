@@ -16,6 +16,7 @@ from styleteleop.scenarios.approaching_kicker import (
     ApproachingKicker,
     KickReach,
     aim_turn_rad,
+    com_after_reaction_in_world_m,
     predicted_strike_in_world_m,
     strike_reaches_ball,
 )
@@ -52,12 +53,13 @@ def test_the_predicted_strike_moves_the_com_on_and_turns_the_reach() -> None:
     """COM (1, 2) at (0.5, 0) m/s, heading 90 deg, reaction 0.2 s: COM then (1.1, 2); the reach
     (0.3, -0.1) turned by 90 deg is (0.1, 0.3); aimed 90 deg more it is (-0.3, 0.1)."""
     com, velocity = np.array([1.0, 2.0, 0.9]), np.array([0.5, 0.0, 0.0])
+    com_then = com_after_reaction_in_world_m(com, velocity, 0.2)
+    np.testing.assert_allclose(com_then, [1.1, 2.0])
     np.testing.assert_allclose(
-        predicted_strike_in_world_m(com, velocity, math.pi / 2, REACH, 0.2), [1.2, 2.3]
+        predicted_strike_in_world_m(com_then, math.pi / 2, REACH), [1.2, 2.3]
     )
     np.testing.assert_allclose(
-        predicted_strike_in_world_m(com, velocity, math.pi / 2, REACH, 0.2, math.pi / 2),
-        [0.8, 2.1],
+        predicted_strike_in_world_m(com_then, math.pi / 2, REACH, math.pi / 2), [0.8, 2.1]
     )
 
 

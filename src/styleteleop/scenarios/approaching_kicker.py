@@ -81,24 +81,25 @@ def aim_turn_rad(
     return min(max(theta, -max_turn_rad), max_turn_rad)
 
 
-def predicted_strike_in_world_m(
-    com_in_world_m: np.ndarray,
-    com_velocity_in_world_m_per_s: np.ndarray,
-    heading_rad: float,
-    reach: KickReach,
-    reaction_time_s: float,
-    turn_rad: float = 0.0,
+def com_after_reaction_in_world_m(
+    com_in_world_m: np.ndarray, com_velocity_in_world_m_per_s: np.ndarray, reaction_time_s: float
 ) -> np.ndarray:
-    """Where the character's toe would strike [m, world, horizontal] if its kick started after
-    ``reaction_time_s``: its COM moved on at its velocity, plus the reach turned by its
-    heading and the aim ``turn_rad``."""
-    com_then = (
+    """The character's COM [m, world, horizontal] once the operator's reaction time is over:
+    moved on at its velocity."""
+    return (
         np.asarray(com_in_world_m)[:2]
         + reaction_time_s * np.asarray(com_velocity_in_world_m_per_s)[:2]
     )
-    return com_then + heading_rotation_2d(heading_rad + turn_rad) @ np.asarray(
-        reach.strike_from_com_in_heading_m
-    )
+
+
+def predicted_strike_in_world_m(
+    com_in_world_m: np.ndarray, heading_rad: float, reach: KickReach, turn_rad: float = 0.0
+) -> np.ndarray:
+    """Where the character's toe would strike [m, world, horizontal] in a kick started with its
+    COM at ``com_in_world_m``: the reach turned by its heading and the aim ``turn_rad``."""
+    return np.asarray(com_in_world_m)[:2] + heading_rotation_2d(
+        heading_rad + turn_rad
+    ) @ np.asarray(reach.strike_from_com_in_heading_m)
 
 
 def strike_reaches_ball(
@@ -184,20 +185,12 @@ class ApproachingKicker:
 
     def _watch(self, time_s: float, state: CharacterState) -> None:
         heading = root_heading_rad(state.root_orientation_in_world_xyzw)
-        com_then = (
-            np.asarray(state.com_position_in_world_m)[:2]
-            + self._reaction_s * np.asarray(state.com_velocity_in_world_m_per_s)[:2]
+        com_then = com_after_reaction_in_world_m(
+            state.com_position_in_world_m, state.com_velocity_in_world_m_per_s, self._reaction_s
         )
         sideways = float((heading_rotation_2d(heading).T @ (self._ball[:2] - com_then))[1])
         turn = aim_turn_rad(self._reach, sideways)
-        strike = predicted_strike_in_world_m(
-            state.com_position_in_world_m,
-            state.com_velocity_in_world_m_per_s,
-            heading,
-            self._reach,
-            self._reaction_s,
-            turn,
-        )
+        strike = predicted_strike_in_world_m(com_then, heading, self._reach, turn)
         walk_end_s = self._walk.frames[-1].timestamp_s
         if strike_reaches_ball(strike, self._ball, heading, self._ball_radius_m):
             self._decide(KickDecision(time_s, time_s + self._reaction_s, "in reach", turn))

@@ -21,11 +21,13 @@ from styleteleop.control.whole_body import (
     distance_outside_polygon_2d,
     friction_pyramid_edges,
     generalized_gravity_forces_n,
+    low_passed,
     point_jacobian_on_link,
     point_within_polygon_2d,
     solve_whole_body,
     standing_com_weight_kg,
     support_polygon_2d,
+    walking_release_weight,
 )
 from styleteleop.control.whole_body_controller import WholeBodyController, controller_for
 from styleteleop.sim.character import FOOT_LINKS, Character
@@ -355,3 +357,67 @@ def test_in_single_stance_the_sideways_pull_is_across_the_roots_target_heading()
     np.testing.assert_allclose(
         controller._com_acceleration_m_per_s2(still, double, None), [kp * 0.1, kp * 0.1, 0.0]
     )
+
+
+def test_the_forward_release_goes_over_to_a_damping_towards_the_given_velocity():
+    """The case above (12, 9, 3) with x released half way to kd 0.6 = 9: 10.5; wholly: 9."""
+    error, rate = np.array([0.1, 0.2, 0.05]), np.array([0.4, -0.2, 0.0])
+    free, forward = np.array([0.6, -0.2, 0.0]), np.array([1.0, 0.0, 0.0])
+    half = com_row_acceleration_m_per_s2(60.0, 15.0, error, rate, None, 1.0, forward, 0.5, free)
+    np.testing.assert_allclose(half, [10.5, 9.0, 3.0])
+    whole = com_row_acceleration_m_per_s2(60.0, 15.0, error, rate, None, 1.0, forward, 1.0, free)
+    np.testing.assert_allclose(whole, [9.0, 9.0, 3.0])
+    np.testing.assert_allclose(
+        com_row_acceleration_m_per_s2(60.0, 15.0, error, rate, None, 1.0, forward, 0.0, free),
+        [12.0, 9.0, 3.0],
+    )
+
+
+def test_low_pass_and_the_walking_release_weight_by_hand():
+    assert low_passed(1.0, 3.0, 0.1, 0.9) == pytest.approx(1.2)
+    assert low_passed(1.0, 3.0, 0.1, 0.0) == 3.0
+    assert low_passed(1.0, 3.0, 0.0, 0.0) == 3.0
+    config = WholeBodyConfig(walking_release_from_m_per_s=0.15, walking_release_full_m_per_s=0.3)
+    weights = [walking_release_weight(config, v) for v in (0.1, 0.15, 0.225, 0.3, 0.5)]
+    assert weights == [0.0, 0.0, pytest.approx(0.5), 1.0, 1.0]
+    assert walking_release_weight(WholeBodyConfig(), 5.0) == 0.0  # off
+    with pytest.raises(ValueError, match="walking_release_from_m_per_s <"):
+        WholeBodyConfig(walking_release_from_m_per_s=0.3, walking_release_full_m_per_s=0.3)
+
+
+def test_the_controller_low_passes_the_target_speed_and_releases_the_forward_row():
+    """Targets at 0.3 then 0.5 m/s, 0.1 s apart, a 0.9 s time constant: 0.3, then 0.32. In
+    single stance, facing +x, the COM still and 0.1 m behind its target in x and y, the target
+    velocity (0.5, 0): released wholly, x is kd 0.5 = 7.5 and y stays kp 0.1; held, x is kp 0.1
+    + kd 0.5."""
+    from styleteleop.motion.stance import StanceState
+
+    with World(WorldConfig()) as world:
+        character = Character(world)
+        state = character.read_state()
+    config = ControllerConfig(
+        law="whole_body",
+        whole_body=WholeBodyConfig(
+            walking_release_from_m_per_s=0.15,
+            walking_release_full_m_per_s=0.3,
+            walking_release_time_constant_s=0.9,
+        ),
+    )
+    controller = WholeBodyController(character.model, config)
+    still = dataclasses.replace(state, com_velocity_in_world_m_per_s=np.zeros(3))
+    targets = dataclasses.replace(
+        start_pose_targets(state),
+        com_position_in_world_m=state.com_position_in_world_m + np.array([0.1, 0.1, 0.0]),
+        com_velocity_in_world_m_per_s=np.array([0.3, 0.0, 0.0]),
+        stance=StanceState.LEFT_STANCE,
+    )
+    assert controller._low_passed_target_speed_m_per_s(1.0, targets) == pytest.approx(0.3)
+    faster = dataclasses.replace(targets, com_velocity_in_world_m_per_s=np.array([0.5, 0, 0]))
+    assert controller._low_passed_target_speed_m_per_s(1.1, faster) == pytest.approx(0.32)
+    kp, kd = config.whole_body.com_kp_per_s2, config.whole_body.com_kd_per_s
+    released = controller._com_acceleration_m_per_s2(still, faster, None, 1.0)
+    np.testing.assert_allclose(released, [kd * 0.5, kp * 0.1, 0.0], atol=1e-9)
+    held = controller._com_acceleration_m_per_s2(still, faster, None, 0.0)
+    np.testing.assert_allclose(held, [kp * 0.1 + kd * 0.5, kp * 0.1, 0.0], atol=1e-9)
+    controller.reset()
+    assert controller._low_passed_target_speed_m_per_s(2.0, faster) == pytest.approx(0.5)

@@ -24,6 +24,7 @@ import numpy as np
 
 from styleteleop.control.force_distribution import regularised_bounded_least_squares
 from styleteleop.control.jacobian import cross_3d
+from styleteleop.motion.interpolation import smoothstep
 
 
 def generalized_gravity_forces_n(
@@ -133,7 +134,13 @@ class WholeBodyConfig:
     across the root's heading is ``com_kp_per_s2`` times this (`com_row_acceleration_m_per_s2`;
     1: as along it; 0: the sideways velocity damped only). A foot-placing walker carries the
     COM sideways by its steps, as the pendulum it plans with; the pull over the stance sole
-    stops that sway inside the foot (session 17)."""
+    stops that sway inside the foot (session 17). ``walking_release_from_m_per_s`` and
+    ``walking_release_full_m_per_s`` (0: off) with ``walking_release_time_constant_s``: in single
+    stance the row along the heading goes over from that pull to a damping towards the COM
+    velocity target (not zeroed by the support polygon) as the target's speed, low-passed,
+    rises between the two (`walking_release_weight`): a walker whose COM is held over each
+    stance foot cannot let its capture point run ahead, and its steps shrink as it is asked
+    to go faster (session 17)."""
 
     joint_kp_per_s2: float = 400.0
     joint_kd_per_s: float = 40.0
@@ -159,6 +166,9 @@ class WholeBodyConfig:
     contact_height_m: float = 0.07
     lipm_sync: bool = False
     single_stance_lateral_com_kp_scale: float = 1.0
+    walking_release_from_m_per_s: float = 0.0
+    walking_release_full_m_per_s: float = 0.0
+    walking_release_time_constant_s: float = 1.0
     force_regularisation: float = 1e-3
     acceleration_regularisation: float = 1e-3
 
@@ -168,6 +178,13 @@ class WholeBodyConfig:
                 raise ValueError(
                     f"WholeBodyConfig.{name} must be a finite number >= 0, got {value!r}"
                 )
+        if self.walking_release_full_m_per_s > 0 and not (
+            self.walking_release_from_m_per_s < self.walking_release_full_m_per_s
+        ):
+            raise ValueError(
+                "WholeBodyConfig needs walking_release_from_m_per_s < walking_release_full_m_per_s"
+                f", got {self.walking_release_from_m_per_s}, {self.walking_release_full_m_per_s}"
+            )
 
 
 @dataclass(frozen=True)
@@ -187,15 +204,44 @@ def com_row_acceleration_m_per_s2(
     velocity_error_m_per_s: np.ndarray,
     lateral_axis: np.ndarray | None = None,
     lateral_kp_scale: float = 1.0,
+    forward_axis: np.ndarray | None = None,
+    forward_release: float = 0.0,
+    free_velocity_error_m_per_s: np.ndarray | None = None,
 ) -> np.ndarray:
     """The COM row's PD acceleration [m/s^2, world]: kp e + kd e', the position term's
     component along ``lateral_axis`` (a horizontal unit vector; None: none) scaled by
-    ``lateral_kp_scale``."""
+    ``lateral_kp_scale``; along ``forward_axis`` (None: none) the result goes
+    ``forward_release`` of the way to kd times ``free_velocity_error_m_per_s`` (a damping
+    alone)."""
     position_term = kp_per_s2 * np.asarray(position_error_m, dtype=float)
     if lateral_axis is not None:
         axis = np.asarray(lateral_axis, dtype=float)
         position_term -= (1.0 - lateral_kp_scale) * float(position_term @ axis) * axis
-    return position_term + kd_per_s * np.asarray(velocity_error_m_per_s, dtype=float)
+    acceleration = position_term + kd_per_s * np.asarray(velocity_error_m_per_s, dtype=float)
+    if forward_axis is not None and forward_release > 0:
+        axis = np.asarray(forward_axis, dtype=float)
+        damping = kd_per_s * float(np.asarray(free_velocity_error_m_per_s, dtype=float) @ axis)
+        acceleration += forward_release * (damping - float(acceleration @ axis)) * axis
+    return acceleration
+
+
+def low_passed(previous: float, value: float, timestep_s: float, time_constant_s: float) -> float:
+    """A first-order low-pass's next value: ``timestep_s / (time_constant_s + timestep_s)`` of
+    the way from ``previous`` to ``value`` (the value itself at a time constant of 0)."""
+    if timestep_s + time_constant_s == 0:
+        return value
+    return previous + timestep_s / (time_constant_s + timestep_s) * (value - previous)
+
+
+def walking_release_weight(config: WholeBodyConfig, speed_m_per_s: float) -> float:
+    """How far the single-stance row along the heading is released (0 held, 1 free): a
+    smoothstep of the low-passed COM velocity target's speed from
+    ``walking_release_from_m_per_s`` to ``walking_release_full_m_per_s``; 0 when off."""
+    full = config.walking_release_full_m_per_s
+    if full == 0:
+        return 0.0
+    low = config.walking_release_from_m_per_s
+    return smoothstep((speed_m_per_s - low) / (full - low))
 
 
 def standing_com_weight_kg(config: WholeBodyConfig, double_stance_s: float | None) -> float:

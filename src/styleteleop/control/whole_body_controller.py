@@ -37,11 +37,13 @@ from styleteleop.control.whole_body import (
     distance_outside_polygon_2d,
     generalized_gravity_forces_n,
     hip_strategy_root_weight_kg_m2,
+    low_passed,
     point_jacobian_on_link,
     point_within_polygon_2d,
     solve_whole_body,
     standing_com_weight_kg,
     support_polygon_2d,
+    walking_release_weight,
 )
 from styleteleop.motion.geometry import Side
 from styleteleop.sim.character import FOOT_LINKS, CharacterModel, CharacterState, root_heading_rad
@@ -78,11 +80,29 @@ class WholeBodyController:
         self._held: np.ndarray | None = None
         self.last_solution: WholeBodySolution | None = None
         self._double_stance_since_s: float | None = None
+        # The COM velocity target's speed, low-passed [m/s], and when it was [s].
+        self._target_speed: tuple[float, float] | None = None
 
     def reset(self) -> None:
         self._held = None
         self.last_solution = None
         self._double_stance_since_s = None
+        self._target_speed = None
+
+    def _low_passed_target_speed_m_per_s(self, time_s: float, targets: ControlTargets) -> float:
+        """`walking_release_weight`'s input: the horizontal COM velocity target's speed,
+        low-passed over ``walking_release_time_constant_s``."""
+        speed = float(np.hypot(*np.asarray(targets.com_velocity_in_world_m_per_s)[:2]))
+        if self._target_speed is not None:
+            last_s, filtered = self._target_speed
+            speed = low_passed(
+                filtered,
+                speed,
+                max(time_s - last_s, 0.0),
+                self.config.whole_body.walking_release_time_constant_s,
+            )
+        self._target_speed = (time_s, speed)
+        return speed
 
     def _double_stance_s(self, time_s: float, in_double_stance: bool) -> float | None:
         """How long both feet have been contacts [s] (None: they are not)."""
@@ -113,7 +133,12 @@ class WholeBodyController:
         )
         # The contacts' support polygon (k, 2) [m, world x, y], None with no foot down.
         polygon = support_polygon_2d(sole_corners) if sole_corners else None
-        com_acceleration = self._com_acceleration_m_per_s2(state, targets, polygon)
+        release = 0.0
+        if config.walking_release_full_m_per_s > 0:
+            release = walking_release_weight(
+                config, self._low_passed_target_speed_m_per_s(state.time_s, targets)
+            )
+        com_acceleration = self._com_acceleration_m_per_s2(state, targets, polygon, release)
         root_acceleration = config.root_kp_per_s2 * orientation_error_in_world(
             targets.root_orientation_in_world_xyzw, state.root_orientation_in_world_xyzw
         ) - config.root_kd_per_s * np.asarray(state.root_angular_velocity_in_world_rad_per_s)
@@ -214,31 +239,43 @@ class WholeBodyController:
         state: CharacterState,
         targets: ControlTargets,
         polygon: np.ndarray | None,
+        walking_release: float = 0.0,
     ) -> np.ndarray:
         """The COM row's target [m/s^2, world]: a PD towards the COM target moved inside the
         contacts' support polygon (its velocity target zero when moved; None: no contact),
         plus eq 23's synchronising acceleration with ``lipm_sync``; in single stance the
         position gain across the root's target heading is scaled by
-        ``single_stance_lateral_com_kp_scale``."""
+        ``single_stance_lateral_com_kp_scale``, and along it the row is released by
+        ``walking_release`` (`walking_release_weight`) to a damping towards the velocity target
+        as given."""
         config = self.config.whole_body
         com_target = np.array(targets.com_position_in_world_m, dtype=float)
-        com_velocity_target = np.array(targets.com_velocity_in_world_m_per_s, dtype=float)
+        given_velocity_target = np.array(targets.com_velocity_in_world_m_per_s, dtype=float)
+        com_velocity_target = given_velocity_target.copy()
         if polygon is not None:
             within = point_within_polygon_2d(com_target[:2], polygon, config.support_margin_m)
             if not np.array_equal(within, com_target[:2]):
                 com_target[:2] = within
                 com_velocity_target[:2] = 0.0
-        lateral_axis = None
-        if targets.stance.swing_side is not None and config.single_stance_lateral_com_kp_scale != 1:
+        lateral_axis = forward_axis = None
+        single_stance = targets.stance.swing_side is not None
+        if single_stance and (
+            config.single_stance_lateral_com_kp_scale != 1 or walking_release > 0
+        ):
             heading = root_heading_rad(targets.root_orientation_in_world_xyzw)
+            forward_axis = np.array([math.cos(heading), math.sin(heading), 0.0])
             lateral_axis = np.array([-math.sin(heading), math.cos(heading), 0.0])
+        com_velocity = state.com_velocity_in_world_m_per_s
         com_acceleration = com_row_acceleration_m_per_s2(
             config.com_kp_per_s2,
             config.com_kd_per_s,
             com_target - state.com_position_in_world_m,
-            com_velocity_target - state.com_velocity_in_world_m_per_s,
+            com_velocity_target - com_velocity,
             lateral_axis,
             config.single_stance_lateral_com_kp_scale,
+            forward_axis,
+            walking_release,
+            given_velocity_target - com_velocity,
         )
         if config.lipm_sync and self.config.use_compensation:
             com_acceleration[:2] += self._lipm_sync_acceleration_m_per_s2(state, targets)

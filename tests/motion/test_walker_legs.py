@@ -396,6 +396,21 @@ def test_a_walker_on_one_leg_too_long_lands_and_waits_for_the_operators_next_ste
     assert never.update(RS, down, 5.0) is RS
 
 
+def test_a_walker_landing_in_the_operators_next_single_stance_lifts_again_for_it() -> None:
+    """The operator lands (DS at 0.3 s) and lifts the same foot again (RS at 0.35 s, a kick
+    right after a step) while the walker's foot is still in the air: its touch at 0.5 s lands
+    it, although the operator is on one leg, and the next tick lifts it for that new single
+    stance. Without the operator's landing the same touch would not end the swing (above)."""
+    timing = WalkerStanceTiming(min_single_stance_s=0.2, max_single_stance_s=0.6)
+    down = {"left": True, "right": True}
+    up_left = {"left": False, "right": True}
+    assert timing.update(RS, up_left, 0.0) is RS
+    assert timing.update(DS, up_left, 0.3) is RS  # the operator lands; the walker's foot is up
+    assert timing.update(RS, up_left, 0.35) is RS  # and lifts again
+    assert timing.update(RS, down, 0.5) is DS  # the touch lands the walker's step
+    assert timing.update(RS, down, 0.51) is RS  # and the new single stance lifts it again
+
+
 def test_a_walker_lifts_only_with_its_capture_point_near_the_stance_foot() -> None:
     """With max_lift_off_capture_offset_m (0.12 m) the operator's lift-off lifts the walker's
     foot only while the capture point is that near to being over the coming stance foot:

@@ -537,9 +537,12 @@ class WalkerStanceTiming:
     """The walker's stance state, per control tick: a foot lifts on the tick the operator's
     does (no weight shift first: the walker's balance is where its foot lands, not where its
     weight is), and lands at its first touch once it has swung ``min_single_stance_s`` and the
-    operator's single stance has ended (or, with ``max_single_stance_s`` > 0, once it has swung
-    that long: a frozen operator, as in an input dropout, then does not keep it on one leg);
-    the double stance then lasts until the operator's next lift-off. With
+    operator's single stance it lifted with has ended, even if the operator is on one leg
+    again by then (a kick lifted 0.08 s after a step's landing), or, with
+    ``max_single_stance_s`` > 0, once it has swung that long: a frozen operator, as in an input
+    dropout, then does not keep it on one leg. The double stance then lasts until the
+    operator's next lift-off, or the next tick when the operator is already in a new single
+    stance (session 17: the walker stood through that kick). With
     ``max_lift_off_capture_offset_m`` > 0 a lift-off also waits, while the operator stays on
     one leg, until the capture point is that near to being over the stance foot. The paper's
     rules (`stance.StanceStateMachine`) held this walker in double stance for 0.4-0.6 s while
@@ -560,6 +563,9 @@ class WalkerStanceTiming:
         # After a landing on ``max_single_stance_s``: the operator's single stance it cut
         # short, which must end before the walker lifts a foot again.
         self._cut_short: StanceState | None = None
+        # The operator's single stance the swing follows has ended (it left it since the
+        # lift-off): a single stance the operator is in at the landing is a new one.
+        self._followed_ended = False
 
     def update(
         self,
@@ -582,14 +588,16 @@ class WalkerStanceTiming:
                 and self._balanced_for(lifting.other, capture_point_off_feet_m)
             ):
                 self.state, self._lifted_s = operator_state, time_s
-        elif feet_in_contact[swing.value]:
-            swung_s = time_s - self._lifted_s
-            operator_landed = operator_state is not self.state
-            overdue = 0 < self.max_single_stance_s <= swung_s
-            if swung_s >= self.min_single_stance_s and (operator_landed or overdue):
-                if not operator_landed:
-                    self._cut_short = operator_state
-                self.state = StanceState.DOUBLE_STANCE
+                self._followed_ended = False
+        else:
+            self._followed_ended = self._followed_ended or operator_state is not self.state
+            if feet_in_contact[swing.value]:
+                swung_s = time_s - self._lifted_s
+                overdue = 0 < self.max_single_stance_s <= swung_s
+                if swung_s >= self.min_single_stance_s and (self._followed_ended or overdue):
+                    if not self._followed_ended:
+                        self._cut_short = operator_state
+                    self.state = StanceState.DOUBLE_STANCE
         return self.state
 
     def _balanced_for(

@@ -65,8 +65,8 @@ def test_the_strike_is_where_the_rising_toe_crosses_the_balls_centre_height() ->
         strike_on_path(times, toe + [0, 0, 0.2], peak_index=4, ball_radius_m=0.11)
 
 
-def test_the_ball_goes_beyond_the_strike_along_the_way() -> None:
-    """Strike (1, 2), way (0.6, -0.8), 0.5 m beyond, radius 0.1: centre 0.6 m along the way."""
+def test_the_ball_goes_beyond_the_strike_along_the_forward() -> None:
+    """Strike (1, 2), forward (0.6, -0.8), 0.5 m beyond, radius 0.1: centre 0.6 m along it."""
     centre = ball_centre_ahead_m(np.array([1.0, 2.0]), np.array([0.6, -0.8]), 0.5, 0.1)
     np.testing.assert_allclose(centre, [1.36, 1.52, 0.1])
 
@@ -113,7 +113,7 @@ def test_the_practice_reach_is_the_toes_strike_from_the_com_in_the_heading_frame
     assert (x, y) == (pytest.approx(0.1335 + 0.225), pytest.approx(0.0, abs=1e-12))
     assert practice.reach.delay_s == pytest.approx(0.51)
     forward = np.array([np.cos(heading_rad), np.sin(heading_rad)])
-    np.testing.assert_allclose(practice.way_in_world, forward, atol=1e-12)
+    np.testing.assert_allclose(practice.forward_in_world, forward, atol=1e-12)
     np.testing.assert_allclose(practice.strike_in_world_m, [1.0, 2.0] + x * forward, atol=1e-12)
     with pytest.raises(ValueError, match="ends before"):
         measured_practice(practice_run(heading_rad), "right", 2.0, 0.9)

@@ -43,8 +43,8 @@ def com_travel_ratio(
     """The character's horizontal COM displacement (first to last sample) over the operator's
     scaled to the character's size (H_C / H_H): 1 went as far as the operator, 0 stayed put.
 
-    NaN when the operator went less than `MIN_TRAVEL_M` (scaled): marching or standing in place, where
-    a ratio of two small displacements says nothing.
+    NaN when the operator went less than `MIN_TRAVEL_M` (scaled): marching or standing in
+    place, where a ratio of two small displacements says nothing.
     """
     operator_travel_m = operator_to_character_scale * float(
         horizontal_travel_m(operator_com_in_world_m)[-1]

@@ -76,7 +76,7 @@ from styleteleop.teleop import TeleopConfig
 
 KICK_CLIP = "clip:kick"
 FALLBACK_WALK = "clip:walk"  # when no walks are given and the shared ones are absent
-WALK_S = 2.0  # about four steps: the character falls within ~2-3.4 s of a walk today
+WALK_S = 2.0  # the practice's walk before its kick: about four steps
 QUICK_WALK_S = 1.0
 BLEND_S = 0.3
 STILL_AFTER_S = 1.0
@@ -164,11 +164,16 @@ def strike_on_path(
 
 
 def ball_centre_ahead_m(
-    strike_in_world_m: np.ndarray, way_in_world: np.ndarray, beyond_m: float, ball_radius_m: float
+    strike_in_world_m: np.ndarray,
+    forward_in_world: np.ndarray,
+    beyond_m: float,
+    ball_radius_m: float,
 ) -> np.ndarray:
     """The resting ball's centre [m, world]: its back ``beyond_m`` ahead of a strike point along
-    the horizontal unit vector ``way_in_world``, on the ground (z = radius)."""
-    xy = np.asarray(strike_in_world_m)[:2] + (beyond_m + ball_radius_m) * np.asarray(way_in_world)
+    the horizontal unit vector ``forward_in_world``, on the ground (z = radius)."""
+    xy = np.asarray(strike_in_world_m)[:2] + (beyond_m + ball_radius_m) * np.asarray(
+        forward_in_world
+    )
     return np.array([xy[0], xy[1], ball_radius_m])
 
 
@@ -243,12 +248,12 @@ def character_toe_path(run: RunData, side: str) -> tuple[np.ndarray, np.ndarray]
 @dataclass(frozen=True)
 class Practice:
     """What a practice kick showed: the character's reach, where its toe struck [m, world,
-    horizontal] and the way it was going (its root's heading at the kick's start, a horizontal
-    unit vector)."""
+    horizontal] and its root's forward then (the heading at the kick's start, a horizontal unit
+    vector)."""
 
     reach: KickReach
     strike_in_world_m: np.ndarray
-    way_in_world: np.ndarray
+    forward_in_world: np.ndarray
 
 
 def measured_practice(
@@ -432,9 +437,9 @@ def run_kick_ball(
                 )
             )
             continue
-        reach, way = practice_kick.reach, practice_kick.way_in_world
+        reach, forward = practice_kick.reach, practice_kick.forward_in_world
         ball = ball_centre_ahead_m(
-            practice_kick.strike_in_world_m, way, beyond_m, SOCCER_BALL_RADIUS_M
+            practice_kick.strike_in_world_m, forward, beyond_m, SOCCER_BALL_RADIUS_M
         )
         walk = repeated_recording(
             load_recording(walks[style], SourceOptions(duration_s=approach_s, seed=seed)),
@@ -466,7 +471,7 @@ def run_kick_ball(
         )
         result.parameters[f"{style}_kicking_side"] = kick.side
         _, toes = predicted_joint_path(operator.recording, FOOT_JOINTS[kick.side])
-        expected = ball[:2] - SOCCER_BALL_RADIUS_M * way
+        expected = ball[:2] - SOCCER_BALL_RADIUS_M * forward
         tracks[style] = _track(out_dir / style, strike_time_s, expected, kick.side, toes)
         _checks(result, style, tracks[style], decision)
     result.notes.append(

@@ -25,13 +25,13 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from styleteleop.capture.frame import OperatorFrame, Recording
 from styleteleop.capture.joints import Joint
+from styleteleop.metrics.locomotion import MIN_TRAVEL_M
 
 # The motion stage's own heading and blend weight, so the chain aligns what the stage reads.
 from styleteleop.motion.features import heading_rad
 from styleteleop.motion.interpolation import smoothstep
 
 HEADING_WINDOW_S = 1.0  # about one stride of the shared walks
-MIN_TRAVEL_M = 0.1
 
 
 def mean_heading_rad(frames: tuple[OperatorFrame, ...] | list[OperatorFrame]) -> float:

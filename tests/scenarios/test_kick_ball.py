@@ -184,7 +184,10 @@ def test_the_ball_is_recorded_every_tick_from_where_it_was_placed(quick_kick) ->
 def test_the_prediction_maps_the_operator_as_the_run_did(quick_kick) -> None:
     """The predicted path's mapping is the motion stage's: the operator's scaled pelvis it
     predicts is the practice run's recorded ``target_root_position_m`` (horizontally; ticks fall on
-    physics steps, so the times differ by under one step)."""
+    physics steps, so the times differ by under one step). The practice's walk is cut 1 s in,
+    in the double stance the normal walk enters at 0.733 s from a left stance (its ankle
+    heights, as `operator_stance_changes` reads them)."""
+    from styleteleop.motion.stance import StanceState
     from styleteleop.scenarios.kick_ball import (
         QUICK_STILL_AFTER_S,
         QUICK_WALK_S,
@@ -193,10 +196,15 @@ def test_the_prediction_maps_the_operator_as_the_run_did(quick_kick) -> None:
     )
 
     _, out, walk = quick_kick
-    recording, _, _ = kick_recording(str(walk), QUICK_WALK_S, QUICK_STILL_AFTER_S)
+    practice = kick_recording(str(walk), QUICK_WALK_S, QUICK_STILL_AFTER_S)
+    assert (practice.cut_at.previous, practice.cut_at.state) == (
+        StanceState.LEFT_STANCE,
+        StanceState.DOUBLE_STANCE,
+    )
+    assert practice.cut_at.since_entry_s == pytest.approx(QUICK_WALK_S - 0.733, abs=0.02)
+    recording = practice.recording
     times, pelvis = predicted_joint_path(recording, Joint.PELVIS)
-    practice = out / "normal-practice" / "trajectory.jsonl"
-    ticks = [json.loads(line) for line in practice.open()]
+    ticks = [json.loads(line) for line in (out / "normal-practice" / "trajectory.jsonl").open()]
     driven = [tick for tick in ticks if "target_root_position_m" in tick]
     assert len(driven) > 100
     run_times = np.array([tick["time_s"] for tick in driven])

@@ -18,8 +18,9 @@ towards its peak speed crosses the ball's centre height, from its COM at the kic
 its heading frame). The ball is then put on the ground `BALL_BEYOND_REACH_M` beyond that
 strike, along the character's heading there: the approach plays the same walk, so its first
 steps are the practice's. The operator walks (the recorded walk, walked again from its start
-when it ends, up to `APPROACH_S`) until it sees the character in reach, then kicks, aimed at
-the ball (`scenarios.approaching_kicker`).
+when it ends, up to `APPROACH_S`) until it sees the character in reach at a point of its
+stride where the practice kicked (`PracticeOperator.cut_at`), then kicks, aimed at the ball
+(`scenarios.approaching_kicker`).
 
 The ball is pybullet_data's soccer ball at 0.11 m and 0.43 kg, with its URDF's rolling and
 spinning friction (0.03): rolling from 2 m/s it stops after 1.1 m, from 3 m/s after 2.1 m
@@ -61,7 +62,11 @@ from styleteleop.scenarios.approaching_kicker import (
     ApproachingKicker,
     KickDecision,
     KickReach,
+    StridePoint,
     heading_rotation_2d,
+    operator_stance_changes,
+    stride_point_at,
+    times_at_stride_point,
 )
 from styleteleop.scenarios.base import Check, Progress, ScenarioResult, run_one
 from styleteleop.scenarios.recording_chain import (
@@ -177,12 +182,23 @@ def ball_centre_ahead_m(
     return np.array([xy[0], xy[1], ball_radius_m])
 
 
+@dataclass(frozen=True)
+class PracticeOperator:
+    """The practice run's operator (`kick_recording`): its recording, the kick clip as read,
+    that clip's kick, and where in its stride the walk was cut for the kick."""
+
+    recording: Recording
+    kick_clip: Recording
+    kick: Kick
+    cut_at: StridePoint
+
+
 def kick_recording(
     walk: str, walk_s: float, still_after_s: float, seed: int = 0
-) -> tuple[Recording, Recording, Kick]:
+) -> PracticeOperator:
     """The practice operator: ``walk`` (a file or ``clip:walk``) for ``walk_s``, then the kick
-    clip at the walk's stature and frame rate, then standing still; the kick clip as read; and
-    its kick. ``seed``: a clip's sensor noise."""
+    clip at the walk's stature and frame rate, then standing still. ``seed``: a clip's sensor
+    noise."""
     is_clip = walk.startswith("clip:")
     walking = load_recording(walk, SourceOptions(duration_s=walk_s, seed=seed))
     # Mocap walks are noiseless: the kick that follows them is too; a clip walk's is not.
@@ -196,7 +212,12 @@ def kick_recording(
         ),
     )
     chained = chain_recordings(walking, kick, BLEND_S)
-    return hold_last_frame(chained, still_after_s), kick, kick_of(kick)
+    return PracticeOperator(
+        hold_last_frame(chained, still_after_s),
+        kick,
+        kick_of(kick),
+        stride_point_at(operator_stance_changes(walking), walking.frames[-1].timestamp_s),
+    )
 
 
 def predicted_joint_path(recording: Recording, joint: Joint) -> tuple[np.ndarray, np.ndarray]:
@@ -402,7 +423,12 @@ def run_kick_ball(
         style: kick_recording(walk, walk_s, still_s, seed) for style, walk in walks.items()
     }
     tracks: dict[str, KickTrack] = {}
-    for style, (practice, kick_clip, kick) in practices.items():
+    for style, practice_operator in practices.items():
+        practice, kick_clip, kick = (
+            practice_operator.recording,
+            practice_operator.kick_clip,
+            practice_operator.kick,
+        )
         stature = operator_stature(practice)[0]
         practice_config = TeleopConfig(
             source=walks[style], duration_s=None, operator_height_m=stature
@@ -448,7 +474,15 @@ def run_kick_ball(
         )
         end_s = walk.frames[-1].timestamp_s + REACTION_TIME_S + BLEND_S + kick_length_s + still_s
         operator = ApproachingKicker(
-            walk, kick_clip, ball, SOCCER_BALL_RADIUS_M, reach, REACTION_TIME_S, BLEND_S, end_s
+            walk,
+            kick_clip,
+            ball,
+            SOCCER_BALL_RADIUS_M,
+            reach,
+            times_at_stride_point(operator_stance_changes(walk), practice_operator.cut_at),
+            REACTION_TIME_S,
+            BLEND_S,
+            end_s,
         )
         config = TeleopConfig(
             source=walks[style],
@@ -471,8 +505,7 @@ def run_kick_ball(
         )
         result.parameters[f"{style}_kicking_side"] = kick.side
         _, toes = predicted_joint_path(operator.recording, FOOT_JOINTS[kick.side])
-        expected = ball[:2] - SOCCER_BALL_RADIUS_M * forward
-        tracks[style] = _track(out_dir / style, strike_time_s, expected, kick.side, toes)
+        tracks[style] = _track(out_dir / style, strike_time_s, ball[:2], kick.side, toes)
         _checks(result, style, tracks[style], decision)
     result.notes.append(
         "A practice kick without a ball measures the character's reach; the ball's back is "
@@ -485,7 +518,7 @@ def run_kick_ball(
     figures = (
         (
             "Figure 15b-like: from above, the character's COM and kicking ankle, the operator's "
-            "scaled kicking toe, the ball's path; x marks the ball's back, where the strike was aimed",
+            "scaled kicking toe, the ball's path; x marks the ball's centre, where the strike was aimed",
             draw_kick_paths(tracks, SOCCER_BALL_RADIUS_M),
         ),
         (

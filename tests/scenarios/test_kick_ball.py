@@ -224,3 +224,54 @@ def test_a_missing_walk_is_one_line_and_exit_2(
     error = capsys.readouterr().err
     assert error.count("\n") == 1, error
     assert "no_such_walk.bvh" in error and "Traceback" not in error
+
+
+@pytest.mark.parametrize("failures", [1, kick_ball.PRACTICE_TRIES])
+def test_a_practice_that_does_not_strike_is_tried_again_walking_longer(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, failures: int
+) -> None:
+    """The runs and their measure stubbed: the first ``failures`` practices raise as a fall
+    does; each retry's operator walks `PRACTICE_RETRY_S` longer; after the last, one failed
+    check names every try."""
+    from styleteleop.scenarios.base import ScenarioResult
+
+    built: list[float] = []
+    ran: list[str] = []
+
+    def operator(walk_s: float) -> kick_ball.PracticeOperator:
+        built.append(walk_s)
+        frames = tuple(
+            OperatorFrame(t, np.zeros((JOINT_COUNT, 3)), np.full(JOINT_COUNT, JointConfidence.HIGH))
+            for t in (0.0, 1.0)
+        )
+        clip = Recording("kick", "bvh", frames)
+        practice = Recording("walk", "bvh", frames, metadata={"chain": {"second_start_s": 0.5}})
+        return kick_ball.PracticeOperator(practice, clip, kick_ball.Kick("right", 0.5, 4.0), None)
+
+    def measured(run, side, kick_start_s, kick_length_s):
+        if len(ran) <= failures:
+            raise ValueError(f"fell ({len(ran)})")
+        return "the practice"
+
+    monkeypatch.setattr(kick_ball, "kick_recording", lambda walk, walk_s, *_: operator(walk_s))
+    monkeypatch.setattr(kick_ball, "operator_stature", lambda recording: (1.7, None))
+    monkeypatch.setattr(kick_ball, "run_one", lambda result, out, name, *a, **k: ran.append(name))
+    monkeypatch.setattr(kick_ball, "read_run_folder", lambda path: path)
+    monkeypatch.setattr(kick_ball, "measured_practice", measured)
+    result = ScenarioResult("kick-ball")
+    first = operator(2.0)
+    practised = kick_ball._practised(
+        result, tmp_path, "sneaky", "walk.bvh", first, 2.0, 1.0, 0, None
+    )
+    tries = min(failures + 1, kick_ball.PRACTICE_TRIES)
+    names = ["sneaky-practice"] + [f"sneaky-practice-{k}" for k in range(2, tries + 1)]
+    assert ran == names
+    assert built == pytest.approx([2.0 + k * kick_ball.PRACTICE_RETRY_S for k in range(tries)])
+    if failures < kick_ball.PRACTICE_TRIES:
+        assert practised[1] == "the practice" and not result.checks
+        assert result.parameters["sneaky_practice_run"] == names[-1]
+    else:
+        assert practised is None
+        (check,) = result.checks
+        assert not check.passed
+        assert all(f"{name}: fell" in check.measured for name in names)

@@ -83,6 +83,11 @@ KICK_CLIP = "clip:kick"
 FALLBACK_WALK = "clip:walk"  # when no walks are given and the shared ones are absent
 WALK_S = 2.0  # the practice's walk before its kick: about four steps
 QUICK_WALK_S = 1.0
+# A practice that falls before its kick's end, or whose toe does not strike, is tried again,
+# walked this much longer [s] (about one step: a kick's outcome depends on where in its stride
+# it starts), at most `PRACTICE_TRIES` times in all.
+PRACTICE_RETRY_S = 0.5
+PRACTICE_TRIES = 3
 BLEND_S = 0.3
 STILL_AFTER_S = 1.0
 QUICK_STILL_AFTER_S = 0.3
@@ -384,6 +389,58 @@ def _checks(
     )
 
 
+def _practised(
+    result: ScenarioResult,
+    out_dir: Path,
+    style: str,
+    walk: str,
+    first: PracticeOperator,
+    walk_s: float,
+    still_s: float,
+    seed: int,
+    progress: Progress | None,
+) -> tuple[PracticeOperator, Practice] | None:
+    """The practice runs of one walk, each walking `PRACTICE_RETRY_S` longer than the one
+    before, until one strikes (`measured_practice`), at most `PRACTICE_TRIES`: that practice's
+    operator and kick; None, with a failed check, when none does."""
+    errors = []
+    for attempt in range(PRACTICE_TRIES):
+        operator = (
+            first
+            if attempt == 0
+            else kick_recording(walk, walk_s + attempt * PRACTICE_RETRY_S, still_s, seed)
+        )
+        practice = operator.recording
+        name = f"{style}-practice" + ("" if attempt == 0 else f"-{attempt + 1}")
+        config = TeleopConfig(
+            source=walk, duration_s=None, operator_height_m=operator_stature(practice)[0]
+        )
+        run_one(result, out_dir, name, config, practice, video=False, progress=progress)
+        kick_clip = operator.kick_clip
+        try:
+            practice_kick = measured_practice(
+                read_run_folder(out_dir / name),
+                operator.kick.side,
+                practice.metadata["chain"]["second_start_s"] - practice.frames[0].timestamp_s,
+                kick_clip.frames[-1].timestamp_s - kick_clip.frames[0].timestamp_s,
+            )
+        except ValueError as error:  # no reach to know from this one
+            errors.append(f"{name}: {error}")
+            continue
+        result.parameters[f"{style}_practice_run"] = name
+        return operator, practice_kick
+    result.checks.append(
+        Check(
+            f"{style}: the practice kick strikes",
+            f"the character kicks without a ball and stays up, in one of {PRACTICE_TRIES} tries",
+            "no strike (" + "; ".join(errors) + ")",
+            False,
+            "Figure 15b: the character kicks the football in each walk",
+        )
+    )
+    return None
+
+
 def run_kick_ball(
     out_dir: Path,
     quick: bool = False,
@@ -407,6 +464,8 @@ def run_kick_ball(
             "walks": walks,
             "kick": KICK_CLIP,
             "practice_walk_s": walk_s,
+            "practice_retry_s": PRACTICE_RETRY_S,
+            "practice_tries": PRACTICE_TRIES,
             "approach_walk_s": approach_s,
             "ball_beyond_reach_m": beyond_m,
             "reaction_time_s": REACTION_TIME_S,
@@ -423,46 +482,16 @@ def run_kick_ball(
         style: kick_recording(walk, walk_s, still_s, seed) for style, walk in walks.items()
     }
     tracks: dict[str, KickTrack] = {}
-    for style, practice_operator in practices.items():
-        practice, kick_clip, kick = (
-            practice_operator.recording,
-            practice_operator.kick_clip,
-            practice_operator.kick,
+    for style, first_practice in practices.items():
+        practised = _practised(
+            result, out_dir, style, walks[style], first_practice, walk_s, still_s, seed, progress
         )
-        stature = operator_stature(practice)[0]
-        practice_config = TeleopConfig(
-            source=walks[style], duration_s=None, operator_height_m=stature
-        )
-        practice_name = f"{style}-practice"
-        run_one(
-            result,
-            out_dir,
-            practice_name,
-            practice_config,
-            practice,
-            video=False,
-            progress=progress,
-        )
-        start_s = practice.frames[0].timestamp_s
-        kick_length_s = kick_clip.frames[-1].timestamp_s - kick_clip.frames[0].timestamp_s
-        try:
-            practice_kick = measured_practice(
-                read_run_folder(out_dir / practice_name),
-                kick.side,
-                practice.metadata["chain"]["second_start_s"] - start_s,
-                kick_length_s,
-            )
-        except ValueError as error:  # the practice fell before its kick: no reach to know
-            result.checks.append(
-                Check(
-                    f"{style}: the practice kick strikes",
-                    "the character kicks without a ball and stays up",
-                    f"no strike ({error})",
-                    False,
-                    "Figure 15b: the character kicks the football in each walk",
-                )
-            )
+        if practised is None:
             continue
+        practice_operator, practice_kick = practised
+        kick_clip, kick = practice_operator.kick_clip, practice_operator.kick
+        stature = operator_stature(practice_operator.recording)[0]
+        kick_length_s = kick_clip.frames[-1].timestamp_s - kick_clip.frames[0].timestamp_s
         reach, forward = practice_kick.reach, practice_kick.forward_in_world
         ball = ball_centre_ahead_m(
             practice_kick.strike_in_world_m, forward, beyond_m, SOCCER_BALL_RADIUS_M
@@ -508,7 +537,9 @@ def run_kick_ball(
         tracks[style] = _track(out_dir / style, strike_time_s, ball[:2], kick.side, toes)
         _checks(result, style, tracks[style], decision)
     result.notes.append(
-        "A practice kick without a ball measures the character's reach; the ball's back is "
+        "A practice kick without a ball measures the character's reach (tried again, walked "
+        f"{PRACTICE_RETRY_S:.1f} s longer, when it falls or does not strike, up to "
+        f"{PRACTICE_TRIES} tries); the ball's back is "
         f"put {beyond_m:.2f} m beyond that kick's strike, along the character's heading there, "
         "and the operator walks until it sees the character in reach, then kicks after "
         f"{REACTION_TIME_S:.2f} s. The run stops at the character's first fall."

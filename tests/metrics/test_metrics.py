@@ -8,7 +8,12 @@ from scipy.spatial.transform import Rotation
 
 from styleteleop.metrics.com_lag import com_lag_s
 from styleteleop.metrics.mpjpe import mpjpe_global_mm, mpjpe_local_mm
-from styleteleop.metrics.style import amplitude_ratio, correlation, separation
+from styleteleop.metrics.style import (
+    amplitude_ratio,
+    correlation,
+    delayed_correlation,
+    separation,
+)
 from styleteleop.metrics.sync import state_transitions, sync_delays
 
 
@@ -97,6 +102,21 @@ def test_style_fidelity_correlation_and_amplitude() -> None:
     with_gaps = x.copy()
     with_gaps[::7] = np.nan
     assert correlation(with_gaps, x) == pytest.approx(1.0)
+
+
+def test_the_delayed_correlation_finds_how_late_the_character_follows() -> None:
+    """A sine every 0.01 s and the same sine 0.1 s (10 samples) later: at zero lag they
+    correlate ~cos(36 deg) (a 1 s period); delayed by 10 samples exactly 1."""
+    t = np.arange(0, 4, 0.01)
+    operator, character = np.sin(2 * np.pi * t), np.sin(2 * np.pi * (t - 0.1))
+    assert correlation(operator, character) == pytest.approx(np.cos(np.radians(36)), abs=0.01)
+    best, delay = delayed_correlation(operator, character, 30)
+    assert (best, delay) == (pytest.approx(1.0), 10)
+    # Searched only up to 5 samples: the best there is the last one searched.
+    assert delayed_correlation(operator, character, 5)[1] == 5
+    # A character ahead of the operator is not found by delaying it.
+    assert delayed_correlation(character, operator, 30)[1] == 0
+    assert np.isnan(delayed_correlation(np.ones(50), character[:50], 10)[0])  # no variation
 
 
 def test_separation_of_two_series_by_hand() -> None:

@@ -163,11 +163,35 @@ def test_style_fidelity_is_one_when_the_character_moves_as_the_operator(characte
     for feature, values in fidelity.items():
         assert values["correlation"] == pytest.approx(1.0), feature
         assert values["amplitude_ratio"] == pytest.approx(1.0), feature
+        assert values["delayed_correlation"] == pytest.approx(1.0), feature
+        assert values["delay_s"] == 0.0, feature
     # Scaled by the wrong factor, the lengths' amplitudes are off by exactly its ratio.
     wrong = style_fidelity(ticks, names, 2 * scale)
     assert wrong["P_cl_x"]["amplitude_ratio"] == pytest.approx(0.5)
     assert wrong["ankle_speed_r"]["amplitude_ratio"] == pytest.approx(0.5)
     assert wrong["N_r_y"]["amplitude_ratio"] == pytest.approx(1.0)  # unitless: not scaled
+
+
+def test_style_fidelity_finds_the_characters_delay(character_model) -> None:
+    """The character moving as the operator did 10 ticks (0.075 s) before (holding its first
+    pose until then): the delayed correlation is 1 at that delay on every feature (the ankle
+    speeds within 0.01: their central differences see the held start end), while at zero lag
+    some fall below 0.8."""
+    from styleteleop.metrics.style_fidelity import style_fidelity
+
+    names = character_model.link_names
+    ticks = _walking_character_ticks(names)
+    _operator_as(ticks, names, 1.0, com_shift_m=np.zeros(3))
+    character_keys = ("link_positions_m", "foot_orientations_xyzw", "com_position_m")
+    late = [
+        {**tick, **{key: ticks[max(k - 10, 0)][key] for key in character_keys}}
+        for k, tick in enumerate(ticks)
+    ]
+    fidelity = style_fidelity(late, names, 1.0)
+    for feature, values in fidelity.items():
+        assert values["delayed_correlation"] == pytest.approx(1.0, abs=0.01), feature
+        assert values["delay_s"] == pytest.approx(10 / 133.0), feature
+    assert min(values["correlation"] for values in fidelity.values()) < 0.8
 
 
 def test_style_fidelity_of_a_character_that_holds_still(character_model) -> None:

@@ -14,6 +14,21 @@ def correlation(operator_series: np.ndarray, character_series: np.ndarray) -> fl
     return float((a * b).sum() / denominator) if denominator > 0 else float("nan")
 
 
+def delayed_correlation(
+    operator_series: np.ndarray, character_series: np.ndarray, max_delay_samples: int
+) -> tuple[float, int]:
+    """The largest `correlation` of the operator's series with the character's delayed by d
+    samples, 0 <= d <= ``max_delay_samples`` (operator[t] against character[t + d]): (that
+    correlation, d). (NaN, 0) when no delay gives one."""
+    a, b = np.asarray(operator_series, float), np.asarray(character_series, float)
+    best, best_delay = float("nan"), 0
+    for delay in range(min(max(max_delay_samples, 0), len(a) - 2) + 1):
+        value = correlation(a[: len(a) - delay], b[delay:])
+        if value > best or (np.isnan(best) and np.isfinite(value)):
+            best, best_delay = value, delay
+    return best, best_delay
+
+
 def amplitude_ratio(operator_series: np.ndarray, character_series: np.ndarray) -> float:
     """Standard deviation of the character's series over the operator's (1 = same amplitude)."""
     a, b = np.asarray(operator_series, float), np.asarray(character_series, float)

@@ -2,7 +2,8 @@
 
 For every style feature of section 5.2 and the ankles' heights and vertical speeds, the
 correlation and amplitude ratio (`metrics.style`) of the operator's series and the character's,
-over the ticks the operator drove (up to the fall, where the loop stops), at zero lag:
+over the ticks the operator drove (up to the fall, where the loop stops), at zero lag, and at the
+character's delay (up to `MAX_DELAY_S`) that correlates best:
 
 - operator: the features the motion stage computed per tick (in the character's world, at the
   operator's scale), as trajectory.jsonl records them; lengths (P, ankle heights and speeds)
@@ -24,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from styleteleop.metrics.style import amplitude_ratio, correlation
+from styleteleop.metrics.style import amplitude_ratio, correlation, delayed_correlation
 from styleteleop.motion.features import CHARACTER_LEG_LINKS, StyleFeatures, character_style_features
 from styleteleop.motion.geometry import Side
 from styleteleop.motion.stage import toes_in_world
@@ -39,6 +40,12 @@ FEATURE_NAMES = (
     *(f"ankle_speed_{_LETTER[s]}" for s in Side),
 )
 _ANGLES = ("H",)
+# The longest delay of the character's series searched for its best correlation [s]: the
+# character follows the operator's stance changes late (sync delay; the paper's maximum with
+# compensation is 0.172 s, the walk's here 0.10-0.17 s), so a feature it keeps can still
+# correlate poorly at zero lag. About twice the paper's maximum, and a quarter of a ~1.1 s
+# stride, so that the search does not reach the next step.
+MAX_DELAY_S = 0.3
 
 
 def _unwrapped(angles_rad: np.ndarray) -> np.ndarray:
@@ -155,16 +162,23 @@ def character_style_series(
 
 
 def fidelity_of_series(
-    operator: dict[str, np.ndarray], character: dict[str, np.ndarray]
+    operator: dict[str, np.ndarray], character: dict[str, np.ndarray], sample_period_s: float
 ) -> dict[str, dict[str, float]]:
-    """``{feature: {"correlation", "amplitude_ratio"}}`` of two `feature_series` results."""
-    return {
-        name: {
+    """``{feature: {"correlation", "amplitude_ratio", "delayed_correlation", "delay_s"}}`` of
+    two `feature_series` results sampled every ``sample_period_s`` [s]: the correlation at zero
+    lag, and the largest one with the character's series delayed by up to `MAX_DELAY_S`
+    (`delayed_correlation`) and that delay [s]."""
+    max_delay = int(round(MAX_DELAY_S / sample_period_s))
+    table = {}
+    for name in FEATURE_NAMES:
+        delayed, delay = delayed_correlation(operator[name], character[name], max_delay)
+        table[name] = {
             "correlation": correlation(operator[name], character[name]),
             "amplitude_ratio": amplitude_ratio(operator[name], character[name]),
+            "delayed_correlation": delayed,
+            "delay_s": delay * sample_period_s if np.isfinite(delayed) else float("nan"),
         }
-        for name in FEATURE_NAMES
-    }
+    return table
 
 
 @dataclass(frozen=True)
@@ -201,4 +215,6 @@ def style_fidelity(
     if len(driven_ticks(ticks)) < 3:
         return {}
     series = run_style_series(ticks, link_names, operator_to_character_scale)
-    return fidelity_of_series(series.operator, series.character)
+    return fidelity_of_series(
+        series.operator, series.character, float(np.median(np.diff(series.times_s)))
+    )

@@ -632,8 +632,9 @@ def draw_style_fidelity_table(
     fidelity: dict[str, dict[str, dict[str, float]]], min_correlation: float
 ) -> Figure:
     """The style-fidelity table as a figure: one row per feature, one column per style; each
-    cell the correlation and amplitude ratio (character / operator), coloured by the
-    correlation, outlined in red below ``min_correlation``."""
+    cell the correlation and amplitude ratio (character / operator), then the delayed
+    correlation and its delay, coloured by the correlation, outlined in red below
+    ``min_correlation``."""
     styles = list(fidelity)
     features = list(dict.fromkeys(name for table in fidelity.values() for name in table))
     if not features:
@@ -643,7 +644,7 @@ def draw_style_fidelity_table(
         dtype=float,
     )
     figure, axis = plt.subplots(
-        figsize=(2.0 + 2.2 * len(styles), 0.8 + 0.32 * len(features)), layout="constrained"
+        figsize=(2.0 + 3.0 * len(styles), 0.8 + 0.32 * len(features)), layout="constrained"
     )
     image = axis.imshow(
         np.ma.masked_invalid(correlations), cmap="RdYlGn", vmin=-1.0, vmax=1.0, aspect="auto"
@@ -652,8 +653,17 @@ def draw_style_fidelity_table(
         for column, style in enumerate(styles):
             values = fidelity[style].get(feature, {})
             corr, ratio = values.get("correlation", np.nan), values.get("amplitude_ratio", np.nan)
+            delayed, delay = (
+                values.get("delayed_correlation", np.nan),
+                values.get("delay_s", np.nan),
+            )
             axis.text(
-                column, row, f"{corr:.2f} / {ratio:.2f}", ha="center", va="center", fontsize=7
+                column,
+                row,
+                f"{corr:.2f} / {ratio:.2f}   {delayed:.2f} @ {delay:.2f} s",
+                ha="center",
+                va="center",
+                fontsize=6,
             )
             if not corr >= min_correlation:  # NaN counts as below
                 axis.add_patch(
@@ -665,7 +675,7 @@ def draw_style_fidelity_table(
     axis.set_yticks(range(len(features)), features, fontsize=8)
     axis.xaxis.tick_top()
     figure.colorbar(image, ax=axis, label="correlation", shrink=0.6)
-    axis.set_title("correlation / amplitude ratio", fontsize=9)
+    axis.set_title("correlation / amplitude ratio   delayed correlation @ its delay", fontsize=9)
     return figure
 
 

@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from styleteleop.errors import InputError  # noqa: E402
+from styleteleop.metrics.style_fidelity import MAX_DELAY_S  # noqa: E402
 from styleteleop.report.anomaly_report import anomaly_section_html, run_anomalies  # noqa: E402
 from styleteleop.report.plots import PLOTS, PlotSkipped, draw_anomaly_timeline  # noqa: E402
 from styleteleop.report.run_data import RunData, read_run_folder  # noqa: E402
@@ -183,15 +184,20 @@ def _style_fidelity_table(fidelity: dict[str, Any]) -> str:
     rows = "".join(
         f"<tr><th>{_escape(feature)}</th>"
         f'<td class="value">{_escape(format_metric(values.get("correlation"), "{:.2f}"))}</td>'
-        f'<td class="value">{_escape(format_metric(values.get("amplitude_ratio"), "{:.2f}"))}</td></tr>'
+        f'<td class="value">{_escape(format_metric(values.get("amplitude_ratio"), "{:.2f}"))}</td>'
+        f'<td class="value">{_escape(format_metric(values.get("delayed_correlation"), "{:.2f}"))}</td>'
+        f'<td class="value">{_escape(format_metric(values.get("delay_s"), "{:.3f} s"))}</td></tr>'
         for feature, values in fidelity.items()
     )
     return (
         "<h3>Style fidelity</h3><p>Correlation and amplitude ratio (character / operator) of "
         "each style feature's series, the operator's scaled by H_C/H_H: N_l, N_r the leg-plane "
         "normals' horizontal components, T_l, T_r the ankle twists, P_cl, P_cr the COM-to-ankle "
-        "vectors, H the heading, and each ankle's height and vertical speed.</p><table><tr><th>feature</th><th>correlation</th>"
-        "<th>amplitude ratio</th></tr>" + rows + "</table>"
+        "vectors, H the heading, and each ankle's height and vertical speed. The delayed "
+        "correlation is the largest with the character's series delayed by up to "
+        f"{MAX_DELAY_S:.1f} s (it follows late), at that delay.</p><table><tr><th>feature</th>"
+        "<th>correlation</th><th>amplitude ratio</th><th>delayed correlation</th>"
+        "<th>delay</th></tr>" + rows + "</table>"
     )
 
 

@@ -31,7 +31,7 @@ import numpy as np
 from styleteleop.capture.source import load_recording
 from styleteleop.errors import InputError
 from styleteleop.metrics.style import separation
-from styleteleop.metrics.style_fidelity import StyleSeries, run_style_series
+from styleteleop.metrics.style_fidelity import MAX_DELAY_S, StyleSeries, run_style_series
 from styleteleop.report.plots import (
     character_link_names,
     draw_style_com_trajectories,
@@ -170,13 +170,21 @@ def _check_fidelity(result: ScenarioResult, fidelity: dict[str, dict[str, dict]]
             if not values["correlation"] >= MIN_CORRELATION  # NaN counts as below
         }
         worst = min(below, key=lambda f: np.nan_to_num(below[f], nan=-np.inf), default=None)
+        # Shown, not checked: the target is the correlation as the character moves.
+        delayed_below = [
+            feature
+            for feature, values in table.items()
+            if not values.get("delayed_correlation", np.nan) >= MIN_CORRELATION
+        ]
         result.checks.append(
             Check(
                 f"{style}: style fidelity of every feature",
                 f"correlation >= {MIN_CORRELATION} on each of {len(table)} features",
                 "every feature"
                 if not table or not below
-                else f"{len(below)} of {len(table)} below; lowest {worst} {below[worst]:.2f}",
+                else f"{len(below)} of {len(table)} below; lowest {worst} {below[worst]:.2f} "
+                f"(with the character delayed by up to {MAX_DELAY_S:.1f} s: "
+                f"{len(delayed_below)} below: {', '.join(delayed_below) or 'none'})",
                 bool(table) and not below,
                 "styles mimicked (Figures 13-14)",
             )

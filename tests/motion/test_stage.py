@@ -39,7 +39,7 @@ from styleteleop.motion.walker_legs import (
 )
 from styleteleop.processing.joint_map import character_root_orientation
 from styleteleop.processing.stage import stage_for_recording, virtual_operator_neutral_frame
-from styleteleop.sim.character import Character
+from styleteleop.sim.character import Character, root_heading_rad
 from styleteleop.sim.clock import RateClock
 from styleteleop.sim.kinematics import posed_link_positions_m
 from styleteleop.sim.world import World
@@ -571,6 +571,23 @@ def test_the_stages_walker_lifts_only_with_the_capture_point_near_the_stance_foo
         assert stage.update(lifted, moving).stance is expected
 
 
+def turned_in_place(reference, angle_rad: float):
+    """The reference turned ``angle_rad`` about the vertical through its pelvis, one tick on."""
+    pelvis = np.array(reference.joint_positions_in_world_m[Joint.PELVIS])
+    pelvis[2] = 0.0
+    turn = Rotation.from_rotvec([0.0, 0.0, angle_rad])
+
+    def turned(points: np.ndarray) -> np.ndarray:
+        return turn.apply(np.asarray(points) - pelvis) + pelvis
+
+    return dataclasses.replace(
+        reference,
+        joint_positions_in_world_m=turned(reference.joint_positions_in_world_m),
+        com_position_in_world_m=turned(reference.com_position_in_world_m),
+        time_s=reference.time_s + 1.0 / 133.0,
+    )
+
+
 def test_the_walkers_hips_can_follow_the_operators_heading(rest_state) -> None:
     """The neutral operator turns 90 deg in place, on both feet, after the first tick: the
     walker's heading filter (time constant 1 s) has hardly moved, and relative to its pelvis
@@ -579,19 +596,7 @@ def test_the_walkers_hips_can_follow_the_operators_heading(rest_state) -> None:
     the twist stays under 5 deg."""
     model, state = rest_state
     reference = neutral_reference(model)
-    pelvis = np.array(reference.joint_positions_in_world_m[Joint.PELVIS])
-    pelvis[2] = 0.0
-    turn = Rotation.from_rotvec([0.0, 0.0, np.pi / 2])
-
-    def turned(points: np.ndarray) -> np.ndarray:
-        return turn.apply(np.asarray(points) - pelvis) + pelvis
-
-    facing_left = dataclasses.replace(
-        reference,
-        joint_positions_in_world_m=turned(reference.joint_positions_in_world_m),
-        com_position_in_world_m=turned(reference.com_position_in_world_m),
-        time_s=1.0 / 133.0,
-    )
+    facing_left = turned_in_place(reference, np.pi / 2)
     twists = {}
     for follow in (False, True):
         config = MotionConfig(
@@ -610,6 +615,29 @@ def test_the_walkers_hips_can_follow_the_operators_heading(rest_state) -> None:
         ]
     assert all(np.radians(80) < twist < np.radians(100) for twist in twists[False])
     assert all(twist < np.radians(5) for twist in twists[True])
+
+
+def test_the_walkers_root_can_follow_the_operators_heading(rest_state) -> None:
+    """The operator turns 30 deg in place after the first tick: the root's target heading is
+    the walker's low-passed one (1 s: 0.75 % of the way in a 7.5 ms tick), or with
+    `root_from_operator_heading` the operator's H itself."""
+    model, state = rest_state
+    reference = neutral_reference(model)
+    heading = {}
+    for follow in (False, True):
+        config = MotionConfig(
+            engage_s=0.0,
+            leg_targets="walker",
+            walker_legs=WalkerLegsConfig(root_from_operator_heading=follow),
+        )
+        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+        start = stage.update(reference, state).features.heading_rad
+        output = stage.update(turned_in_place(reference, np.radians(30)), state)
+        assert output.features.heading_rad - start == pytest.approx(np.radians(30), abs=1e-6)
+        heading[follow] = root_heading_rad(output.targets.root_orientation_in_world_xyzw) - start
+    period = 1.0 / 133.0
+    assert heading[False] == pytest.approx(np.radians(30) * period / (1.0 + period), abs=1e-4)
+    assert heading[True] == pytest.approx(np.radians(30), abs=1e-4)
 
 
 def test_the_walkers_ankle_strategy_reaches_the_targets_in_single_stance_only(rest_state) -> None:

@@ -28,6 +28,7 @@ from styleteleop.motion.walker_legs import (
     dcm_foot_placement_m,
     forward_speed_m_per_s,
     gait_to_world,
+    leg_forward_from_plane_normal,
     leg_ik,
     low_passed_heading_rad,
     nominal_capture_point_from_stance_ankle_m,
@@ -350,6 +351,54 @@ def test_the_legs_targets_put_the_swing_ankle_where_asked(rest_state, swing) -> 
         f"{stance}_knee",
         f"{stance}_ankle",
     }
+
+
+def test_the_leg_forward_of_a_plane_normal_by_hand() -> None:
+    hip, ankle = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 0.2])
+    np.testing.assert_allclose(
+        leg_forward_from_plane_normal(hip, ankle, [0.0, 1.0, 0.0]), [1, 0, 0]
+    )
+    # N turned 11.3 deg clockwise (0.2, 1, 0): (0, 0, -1) x N is (1, -0.2, 0), normalised.
+    tilted = np.array([0.2, 1.0, 0.0]) / math.hypot(0.2, 1.0)
+    np.testing.assert_allclose(
+        leg_forward_from_plane_normal(hip, ankle, tilted), np.array([1.0, -0.2, 0.0]) / 1.0198039
+    )
+    assert leg_forward_from_plane_normal(hip, ankle, [0.0, 0.0, 1.0]) is None  # along the leg
+
+
+@pytest.mark.parametrize("swing", [Side.LEFT, Side.RIGHT])
+def test_the_swing_leg_takes_the_operators_plane_and_twist(rest_state, swing) -> None:
+    """With the operator's N turned 20 deg to the right of the heading's left axis and T 0.3
+    rad: forward kinematics of the targets put the knee in the plane of the hip-ankle line and
+    N's forward, the ankle on its target, and the foot level, its toes 0.3 rad left of that
+    forward."""
+    model, state = rest_state
+    hip = state.link_frame_positions_in_world_m[model.link_index(f"{swing.value}_hip")]
+    target = hip + np.array([0.15, 0.05 if swing is Side.LEFT else -0.05, -0.75])
+    normal = Rotation.from_rotvec([0.0, 0.0, math.radians(-20)]).apply([0.0, 1.0, 0.0])
+    forward = leg_forward_from_plane_normal(hip, target, normal)
+    pelvis = Rotation.from_quat(state.root_orientation_in_world_xyzw)
+    thigh, knee_rad = leg_ik(hip, target, forward)
+    shank = thigh * Rotation.from_rotvec([0.0, 0.0, knee_rad])
+    joints = walker_leg_joint_targets(
+        WalkerLegsConfig(), swing, target, hip, pelvis, shank, 0.0, normal, 0.3
+    )
+    pose = {**state.joint_positions, **joints}
+    positions, names = posed_link_positions_m(
+        [state.root_position_in_world_m], [state.root_orientation_in_world_xyzw], [pose]
+    )
+    knee = positions[0, names.index(f"{swing.value}_knee")]
+    ankle = positions[0, names.index(f"{swing.value}_ankle")]
+    np.testing.assert_allclose(ankle, target, atol=2e-3)
+    plane_normal = np.cross(target - hip, forward)
+    plane_normal /= np.linalg.norm(plane_normal)
+    assert abs((knee - hip) @ plane_normal) < 2e-3
+    assert (knee - hip) @ forward > 0  # bent towards the plane's forward
+    foot = pelvis * Rotation.from_quat(joints[f"{swing.value}_hip"])
+    foot = foot * Rotation.from_rotvec([0.0, 0.0, knee_rad])
+    foot = foot * Rotation.from_quat(joints[f"{swing.value}_ankle"])
+    expected = Rotation.from_rotvec([0.0, 0.0, math.atan2(forward[1], forward[0]) + 0.3])
+    assert (foot * URDF_TO_WORLD.inv() * expected.inv()).magnitude() == pytest.approx(0.0, abs=1e-9)
 
 
 def test_a_double_stance_bends_both_knees_and_rests_both_ankles() -> None:

@@ -575,9 +575,10 @@ class MotionStage:
                     self.config.walker_legs, single_stance_s=timing[0], double_stance_s=timing[1]
                 )
         self._features = extract_style_features(positions, com)
-        root_in_world_basis = _from_quat(
-            root_orientation_from_heading_xyzw(self._root_heading_rad(self._features.heading_rad))
-        )
+        root_heading = self._root_heading_rad(self._features.heading_rad)
+        if self._walker_timing is not None and self.config.walker_legs.root_from_operator_heading:
+            root_heading = self._features.heading_rad
+        root_in_world_basis = _from_quat(root_orientation_from_heading_xyzw(root_heading))
         _, _, _, operator_start_pelvis_z = self._alignment
         desired_com = self._com_on_support(stance, state)
         # The operator's COM velocity mapped like its position (the ankles are still).
@@ -732,6 +733,8 @@ class MotionStage:
             None if operator_swing is None else (operator_swing, operator_swing_at_lift_off),
         )
         links = state.link_orientations_in_world_xyzw
+        features = self._features
+        style = config.swing_style_from_operator and features is not None
         joints = walker_leg_joint_targets(
             config,
             swing,
@@ -740,6 +743,24 @@ class MotionStage:
             Rotation.from_quat(state.root_orientation_in_world_xyzw),
             Rotation.from_quat(links[self._knee_links[swing]]),
             heading,
+            (
+                (
+                    features.leg_plane_normal_left
+                    if swing is Side.LEFT
+                    else features.leg_plane_normal_right
+                )
+                if style
+                else None
+            ),
+            (
+                (
+                    features.ankle_twist_left_rad
+                    if swing is Side.LEFT
+                    else features.ankle_twist_right_rad
+                )
+                if style
+                else 0.0
+            ),
         )
         if config.ankle_cop_gain == 0:
             return joints, None

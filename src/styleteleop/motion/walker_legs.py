@@ -108,6 +108,10 @@ class WalkerLegsConfig:
             then handed over to the walker's landing by a smoothstep over the rest
             (`operator_swing_weight`, `swing_ankle_target_in_world_m`).
         operator_swing_until: see ``swing_path``, in [0, 1).
+        swing_style_from_operator: the swing leg is solved in the operator's leg plane (its
+            N, section 5.3's plane, `leg_forward_from_plane_normal`) and its foot twisted by the
+            operator's T from that plane's forward, instead of the heading's plane with the
+            foot facing the heading (`walker_leg_joint_targets`).
     """
 
     single_stance_s: float = 0.5
@@ -132,6 +136,8 @@ class WalkerLegsConfig:
     operator_timing_gain: float = 0.5
     swing_path: str = "walker"
     operator_swing_until: float = 0.5
+    swing_style_from_operator: bool = False
+    root_from_operator_heading: bool = False
 
     def __post_init__(self) -> None:
         if self.swing_path not in SWING_PATHS:
@@ -468,6 +474,19 @@ def operator_swing_weight(progress: float, until: float) -> float:
     return 1.0 - smoothstep((progress - until) / (1.0 - until))
 
 
+def leg_forward_from_plane_normal(
+    hip_in_world_m: np.ndarray, ankle_in_world_m: np.ndarray, leg_plane_normal: np.ndarray
+) -> np.ndarray | None:
+    """The unit direction [world] that, with the hip-ankle line, spans the plane whose normal
+    is nearest ``leg_plane_normal`` (N of section 5.2, to the body's left for a knee bent
+    forward): (hip-ankle line) x N, the knee's side of the line; None when N lies along the
+    line (no such plane)."""
+    along = np.asarray(ankle_in_world_m, dtype=float) - np.asarray(hip_in_world_m, dtype=float)
+    forward = np.cross(along / np.linalg.norm(along), np.asarray(leg_plane_normal, dtype=float))
+    norm = float(np.linalg.norm(forward))
+    return forward / norm if norm > 1e-6 else None
+
+
 def walker_leg_joint_targets(
     config: WalkerLegsConfig,
     swing: Side,
@@ -476,14 +495,30 @@ def walker_leg_joint_targets(
     pelvis_in_world: Rotation,
     swing_shank_in_world: Rotation,
     heading_rad: float,
+    operator_leg_plane_normal: np.ndarray | None = None,
+    operator_ankle_twist_rad: float = 0.0,
 ) -> dict[str, np.ndarray]:
     """The legs' joint targets (xyzw for the spherical joints, (1,) angles [rad] for the
     knees) of a single stance: the swing hip and knee from `leg_ik` (the hip relative to the
-    pelvis as it is now), the swing foot level facing the heading (relative to its shank as
-    it is now), the stance knee at ``stance_knee_rad``, the stance ankle at rest."""
+    pelvis as it is now), the swing foot level (relative to its shank as it is now), the
+    stance knee at ``stance_knee_rad``, the stance ankle at rest. The swing leg's plane is the
+    heading's and its foot faces the heading; given the operator's swing-leg N
+    (``swing_style_from_operator``), the plane is N's (`leg_forward_from_plane_normal`) and
+    the foot faces that plane's forward turned by the operator's T (section 5.3)."""
     forward = np.array([math.cos(heading_rad), math.sin(heading_rad), 0.0])
+    foot_yaw_rad = heading_rad
+    plane_forward = (
+        None
+        if operator_leg_plane_normal is None
+        else leg_forward_from_plane_normal(
+            swing_hip_in_world_m, ankle_target_in_world_m, operator_leg_plane_normal
+        )
+    )
+    if plane_forward is not None:
+        forward = plane_forward
+        foot_yaw_rad = math.atan2(plane_forward[1], plane_forward[0]) + operator_ankle_twist_rad
     thigh_in_world, knee_rad = leg_ik(swing_hip_in_world_m, ankle_target_in_world_m, forward)
-    level_foot = Rotation.from_rotvec([0.0, 0.0, heading_rad]) * URDF_TO_WORLD
+    level_foot = Rotation.from_rotvec([0.0, 0.0, foot_yaw_rad]) * URDF_TO_WORLD
     stance = swing.other.value
     return {
         f"{swing.value}_hip": (pelvis_in_world.inv() * thigh_in_world).as_quat(),

@@ -588,25 +588,30 @@ def turned_in_place(reference, angle_rad: float):
     )
 
 
+def walker_turning_in_place(rest_state, angle_rad: float, **walker_legs):
+    """A walker stage's outputs for the neutral operator, then for it turned ``angle_rad`` in
+    place (`turned_in_place`), with these `WalkerLegsConfig` fields."""
+    model, state = rest_state
+    reference = neutral_reference(model)
+    config = MotionConfig(
+        engage_s=0.0, leg_targets="walker", walker_legs=WalkerLegsConfig(**walker_legs)
+    )
+    stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
+    first = stage.update(reference, state)
+    return first, stage.update(turned_in_place(reference, angle_rad), state)
+
+
 def test_the_walkers_hips_can_follow_the_operators_heading(rest_state) -> None:
     """The neutral operator turns 90 deg in place, on both feet, after the first tick: the
     walker's heading filter (time constant 1 s) has hardly moved, and relative to its pelvis
     the hip targets twist each thigh by about 90 deg about its own (URDF y) axis. With
     `hips_from_operator_heading` the legs are solved for a pelvis at the operator's H and
     the twist stays under 5 deg."""
-    model, state = rest_state
-    reference = neutral_reference(model)
-    facing_left = turned_in_place(reference, np.pi / 2)
     twists = {}
     for follow in (False, True):
-        config = MotionConfig(
-            engage_s=0.0,
-            leg_targets="walker",
-            walker_legs=WalkerLegsConfig(hips_from_operator_heading=follow),
+        _, output = walker_turning_in_place(
+            rest_state, np.pi / 2, hips_from_operator_heading=follow
         )
-        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
-        stage.update(reference, state)
-        output = stage.update(facing_left, state)
         assert output.stance is StanceState.DOUBLE_STANCE
         assert output.features.heading_rad == pytest.approx(np.pi / 2, abs=0.01)
         twists[follow] = [
@@ -621,18 +626,12 @@ def test_the_walkers_root_can_follow_the_operators_heading(rest_state) -> None:
     """The operator turns 30 deg in place after the first tick: the root's target heading is
     the walker's low-passed one (1 s: 0.75 % of the way in a 7.5 ms tick), or with
     `root_from_operator_heading` the operator's H itself."""
-    model, state = rest_state
-    reference = neutral_reference(model)
     heading = {}
     for follow in (False, True):
-        config = MotionConfig(
-            engage_s=0.0,
-            leg_targets="walker",
-            walker_legs=WalkerLegsConfig(root_from_operator_heading=follow),
+        first, output = walker_turning_in_place(
+            rest_state, np.radians(30), root_from_operator_heading=follow
         )
-        stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
-        start = stage.update(reference, state).features.heading_rad
-        output = stage.update(turned_in_place(reference, np.radians(30)), state)
+        start = first.features.heading_rad
         assert output.features.heading_rad - start == pytest.approx(np.radians(30), abs=1e-6)
         heading[follow] = root_heading_rad(output.targets.root_orientation_in_world_xyzw) - start
     period = 1.0 / 133.0

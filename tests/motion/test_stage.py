@@ -625,18 +625,20 @@ def test_the_walkers_hips_can_follow_the_operators_heading(rest_state) -> None:
 def test_the_walkers_root_can_follow_the_operators_heading(rest_state) -> None:
     """The operator turns 30 deg in place after the first tick: the root's target heading is
     the walker's low-passed one (1 s: 0.75 % of the way in a 7.5 ms tick), or with
-    `root_from_operator_heading` the operator's H itself."""
+    `root_heading_from_operator_within_rad` the operator's H within that of it."""
     heading = {}
-    for follow in (False, True):
+    for within_deg in (0.0, 10.0, np.inf):
         first, output = walker_turning_in_place(
-            rest_state, np.radians(30), root_from_operator_heading=follow
+            rest_state, np.radians(30), root_heading_from_operator_within_rad=np.radians(within_deg)
         )
         start = first.features.heading_rad
         assert output.features.heading_rad - start == pytest.approx(np.radians(30), abs=1e-6)
-        heading[follow] = root_heading_rad(output.targets.root_orientation_in_world_xyzw) - start
-    period = 1.0 / 133.0
-    assert heading[False] == pytest.approx(np.radians(30) * period / (1.0 + period), abs=1e-4)
-    assert heading[True] == pytest.approx(np.radians(30), abs=1e-4)
+        turned = root_heading_rad(output.targets.root_orientation_in_world_xyzw) - start
+        heading[within_deg] = np.degrees(turned)
+    gait_deg = 30 * (1.0 / 133.0) / (1.0 + 1.0 / 133.0)
+    assert heading[0.0] == pytest.approx(gait_deg, abs=1e-3)
+    assert heading[10.0] == pytest.approx(gait_deg + 10.0, abs=1e-3)
+    assert heading[np.inf] == pytest.approx(30.0, abs=1e-3)
 
 
 def test_the_walkers_ankle_strategy_reaches_the_targets_in_single_stance_only(rest_state) -> None:

@@ -35,6 +35,7 @@ from styleteleop.motion.walker_legs import (
     operator_step_line_m,
     operator_swing_weight,
     predicted_capture_point_m,
+    root_heading_within_rad,
     steady_foot_offset_from_capture_point_m,
     swing_ankle_target_in_world_m,
     walker_double_stance_joint_targets,
@@ -118,6 +119,15 @@ def test_the_leg_ik_stretches_towards_an_ankle_out_of_reach() -> None:
     _, reached = _reached_ankle(hip, thigh, knee_rad)
     along = (far - hip) / np.linalg.norm(far - hip)
     np.testing.assert_allclose(reached, hip + (THIGH_M + SHANK_M - 1e-4) * along, atol=1e-6)
+
+
+def test_the_root_heading_stays_within_its_limit_of_the_gaits() -> None:
+    assert root_heading_within_rad(0.0, 0.3, 0.1) == pytest.approx(0.1)
+    assert root_heading_within_rad(0.0, -0.05, 0.1) == pytest.approx(-0.05)
+    # the shorter way round: from 179 deg, -179 deg is 2 deg on
+    turned = root_heading_within_rad(math.radians(179), math.radians(-179), math.radians(10))
+    assert turned == pytest.approx(math.radians(181))
+    assert root_heading_within_rad(0.2, 1.0, 0.0) == 0.2
 
 
 def test_the_gait_frame_turns_by_the_heading() -> None:

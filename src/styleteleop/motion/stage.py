@@ -46,6 +46,7 @@ from styleteleop.motion.walker_legs import (
     ankle_strategy_torque_in_world_nm,
     forward_speed_m_per_s,
     low_passed_heading_rad,
+    root_heading_within_rad,
     swing_ankle_target_in_world_m,
     walker_double_stance_joint_targets,
     walker_gait_velocity_in_world_m_per_s,
@@ -576,8 +577,12 @@ class MotionStage:
                 )
         self._features = extract_style_features(positions, com)
         root_heading = self._root_heading_rad(self._features.heading_rad)
-        if self._walker_timing is not None and self.config.walker_legs.root_from_operator_heading:
-            root_heading = self._features.heading_rad
+        if self._walker_timing is not None:
+            root_heading = root_heading_within_rad(
+                root_heading,
+                self._features.heading_rad,
+                self.config.walker_legs.root_heading_from_operator_within_rad,
+            )
         root_in_world_basis = _from_quat(root_orientation_from_heading_xyzw(root_heading))
         _, _, _, operator_start_pelvis_z = self._alignment
         desired_com = self._com_on_support(stance, state)

@@ -137,7 +137,7 @@ class WalkerLegsConfig:
     swing_path: str = "walker"
     operator_swing_until: float = 0.5
     swing_style_from_operator: bool = False
-    root_from_operator_heading: bool = False
+    root_heading_from_operator_within_rad: float = 0.0
 
     def __post_init__(self) -> None:
         if self.swing_path not in SWING_PATHS:
@@ -168,6 +168,7 @@ class WalkerLegsConfig:
             "max_lift_off_capture_offset_m",
             "heading_time_constant_s",
             "ankle_cop_gain",
+            "root_heading_from_operator_within_rad",
         ):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"WalkerLegsConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -375,6 +376,15 @@ def low_passed_heading_rad(
     previous + dt / (tau + dt) x wrap(operator - previous)."""
     turn = math.remainder(operator_rad - previous_rad, math.tau)
     return previous_rad + timestep_s / (time_constant_s + timestep_s) * turn
+
+
+def root_heading_within_rad(
+    gait_heading_rad: float, operator_heading_rad: float, within_rad: float
+) -> float:
+    """The operator's heading [rad] moved to within ``within_rad`` of the gait's (along the
+    shorter way round)."""
+    offset = math.remainder(operator_heading_rad - gait_heading_rad, math.tau)
+    return gait_heading_rad + min(max(offset, -within_rad), within_rad)
 
 
 def gait_to_world(heading_rad: float) -> np.ndarray:

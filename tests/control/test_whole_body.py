@@ -421,3 +421,21 @@ def test_the_controller_low_passes_the_target_speed_and_releases_the_forward_row
     np.testing.assert_allclose(held, [kp * 0.1 + kd * 0.5, kp * 0.1, 0.0], atol=1e-9)
     controller.reset()
     assert controller._low_passed_target_speed_m_per_s(2.0, faster) == pytest.approx(0.5)
+    # Gated on the operator's steady steps: below 3 the speed going in is 0, from 0.5 to
+    # 0.5 x 0.9 / (0.9 + 0.1) = 0.45; at 3 it counts again, 0.45 + 0.1 x 0.05 = 0.455.
+    gated = WholeBodyController(
+        character.model,
+        dataclasses.replace(
+            config,
+            whole_body=dataclasses.replace(config.whole_body, walking_release_after_steps=3),
+        ),
+    )
+    assert gated._low_passed_target_speed_m_per_s(
+        1.0, dataclasses.replace(faster, steady_operator_steps=3)
+    ) == pytest.approx(0.5)
+    assert gated._low_passed_target_speed_m_per_s(
+        1.1, dataclasses.replace(faster, steady_operator_steps=2)
+    ) == pytest.approx(0.45)
+    assert gated._low_passed_target_speed_m_per_s(
+        1.2, dataclasses.replace(faster, steady_operator_steps=3)
+    ) == pytest.approx(0.455)

@@ -21,6 +21,7 @@ from styleteleop.motion.walker_legs import (
     THIGH_M,
     URDF_TO_WORLD,
     OperatorStepTiming,
+    SteadyOperatorSteps,
     WalkerLegsConfig,
     WalkerStanceTiming,
     ankle_cop_torque_on_foot_in_world_nm,
@@ -409,6 +410,22 @@ def test_the_swing_leg_takes_the_operators_plane_and_twist(rest_state, swing) ->
     foot = foot * Rotation.from_quat(joints[f"{swing.value}_ankle"])
     expected = Rotation.from_rotvec([0.0, 0.0, math.atan2(forward[1], forward[0]) + 0.3])
     assert (foot * URDF_TO_WORLD.inv() * expected.inv()).magnitude() == pytest.approx(0.0, abs=1e-9)
+
+
+def test_steady_steps_count_alternating_walking_stances() -> None:
+    """DS, then LS 0.5 s, DS 0.1 s, RS 0.5 s, DS 0.1 s, LS 0.5 s: three steady steps, each
+    counted when it ends; then the same foot again, a too-short single stance, and a double
+    stance past 0.4 s each start the count again."""
+    steps = SteadyOperatorSteps()
+    timeline = [(0.0, DS), (1.0, LS), (1.5, DS), (1.6, RS), (2.1, DS), (2.2, LS), (2.7, DS)]
+    counts = [steps.update(state, t) for t, state in timeline]
+    assert counts == [0, 0, 1, 1, 2, 2, 3]
+    assert steps.update(DS, 2.8) == 3  # 0.1 s into the double stance
+    assert steps.update(LS, 2.8) == 3
+    assert steps.update(DS, 3.3) == 0  # the left foot again
+    assert [steps.update(RS, 3.4), steps.update(DS, 3.9)] == [0, 1]
+    assert steps.update(DS, 4.35) == 0  # that double stance outlasted 0.4 s
+    assert [steps.update(LS, 4.5), steps.update(DS, 4.6)] == [0, 0]  # 0.1 s: not a step
 
 
 def test_a_double_stance_bends_both_knees_and_rests_both_ankles() -> None:

@@ -46,3 +46,6 @@ class ControlTargets:
     # centre-of-pressure feedback, `motion.walker_legs.ankle_cop_torque_on_foot_in_world_nm`);
     # None: none.
     stance_ankle_torques_in_world_nm: Mapping[str, np.ndarray] | None = None
+    # How many of the operator's single stances in a row were a steady walk's
+    # (`motion.walker_legs.SteadyOperatorSteps`).
+    steady_operator_steps: int = 0

@@ -140,7 +140,9 @@ class WholeBodyConfig:
     velocity target (not zeroed by the support polygon) as the target's speed, low-passed,
     rises between the two (`walking_release_weight`): a walker whose COM is held over each
     stance foot cannot let its capture point run ahead, and its steps shrink as it is asked
-    to go faster (session 17)."""
+    to go faster (session 17). ``walking_release_after_steps`` (0: always): that speed counts
+    only once the operator's last this many single stances were a steady walk's
+    (`ControlTargets.steady_operator_steps`), else 0 goes into the low-pass (session 18)."""
 
     joint_kp_per_s2: float = 400.0
     joint_kd_per_s: float = 40.0
@@ -169,6 +171,7 @@ class WholeBodyConfig:
     walking_release_from_m_per_s: float = 0.0
     walking_release_full_m_per_s: float = 0.0
     walking_release_time_constant_s: float = 1.0
+    walking_release_after_steps: int = 0
     force_regularisation: float = 1e-3
     acceleration_regularisation: float = 1e-3
 

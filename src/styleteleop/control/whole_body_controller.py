@@ -90,9 +90,17 @@ class WholeBodyController:
         self._target_speed = None
 
     def _low_passed_target_speed_m_per_s(self, time_s: float, targets: ControlTargets) -> float:
-        """`walking_release_weight`'s input: the horizontal COM velocity target's speed,
-        low-passed over ``walking_release_time_constant_s``."""
-        speed = float(np.hypot(*np.asarray(targets.com_velocity_in_world_m_per_s)[:2]))
+        """`walking_release_weight`'s input: the horizontal COM velocity target's speed (0
+        until the operator walks steadily: ``walking_release_after_steps``), low-passed over
+        ``walking_release_time_constant_s``."""
+        walking = (
+            targets.steady_operator_steps >= self.config.whole_body.walking_release_after_steps
+        )
+        speed = (
+            float(np.hypot(*np.asarray(targets.com_velocity_in_world_m_per_s)[:2]))
+            if walking
+            else 0.0
+        )
         if self._target_speed is not None:
             last_s, filtered = self._target_speed
             speed = low_passed(

@@ -41,6 +41,7 @@ from styleteleop.motion.lower_body import LowerBodyPose, optimise_lower_body_pos
 from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
 from styleteleop.motion.walker_legs import (
     OperatorStepTiming,
+    SteadyOperatorSteps,
     WalkerLegsConfig,
     WalkerStanceTiming,
     ankle_strategy_torque_in_world_nm,
@@ -464,6 +465,7 @@ class MotionStage:
         # The operator's recent COM samples (time [s], position [m]) for its velocity.
         self._com_history: deque[tuple[float, np.ndarray]] = deque()
         self._features: StyleFeatures | None = None
+        self._steady_steps = SteadyOperatorSteps()
         # The COM target [m, world] when the current weight shift began (None when not shifting).
         self._shift_start_com: np.ndarray | None = None
         self._held_legs: dict[str, np.ndarray] | None = None
@@ -663,6 +665,7 @@ class MotionStage:
             stance=control_stance,
             human=human,
             stance_ankle_torques_in_world_nm=ankle_torques,
+            steady_operator_steps=self._steady_steps.update(self.fsm.operator_state, state.time_s),
         )
         return MotionOutput(
             targets=targets,

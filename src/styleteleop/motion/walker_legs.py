@@ -545,6 +545,50 @@ OPERATOR_SINGLE_STANCE_RANGE_S = (0.25, 0.8)
 OPERATOR_DOUBLE_STANCE_RANGE_S = (0.04, 0.4)
 
 
+class SteadyOperatorSteps:
+    """How many of the operator's single stances in a row were a steady walk's, per control
+    tick: each lasting within `OPERATOR_SINGLE_STANCE_RANGE_S` on the other foot than the one
+    before, after a double stance within `OPERATOR_DOUBLE_STANCE_RANGE_S` (or none). A stance
+    outside its range, the same foot twice, or a double stance outlasting its range counts
+    from 0 again. (A jump's take-off and landing, a punch's shuffle or a pause are not a walk:
+    `WholeBodyConfig.walking_release_after_steps`.)"""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self._state: StanceState | None = None
+        self._since_s: float | None = None
+        self._last_single: StanceState | None = None
+
+    def update(self, operator_state: StanceState, time_s: float) -> int:
+        """The count after this tick's operator state."""
+        if operator_state is self._state:
+            lasted = time_s - self._since_s
+            if (
+                operator_state is StanceState.DOUBLE_STANCE
+                and lasted > OPERATOR_DOUBLE_STANCE_RANGE_S[1]
+            ):
+                self.count = 0
+            return self.count
+        if self._state is not None:
+            lasted = time_s - self._since_s
+            if self._state is StanceState.DOUBLE_STANCE:
+                if (
+                    not OPERATOR_DOUBLE_STANCE_RANGE_S[0]
+                    <= lasted
+                    <= OPERATOR_DOUBLE_STANCE_RANGE_S[1]
+                ):
+                    self.count = 0
+            else:
+                steady = (
+                    OPERATOR_SINGLE_STANCE_RANGE_S[0] <= lasted <= OPERATOR_SINGLE_STANCE_RANGE_S[1]
+                )
+                alternating = self._last_single is not self._state
+                self.count = self.count + 1 if steady and alternating else 0
+                self._last_single = self._state
+        self._state, self._since_s = operator_state, time_s
+        return self.count
+
+
 class OperatorStepTiming:
     """The operator's step timing, per control tick: estimates [s] of its single and double
     stances, each moved ``gain`` of the way to every whole stance of the

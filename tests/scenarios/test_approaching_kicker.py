@@ -151,7 +151,7 @@ def test_the_kicker_walks_until_in_reach_then_chains_the_kick(rest_state) -> Non
     kick = recording([body_at((0.0, 0.0), math.pi / 2, 10 + k * PERIOD_S, False) for k in range(5)])
     ball = np.array([1.0, -0.1, 0.11])  # on the reach's line: no aim
     chances = np.array([2.0, 1.5, 3.0])  # in any order
-    kicker = ApproachingKicker(walk, kick, ball, 0.11, REACH, chances, 0.2, 0.0, end_s=5.0)
+    kicker = ApproachingKicker(walk, kick, ball, REACH, chances, 0.2, 0.0, end_s=5.0)
     assert same_frames(kicker.recording.frames, walk.frames[:1])
     assert kicker.end_time_s is None
 
@@ -189,7 +189,7 @@ def test_at_the_last_chance_the_kicker_waits_for_a_strike_past_the_centre(rest_s
     com_x = float(rest_state.com_position_in_world_m[0])
     for ball_x, decided in ((com_x + 0.31, False), (com_x + 0.3, True)):
         ball = np.array([ball_x, float(rest_state.com_position_in_world_m[1]), 0.11])
-        kicker = ApproachingKicker(walk, kick, ball, 0.11, reach, np.array([1.0]), 0.2, 0.0, 3.0)
+        kicker = ApproachingKicker(walk, kick, ball, reach, np.array([1.0]), 0.2, 0.0, 3.0)
         kicker.frames_until(0.8, rest_state)
         assert (kicker.decision is not None) is decided
 
@@ -198,7 +198,7 @@ def test_a_walk_that_ends_first_kicks_at_its_end(rest_state) -> None:
     walk = recording([body_at((k * PERIOD_S, 0.0), 0.0, k * PERIOD_S, False) for k in range(10)])
     kick = recording([body_at((0.0, 0.0), 0.0, k * PERIOD_S, False) for k in range(5)])
     ball = np.array([5.0, 0.0, 0.11])
-    kicker = ApproachingKicker(walk, kick, ball, 0.11, REACH, np.array([0.6]), 0.2, 0.0, 3.0)
+    kicker = ApproachingKicker(walk, kick, ball, REACH, np.array([0.6]), 0.2, 0.0, 3.0)
     kicker.frames_until(0.5, rest_state)  # the chance at 0.6 s: far from the ball
     assert kicker.decision is None
     kicker.frames_until(0.7, rest_state)  # 0.7 + 0.2 s reaches the walk's last frame, 0.9 s

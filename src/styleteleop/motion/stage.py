@@ -751,24 +751,8 @@ class MotionStage:
             Rotation.from_quat(state.root_orientation_in_world_xyzw),
             Rotation.from_quat(links[self._knee_links[swing]]),
             heading,
-            (
-                (
-                    features.leg_plane_normal_left
-                    if swing is Side.LEFT
-                    else features.leg_plane_normal_right
-                )
-                if style
-                else None
-            ),
-            (
-                (
-                    features.ankle_twist_left_rad
-                    if swing is Side.LEFT
-                    else features.ankle_twist_right_rad
-                )
-                if style
-                else 0.0
-            ),
+            features.leg_plane_normal(swing) if style else None,
+            features.ankle_twist_rad(swing) if style else 0.0,
         )
         if config.ankle_cop_gain == 0:
             return joints, None

@@ -187,15 +187,14 @@ def kicks_at_this_chance(gap_m: float, travel_to_next_chance_m: float) -> bool:
 
 class ApproachingKicker:
     """An online operator source (`capture.online.OperatorSource`): a walk, then a kick when
-    the character is in reach of the ball (module docstring), then standing still until
-    ``end_s``."""
+    the character is in reach of the ball at one of the chances ``kick_starts_s`` [s of the
+    walk] (module docstring), then standing still until ``end_s``."""
 
     def __init__(
         self,
         walk: Recording,
         kick: Recording,
         ball_centre_in_world_m: np.ndarray,
-        ball_radius_m: float,
         reach: KickReach,
         kick_starts_s: np.ndarray,
         reaction_time_s: float,
@@ -206,7 +205,7 @@ class ApproachingKicker:
         self._starts_s = np.sort(np.asarray(kick_starts_s, dtype=float))
         self._next_start = 0
         self._ball = np.asarray(ball_centre_in_world_m, dtype=float)
-        self._ball_radius_m, self._reach, self._reaction_s = ball_radius_m, reach, reaction_time_s
+        self._reach, self._reaction_s = reach, reaction_time_s
         # The walk as every chain of it carries it (orientations kept only if the kick's
         # reader is the walk's), so cutting it later changes no frame already handed over.
         full = chain_recordings(walk, kick, blend_s)
@@ -272,7 +271,7 @@ class ApproachingKicker:
                 self._decide(KickDecision(time_s, start_s, "in reach", turn))
                 return
         walk_end_s = self._walk.frames[-1].timestamp_s
-        if time_s + self._reaction_s >= walk_end_s - TICK_TOLERANCE_S:
+        if start_s >= walk_end_s - TICK_TOLERANCE_S:
             self._decide(KickDecision(time_s, walk_end_s, "walk ended", self._aim(state)[0]))
 
     def _aim(self, state: CharacterState) -> tuple[float, np.ndarray, float]:

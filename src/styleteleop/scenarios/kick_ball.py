@@ -416,13 +416,12 @@ def _practised(
             source=walk, duration_s=None, operator_height_m=operator_stature(practice)[0]
         )
         run_one(result, out_dir, name, config, practice, video=False, progress=progress)
-        kick_clip = operator.kick_clip
         try:
             practice_kick = measured_practice(
                 read_run_folder(out_dir / name),
                 operator.kick.side,
                 practice.metadata["chain"]["second_start_s"] - practice.frames[0].timestamp_s,
-                kick_clip.frames[-1].timestamp_s - kick_clip.frames[0].timestamp_s,
+                operator.kick_clip.duration_s,
             )
         except ValueError as error:  # no reach to know from this one
             errors.append(f"{name}: {error}")
@@ -491,7 +490,7 @@ def run_kick_ball(
         practice_operator, practice_kick = practised
         kick_clip, kick = practice_operator.kick_clip, practice_operator.kick
         stature = operator_stature(practice_operator.recording)[0]
-        kick_length_s = kick_clip.frames[-1].timestamp_s - kick_clip.frames[0].timestamp_s
+        kick_length_s = kick_clip.duration_s
         reach, forward = practice_kick.reach, practice_kick.forward_in_world
         ball = ball_centre_ahead_m(
             practice_kick.strike_in_world_m, forward, beyond_m, SOCCER_BALL_RADIUS_M
@@ -506,7 +505,6 @@ def run_kick_ball(
             walk,
             kick_clip,
             ball,
-            SOCCER_BALL_RADIUS_M,
             reach,
             times_at_stride_point(operator_stance_changes(walk), practice_operator.cut_at),
             REACTION_TIME_S,

@@ -38,6 +38,7 @@ from styleteleop.motion.walker_legs import (
     predicted_capture_point_m,
     root_heading_within_rad,
     steady_foot_offset_from_capture_point_m,
+    steady_walk_speed_scale_now,
     swing_ankle_target_in_world_m,
     walker_double_stance_joint_targets,
     walker_gait_velocity_in_world_m_per_s,
@@ -129,6 +130,19 @@ def test_the_root_heading_stays_within_its_limit_of_the_gaits() -> None:
     turned = root_heading_within_rad(math.radians(179), math.radians(-179), math.radians(10))
     assert turned == pytest.approx(math.radians(181))
     assert root_heading_within_rad(0.2, 1.0, 0.0) == 0.2
+
+
+def test_the_steady_walk_speed_scale_is_low_passed_towards_its_target() -> None:
+    """speed_scale 0.1, steady 0.3 after 3 steps, 1 s time constant, 0.25 s ticks: a fifth of
+    the way per tick, towards 0.3 at 3 steady steps and back towards 0.1 below."""
+    config = WalkerLegsConfig(
+        speed_scale=0.1, steady_walk_speed_scale=0.3, steady_walk_time_constant_s=1.0
+    )
+    assert steady_walk_speed_scale_now(config, 0.1, 2, 0.25) == pytest.approx(0.1)
+    assert steady_walk_speed_scale_now(config, 0.1, 3, 0.25) == pytest.approx(0.14)
+    assert steady_walk_speed_scale_now(config, 0.3, 0, 0.25) == pytest.approx(0.26)
+    instant = dataclasses.replace(config, steady_walk_time_constant_s=0.0)
+    assert steady_walk_speed_scale_now(instant, 0.1, 5, 0.25) == pytest.approx(0.3)
 
 
 def test_the_gait_frame_turns_by_the_heading() -> None:

@@ -48,6 +48,7 @@ from styleteleop.motion.walker_legs import (
     forward_speed_m_per_s,
     low_passed_heading_rad,
     root_heading_within_rad,
+    steady_walk_speed_scale_now,
     swing_ankle_target_in_world_m,
     walker_double_stance_joint_targets,
     walker_gait_velocity_in_world_m_per_s,
@@ -577,6 +578,13 @@ class MotionStage:
                 self._walker_config = dataclasses.replace(
                     self.config.walker_legs, single_stance_s=timing[0], double_stance_s=timing[1]
                 )
+        steady_steps = self._steady_steps.update(self.fsm.operator_state, state.time_s)
+        walker = self.config.walker_legs
+        if walker.steady_walk_speed_scale > 0 and self._walker_timing is not None:
+            scale = steady_walk_speed_scale_now(
+                walker, self._walker_config.speed_scale, steady_steps, self._control_period_s
+            )
+            self._walker_config = dataclasses.replace(self._walker_config, speed_scale=scale)
         self._features = extract_style_features(positions, com)
         root_heading = self._root_heading_rad(self._features.heading_rad)
         if self._walker_timing is not None:
@@ -665,7 +673,7 @@ class MotionStage:
             stance=control_stance,
             human=human,
             stance_ankle_torques_in_world_nm=ankle_torques,
-            steady_operator_steps=self._steady_steps.update(self.fsm.operator_state, state.time_s),
+            steady_operator_steps=steady_steps,
         )
         return MotionOutput(
             targets=targets,

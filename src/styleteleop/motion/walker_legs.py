@@ -138,6 +138,9 @@ class WalkerLegsConfig:
     operator_swing_until: float = 0.5
     swing_style_from_operator: bool = False
     root_heading_from_operator_within_rad: float = 0.0
+    steady_walk_speed_scale: float = 0.0
+    steady_walk_after_steps: int = 3
+    steady_walk_time_constant_s: float = 1.0
 
     def __post_init__(self) -> None:
         if self.swing_path not in SWING_PATHS:
@@ -169,6 +172,9 @@ class WalkerLegsConfig:
             "heading_time_constant_s",
             "ankle_cop_gain",
             "root_heading_from_operator_within_rad",
+            "steady_walk_speed_scale",
+            "steady_walk_after_steps",
+            "steady_walk_time_constant_s",
         ):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"WalkerLegsConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -385,6 +391,26 @@ def root_heading_within_rad(
     shorter way round)."""
     offset = math.remainder(operator_heading_rad - gait_heading_rad, math.tau)
     return gait_heading_rad + min(max(offset, -within_rad), within_rad)
+
+
+def steady_walk_speed_scale_now(
+    config: WalkerLegsConfig,
+    previous_scale: float,
+    steady_steps: int,
+    timestep_s: float,
+) -> float:
+    """The asked speed's scale after one more tick of ``timestep_s`` [s]: a first-order
+    low-pass (time constant ``steady_walk_time_constant_s``) from ``previous_scale`` towards
+    ``steady_walk_speed_scale`` once ``steady_steps`` reaches ``steady_walk_after_steps``, else
+    towards ``speed_scale``."""
+    target = (
+        config.steady_walk_speed_scale
+        if steady_steps >= config.steady_walk_after_steps
+        else config.speed_scale
+    )
+    return previous_scale + timestep_s / (config.steady_walk_time_constant_s + timestep_s) * (
+        target - previous_scale
+    )
 
 
 def gait_to_world(heading_rad: float) -> np.ndarray:

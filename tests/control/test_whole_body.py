@@ -21,7 +21,6 @@ from styleteleop.control.whole_body import (
     distance_outside_polygon_2d,
     friction_pyramid_edges,
     generalized_gravity_forces_n,
-    low_passed,
     point_jacobian_on_link,
     point_within_polygon_2d,
     solve_whole_body,
@@ -30,6 +29,7 @@ from styleteleop.control.whole_body import (
     walking_release_weight,
 )
 from styleteleop.control.whole_body_controller import WholeBodyController, controller_for
+from styleteleop.motion.interpolation import low_passed
 from styleteleop.sim.character import FOOT_LINKS, Character
 from styleteleop.sim.world import World, WorldConfig
 from styleteleop.teleop import start_pose_targets

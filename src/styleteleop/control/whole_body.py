@@ -228,14 +228,6 @@ def com_row_acceleration_m_per_s2(
     return acceleration
 
 
-def low_passed(previous: float, value: float, timestep_s: float, time_constant_s: float) -> float:
-    """A first-order low-pass's next value: ``timestep_s / (time_constant_s + timestep_s)`` of
-    the way from ``previous`` to ``value`` (the value itself at a time constant of 0)."""
-    if timestep_s + time_constant_s == 0:
-        return value
-    return previous + timestep_s / (time_constant_s + timestep_s) * (value - previous)
-
-
 def walking_release_weight(config: WholeBodyConfig, speed_m_per_s: float) -> float:
     """How far the single-stance row along the heading is released (0 held, 1 free): a
     smoothstep of the low-passed COM velocity target's speed from

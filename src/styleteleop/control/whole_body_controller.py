@@ -37,7 +37,6 @@ from styleteleop.control.whole_body import (
     distance_outside_polygon_2d,
     generalized_gravity_forces_n,
     hip_strategy_root_weight_kg_m2,
-    low_passed,
     point_jacobian_on_link,
     point_within_polygon_2d,
     solve_whole_body,
@@ -46,6 +45,7 @@ from styleteleop.control.whole_body import (
     walking_release_weight,
 )
 from styleteleop.motion.geometry import Side
+from styleteleop.motion.interpolation import low_passed
 from styleteleop.sim.character import FOOT_LINKS, CharacterModel, CharacterState, root_heading_rad
 
 LEG_JOINTS = ("hip", "knee", "ankle")

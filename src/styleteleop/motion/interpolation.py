@@ -1,4 +1,4 @@
-"""Interpolation: a smoothstep weight, and the spherical interpolation of two rotations on
+"""Interpolation: a smoothstep weight, a first-order low-pass step, and the spherical interpolation of two rotations on
 float quaternions, bit-identical to scipy.
 
 `scipy.spatial.transform.Slerp` costs ~150 us to build and call for one pair of rotations
@@ -37,3 +37,11 @@ def smoothstep(x: float) -> float:
     """0 below 0, 1 above 1, C1-smooth in between."""
     x = min(max(x, 0.0), 1.0)
     return x * x * (3.0 - 2.0 * x)
+
+
+def low_passed(previous: float, value: float, timestep_s: float, time_constant_s: float) -> float:
+    """A first-order low-pass's next value: ``timestep_s / (time_constant_s + timestep_s)`` of
+    the way from ``previous`` to ``value`` (the value itself at a time constant of 0)."""
+    if timestep_s + time_constant_s == 0:
+        return value
+    return previous + timestep_s / (time_constant_s + timestep_s) * (value - previous)

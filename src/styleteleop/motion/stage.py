@@ -584,7 +584,8 @@ class MotionStage:
             scale = steady_walk_speed_scale_now(
                 walker, self._walker_config.speed_scale, steady_steps, self._control_period_s
             )
-            self._walker_config = dataclasses.replace(self._walker_config, speed_scale=scale)
+            if scale != self._walker_config.speed_scale:  # rebuilt (validated) only on a change
+                self._walker_config = dataclasses.replace(self._walker_config, speed_scale=scale)
         self._features = extract_style_features(positions, com)
         root_heading = self._root_heading_rad(self._features.heading_rad)
         if self._walker_timing is not None:

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from styleteleop.motion.geometry import Side
-from styleteleop.motion.interpolation import smoothstep
+from styleteleop.motion.interpolation import low_passed, smoothstep
 from styleteleop.motion.stance import StanceState
 from styleteleop.sim.character import URDF_TO_WORLD_XYZW
 
@@ -408,9 +408,7 @@ def steady_walk_speed_scale_now(
         if steady_steps >= config.steady_walk_after_steps
         else config.speed_scale
     )
-    return previous_scale + timestep_s / (config.steady_walk_time_constant_s + timestep_s) * (
-        target - previous_scale
-    )
+    return low_passed(previous_scale, target, timestep_s, config.steady_walk_time_constant_s)
 
 
 def gait_to_world(heading_rad: float) -> np.ndarray:

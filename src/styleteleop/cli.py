@@ -602,8 +602,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--no-compensation",
         action="store_true",
-        help="switch off the model-based torque compensation of section 6.3 (the paper's law; "
-        "the whole-body law has it only with controller.whole_body.lipm_sync=true)",
+        help="switch off section 6.3's compensation: the paper's law's model-based torques; "
+        "under the default method the walker's steps timed by the operator's rhythm "
+        "(motion.walker_legs.timing_from_operator) and eq 23 with "
+        "controller.whole_body.lipm_sync=true",
     )
     _add_set_option(
         run,

@@ -8,8 +8,9 @@
   contact forces and torques) instead of section 6's. Sessions 11-13 (docs/walk-investigation.md):
   the walker's settings are scripts/walker_search.py's candidate 253, plus the lift-off gate,
   no weight shift and the 6 cm support margin of session 13, session 14's stance knee,
-  session 16's swing with the operator's foot heights and kicks, and session 17's looser
-  sideways COM row in single stance.
+  session 16's swing with the operator's foot heights and kicks, session 17's looser
+  sideways COM row in single stance, and session 19's steps timed by the operator's rhythm
+  once it walks steadily (the time-synchronising compensation; off with `--no-compensation`).
 - ``paper``: the paper's method as written, section 5.3's legs from the operator and section
   6's PID, gravity compensation and CR-VC (`ControllerConfig()`, `MotionConfig()`). In
   PyBullet it falls within 1-4 steps of every moving source (README, "Deviations from the
@@ -101,6 +102,12 @@ def whole_body_walker() -> Method:
                 # walk under 30 mm jitter up in 3 of 6 noise seeds (5), 20 mm jitter and 2 s
                 # out of view 5 (6) (docs/walk-investigation.md, "Session 16").
                 swing_path="operator",
+                # Session 19: section 6.3's time synchronisation where this walker sets the
+                # rhythm: once the operator has taken 3 steady steps the swing is timed by its
+                # single and double stances, not the walker's 0.5 / 0.14 s (off with
+                # --no-compensation).
+                timing_from_operator=True,
+                timing_from_operator_after_steps=3,
             ),
         ),
     )

@@ -295,6 +295,7 @@ class TeleopRun:
                         1.0 / config.control_rate_hz,
                         config.motion,
                         gravity_m_per_s2=config.world.gravity_m_per_s2,
+                        use_compensation=config.controller.use_compensation,
                     )
                 # Fed through an outage too (a frozen reference): its FSM and alignment go on.
                 output = motion.update(reference, state)

@@ -660,3 +660,36 @@ def test_the_walkers_ankle_strategy_reaches_the_targets_in_single_stance_only(re
     assert torques[0.0] is None
     assert set(torques[0.5]) == {"right"}
     assert np.linalg.norm(torques[0.5]["right"]) > 0.1
+
+
+def test_the_walker_takes_the_operators_timing_only_with_the_compensation_on(rest_state) -> None:
+    """The operator stands, lifts its left foot at 0.1 s and puts it down at 0.5 s: a whole
+    0.4 s single stance moves the walker's 0.5 s half way (`operator_timing_gain` 0.5), to
+    0.45 s, with `timing_from_operator` and the compensation on; off, the walker keeps 0.5 s."""
+    model, state = rest_state
+    lifted, moving = left_foot_lifting(model, state)
+    standing = neutral_reference(model)
+    config = MotionConfig(
+        engage_s=0.0,
+        leg_targets="walker",
+        walker_legs=WalkerLegsConfig(timing_from_operator=True, timing_from_operator_after_steps=0),
+    )
+    timing = {}
+    for compensation in (True, False):
+        stage = MotionStage(
+            model, state, 1.75, 0.85, 1.0 / 133.0, config, use_compensation=compensation
+        )
+        for time_s, reference, character in (
+            (0.0, standing, state),
+            (0.1, lifted, moving),
+            (0.5, standing, state),
+        ):
+            stage.update(
+                dataclasses.replace(reference, time_s=time_s),
+                dataclasses.replace(character, time_s=time_s),
+            )
+            if time_s == 0.1:
+                assert stage.fsm.operator_state is StanceState.RIGHT_STANCE
+        timing[compensation] = stage.walker_timing_s
+    assert timing[True] == pytest.approx((0.45, 0.14))
+    assert timing[False] == (0.5, 0.14)

@@ -43,6 +43,7 @@ from styleteleop.motion.walker_legs import (
     walker_double_stance_joint_targets,
     walker_gait_velocity_in_world_m_per_s,
     walker_leg_joint_targets,
+    walker_step_timing_s,
 )
 from styleteleop.sim.character import Character
 from styleteleop.sim.kinematics import posed_link_positions_m
@@ -143,6 +144,21 @@ def test_the_steady_walk_speed_scale_is_low_passed_towards_its_target() -> None:
     assert steady_walk_speed_scale_now(config, 0.3, 0, 0.25) == pytest.approx(0.26)
     instant = dataclasses.replace(config, steady_walk_time_constant_s=0.0)
     assert steady_walk_speed_scale_now(instant, 0.1, 5, 0.25) == pytest.approx(0.3)
+
+
+def test_the_walker_keeps_the_operators_timing_only_in_a_steady_walk_with_compensation() -> None:
+    """Configured 0.5 / 0.14 s, the operator's estimate 0.42 / 0.1 s, after 3 steady steps: the
+    estimate from the third steady step on, and never with the compensation off or the option
+    off; with 0 steps asked, from the start."""
+    config = WalkerLegsConfig(timing_from_operator=True, timing_from_operator_after_steps=3)
+    operator = (0.42, 0.1)
+    assert walker_step_timing_s(config, operator, 2, True) == (0.5, 0.14)
+    assert walker_step_timing_s(config, operator, 3, True) == operator
+    assert walker_step_timing_s(config, operator, 7, False) == (0.5, 0.14)
+    off = dataclasses.replace(config, timing_from_operator=False)
+    assert walker_step_timing_s(off, operator, 7, True) == (0.5, 0.14)
+    always = dataclasses.replace(config, timing_from_operator_after_steps=0)
+    assert walker_step_timing_s(always, operator, 0, True) == operator
 
 
 def test_the_gait_frame_turns_by_the_heading() -> None:

@@ -173,6 +173,11 @@ def joint_kind(joint_name: str) -> str:
 class ControllerConfig:
     """Every gain of §6 and a switch per term.
 
+    ``use_compensation`` is the run's switch for section 6.3's compensation (`--no-compensation`):
+    eq 20-23 under this law; under the whole-body law eq 23 with ``whole_body.lipm_sync``, and
+    the walker's steps timed by the operator's rhythm (`WalkerLegsConfig.timing_from_operator`,
+    which the loop's `MotionStage` honours only with this on).
+
     ``max_damping_per_step`` caps each DoF's Kd dt / I (control/damping.py), I its inertia
     in the free-floating body; inf keeps Table 3's Kd everywhere.
     ``max_damping_per_step_overrides`` sets another cap on a joint kind ("ankle") or only on

@@ -53,6 +53,7 @@ from styleteleop.motion.walker_legs import (
     walker_double_stance_joint_targets,
     walker_gait_velocity_in_world_m_per_s,
     walker_leg_joint_targets,
+    walker_step_timing_s,
 )
 from styleteleop.processing import quaternion
 from styleteleop.processing.joint_map import (
@@ -421,9 +422,13 @@ class MotionStage:
         control_period_s: float,
         config: MotionConfig | None = None,
         gravity_m_per_s2: float = WorldConfig.gravity_m_per_s2,
+        use_compensation: bool = True,
     ) -> None:
         self.model = model
         self.config = config or MotionConfig()
+        # The run's compensation switch (`ControllerConfig.use_compensation`): off, the walker
+        # keeps its own timing even with `WalkerLegsConfig.timing_from_operator`.
+        self.use_compensation = bool(use_compensation)
         if not gravity_m_per_s2 > 0:
             raise ValueError(f"gravity_m_per_s2 must be positive, got {gravity_m_per_s2}")
         self.gravity_m_per_s2 = float(gravity_m_per_s2)  # the world's, for the capture point
@@ -551,6 +556,12 @@ class MotionStage:
         )
         return np.array([xy[0], xy[1], z])
 
+    @property
+    def walker_timing_s(self) -> tuple[float, float]:
+        """The (single, double) stance durations [s] the walker times its swing and steady
+        gait by now (`walker_step_timing_s`)."""
+        return self._walker_config.single_stance_s, self._walker_config.double_stance_s
+
     def update(self, reference: ProcessedReference, state: CharacterState) -> MotionOutput:
         if self._alignment is None:
             self._align(reference)
@@ -571,14 +582,19 @@ class MotionStage:
                 state.time_s,
                 lambda: self._capture_point_off_feet_m(state),
             )
-        if self._operator_step_timing is not None:
-            timing = self._operator_step_timing.update(self.fsm.operator_state, state.time_s)
-            if timing != (self._walker_config.single_stance_s, self._walker_config.double_stance_s):
-                # Rebuilt (and validated) only when a whole stance of the operator's moved it.
-                self._walker_config = dataclasses.replace(
-                    self.config.walker_legs, single_stance_s=timing[0], double_stance_s=timing[1]
-                )
         steady_steps = self._steady_steps.update(self.fsm.operator_state, state.time_s)
+        if self._operator_step_timing is not None:
+            timing = walker_step_timing_s(
+                self.config.walker_legs,
+                self._operator_step_timing.update(self.fsm.operator_state, state.time_s),
+                steady_steps,
+                self.use_compensation,
+            )
+            if timing != (self._walker_config.single_stance_s, self._walker_config.double_stance_s):
+                # Rebuilt (and validated) only when the timing moved.
+                self._walker_config = dataclasses.replace(
+                    self._walker_config, single_stance_s=timing[0], double_stance_s=timing[1]
+                )
         walker = self.config.walker_legs
         if walker.steady_walk_speed_scale > 0 and self._walker_timing is not None:
             scale = steady_walk_speed_scale_now(

@@ -93,9 +93,16 @@ class WalkerLegsConfig:
             _root_heading_rad`).
         timing_from_operator: the swing's path and the steady gait are timed by the
             operator's own single and double stances (`OperatorStepTiming`) instead of
-            ``single_stance_s`` and ``double_stance_s``, which then only start it off.
+            ``single_stance_s`` and ``double_stance_s``, which then only start it off: the
+            walker keeps the operator's rhythm, not its own pendulum's (section 6.3's time
+            synchronisation, done where this walker sets the rhythm; a run without
+            compensation, `ControllerConfig.use_compensation` false, leaves it off).
         operator_timing_gain: each whole stance of the operator's moves that timing this
             fraction of the way (a sensor's noisy stance edges then do not jerk the swing).
+        timing_from_operator_after_steps: that timing is used only once the operator's last
+            this many single stances were a steady walk's (`SteadyOperatorSteps`), else the
+            configured one; 0: always. A punch's shuffle is no rhythm to keep (session 19:
+            timed by it, clip:punch at 1.95 m, seed 2, fell at 5.39 s).
         ankle_cop_gain: in single stance the stance ankle moves the centre of pressure by this
             times the capture point's error from the steady gait's
             (`nominal_capture_point_from_stance_ankle_m`), within `ANKLE_COP_LIMITS_M`
@@ -134,6 +141,7 @@ class WalkerLegsConfig:
     ankle_cop_gain: float = 0.0
     timing_from_operator: bool = False
     operator_timing_gain: float = 0.5
+    timing_from_operator_after_steps: int = 0
     swing_path: str = "walker"
     operator_swing_until: float = 0.5
     swing_style_from_operator: bool = False
@@ -175,6 +183,7 @@ class WalkerLegsConfig:
             "steady_walk_speed_scale",
             "steady_walk_after_steps",
             "steady_walk_time_constant_s",
+            "timing_from_operator_after_steps",
         ):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"WalkerLegsConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -409,6 +418,26 @@ def steady_walk_speed_scale_now(
         else config.speed_scale
     )
     return low_passed(previous_scale, target, timestep_s, config.steady_walk_time_constant_s)
+
+
+def walker_step_timing_s(
+    config: WalkerLegsConfig,
+    operator_estimate_s: tuple[float, float],
+    steady_steps: int,
+    synchronised: bool,
+) -> tuple[float, float]:
+    """The (single, double) stance durations [s] the walker times its swing and steady gait
+    by: the operator's (``operator_estimate_s``, `OperatorStepTiming`) with
+    ``timing_from_operator`` and ``synchronised`` (the run's compensation on) once
+    ``steady_steps`` reaches ``timing_from_operator_after_steps``, else the configured
+    ``single_stance_s`` and ``double_stance_s``."""
+    if (
+        config.timing_from_operator
+        and synchronised
+        and steady_steps >= config.timing_from_operator_after_steps
+    ):
+        return operator_estimate_s
+    return config.single_stance_s, config.double_stance_s
 
 
 def gait_to_world(heading_rad: float) -> np.ndarray:

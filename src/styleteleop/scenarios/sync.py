@@ -20,6 +20,10 @@ from styleteleop.teleop import TeleopConfig
 
 PAPER_MAX_DELAY_WITH_S = 0.172
 PAPER_MAX_DELAY_WITHOUT_S = 0.798
+# "Clearly worse": a max delay at least this many times the compensated run's. At the walk's
+# 0.1 s a tick or two (7.5 ms each) is no clear difference, and the noise seed alone moves the
+# compensated walk's max delay by 0.03 s (clip:walk, seeds 0-2; session 19).
+CLEARLY_WORSE_DELAY_RATIO = 1.25
 
 
 def run_sync(
@@ -67,19 +71,33 @@ def run_sync(
             f"< {PAPER_MAX_DELAY_WITH_S} s",
         )
     )
-    worse = (
-        delay_with is not None
-        and delay_without is not None
-        and (delay_without > delay_with or (without["fell"] and not with_["fell"]))
-    )
     result.checks.append(
         Check(
             "without compensation it is clearly worse",
-            "larger max delay, or a fall the compensated run avoids",
+            f"max delay >= {CLEARLY_WORSE_DELAY_RATIO:g} x the compensated run's, or a fall it "
+            "avoids",
             f"{format_seconds(delay_without)}"
             + (f", falls at {without['fall_time_s']:.2f} s" if without["fell"] else ", no fall"),
-            bool(worse) and not with_["fell"],
+            clearly_worse_without(delay_with, with_["fell"], delay_without, without["fell"]),
             f"{PAPER_MAX_DELAY_WITHOUT_S} s, falls within 3 steps",
         )
     )
     return result
+
+
+def clearly_worse_without(
+    delay_with_s: float | None,
+    fell_with: bool,
+    delay_without_s: float | None,
+    fell_without: bool,
+) -> bool:
+    """Whether the walk without compensation is clearly worse than with it: the compensated
+    walk stays up and the other falls, or its max sync delay [s] is at least
+    `CLEARLY_WORSE_DELAY_RATIO` times the compensated one's."""
+    if fell_with or delay_with_s is None:
+        return False
+    if fell_without:
+        return True
+    return delay_without_s is not None and (
+        delay_without_s >= CLEARLY_WORSE_DELAY_RATIO * delay_with_s
+    )

@@ -22,6 +22,7 @@ from styleteleop.motion.walker_legs import (
     URDF_TO_WORLD,
     OperatorStepTiming,
     SteadyOperatorSteps,
+    TouchdownLead,
     WalkerLegsConfig,
     WalkerStanceTiming,
     ankle_cop_torque_on_foot_in_world_nm,
@@ -44,6 +45,7 @@ from styleteleop.motion.walker_legs import (
     walker_gait_velocity_in_world_m_per_s,
     walker_leg_joint_targets,
     walker_step_timing_s,
+    walker_uses_operator_timing,
 )
 from styleteleop.sim.character import Character
 from styleteleop.sim.kinematics import posed_link_positions_m
@@ -151,14 +153,56 @@ def test_the_walker_keeps_the_operators_timing_only_in_a_steady_walk_with_compen
     estimate from the third steady step on, and never with the compensation off or the option
     off; with 0 steps asked, from the start."""
     config = WalkerLegsConfig(timing_from_operator=True, timing_from_operator_after_steps=3)
+    assert not walker_uses_operator_timing(config, 2, True)
+    assert walker_uses_operator_timing(config, 3, True)
+    assert not walker_uses_operator_timing(config, 7, False)
+    assert not walker_uses_operator_timing(
+        dataclasses.replace(config, timing_from_operator=False), 7, True
+    )
+    assert walker_uses_operator_timing(
+        dataclasses.replace(config, timing_from_operator_after_steps=0), 0, True
+    )
     operator = (0.42, 0.1)
-    assert walker_step_timing_s(config, operator, 2, True) == (0.5, 0.14)
-    assert walker_step_timing_s(config, operator, 3, True) == operator
-    assert walker_step_timing_s(config, operator, 7, False) == (0.5, 0.14)
-    off = dataclasses.replace(config, timing_from_operator=False)
-    assert walker_step_timing_s(off, operator, 7, True) == (0.5, 0.14)
-    always = dataclasses.replace(config, timing_from_operator_after_steps=0)
-    assert walker_step_timing_s(always, operator, 0, True) == operator
+    assert walker_step_timing_s(config, operator, False) == (0.5, 0.14)
+    assert walker_step_timing_s(config, operator, True) == operator
+    # a 0.05 s touchdown lead: the swing 0.37 s, the double stance 0.15 s, the period 0.52 s
+    assert walker_step_timing_s(config, operator, True, 0.05) == pytest.approx((0.37, 0.15))
+    assert walker_step_timing_s(config, operator, False, 0.05) == (0.5, 0.14)
+
+
+def test_the_touchdown_lead_moves_by_how_late_the_swing_foot_touches() -> None:
+    """Gain 0.5, settle 0.2 s. Swing 1 (the right foot, lifted at 0): it still touches at
+    0.05 s (settling, ignored), the operator lands at 0.5 s, the foot touches at 0.56 s: 0.06 s
+    late, the lead 0.03 s. Swing 2 (left, from 1.0 s): the foot touches at 1.45 s, the
+    operator lands at 1.5 s: 0.05 s early, the lead 0.005 s. Swing 3 touches 0.3 s after the
+    operator's landing (another step's): unchanged. Not learning: unchanged."""
+    lead = TouchdownLead(0.5, 0.1, 0.2)
+    right_up = {"left": True, "right": False}
+    left_up = {"left": False, "right": True}
+    both = {"left": True, "right": True}
+    timeline = [
+        (0.0, DS, DS, both),
+        (0.01, LS, LS, both),  # the walker lifts the right foot with the operator
+        (0.05, LS, LS, both),
+        (0.1, LS, LS, right_up),
+        (0.5, DS, LS, right_up),  # the operator lands
+        (0.56, DS, DS, both),  # the character's right foot touches
+        (1.0, RS, RS, left_up),
+        (1.45, RS, RS, both),  # touches early, the walker waits for the operator
+        (1.5, DS, DS, both),
+        (2.0, LS, LS, right_up),
+        (2.5, DS, LS, right_up),
+        (2.8, DS, DS, both),
+    ]
+    seen = [lead.update(op, walker, feet, t, True) for t, op, walker, feet in timeline]
+    assert seen[4] == 0.0
+    assert seen[5] == pytest.approx(0.03)
+    assert seen[8] == pytest.approx(0.005)
+    assert seen[11] == pytest.approx(0.005)
+    quiet = TouchdownLead(0.5, 0.1, 0.2)
+    assert [quiet.update(op, w, f, t, False) for t, op, w, f in timeline[:6]][-1] == 0.0
+    capped = TouchdownLead(10.0, 0.1, 0.2)
+    assert [capped.update(op, w, f, t, True) for t, op, w, f in timeline[:6]][-1] == 0.1
 
 
 def test_the_gait_frame_turns_by_the_heading() -> None:

@@ -99,6 +99,15 @@ class WalkerLegsConfig:
             compensation, `ControllerConfig.use_compensation` false, leaves it off).
         operator_timing_gain: each whole stance of the operator's moves that timing this
             fraction of the way (a sensor's noisy stance edges then do not jerk the swing).
+        touchdown_lead_gain: with the operator's timing in use, the swing's path ends this
+            much sooner (and the double stance lasts that much longer) than the operator's
+            stances say (`TouchdownLead`): each of the walker's swings moves the lead this
+            fraction of the time from the operator's landing to the swing foot's touch (the
+            foot follows its path late, so a path that ends as the operator lands touches
+            down after it); 0: off. Session 19, 0.5: clip:walk's max sync delay 0.082-0.120 s
+            against 0.098-0.128 s (seeds 0-2 x 3 heights), but kick-ball's swagger kick moves
+            the ball 0.32 m, so it is an opt-in.
+        max_touchdown_lead_s: the lead stays within [0, this] [s].
         timing_from_operator_after_steps: that timing is used only once the operator's last
             this many single stances were a steady walk's (`SteadyOperatorSteps`), else the
             configured one; 0: always. A punch's shuffle is no rhythm to keep (session 19:
@@ -142,6 +151,8 @@ class WalkerLegsConfig:
     timing_from_operator: bool = False
     operator_timing_gain: float = 0.5
     timing_from_operator_after_steps: int = 0
+    touchdown_lead_gain: float = 0.0
+    max_touchdown_lead_s: float = 0.1
     swing_path: str = "walker"
     operator_swing_until: float = 0.5
     swing_style_from_operator: bool = False
@@ -184,6 +195,8 @@ class WalkerLegsConfig:
             "steady_walk_after_steps",
             "steady_walk_time_constant_s",
             "timing_from_operator_after_steps",
+            "touchdown_lead_gain",
+            "max_touchdown_lead_s",
         ):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"WalkerLegsConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -420,23 +433,33 @@ def steady_walk_speed_scale_now(
     return low_passed(previous_scale, target, timestep_s, config.steady_walk_time_constant_s)
 
 
-def walker_step_timing_s(
-    config: WalkerLegsConfig,
-    operator_estimate_s: tuple[float, float],
-    steady_steps: int,
-    synchronised: bool,
-) -> tuple[float, float]:
-    """The (single, double) stance durations [s] the walker times its swing and steady gait
-    by: the operator's (``operator_estimate_s``, `OperatorStepTiming`) with
-    ``timing_from_operator`` and ``synchronised`` (the run's compensation on) once
-    ``steady_steps`` reaches ``timing_from_operator_after_steps``, else the configured
-    ``single_stance_s`` and ``double_stance_s``."""
-    if (
+def walker_uses_operator_timing(
+    config: WalkerLegsConfig, steady_steps: int, synchronised: bool
+) -> bool:
+    """Whether the walker is timed by the operator's stances now: ``timing_from_operator``,
+    ``synchronised`` (the run's compensation on) and ``steady_steps`` at least
+    ``timing_from_operator_after_steps``."""
+    return (
         config.timing_from_operator
         and synchronised
         and steady_steps >= config.timing_from_operator_after_steps
-    ):
-        return operator_estimate_s
+    )
+
+
+def walker_step_timing_s(
+    config: WalkerLegsConfig,
+    operator_estimate_s: tuple[float, float],
+    in_use: bool,
+    touchdown_lead_s: float = 0.0,
+) -> tuple[float, float]:
+    """The (single, double) stance durations [s] the walker times its swing and steady gait
+    by: with ``in_use`` (`walker_uses_operator_timing`) the operator's (``operator_estimate_s``,
+    `OperatorStepTiming`), ``touchdown_lead_s`` moved from the single stance to the double
+    (the step's period stays the operator's), else the configured ``single_stance_s`` and
+    ``double_stance_s``."""
+    if in_use:
+        single_s, double_s = operator_estimate_s
+        return single_s - touchdown_lead_s, double_s + touchdown_lead_s
     return config.single_stance_s, config.double_stance_s
 
 
@@ -640,6 +663,66 @@ class SteadyOperatorSteps:
                 self._last_single = self._state
         self._state, self._since_s = operator_state, time_s
         return self.count
+
+
+# A touch this much before or after the operator's landing is paired with it (`TouchdownLead`);
+# further off, it is another step's (a swing cut short, a lift-off held back).
+TOUCHDOWN_PAIRING_S = 0.25
+
+
+class TouchdownLead:
+    """How much sooner [s] than the operator's stances say the walker's swing path ends
+    (`WalkerLegsConfig.touchdown_lead_gain`), per control tick. At each of the walker's
+    swings the time from the operator's landing to the swing foot's first touch (once it has
+    swung ``settle_s``: a lifting foot still touches) moves the lead ``gain`` of the way
+    (late: more lead, early: less), within [0, ``max_s``], while ``learning``; a touch more
+    than `TOUCHDOWN_PAIRING_S` from the operator's landing is not paired."""
+
+    def __init__(self, gain: float, max_s: float, settle_s: float) -> None:
+        self.gain, self.max_s, self.settle_s = float(gain), float(max_s), float(settle_s)
+        self.lead_s = 0.0
+        self._previous_operator: StanceState | None = None
+        self._walker_swing: Side | None = None
+        # The swing being timed: (side, lift-off [s]), the operator's landing and the touch.
+        self._timed: tuple[Side, float] | None = None
+        self._operator_landed_s: float | None = None
+        self._touched_s: float | None = None
+
+    def update(
+        self,
+        operator_state: StanceState,
+        walker_state: StanceState,
+        feet_in_contact: dict[str, bool],
+        time_s: float,
+        learning: bool,
+    ) -> float:
+        """The lead [s] after this tick."""
+        swing = walker_state.swing_side
+        if swing is not None and self._walker_swing is None:  # the walker's lift-off
+            self._timed, self._operator_landed_s, self._touched_s = (swing, time_s), None, None
+        self._walker_swing = swing
+        landed = operator_state is StanceState.DOUBLE_STANCE and self._previous_operator not in (
+            None,
+            StanceState.DOUBLE_STANCE,
+        )
+        self._previous_operator = operator_state
+        if self._timed is None:
+            return self.lead_s
+        side, lifted_s = self._timed
+        if landed and self._operator_landed_s is None:
+            self._operator_landed_s = time_s
+        if (
+            self._touched_s is None
+            and feet_in_contact[side.value]
+            and time_s - lifted_s >= self.settle_s
+        ):
+            self._touched_s = time_s
+        if self._operator_landed_s is not None and self._touched_s is not None:
+            late_s = self._touched_s - self._operator_landed_s
+            if learning and abs(late_s) <= TOUCHDOWN_PAIRING_S:
+                self.lead_s = min(max(self.lead_s + self.gain * late_s, 0.0), self.max_s)
+            self._timed = None
+        return self.lead_s
 
 
 class OperatorStepTiming:

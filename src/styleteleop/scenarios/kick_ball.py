@@ -81,7 +81,12 @@ from styleteleop.teleop import TeleopConfig
 
 KICK_CLIP = "clip:kick"
 FALLBACK_WALK = "clip:walk"  # when no walks are given and the shared ones are absent
-WALK_S = 2.0  # the practice's walk before its kick: about four steps
+# The practice's walk before its kick [s]: about six steps, so that it kicks, as the approach
+# does, once the operator has taken the 3 steady steps after which the walker keeps its
+# timing (`WalkerLegsConfig.timing_from_operator_after_steps`). With 2 s (session 18's) it
+# kicked as that timing began, and the ball moved 1.05 / 1.26 / 2.12 m (normal / sneaky /
+# swagger) against 1.38 / 1.19 / 1.48 m (session 19).
+WALK_S = 3.0
 QUICK_WALK_S = 1.0
 # A practice that falls before its kick's end, or whose toe does not strike, is tried again,
 # walked this much longer [s] (about one step: a kick's outcome depends on where in its stride

@@ -150,3 +150,23 @@ def test_the_styles_scenario_takes_no_seed(capsys) -> None:
     assert main(["scenario", "styles", "--seed", "1"]) == 2
     error = capsys.readouterr().err
     assert error.count("\n") == 1 and "noiseless mocap walks" in error
+
+
+def test_the_sync_scenario_walks_a_given_recording(tmp_path: Path, dev_bvh_files, capsys) -> None:
+    """``--bvh FILE``: the quick sync runs that walk (its first 4 s) with and without
+    compensation; two files are refused with one line and exit 2."""
+    from styleteleop.cli import main
+
+    walk = str(dev_bvh_files[0])
+    result = run_scenario("sync", tmp_path / "one", quick=True, bvh_files=[dev_bvh_files[0]])
+    assert result["parameters"]["source"] == walk
+    for run in ("with_compensation", "without_compensation"):
+        config = json.loads((tmp_path / "one" / run / "config.json").read_text())
+        assert config["teleop"]["source"] == walk
+        assert json.loads((tmp_path / "one" / run / "metrics.json").read_text())["duration_s"] <= 4
+    two = [str(path) for path in dev_bvh_files[:2]]
+    capsys.readouterr()
+    assert main(["scenario", "sync", "--bvh", *two, "--out", str(tmp_path / "two")]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "the sync scenario takes one walk, got 2" in error[0]
+    assert not (tmp_path / "two" / "with_compensation").exists()

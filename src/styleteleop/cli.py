@@ -257,8 +257,10 @@ def _cmd_scenario(args: argparse.Namespace) -> int:
             raise InputError("--squat", "", "only the operators scenario takes a squat recording")
         options["squat_file"] = Path(args.squat)
     if args.bvh:
-        if args.name not in ("styles", "kick-ball"):
-            raise InputError("--bvh", "", "only the styles and kick-ball scenarios take walks")
+        if args.name not in ("sync", "styles", "kick-ball"):
+            raise InputError(
+                "--bvh", "", "only the sync, styles and kick-ball scenarios take walks"
+            )
         options["bvh_files"] = [Path(path) for path in args.bvh]
     if args.seed is not None:
         if args.name == "styles":
@@ -646,7 +648,8 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="+",
         help="styles, kick-ball: the walks, each file's style from its name (normal/neutral, "
         "sneaky/not-confident, swagger/proud; else its own name; default: ../shared/eval/dev/"
-        "bvh's three Bandai walks; kick-ball falls back to clip:walk without them)",
+        "bvh's three Bandai walks; kick-ball falls back to clip:walk without them); sync: one "
+        "walk (a .bvh or .json file) over its whole length instead of clip:walk for 20 s",
     )
     scenario.add_argument(
         "--heights",

@@ -7,17 +7,20 @@ up to 0.798 s and the character falls within 3 steps.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 
 from styleteleop.capture.source import SourceOptions
+from styleteleop.errors import InputError
 from styleteleop.report.plots import draw_stance_timelines
 from styleteleop.report.run_data import read_run_folder
 from styleteleop.report.run_report import figure_png
 from styleteleop.scenarios.base import Check, Progress, ScenarioResult, format_seconds, run_one
 from styleteleop.teleop import TeleopConfig
 
+DEFAULT_WALK = "clip:walk"
 PAPER_MAX_DELAY_WITH_S = 0.172
 PAPER_MAX_DELAY_WITHOUT_S = 0.798
 # "Clearly worse": a max delay at least this many times the compensated run's. At the walk's
@@ -27,15 +30,24 @@ CLEARLY_WORSE_DELAY_RATIO = 1.25
 
 
 def run_sync(
-    out_dir: Path, quick: bool = False, progress: Progress | None = None, seed: int = 0
+    out_dir: Path,
+    quick: bool = False,
+    progress: Progress | None = None,
+    seed: int = 0,
+    bvh_files: Sequence[Path] | None = None,
 ) -> ScenarioResult:
-    """The walk with and without compensation, its virtual sensor's noise seeded ``seed``."""
-    duration_s = 4.0 if quick else 20.0
+    """The walk with and without compensation: `DEFAULT_WALK` for 20 s (4 s quick), its
+    virtual sensor's noise seeded ``seed``, or the one recorded walk in ``bvh_files`` over its
+    whole length (at most 4 s quick)."""
+    if bvh_files is not None and len(bvh_files) != 1:
+        raise InputError("--bvh", "", f"the sync scenario takes one walk, got {len(bvh_files)}")
+    source = DEFAULT_WALK if bvh_files is None else str(bvh_files[0])
+    duration_s = 4.0 if quick else (20.0 if bvh_files is None else None)
     result = ScenarioResult(
-        "sync", parameters={"source": "clip:walk", "duration_s": duration_s, "seed": seed}
+        "sync", parameters={"source": source, "duration_s": duration_s, "seed": seed}
     )
     base = TeleopConfig(
-        source="clip:walk", duration_s=duration_s, source_options=SourceOptions(seed=seed)
+        source=source, duration_s=duration_s, source_options=SourceOptions(seed=seed)
     )
     runs = {
         "with_compensation": base,
@@ -56,7 +68,7 @@ def run_sync(
     result.checks.append(
         Check(
             "the walk with compensation does not fall",
-            f"no fall in {duration_s:g} s",
+            "no fall" + (" over the walk" if duration_s is None else f" in {duration_s:g} s"),
             "no fall" if not with_["fell"] else f"falls at {with_['fall_time_s']:.2f} s",
             not with_["fell"],
             "no fall",

@@ -10,7 +10,9 @@
   no weight shift and the 6 cm support margin of session 13, session 14's stance knee,
   session 16's swing with the operator's foot heights and kicks, session 17's looser
   sideways COM row in single stance, and session 19's steps timed by the operator's rhythm
-  once it walks steadily (the time-synchronising compensation; off with `--no-compensation`).
+  once it walks steadily (the time-synchronising compensation; off with `--no-compensation`)
+  and its faster steady walk (session 17's walking release and session 18's ramped speed
+  scale, both after 3 steady steps).
 - ``paper``: the paper's method as written, section 5.3's legs from the operator and section
   6's PID, gravity compensation and CR-VC (`ControllerConfig()`, `MotionConfig()`). In
   PyBullet it falls within 1-4 steps of every moving source (README, "Deviations from the
@@ -68,6 +70,16 @@ def whole_body_walker() -> Method:
                 # not-confident walk stood still in a wide double stance (7 of 13 steps)
                 # (docs/walk-investigation.md, "Session 17").
                 single_stance_lateral_com_kp_scale=0.25,
+                # Session 19: once the operator has taken 3 steady steps the row along the
+                # heading lets the COM run at the walker's gait velocity instead of holding it
+                # over the stance sole (low-passed over 1 s between 0.15 and 0.3 m/s), and the
+                # walker asks 0.3 of the operator's speed (`steady_walk_speed_scale` below):
+                # clip:walk travels 0.22 of the operator's distance instead of 0.14, every grid
+                # run (seeds 0-2 x 3 heights x walk, kick, punch, jump, stand) and dev file
+                # still stands (docs/walk-investigation.md, "Session 19").
+                walking_release_from_m_per_s=0.15,
+                walking_release_full_m_per_s=0.3,
+                walking_release_after_steps=3,
             ),
         ),
         motion=dataclasses.replace(
@@ -108,6 +120,9 @@ def whole_body_walker() -> Method:
                 # --no-compensation).
                 timing_from_operator=True,
                 timing_from_operator_after_steps=3,
+                # Session 19: 0.3 of the operator's speed, ramped in over 1 s, once the operator
+                # has taken 3 steady steps (with the walking release above).
+                steady_walk_speed_scale=0.3,
             ),
         ),
     )

@@ -81,12 +81,14 @@ from styleteleop.teleop import TeleopConfig
 
 KICK_CLIP = "clip:kick"
 FALLBACK_WALK = "clip:walk"  # when no walks are given and the shared ones are absent
-# The practice's walk before its kick [s]: about six steps, so that it kicks, as the approach
-# does, once the operator has taken the 3 steady steps after which the walker keeps its
-# timing (`WalkerLegsConfig.timing_from_operator_after_steps`). With 2 s (session 18's) it
-# kicked as that timing began, and the ball moved 1.05 / 1.26 / 2.12 m (normal / sneaky /
-# swagger) against 1.38 / 1.19 / 1.48 m (session 19).
-WALK_S = 3.0
+# The practice's walk before its kick [s]: about ten steps, so that it kicks, as the approach
+# does, from the steady walk the walker settles into after the operator's first 3 steady
+# steps (the operator's timing, the walking release, the speed scale ramped in over 1 s:
+# `WalkerLegsConfig.timing_from_operator_after_steps`, `steady_walk_speed_scale`). Session
+# 19, the ball's travel (normal / sneaky / swagger) with a 2 / 3 / 5 s practice: 1.05 / 1.26
+# / 2.12, 1.38 / 1.19 / 1.48, 1.99 / 1.01 / 1.95 m with the operator's timing alone; 0.13 /
+# 0.13 / 1.94 m (3 s) and 1.80 / 2.13 / 2.01 m (5 s) with the faster steady walk too.
+WALK_S = 5.0
 QUICK_WALK_S = 1.0
 # A practice that falls before its kick's end, or whose toe does not strike, is tried again,
 # walked this much longer [s] (about one step: a kick's outcome depends on where in its stride

@@ -63,7 +63,8 @@ def test_order_as_in_figure_14() -> None:
 @pytest.mark.parametrize(
     ("argv", "named"),
     [
-        (["scenario", "sync", "--bvh", "walk.bvh"], "--bvh"),  # only styles takes walks
+        (["scenario", "push-step", "--bvh", "walk.bvh"], "--bvh"),  # push takes no walks
+        (["scenario", "sync", "--bvh", "no_such_walk.bvh"], "no_such_walk.bvh"),
         (["scenario", "styles", "--bvh", "no_such_walk.bvh"], "no_such_walk.bvh"),
     ],
 )

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from styleteleop.capture.source import SourceOptions
+from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.errors import InputError
 from styleteleop.report.plots import draw_stance_timelines
 from styleteleop.report.run_data import read_run_folder
@@ -43,6 +43,8 @@ def run_sync(
         raise InputError("--bvh", "", f"the sync scenario takes one walk, got {len(bvh_files)}")
     source = DEFAULT_WALK if bvh_files is None else str(bvh_files[0])
     duration_s = 4.0 if quick else (20.0 if bvh_files is None else None)
+    if bvh_files is not None:
+        load_recording(source)  # a bad file fails at once, before any run
     result = ScenarioResult(
         "sync", parameters={"source": source, "duration_s": duration_s, "seed": seed}
     )

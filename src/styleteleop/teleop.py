@@ -545,6 +545,9 @@ def _tick_record(
                 "operator_com_position_m": motion.operator_com_in_world_m,
             }
         )
+        if motion.walker_timing_s is not None:
+            # The walker's swing timing: its own, or the operator's rhythm (the compensation).
+            record["walker_timing_s"] = motion.walker_timing_s
     if input_status is not None and input_status.fallback_weight > 0:
         # Absent on the operator (weight 0), so runs that never lose input are unchanged.
         record["input_fallback_weight"] = input_status.fallback_weight

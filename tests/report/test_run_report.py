@@ -351,3 +351,21 @@ def test_the_feet_plot_notes_a_run_without_ankle_torques(run_dir, tmp_path) -> N
     )
     html = build_report(copy, video=False).read_text(encoding="utf-8")
     assert "sole use: no ankle_torques_in_foot_nm recorded" in html
+
+
+def test_the_stance_timelines_show_the_walkers_timing_when_recorded(run_dir: Path) -> None:
+    """The default method's run records the walker's (single, double) stance timing on every
+    driven tick (its own 0.5 / 0.14 s in this 1 s walk: the operator's rhythm needs 3 steady
+    steps first), and the Figure 11 plot gets a second panel for it; a run without the field
+    gets one panel."""
+    from styleteleop.report.plots import draw_stance_timelines
+
+    run = read_run_folder(run_dir)
+    timing = run.series("walker_timing_s", shape=(2,))
+    assert timing is not None and len(timing.times_s) > 100
+    np.testing.assert_allclose(timing.values, [[0.5, 0.14]] * len(timing.times_s))
+    assert len(draw_stance_timelines(run, []).axes) == 2
+    ticks = [{k: v for k, v in tick.items() if k != "walker_timing_s"} for tick in run.ticks]
+    figure = draw_stance_timelines(dataclasses.replace(run, ticks=ticks), [])
+    assert len(figure.axes) == 1
+    plt.close("all")

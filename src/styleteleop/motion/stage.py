@@ -229,6 +229,9 @@ class MotionOutput:
     # The operator's COM [m] in the character's world at the operator's scale (the frame of
     # `features`), for style fidelity.
     operator_com_in_world_m: np.ndarray
+    # With the walker's legs: the (single, double) stance durations [s] it times its swing by
+    # (`MotionStage.walker_timing_s`: its own, or the operator's rhythm); None otherwise.
+    walker_timing_s: tuple[float, float] | None = None
 
 
 def character_lower_body_geometry(
@@ -719,6 +722,7 @@ class MotionStage:
             operator_com_velocity_in_world_m_per_s=operator_velocity,
             reference_root_position_in_world_m=reference_root,
             operator_com_in_world_m=com,
+            walker_timing_s=self.walker_timing_s if self._walker_timing is not None else None,
         )
 
     def _root_heading_rad(self, operator_heading_rad: float) -> float:

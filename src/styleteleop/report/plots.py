@@ -106,7 +106,9 @@ def _tick_period_s(times_s: np.ndarray) -> float:
 
 def draw_stance_timelines(run: RunData, notes: list[str]) -> Figure:
     """Figure 11 style: the operator's stance (FSM on the operator's feet), the character's
-    stance (the FSM driving its control) and its actual foot contacts, on one time axis."""
+    stance (the FSM driving its control) and its actual foot contacts, on one time axis; below
+    them, when recorded, the single and double stance durations the walker times its swing by
+    (``walker_timing_s``)."""
     rows = [
         ("operator stance", "operator_stance"),
         ("character stance (FSM)", "stance"),
@@ -121,7 +123,19 @@ def draw_stance_timelines(run: RunData, notes: list[str]) -> Figure:
             notes.append(f"{label}: not recorded ({key})")
     if not timelines:
         raise PlotSkipped("no stance or contact recorded")
-    figure, axis = plt.subplots(figsize=(9.0, 0.7 * len(timelines) + 1.4), layout="constrained")
+    timing = run.series("walker_timing_s", shape=(2,))
+    height = 0.7 * len(timelines) + 1.4
+    if timing is None:
+        figure, axis = plt.subplots(figsize=(9.0, height), layout="constrained")
+    else:
+        figure, (axis, timing_axis) = plt.subplots(
+            2,
+            1,
+            figsize=(9.0, height + 1.6),
+            sharex=True,
+            height_ratios=(height, 1.6),
+            layout="constrained",
+        )
     seen = set()
     for row, (_, times_s, states) in enumerate(reversed(timelines)):
         for state, spans in state_intervals(times_s, states, _tick_period_s(times_s)).items():
@@ -133,10 +147,21 @@ def draw_stance_timelines(run: RunData, notes: list[str]) -> Figure:
             )
             seen.add(state)
     axis.set_yticks(range(len(timelines)), [label for label, _, _ in reversed(timelines)])
-    axis.set_xlabel("time [s]")
     axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, title="state")
     axis.grid(axis="x", alpha=0.3)
-    _mark_fall(run, [axis])
+    if timing is None:
+        axis.set_xlabel("time [s]")
+        _mark_fall(run, [axis])
+        return figure
+    # The walker's swing timing: its own until the operator walks steadily, then the
+    # operator's rhythm (the default method's compensation, README "The operator's rhythm").
+    for column, label in enumerate(("single stance", "double stance")):
+        timing_axis.step(timing.times_s, timing.values[:, column], where="post", label=label)
+    timing_axis.set_ylabel("walker's\ntiming [s]")
+    timing_axis.set_xlabel("time [s]")
+    timing_axis.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    timing_axis.grid(alpha=0.3)
+    _mark_fall(run, [axis, timing_axis])
     return figure
 
 

@@ -43,8 +43,8 @@ def run_sync(
         raise InputError("--bvh", "", f"the sync scenario takes one walk, got {len(bvh_files)}")
     source = DEFAULT_WALK if bvh_files is None else str(bvh_files[0])
     duration_s = 4.0 if quick else (20.0 if bvh_files is None else None)
-    if bvh_files is not None:
-        load_recording(source)  # a bad file fails at once, before any run
+    # A recorded walk is read once, for both runs: a bad file fails before any run.
+    recording = None if bvh_files is None else load_recording(source)
     result = ScenarioResult(
         "sync", parameters={"source": source, "duration_s": duration_s, "seed": seed}
     )
@@ -58,7 +58,7 @@ def run_sync(
         ),
     }
     for name, config in runs.items():
-        run_one(result, out_dir, name, config, video=not quick, progress=progress)
+        run_one(result, out_dir, name, config, recording, video=not quick, progress=progress)
         notes: list[str] = []
         figure = draw_stance_timelines(read_run_folder(out_dir / name), notes)
         figure.suptitle(f"stance timelines, {name.replace('_', ' ')}")

@@ -160,10 +160,17 @@ def test_the_sync_scenario_walks_a_given_recording(tmp_path: Path, dev_bvh_files
     walk = str(dev_bvh_files[0])
     result = run_scenario("sync", tmp_path / "one", quick=True, bvh_files=[dev_bvh_files[0]])
     assert result["parameters"]["source"] == walk
-    for run in ("with_compensation", "without_compensation"):
+    for run, compensation in (("with_compensation", True), ("without_compensation", False)):
         config = json.loads((tmp_path / "one" / run / "config.json").read_text())
         assert config["teleop"]["source"] == walk
-        assert json.loads((tmp_path / "one" / run / "metrics.json").read_text())["duration_s"] <= 4
+        assert config["teleop"]["controller"]["use_compensation"] is compensation
+        metrics = json.loads((tmp_path / "one" / run / "metrics.json").read_text())
+        assert metrics["duration_s"] == pytest.approx(4.0) and not metrics["fell"]
+    assert [check["description"] for check in result["checks"]] == [
+        "the walk with compensation does not fall",
+        "max sync delay with compensation",
+        "without compensation it is clearly worse",
+    ]
     two = [str(path) for path in dev_bvh_files[:2]]
     capsys.readouterr()
     assert main(["scenario", "sync", "--bvh", *two, "--out", str(tmp_path / "two")]) == 2

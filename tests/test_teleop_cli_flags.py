@@ -61,3 +61,13 @@ def test_bench_falls_refuses_to_set_the_compensation_it_compares(capsys) -> None
     error = capsys.readouterr().err.strip().splitlines()
     assert len(error) == 1 and "controller.use_compensation=false" in error[0]
     assert "not settable here" in error[0]
+
+
+def test_the_sync_scenario_refuses_to_set_the_compensation_it_compares(tmp_path, capsys) -> None:
+    out = tmp_path / "sync"
+    args = ["scenario", "sync", "--quick", "--set", "controller.use_compensation=false"]
+    assert main([*args, "--out", str(out)]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "controller.use_compensation=false" in error[0]
+    assert "not settable here" in error[0]
+    assert not out.exists()

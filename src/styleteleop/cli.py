@@ -251,7 +251,12 @@ def _cmd_scenario(args: argparse.Namespace) -> int:
     from styleteleop.benchmarks.overrides import parse_overrides
     from styleteleop.scenarios.registry import run_scenario
 
-    options = {"overrides": parse_overrides(args.set)}
+    refused = (
+        {"controller.use_compensation": "the sync scenario runs the walk with and without it"}
+        if args.name == "sync"
+        else None
+    )
+    options = {"overrides": parse_overrides(args.set, refused=refused)}
     if args.squat:
         if args.name != "operators":
             raise InputError("--squat", "", "only the operators scenario takes a squat recording")

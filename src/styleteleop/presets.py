@@ -123,6 +123,7 @@ def whole_body_walker() -> Method:
                 # Session 19: 0.3 of the operator's speed, ramped in over 1 s, once the operator
                 # has taken 3 steady steps (with the walking release above).
                 steady_walk_speed_scale=0.3,
+                steady_walk_after_steps=3,
             ),
         ),
     )

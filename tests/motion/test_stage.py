@@ -35,6 +35,7 @@ from styleteleop.motion.stance import StanceState
 from styleteleop.motion.walker_legs import (
     ANKLE_HEIGHT_M,
     WalkerLegsConfig,
+    steady_walk_speed_scale_now,
     walker_leg_joint_targets,
 )
 from styleteleop.processing.joint_map import character_root_orientation
@@ -663,33 +664,50 @@ def test_the_walkers_ankle_strategy_reaches_the_targets_in_single_stance_only(re
 
 
 def test_the_walker_takes_the_operators_timing_only_with_the_compensation_on(rest_state) -> None:
-    """The operator stands, lifts its left foot at 0.1 s and puts it down at 0.5 s: a whole
-    0.4 s single stance moves the walker's 0.5 s half way (`operator_timing_gain` 0.5), to
-    0.45 s, with `timing_from_operator` and the compensation on; off, the walker keeps 0.5 s."""
+    """The operator stands, lifts its left foot at 0.1 s, puts it down at 0.5 s and lifts its
+    right foot at 0.6 s. With `timing_from_operator` after 1 steady step: at 0.1 s the walker
+    keeps its own 0.5 / 0.14 s; the whole 0.4 s single stance, its first steady step, moves
+    the single stance half way (`operator_timing_gain` 0.5) to 0.45 s at 0.5 s; the 0.1 s
+    double stance moves the double one to 0.12 s at 0.6 s. The ramped speed scale (1 -> 0.3
+    after 1 steady step) survives that second rebuild: two low-pass ticks, not one. With the
+    compensation off the walker keeps 0.5 / 0.14 s."""
     model, state = rest_state
-    lifted, moving = left_foot_lifting(model, state)
+    left_up, _ = left_foot_lifting(model, state)
     standing = neutral_reference(model)
-    config = MotionConfig(
-        engage_s=0.0,
-        leg_targets="walker",
-        walker_legs=WalkerLegsConfig(timing_from_operator=True, timing_from_operator_after_steps=0),
+    right = np.array(standing.joint_positions_in_world_m)
+    right[Joint.ANKLE_RIGHT, 2] += 0.2
+    right_up = dataclasses.replace(standing, joint_positions_in_world_m=right)
+    walker = WalkerLegsConfig(
+        timing_from_operator=True,
+        timing_from_operator_after_steps=1,
+        steady_walk_speed_scale=0.3,
+        steady_walk_after_steps=1,
     )
-    timing = {}
+    config = MotionConfig(engage_s=0.0, leg_targets="walker", walker_legs=walker)
+    period_s = 1.0 / 133.0
     for compensation in (True, False):
         stage = MotionStage(
-            model, state, 1.75, 0.85, 1.0 / 133.0, config, use_compensation=compensation
+            model, state, 1.75, 0.85, period_s, config, use_compensation=compensation
         )
-        for time_s, reference, character in (
-            (0.0, standing, state),
-            (0.1, lifted, moving),
-            (0.5, standing, state),
+        timing = {}
+        for time_s, reference in (
+            (0.0, standing),
+            (0.1, left_up),
+            (0.5, standing),
+            (0.6, right_up),
         ):
             stage.update(
                 dataclasses.replace(reference, time_s=time_s),
-                dataclasses.replace(character, time_s=time_s),
+                dataclasses.replace(state, time_s=time_s),
             )
-            if time_s == 0.1:
-                assert stage.fsm.operator_state is StanceState.RIGHT_STANCE
-        timing[compensation] = stage.walker_timing_s
-    assert timing[True] == pytest.approx((0.45, 0.14))
-    assert timing[False] == (0.5, 0.14)
+            timing[time_s] = stage.walker_timing_s
+        assert stage.fsm.operator_state is StanceState.LEFT_STANCE
+        if compensation:
+            assert timing[0.1] == (0.5, 0.14)
+            assert timing[0.5] == pytest.approx((0.45, 0.14))
+            assert timing[0.6] == pytest.approx((0.45, 0.12))
+            once = steady_walk_speed_scale_now(walker, 1.0, 1, period_s)
+            twice = steady_walk_speed_scale_now(walker, once, 1, period_s)
+            assert stage._walker_config.speed_scale == pytest.approx(twice)
+        else:
+            assert set(timing.values()) == {(0.5, 0.14)}

@@ -203,6 +203,22 @@ def test_the_touchdown_lead_moves_by_how_late_the_swing_foot_touches() -> None:
     assert [quiet.update(op, w, f, t, False) for t, op, w, f in timeline[:6]][-1] == 0.0
     capped = TouchdownLead(10.0, 0.1, 0.2)
     assert [capped.update(op, w, f, t, True) for t, op, w, f in timeline[:6]][-1] == 0.1
+    # Learning switched on mid-swing (the swing was planned by the walker's own timing):
+    # swing 1 teaches nothing, swing 2 (lifted while learning) moves the lead to -0.025 -> 0.
+    late_on = TouchdownLead(0.5, 0.1, 0.2)
+    seen = [late_on.update(op, w, f, t, t >= 0.5) for t, op, w, f in timeline[:9]]
+    assert seen[5] == 0.0 and seen[8] == 0.0
+    # Swing 3's touch is unpaired (0.3 s late); the next lift-off starts a new pairing.
+    after = TouchdownLead(0.5, 0.1, 0.2)
+    for t, op, w, f in timeline:
+        after.update(op, w, f, t, True)
+    for t, op, w, f in ((3.0, RS, RS, left_up), (3.5, DS, RS, left_up), (3.54, DS, DS, both)):
+        lead_s = after.update(op, w, f, t, True)
+    assert lead_s == pytest.approx(0.005 + 0.5 * 0.04)
+    # A lead as long as the shortest single stance the timing can take (0.25 s) is refused.
+    with pytest.raises(ValueError, match="max_touchdown_lead_s"):
+        WalkerLegsConfig(touchdown_lead_gain=0.5, max_touchdown_lead_s=0.25)
+    WalkerLegsConfig(max_touchdown_lead_s=0.25)  # the lead off: no limit to check
 
 
 def test_the_gait_frame_turns_by_the_heading() -> None:

@@ -13,3 +13,4 @@ def test_clearly_worse_needs_a_quarter_more_delay_or_a_fall_the_compensated_walk
     assert clearly_worse_without(0.1, False, None, True)  # fell before its first transition
     assert not clearly_worse_without(0.1, True, 0.8, True)  # the compensated walk fell too
     assert not clearly_worse_without(None, False, 0.8, False)  # nothing to compare with
+    assert not clearly_worse_without(0.1, False, None, False)  # no transition without, no fall

@@ -110,6 +110,8 @@ def run_falls_bench(
     with_s = walk_sync.get("with_compensation_s")
     without_s = walk_sync.get("without_compensation_s")
     no_fall = all(not row["fell"] for name, row in runs.items() if NO_COMPENSATION not in name)
+    # Issue 5 asks the walk without compensation to be "measurably worse": any larger max
+    # delay or a fall (the sync scenario's "clearly worse" asks more: `clearly_worse_without`).
     targets_met = (
         no_fall
         and with_s is not None

@@ -104,10 +104,12 @@ class WalkerLegsConfig:
             stances say (`TouchdownLead`): each of the walker's swings moves the lead this
             fraction of the time from the operator's landing to the swing foot's touch (the
             foot follows its path late, so a path that ends as the operator lands touches
-            down after it); 0: off. Session 19, 0.5: clip:walk's max sync delay 0.082-0.120 s
-            against 0.098-0.128 s (seeds 0-2 x 3 heights), but kick-ball's swagger kick moves
-            the ball 0.32 m, so it is an opt-in.
-        max_touchdown_lead_s: the lead stays within [0, this] [s].
+            down after it); 0: off. Session 19 (README, "The operator's rhythm"): it lowers the
+            walk's max sync delay, but every kick-ball run with it failed one style, so it is
+            an opt-in.
+        max_touchdown_lead_s: the lead stays within [0, this] [s]; with the lead on, less
+            than the shortest single stance the timing can take (``single_stance_s`` and the operator's shortest
+            accepted one, `OPERATOR_SINGLE_STANCE_RANGE_S`).
         timing_from_operator_after_steps: that timing is used only once the operator's last
             this many single stances were a steady walk's (`SteadyOperatorSteps`), else the
             configured one; 0: always. A punch's shuffle is no rhythm to keep (session 19:
@@ -208,6 +210,12 @@ class WalkerLegsConfig:
         if not -2.5 < self.stance_knee_rad <= 0:
             raise ValueError(
                 f"WalkerLegsConfig.stance_knee_rad must be in (-2.5, 0], got {self.stance_knee_rad}"
+            )
+        shortest_single_s = min(self.single_stance_s, OPERATOR_SINGLE_STANCE_RANGE_S[0])
+        if self.touchdown_lead_gain > 0 and not self.max_touchdown_lead_s < shortest_single_s:
+            raise ValueError(
+                "WalkerLegsConfig.max_touchdown_lead_s must be under the shortest single stance "
+                f"the timing can take ({shortest_single_s} s), got {self.max_touchdown_lead_s}"
             )
         if not 0 < self.operator_timing_gain <= 1:
             raise ValueError(
@@ -683,8 +691,9 @@ class TouchdownLead:
         self.lead_s = 0.0
         self._previous_operator: StanceState | None = None
         self._walker_swing: Side | None = None
-        # The swing being timed: (side, lift-off [s]), the operator's landing and the touch.
-        self._timed: tuple[Side, float] | None = None
+        # The swing being timed: (side, lift-off [s], learning at its lift-off), the
+        # operator's landing and the touch.
+        self._timed: tuple[Side, float, bool] | None = None
         self._operator_landed_s: float | None = None
         self._touched_s: float | None = None
 
@@ -696,10 +705,13 @@ class TouchdownLead:
         time_s: float,
         learning: bool,
     ) -> float:
-        """The lead [s] after this tick."""
+        """The lead [s] after this tick. A swing teaches the lead only if ``learning`` held at
+        its lift-off and still does when it is paired (a swing planned by the walker's own
+        timing says nothing about the operator's)."""
         swing = walker_state.swing_side
         if swing is not None and self._walker_swing is None:  # the walker's lift-off
-            self._timed, self._operator_landed_s, self._touched_s = (swing, time_s), None, None
+            self._timed = (swing, time_s, learning)
+            self._operator_landed_s, self._touched_s = None, None
         self._walker_swing = swing
         landed = operator_state is StanceState.DOUBLE_STANCE and self._previous_operator not in (
             None,
@@ -708,7 +720,7 @@ class TouchdownLead:
         self._previous_operator = operator_state
         if self._timed is None:
             return self.lead_s
-        side, lifted_s = self._timed
+        side, lifted_s, learning_at_lift_off = self._timed
         if landed and self._operator_landed_s is None:
             self._operator_landed_s = time_s
         if (
@@ -719,7 +731,7 @@ class TouchdownLead:
             self._touched_s = time_s
         if self._operator_landed_s is not None and self._touched_s is not None:
             late_s = self._touched_s - self._operator_landed_s
-            if learning and abs(late_s) <= TOUCHDOWN_PAIRING_S:
+            if learning_at_lift_off and learning and abs(late_s) <= TOUCHDOWN_PAIRING_S:
                 self.lead_s = min(max(self.lead_s + self.gain * late_s, 0.0), self.max_s)
             self._timed = None
         return self.lead_s

@@ -1,4 +1,6 @@
-"""`sync` (paper §7.4.1, Figure 11): the same walk with and without the torque compensation.
+"""`sync` (paper §7.4.1, Figure 11): the same walk with and without the compensation
+(`ControllerConfig.use_compensation`: section 6.3's torques under the paper's law; under the
+default method the walker keeping the operator's rhythm, README "The operator's rhythm").
 
 The paper: with compensation the largest stance-transition delay is under 0.172 s; without,
 up to 0.798 s and the character falls within 3 steps.

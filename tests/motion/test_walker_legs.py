@@ -22,7 +22,6 @@ from styleteleop.motion.walker_legs import (
     URDF_TO_WORLD,
     OperatorStepTiming,
     SteadyOperatorSteps,
-    TouchdownLead,
     WalkerLegsConfig,
     WalkerStanceTiming,
     ankle_cop_torque_on_foot_in_world_nm,
@@ -165,60 +164,6 @@ def test_the_walker_keeps_the_operators_timing_only_in_a_steady_walk_with_compen
     operator = (0.42, 0.1)
     assert walker_step_timing_s(config, operator, False) == (0.5, 0.14)
     assert walker_step_timing_s(config, operator, True) == operator
-    # a 0.05 s touchdown lead: the swing 0.37 s, the double stance 0.15 s, the period 0.52 s
-    assert walker_step_timing_s(config, operator, True, 0.05) == pytest.approx((0.37, 0.15))
-    assert walker_step_timing_s(config, operator, False, 0.05) == (0.5, 0.14)
-
-
-def test_the_touchdown_lead_moves_by_how_late_the_swing_foot_touches() -> None:
-    """Gain 0.5, settle 0.2 s. Swing 1 (the right foot, lifted at 0): it still touches at
-    0.05 s (settling, ignored), the operator lands at 0.5 s, the foot touches at 0.56 s: 0.06 s
-    late, the lead 0.03 s. Swing 2 (left, from 1.0 s): the foot touches at 1.45 s, the
-    operator lands at 1.5 s: 0.05 s early, the lead 0.005 s. Swing 3 touches 0.3 s after the
-    operator's landing (another step's): unchanged. Not learning: unchanged."""
-    lead = TouchdownLead(0.5, 0.1, 0.2)
-    right_up = {"left": True, "right": False}
-    left_up = {"left": False, "right": True}
-    both = {"left": True, "right": True}
-    timeline = [
-        (0.0, DS, DS, both),
-        (0.01, LS, LS, both),  # the walker lifts the right foot with the operator
-        (0.05, LS, LS, both),
-        (0.1, LS, LS, right_up),
-        (0.5, DS, LS, right_up),  # the operator lands
-        (0.56, DS, DS, both),  # the character's right foot touches
-        (1.0, RS, RS, left_up),
-        (1.45, RS, RS, both),  # touches early, the walker waits for the operator
-        (1.5, DS, DS, both),
-        (2.0, LS, LS, right_up),
-        (2.5, DS, LS, right_up),
-        (2.8, DS, DS, both),
-    ]
-    seen = [lead.update(op, walker, feet, t, True) for t, op, walker, feet in timeline]
-    assert seen[4] == 0.0
-    assert seen[5] == pytest.approx(0.03)
-    assert seen[8] == pytest.approx(0.005)
-    assert seen[11] == pytest.approx(0.005)
-    quiet = TouchdownLead(0.5, 0.1, 0.2)
-    assert [quiet.update(op, w, f, t, False) for t, op, w, f in timeline[:6]][-1] == 0.0
-    capped = TouchdownLead(10.0, 0.1, 0.2)
-    assert [capped.update(op, w, f, t, True) for t, op, w, f in timeline[:6]][-1] == 0.1
-    # Learning switched on mid-swing (the swing was planned by the walker's own timing):
-    # swing 1 teaches nothing, swing 2 (lifted while learning) moves the lead to -0.025 -> 0.
-    late_on = TouchdownLead(0.5, 0.1, 0.2)
-    seen = [late_on.update(op, w, f, t, t >= 0.5) for t, op, w, f in timeline[:9]]
-    assert seen[5] == 0.0 and seen[8] == 0.0
-    # Swing 3's touch is unpaired (0.3 s late); the next lift-off starts a new pairing.
-    after = TouchdownLead(0.5, 0.1, 0.2)
-    for t, op, w, f in timeline:
-        after.update(op, w, f, t, True)
-    for t, op, w, f in ((3.0, RS, RS, left_up), (3.5, DS, RS, left_up), (3.54, DS, DS, both)):
-        lead_s = after.update(op, w, f, t, True)
-    assert lead_s == pytest.approx(0.005 + 0.5 * 0.04)
-    # A lead as long as the shortest single stance the timing can take (0.25 s) is refused.
-    with pytest.raises(ValueError, match="max_touchdown_lead_s"):
-        WalkerLegsConfig(touchdown_lead_gain=0.5, max_touchdown_lead_s=0.25)
-    WalkerLegsConfig(max_touchdown_lead_s=0.25)  # the lead off: no limit to check
 
 
 def test_the_gait_frame_turns_by_the_heading() -> None:

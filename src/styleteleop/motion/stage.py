@@ -42,7 +42,6 @@ from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMach
 from styleteleop.motion.walker_legs import (
     OperatorStepTiming,
     SteadyOperatorSteps,
-    TouchdownLead,
     WalkerLegsConfig,
     WalkerStanceTiming,
     ankle_strategy_torque_in_world_nm,
@@ -503,13 +502,6 @@ class MotionStage:
             if self.config.leg_targets == "walker" and walker.timing_from_operator
             else None
         )
-        self._touchdown_lead = (
-            TouchdownLead(
-                walker.touchdown_lead_gain, walker.max_touchdown_lead_s, walker.min_single_stance_s
-            )
-            if self._operator_step_timing is not None and walker.touchdown_lead_gain > 0
-            else None
-        )
         self._control_period_s = float(control_period_s)
         self._walker_heading_rad: float | None = None  # `_root_heading_rad`'s filter state
         # ``leg_targets="walker"``: (swing side, lift-off time [s], lift-off ankle [m, world],
@@ -597,19 +589,10 @@ class MotionStage:
         steady_steps = self._steady_steps.update(self.fsm.operator_state, state.time_s)
         walker = self.config.walker_legs
         if self._operator_step_timing is not None:
-            in_use = walker_uses_operator_timing(walker, steady_steps, self.use_compensation)
-            lead_s = (
-                self._touchdown_lead.update(
-                    self.fsm.operator_state, stance, state.feet_in_contact, state.time_s, in_use
-                )
-                if self._touchdown_lead is not None
-                else 0.0
-            )
             timing = walker_step_timing_s(
                 walker,
                 self._operator_step_timing.update(self.fsm.operator_state, state.time_s),
-                in_use,
-                lead_s,
+                walker_uses_operator_timing(walker, steady_steps, self.use_compensation),
             )
             if timing != (self._walker_config.single_stance_s, self._walker_config.double_stance_s):
                 # Rebuilt (and validated) only when the timing moved.

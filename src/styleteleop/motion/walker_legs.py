@@ -99,17 +99,6 @@ class WalkerLegsConfig:
             compensation, `ControllerConfig.use_compensation` false, leaves it off).
         operator_timing_gain: each whole stance of the operator's moves that timing this
             fraction of the way (a sensor's noisy stance edges then do not jerk the swing).
-        touchdown_lead_gain: with the operator's timing in use, the swing's path ends this
-            much sooner (and the double stance lasts that much longer) than the operator's
-            stances say (`TouchdownLead`): each of the walker's swings moves the lead this
-            fraction of the time from the operator's landing to the swing foot's touch (the
-            foot follows its path late, so a path that ends as the operator lands touches
-            down after it); 0: off. Session 19 (README, "The operator's rhythm"): it lowers the
-            walk's max sync delay, but every kick-ball run with it failed one style, so it is
-            an opt-in.
-        max_touchdown_lead_s: the lead stays within [0, this] [s]; with the lead on, less
-            than the shortest single stance the timing can take (``single_stance_s`` and the operator's shortest
-            accepted one, `OPERATOR_SINGLE_STANCE_RANGE_S`).
         timing_from_operator_after_steps: that timing is used only once the operator's last
             this many single stances were a steady walk's (`SteadyOperatorSteps`), else the
             configured one; 0: always. A punch's shuffle is no rhythm to keep (session 19:
@@ -153,8 +142,6 @@ class WalkerLegsConfig:
     timing_from_operator: bool = False
     operator_timing_gain: float = 0.5
     timing_from_operator_after_steps: int = 0
-    touchdown_lead_gain: float = 0.0
-    max_touchdown_lead_s: float = 0.1
     swing_path: str = "walker"
     operator_swing_until: float = 0.5
     swing_style_from_operator: bool = False
@@ -197,8 +184,6 @@ class WalkerLegsConfig:
             "steady_walk_after_steps",
             "steady_walk_time_constant_s",
             "timing_from_operator_after_steps",
-            "touchdown_lead_gain",
-            "max_touchdown_lead_s",
         ):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"WalkerLegsConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -210,12 +195,6 @@ class WalkerLegsConfig:
         if not -2.5 < self.stance_knee_rad <= 0:
             raise ValueError(
                 f"WalkerLegsConfig.stance_knee_rad must be in (-2.5, 0], got {self.stance_knee_rad}"
-            )
-        shortest_single_s = min(self.single_stance_s, OPERATOR_SINGLE_STANCE_RANGE_S[0])
-        if self.touchdown_lead_gain > 0 and not self.max_touchdown_lead_s < shortest_single_s:
-            raise ValueError(
-                "WalkerLegsConfig.max_touchdown_lead_s must be under the shortest single stance "
-                f"the timing can take ({shortest_single_s} s), got {self.max_touchdown_lead_s}"
             )
         if not 0 < self.operator_timing_gain <= 1:
             raise ValueError(
@@ -455,20 +434,12 @@ def walker_uses_operator_timing(
 
 
 def walker_step_timing_s(
-    config: WalkerLegsConfig,
-    operator_estimate_s: tuple[float, float],
-    in_use: bool,
-    touchdown_lead_s: float = 0.0,
+    config: WalkerLegsConfig, operator_estimate_s: tuple[float, float], in_use: bool
 ) -> tuple[float, float]:
     """The (single, double) stance durations [s] the walker times its swing and steady gait
     by: with ``in_use`` (`walker_uses_operator_timing`) the operator's (``operator_estimate_s``,
-    `OperatorStepTiming`), ``touchdown_lead_s`` moved from the single stance to the double
-    (the step's period stays the operator's), else the configured ``single_stance_s`` and
-    ``double_stance_s``."""
-    if in_use:
-        single_s, double_s = operator_estimate_s
-        return single_s - touchdown_lead_s, double_s + touchdown_lead_s
-    return config.single_stance_s, config.double_stance_s
+    `OperatorStepTiming`), else the configured ``single_stance_s`` and ``double_stance_s``."""
+    return operator_estimate_s if in_use else (config.single_stance_s, config.double_stance_s)
 
 
 def gait_to_world(heading_rad: float) -> np.ndarray:
@@ -671,70 +642,6 @@ class SteadyOperatorSteps:
                 self._last_single = self._state
         self._state, self._since_s = operator_state, time_s
         return self.count
-
-
-# A touch this much before or after the operator's landing is paired with it (`TouchdownLead`);
-# further off, it is another step's (a swing cut short, a lift-off held back).
-TOUCHDOWN_PAIRING_S = 0.25
-
-
-class TouchdownLead:
-    """How much sooner [s] than the operator's stances say the walker's swing path ends
-    (`WalkerLegsConfig.touchdown_lead_gain`), per control tick. At each of the walker's
-    swings the time from the operator's landing to the swing foot's first touch (once it has
-    swung ``settle_s``: a lifting foot still touches) moves the lead ``gain`` of the way
-    (late: more lead, early: less), within [0, ``max_s``], while ``learning``; a touch more
-    than `TOUCHDOWN_PAIRING_S` from the operator's landing is not paired."""
-
-    def __init__(self, gain: float, max_s: float, settle_s: float) -> None:
-        self.gain, self.max_s, self.settle_s = float(gain), float(max_s), float(settle_s)
-        self.lead_s = 0.0
-        self._previous_operator: StanceState | None = None
-        self._walker_swing: Side | None = None
-        # The swing being timed: (side, lift-off [s], learning at its lift-off), the
-        # operator's landing and the touch.
-        self._timed: tuple[Side, float, bool] | None = None
-        self._operator_landed_s: float | None = None
-        self._touched_s: float | None = None
-
-    def update(
-        self,
-        operator_state: StanceState,
-        walker_state: StanceState,
-        feet_in_contact: dict[str, bool],
-        time_s: float,
-        learning: bool,
-    ) -> float:
-        """The lead [s] after this tick. A swing teaches the lead only if ``learning`` held at
-        its lift-off and still does when it is paired (a swing planned by the walker's own
-        timing says nothing about the operator's)."""
-        swing = walker_state.swing_side
-        if swing is not None and self._walker_swing is None:  # the walker's lift-off
-            self._timed = (swing, time_s, learning)
-            self._operator_landed_s, self._touched_s = None, None
-        self._walker_swing = swing
-        landed = operator_state is StanceState.DOUBLE_STANCE and self._previous_operator not in (
-            None,
-            StanceState.DOUBLE_STANCE,
-        )
-        self._previous_operator = operator_state
-        if self._timed is None:
-            return self.lead_s
-        side, lifted_s, learning_at_lift_off = self._timed
-        if landed and self._operator_landed_s is None:
-            self._operator_landed_s = time_s
-        if (
-            self._touched_s is None
-            and feet_in_contact[side.value]
-            and time_s - lifted_s >= self.settle_s
-        ):
-            self._touched_s = time_s
-        if self._operator_landed_s is not None and self._touched_s is not None:
-            late_s = self._touched_s - self._operator_landed_s
-            if learning_at_lift_off and learning and abs(late_s) <= TOUCHDOWN_PAIRING_S:
-                self.lead_s = min(max(self.lead_s + self.gain * late_s, 0.0), self.max_s)
-            self._timed = None
-        return self.lead_s
 
 
 class OperatorStepTiming:

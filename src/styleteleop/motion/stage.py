@@ -611,7 +611,7 @@ class MotionStage:
             root_heading = root_heading_within_rad(
                 root_heading,
                 self._features.heading_rad,
-                self.config.walker_legs.root_heading_from_operator_within_rad,
+                walker.root_heading_from_operator_within_rad,
             )
         root_in_world_basis = _from_quat(root_orientation_from_heading_xyzw(root_heading))
         _, _, _, operator_start_pelvis_z = self._alignment

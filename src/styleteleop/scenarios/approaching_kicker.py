@@ -47,6 +47,7 @@ from styleteleop.motion.stance import (
     StanceState,
     operator_stance_state_with_hysteresis,
 )
+from styleteleop.motion.walker_legs import forward_speed_m_per_s
 from styleteleop.scenarios.recording_chain import chain_recordings, hold_last_frame
 from styleteleop.sim.character import CharacterState, root_heading_rad
 
@@ -263,9 +264,7 @@ class ApproachingKicker:
             self._next_start += int(np.sum(due <= start_s + TICK_TOLERANCE_S))
             turn, strike, heading = self._aim(state)
             later = self._starts_s[self._next_start :]
-            forward_speed = float(
-                heading_rotation_2d(heading)[:, 0] @ state.com_velocity_in_world_m_per_s[:2]
-            )
+            forward_speed = forward_speed_m_per_s(heading, state.com_velocity_in_world_m_per_s)
             travel_m = forward_speed * (later[0] - start_s) if later.size else 0.0
             if kicks_at_this_chance(gap_to_ball_m(strike, self._ball, heading), travel_m):
                 self._decide(KickDecision(time_s, start_s, "in reach", turn))

@@ -50,6 +50,8 @@ def test_quick_scenario_writes_its_folder_and_report(
         assert (tmp_path / run / "metrics.json").is_file()
     if name == "sync":
         assert len(embedded_images(page)) == 2  # Figure 11 for both runs
+        (rhythm,) = [note for note in result["notes"] if note.startswith("the operator's single")]
+        assert rhythm.endswith("the walker's own timing (without compensation) 0.50 / 0.14 s")
     if name == "operators":
         # The squat is followed by the settle stand: a run that stands it lasts both.
         from styleteleop.capture.source import load_recording

@@ -14,13 +14,25 @@ from styleteleop.metrics.style import (
     delayed_correlation,
     separation,
 )
-from styleteleop.metrics.sync import state_transitions, sync_delays
+from styleteleop.metrics.sync import state_transitions, sync_delays, whole_stance_durations_s
 
 
 def test_state_transitions_lists_each_change() -> None:
     times = np.arange(6) * 0.1
     states = ["DS", "DS", "RS", "RS", "DS", "LS"]
     assert state_transitions(times, states) == [(0.2, "RS"), (0.4, "DS"), (0.5, "LS")]
+
+
+def test_whole_stance_durations_leave_out_the_partial_ends() -> None:
+    # DS from the start (partial), RS 0.2-0.5, DS 0.5-0.6, LS 0.6-0.9, DS 0.9-1.1, RS to the end.
+    times = np.round(np.arange(13) * 0.1, 10)
+    states = ["DS"] * 2 + ["RS"] * 3 + ["DS"] + ["LS"] * 3 + ["DS"] * 2 + ["RS"] * 2
+    durations = whole_stance_durations_s(times, states)
+    assert sorted(durations) == ["DS", "LS", "RS"]
+    np.testing.assert_allclose(durations["RS"], [0.3])
+    np.testing.assert_allclose(durations["DS"], [0.1, 0.2])
+    np.testing.assert_allclose(durations["LS"], [0.3])
+    assert whole_stance_durations_s(times[:3], ["DS", "RS", "RS"]) == {}
 
 
 def test_sync_delays_hand_computed() -> None:

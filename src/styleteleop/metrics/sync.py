@@ -51,6 +51,19 @@ def state_transitions(
     ]
 
 
+def whole_stance_durations_s(
+    times_s: np.ndarray, states: Sequence[Hashable]
+) -> dict[Hashable, list[float]]:
+    """How long [s] each whole stretch of a state lasted along a sampled timeline, per state:
+    from the sample at which it began to the one at which the next began. The first and the
+    last stretch are seen only in part and are left out."""
+    changes = state_transitions(np.asarray(times_s, dtype=float), states)
+    durations: dict[Hashable, list[float]] = {}
+    for (start_s, state), (end_s, _) in zip(changes, changes[1:]):
+        durations.setdefault(state, []).append(end_s - start_s)
+    return durations
+
+
 def sync_delays(
     times_s: np.ndarray,
     operator_states: Sequence[Hashable],

@@ -13,13 +13,22 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 
 from styleteleop.capture.source import SourceOptions, load_recording
 from styleteleop.errors import InputError
+from styleteleop.metrics.sync import whole_stance_durations_s
 from styleteleop.report.plots import draw_stance_timelines
 from styleteleop.report.run_data import read_run_folder
 from styleteleop.report.run_report import figure_png
-from styleteleop.scenarios.base import Check, Progress, ScenarioResult, format_seconds, run_one
+from styleteleop.scenarios.base import (
+    Check,
+    Progress,
+    ScenarioResult,
+    format_seconds,
+    run_config,
+    run_one,
+)
 from styleteleop.teleop import TeleopConfig
 
 DEFAULT_WALK = "clip:walk"
@@ -67,6 +76,17 @@ def run_sync(
         result.figures.append((f"Figure 11 style: {name.replace('_', ' ')}", figure_png(figure)))
         plt.close(figure)
         result.notes.extend(f"{name}: {note}" for note in notes)
+    walker = run_config(base).motion
+    result.notes.append(
+        operator_rhythm_note(
+            whole_stance_durations_s(
+                *read_run_folder(out_dir / "without_compensation").labels("operator_stance")
+            ),
+            (walker.walker_legs.single_stance_s, walker.walker_legs.double_stance_s)
+            if walker.leg_targets == "walker"
+            else None,
+        )
+    )
     with_, without = result.runs["with_compensation"], result.runs["without_compensation"]
     delay_with, delay_without = with_.get("sync_delay_max_s"), without.get("sync_delay_max_s")
     result.checks.append(
@@ -99,6 +119,30 @@ def run_sync(
         )
     )
     return result
+
+
+def operator_rhythm_note(
+    durations_s: dict[str, list[float]], walker_timing_s: tuple[float, float] | None
+) -> str:
+    """The operator's rhythm (the mean and spread of its whole single and double stances) next
+    to the walker's own timing (single, double stance [s]; None: no walker). Compensation
+    keeps the operator's rhythm: on a walk whose rhythm is the walker's own it has nothing to
+    mend (README, "The operator's rhythm")."""
+    single = durations_s.get("LS", []) + durations_s.get("RS", [])
+    double = durations_s.get("DS", [])
+
+    def spread(values: list[float]) -> str:
+        if not values:
+            return "none whole"
+        return f"{np.mean(values):.3f} s (sd {np.std(values):.3f} s, {len(values)} of them)"
+
+    note = f"the operator's single stances {spread(single)}, double stances {spread(double)}"
+    if walker_timing_s is not None:
+        note += (
+            f"; the walker's own timing (without compensation) {walker_timing_s[0]:.2f} / "
+            f"{walker_timing_s[1]:.2f} s"
+        )
+    return note
 
 
 def clearly_worse_without(

@@ -7,6 +7,7 @@ paper reports the maximum (0.172 s with compensation, 0.798 s without).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
 
@@ -59,7 +60,7 @@ def whole_stance_durations_s(
     last stretch are seen only in part and are left out."""
     changes = state_transitions(np.asarray(times_s, dtype=float), states)
     durations: dict[Hashable, list[float]] = {}
-    for (start_s, state), (end_s, _) in zip(changes, changes[1:]):
+    for (start_s, state), (end_s, _) in itertools.pairwise(changes):
         durations.setdefault(state, []).append(end_s - start_s)
     return durations
 

@@ -20,6 +20,7 @@ from styleteleop.motion.walker_legs import (
     SHANK_M,
     THIGH_M,
     URDF_TO_WORLD,
+    OperatorStanceClock,
     OperatorStepTiming,
     SteadyOperatorSteps,
     WalkerLegsConfig,
@@ -445,6 +446,17 @@ def test_the_swing_leg_takes_the_operators_plane_and_twist(rest_state, swing) ->
     foot = foot * Rotation.from_quat(joints[f"{swing.value}_ankle"])
     expected = Rotation.from_rotvec([0.0, 0.0, math.atan2(forward[1], forward[0]) + 0.3])
     assert (foot * URDF_TO_WORLD.inv() * expected.inv()).magnitude() == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_stance_clock_reports_each_ended_state_and_whether_it_was_seen_whole() -> None:
+    clock = OperatorStanceClock()
+    assert clock.update(LS, 1.0) is None  # the first state, seen from its middle
+    assert clock.lasted_s(1.25) == pytest.approx(0.25)
+    assert clock.update(LS, 1.3) is None
+    assert clock.update(DS, 1.5) == (LS, pytest.approx(0.5), False)
+    assert clock.update(RS, 1.6) == (DS, pytest.approx(0.1), True)
+    assert clock.update(DS, 2.05) == (RS, pytest.approx(0.45), True)
+    assert clock.state is DS and clock.lasted_s(2.1) == pytest.approx(0.05)
 
 
 def test_steady_steps_count_alternating_walking_stances() -> None:

@@ -600,47 +600,70 @@ OPERATOR_SINGLE_STANCE_RANGE_S = (0.25, 0.8)
 OPERATOR_DOUBLE_STANCE_RANGE_S = (0.04, 0.4)
 
 
+class OperatorStanceClock:
+    """How long the operator's stance states last, per control tick: on each change of state,
+    the state that ended and how long it lasted [s]. The first state is seen from its middle
+    (the first tick is not its start), so its stretch is reported as not whole."""
+
+    def __init__(self) -> None:
+        self.state: StanceState | None = None
+        self._since_s: float | None = None
+        self._whole = False
+
+    def lasted_s(self, time_s: float) -> float:
+        """How long the current state has lasted by ``time_s`` (since the first tick for the
+        first state)."""
+        return time_s - self._since_s
+
+    def update(
+        self, operator_state: StanceState, time_s: float
+    ) -> tuple[StanceState, float, bool] | None:
+        """(the state that ended, how long it lasted [s], whether it was seen whole) when this
+        tick's state is a new one after an earlier one; else None."""
+        ended = None
+        if operator_state is not self.state:
+            if self.state is not None:
+                ended = (self.state, self.lasted_s(time_s), self._whole)
+            self._whole = self.state is not None
+            self.state, self._since_s = operator_state, time_s
+        return ended
+
+
 class SteadyOperatorSteps:
     """How many of the operator's single stances in a row were a steady walk's, per control
     tick: each lasting within `OPERATOR_SINGLE_STANCE_RANGE_S` on the other foot than the one
     before, after a double stance within `OPERATOR_DOUBLE_STANCE_RANGE_S` (or none). A stance
     outside its range, the same foot twice, or a double stance outlasting its range counts
     from 0 again. (A jump's take-off and landing, a punch's shuffle or a pause are not a walk:
-    `WholeBodyConfig.walking_release_after_steps`.)"""
+    `WholeBodyConfig.walking_release_after_steps`.) The first state counts from the first tick
+    it is seen."""
 
     def __init__(self) -> None:
         self.count = 0
-        self._state: StanceState | None = None
-        self._since_s: float | None = None
+        self._clock = OperatorStanceClock()
         self._last_single: StanceState | None = None
 
     def update(self, operator_state: StanceState, time_s: float) -> int:
         """The count after this tick's operator state."""
-        if operator_state is self._state:
-            lasted = time_s - self._since_s
+        ended = self._clock.update(operator_state, time_s)
+        if ended is None:
             if (
                 operator_state is StanceState.DOUBLE_STANCE
-                and lasted > OPERATOR_DOUBLE_STANCE_RANGE_S[1]
+                and self._clock.lasted_s(time_s) > OPERATOR_DOUBLE_STANCE_RANGE_S[1]
             ):
                 self.count = 0
             return self.count
-        if self._state is not None:
-            lasted = time_s - self._since_s
-            if self._state is StanceState.DOUBLE_STANCE:
-                if (
-                    not OPERATOR_DOUBLE_STANCE_RANGE_S[0]
-                    <= lasted
-                    <= OPERATOR_DOUBLE_STANCE_RANGE_S[1]
-                ):
-                    self.count = 0
-            else:
-                steady = (
-                    OPERATOR_SINGLE_STANCE_RANGE_S[0] <= lasted <= OPERATOR_SINGLE_STANCE_RANGE_S[1]
-                )
-                alternating = self._last_single is not self._state
-                self.count = self.count + 1 if steady and alternating else 0
-                self._last_single = self._state
-        self._state, self._since_s = operator_state, time_s
+        state, lasted, _ = ended
+        if state is StanceState.DOUBLE_STANCE:
+            if not OPERATOR_DOUBLE_STANCE_RANGE_S[0] <= lasted <= OPERATOR_DOUBLE_STANCE_RANGE_S[1]:
+                self.count = 0
+        else:
+            steady = (
+                OPERATOR_SINGLE_STANCE_RANGE_S[0] <= lasted <= OPERATOR_SINGLE_STANCE_RANGE_S[1]
+            )
+            alternating = self._last_single is not state
+            self.count = self.count + 1 if steady and alternating else 0
+            self._last_single = state
         return self.count
 
 
@@ -655,25 +678,21 @@ class OperatorStepTiming:
         self.gain = float(gain)
         self.single_stance_s = float(single_stance_s)
         self.double_stance_s = float(double_stance_s)
-        self._state: StanceState | None = None
-        self._since_s: float | None = None
+        self._clock = OperatorStanceClock()
 
     def update(self, operator_state: StanceState, time_s: float) -> tuple[float, float]:
         """(single stance, double stance) [s] after this tick's operator state."""
-        if operator_state is not self._state:
-            if self._state is not None and self._since_s is not None:
-                duration = time_s - self._since_s
-                if self._state is StanceState.DOUBLE_STANCE:
-                    low, high = OPERATOR_DOUBLE_STANCE_RANGE_S
-                    if low <= duration <= high:
-                        self.double_stance_s += self.gain * (duration - self.double_stance_s)
-                elif operator_state is StanceState.DOUBLE_STANCE:
-                    low, high = OPERATOR_SINGLE_STANCE_RANGE_S
-                    if low <= duration <= high:
-                        self.single_stance_s += self.gain * (duration - self.single_stance_s)
-            # The first state is seen from its middle: only whole stances are timed.
-            self._since_s = time_s if self._state is not None else None
-            self._state = operator_state
+        ended = self._clock.update(operator_state, time_s)
+        if ended is not None and ended[2]:  # only whole stances are timed
+            state, duration, _ = ended
+            if state is StanceState.DOUBLE_STANCE:
+                low, high = OPERATOR_DOUBLE_STANCE_RANGE_S
+                if low <= duration <= high:
+                    self.double_stance_s += self.gain * (duration - self.double_stance_s)
+            elif operator_state is StanceState.DOUBLE_STANCE:
+                low, high = OPERATOR_SINGLE_STANCE_RANGE_S
+                if low <= duration <= high:
+                    self.single_stance_s += self.gain * (duration - self.single_stance_s)
         return self.single_stance_s, self.double_stance_s
 
 

@@ -12,8 +12,7 @@
   sideways COM row in single stance, and session 19's steps timed by the operator's rhythm
   once it walks steadily (the time-synchronising compensation; off with `--no-compensation`)
   and its faster steady walk (session 17's walking release and session 18's ramped speed
-  scale, both after 3 steady steps), and session 20's planted legs solved over their own toes
-  (`MotionConfig.planted_legs_over_toes`).
+  scale, both after 3 steady steps).
 - ``paper``: the paper's method as written, section 5.3's legs from the operator and section
   6's PID, gravity compensation and CR-VC (`ControllerConfig()`, `MotionConfig()`). In
   PyBullet it falls within 1-4 steps of every moving source (README, "Deviations from the
@@ -86,7 +85,6 @@ def whole_body_walker() -> Method:
         motion=dataclasses.replace(
             motion,
             leg_targets="walker",
-            planted_legs_over_toes=True,
             # Section 5.1's weight shift swung the COM target 0.15 m in 0.1 s on each lift-off
             # the FSM read in a noisy wide stance; the walker has its own timing.
             stance=dataclasses.replace(motion.stance, max_weight_shift_s=0.0),

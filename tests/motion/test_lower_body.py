@@ -173,41 +173,6 @@ def test_a_planted_foot_keeps_its_toes_whatever_the_operator_twist():
     assert left_toes(0.4, None)[1] > left_toes(0.0, None)[1] + 0.2
 
 
-def test_planted_legs_take_the_given_plane_and_a_swing_leg_keeps_n():
-    """A given plane normal replaces N for a leg in contact, not for a swing leg: the operator
-    spun half round (its N points backwards: its knees bend to -X) still bends the character's
-    planted knees forward when the planes through its toes are given."""
-    operator = operator_positions(left_ankle_raise_m=0.1)
-    spun = operator.copy()
-    spun[:, :2] = -(operator[:, :2] - operator[Joint.PELVIS, :2]) + operator[Joint.PELVIS, :2]
-    features = extract_style_features(spun, spun[Joint.PELVIS] - [0, 0, 0.05])
-    root = root_orientation_from_heading_xyzw(0.0)
-    ankles = {Side.LEFT: np.array([0.0, 0.1, 0.07]), Side.RIGHT: np.array([0.0, -0.1, 0.07])}
-    forward_plane = {side: np.array([0.0, 1.0, 0.0]) for side in Side}
-
-    def pose(stance, normals):
-        return optimise_lower_body_pose(
-            stance, spun, features, OPERATOR_LEG_LENGTH_M, CHARACTER, ankles, 0.0, root,
-            planted_leg_plane_normals_in_world=normals,
-        )  # fmt: skip
-
-    def knee_x(stance, normals, side):
-        return leg_chain(pose(stance, normals), side).knee_position_in_world_m[0] - ankles[side][0]
-
-    for side in Side:
-        assert knee_x(StanceState.DOUBLE_STANCE, None, side) < -0.01  # N: backwards
-        assert knee_x(StanceState.DOUBLE_STANCE, forward_plane, side) > 0.01
-    # Left swing (right stance): the swing leg is solved in N whatever the planes given.
-    with_planes, without = (
-        pose(StanceState.RIGHT_STANCE, forward_plane),
-        pose(StanceState.RIGHT_STANCE, None),
-    )
-    np.testing.assert_array_equal(
-        with_planes.left.hip_rotation_in_pelvis_xyzw, without.left.hip_rotation_in_pelvis_xyzw
-    )
-    assert with_planes.left.knee_flexion_rad == without.left.knee_flexion_rad
-
-
 def test_double_stance_pelvis_stands_on_the_operators_lowest_ankle():
     """The character still in DS while the operator lifts the left ankle 12 cm (a weight
     shift): eq 9 measures the operator's hip line over the right (lowest) ankle, so the

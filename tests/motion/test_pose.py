@@ -13,7 +13,6 @@ from styleteleop.motion.pose import (
     flat_foot_orientation_in_world_xyzw,
     foot_orientation_in_world_xyzw,
     leg_forward_kinematics,
-    leg_plane_normal_through_toes,
     pelvis_fraction_between_ankles,
     single_stance_pelvis_horizontal_position_m,
     solve_leg_ik,
@@ -149,26 +148,6 @@ def test_ik_unreachable_targets_are_clamped_and_reported():
     near = solve_leg_ik([0, 0, 1], [0, 0, 0.99], IDENTITY_XYZW, LEFT, 0.4, 0.35)
     assert not near.reached and near.knee_flexion_rad == pytest.approx(np.pi)
     assert np.linalg.norm(near.chain.ankle_position_in_world_m - [0, 0, 1]) == pytest.approx(0.05)
-
-
-def test_the_leg_plane_through_the_toes_is_hand_computed_and_bends_the_knee_over_them():
-    # A vertical leg, toes +x: (1, 0, 0) x (0, 0, -0.8) = (0, 0.8, 0), the body's left.
-    normal = leg_plane_normal_through_toes([0, 0.1, 0.9], [0, 0.1, 0.1], [1.0, 0.0, 0.2])
-    np.testing.assert_allclose(normal, [0.0, 1.0, 0.0], atol=1e-12)
-    # Toes turned 30 deg left on a leg leaning out: the knee the IK bends in that plane lies
-    # ahead along the toes, in the plane through the hip-ankle line and the toes.
-    toes = np.array([np.cos(np.pi / 6), np.sin(np.pi / 6), 0.0])
-    hip, ankle = np.array([0.0, 0.1, 0.9]), np.array([0.05, 0.25, 0.2])
-    normal = leg_plane_normal_through_toes(hip, ankle, toes)
-    solution = solve_leg_ik(hip, ankle, IDENTITY_XYZW, normal, 0.4, 0.4)
-    knee = solution.chain.knee_position_in_world_m
-    assert abs(np.dot(knee - hip, normal)) < 1e-9
-    assert abs(np.dot(np.cross(ankle - hip, toes), knee - hip)) < 1e-9  # in that plane
-    along = (ankle - hip) / np.linalg.norm(ankle - hip)
-    off_line = (knee - hip) - np.dot(knee - hip, along) * along
-    assert np.dot(off_line, toes) > 0.05  # the knee is bent towards the toes
-    with pytest.raises(ValueError, match="no leg plane"):
-        leg_plane_normal_through_toes([0, 0, 0.5], [0.4, 0, 0.5], [1.0, 0.0, 0.0])
 
 
 def test_ik_refuses_normal_along_the_leg():

@@ -589,18 +589,13 @@ def turned_in_place(reference, angle_rad: float):
     )
 
 
-def walker_turning_in_place(
-    rest_state, angle_rad: float, planted_legs_over_toes: bool = False, **walker_legs
-):
+def walker_turning_in_place(rest_state, angle_rad: float, **walker_legs):
     """A walker stage's outputs for the neutral operator, then for it turned ``angle_rad`` in
     place (`turned_in_place`), with these `WalkerLegsConfig` fields."""
     model, state = rest_state
     reference = neutral_reference(model)
     config = MotionConfig(
-        engage_s=0.0,
-        leg_targets="walker",
-        planted_legs_over_toes=planted_legs_over_toes,
-        walker_legs=WalkerLegsConfig(**walker_legs),
+        engage_s=0.0, leg_targets="walker", walker_legs=WalkerLegsConfig(**walker_legs)
     )
     stage = MotionStage(model, state, 1.75, 0.85, 1.0 / 133.0, config)
     first = stage.update(reference, state)
@@ -626,24 +621,6 @@ def test_the_walkers_hips_can_follow_the_operators_heading(rest_state) -> None:
         ]
     assert all(np.radians(80) < twist < np.radians(100) for twist in twists[False])
     assert all(twist < np.radians(5) for twist in twists[True])
-
-
-@pytest.mark.parametrize("angle_deg", [90.0, 180.0])
-def test_planted_legs_over_their_toes_do_not_twist_with_a_turning_operator(
-    rest_state, angle_deg: float
-) -> None:
-    """The neutral operator turns in place on both feet: in the operator's N the thighs are
-    twisted by about the turn (the test above); solved over the character's own toes
-    (`MotionConfig.planted_legs_over_toes`) they stay within 5 deg of the pelvis, as at rest."""
-    first, output = walker_turning_in_place(
-        rest_state, np.radians(angle_deg), planted_legs_over_toes=True
-    )
-    assert output.stance is StanceState.DOUBLE_STANCE
-    for hip in ("left_hip", "right_hip"):
-        resting = Rotation.from_quat(first.targets.joint_positions[hip])
-        turned = Rotation.from_quat(output.targets.joint_positions[hip])
-        assert abs(turned.as_rotvec()[1]) < np.radians(5)
-        assert (turned * resting.inv()).magnitude() < np.radians(5)
 
 
 def test_the_walkers_root_can_follow_the_operators_heading(rest_state) -> None:

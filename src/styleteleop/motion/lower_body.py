@@ -95,7 +95,6 @@ def optimise_lower_body_pose(
     max_leg_extension: float | None = None,
     current_shank_orientations_in_world_xyzw: dict[Side, np.ndarray] | None = None,
     single_stance_pelvis_xy_in_world_m: np.ndarray | None = None,
-    planted_leg_plane_normals_in_world: dict[Side, np.ndarray] | None = None,
 ) -> LowerBodyPose:
     """Section 5.3: a lower-body pose the character can reach that keeps the operator's style.
 
@@ -121,9 +120,6 @@ def optimise_lower_body_pose(
             planted with; such a foot is laid flat along it instead of twisted by T (a foot
             on the ground turns only by sliding, so the operator's T steers only a swing
             foot, as 5.3 keeps a planted ankle where it stands).
-        planted_leg_plane_normals_in_world: per side, the leg plane's normal [world] a leg
-            whose foot is in contact is solved in instead of the operator's N (the stage's
-            `pose.leg_plane_normal_through_toes`).
     """
     operator = np.asarray(operator_positions_in_world_m, dtype=np.float64)
     scale = character.leg_length_m / operator_leg_length_m
@@ -209,14 +205,11 @@ def optimise_lower_body_pose(
             if swing_ankle_shift_in_world_m is not None:
                 ankle_target[:2] += np.asarray(swing_ankle_shift_in_world_m)[:2]
             ankle_target[2] = max(ankle_target[2], character_ground_height_m + leg.ankle_height_m)
-        planted_normal = (planted_leg_plane_normals_in_world or {}).get(side)
         solution = solve_leg_ik(
             hip_position_in_world_m(pelvis_position, pelvis_orientation_in_world_xyzw, leg),
             ankle_target,
             pelvis_orientation_in_world_xyzw,
-            planted_normal
-            if in_contact and planted_normal is not None
-            else operator_features.leg_plane_normal(side),
+            operator_features.leg_plane_normal(side),
             leg.thigh_length_m,
             leg.shank_length_m,
         )

@@ -271,26 +271,6 @@ def solve_leg_ik(
     return LegIkSolution(hip_rotation, knee_flexion_rad, reached, normal, chain)
 
 
-def leg_plane_normal_through_toes(
-    hip_in_world_m: np.ndarray, ankle_in_world_m: np.ndarray, toes_in_world: np.ndarray
-) -> np.ndarray:
-    """The normal [world, unit] of the leg plane that holds the hip-to-ankle line and the
-    foot's horizontal toe direction: unit(toes x (ankle - hip)), to the body's left for a knee
-    bent over the toes, as `solve_leg_ik` takes N. A planted leg solved in it bends its knee
-    over its own foot rather than in the operator's leg plane (`MotionConfig.
-    planted_legs_over_toes`; section 5.3 uses N for every leg).
-
-    Raises:
-        ValueError: the toes point along the hip-to-ankle line (no plane is defined).
-    """
-    toes = _horizontal(np.asarray(toes_in_world, dtype=np.float64))
-    along = np.asarray(ankle_in_world_m, dtype=np.float64) - np.asarray(hip_in_world_m)
-    normal = cross(toes, along)
-    if vector_norm(normal) < DEGENERATE_LENGTH:
-        raise ValueError("the toes point along the hip-to-ankle line: no leg plane")
-    return unit_vector(normal)
-
-
 def foot_orientation_in_world_xyzw(
     shank_orientation_in_world_xyzw: np.ndarray, ankle_twist_rad: float, level_with_ground: bool
 ) -> np.ndarray:

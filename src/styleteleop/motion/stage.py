@@ -38,7 +38,6 @@ from styleteleop.motion.features import StyleFeatures, extract_style_features, h
 from styleteleop.motion.geometry import LegGeometry, LowerBodyGeometry, Side
 from styleteleop.motion.interpolation import slerp, smoothstep
 from styleteleop.motion.lower_body import LowerBodyPose, optimise_lower_body_pose
-from styleteleop.motion.pose import leg_plane_normal_through_toes
 from styleteleop.motion.stance import StanceConfig, StanceState, StanceStateMachine
 from styleteleop.motion.walker_legs import (
     OperatorStepTiming,
@@ -127,14 +126,6 @@ class MotionConfig:
             against aiming the thigh in the world from the level target root.
         flat_stance_feet: opt-in, a stance foot's ankle target keeps the current shank
             (measured no better, README).
-        planted_legs_over_toes: a leg whose foot is in contact is solved (5.3's IK) in the
-            plane of its hip-to-ankle line and its foot's toes as they are now
-            (`pose.leg_plane_normal_through_toes`), as a planted foot keeps its toes rather
-            than the operator's T (``hold_planted_toes``); False: in the operator's N for
-            every leg, as the paper. N is a world vector: when the operator's heading leaves
-            the character's (clip:dance_a spins through 360 deg while the walker's pelvis
-            keeps its slow heading) N asked the planted knees to point backwards, the hips'
-            targets 100-180 deg from where they were (session 20).
         late_contact: "land" puts a late swing foot down where it hovers; "hold" keeps the
             reference (the paper's literal rule).
         max_leg_extension: the pelvis is lowered until every planted ankle is within this
@@ -175,7 +166,6 @@ class MotionConfig:
     weight_shift_ramp_s: float = 0.25
     swing_hip_from_reference: bool = False
     flat_stance_feet: bool = False
-    planted_legs_over_toes: bool = False
     late_contact: str = "land"
     max_leg_extension: float | None = 0.98
     lift_off_criterion: str = "capture_point_over_foot"
@@ -471,9 +461,6 @@ class MotionStage:
         }
         self._knee_links = {
             side: model.link_index(names[1]) for side, names in LEG_JOINT_NAMES.items()
-        }
-        self._hip_links = {
-            side: model.link_index(names[0]) for side, names in LEG_JOINT_NAMES.items()
         }
         rest_ankles_z = [
             rest_state.link_frame_positions_in_world_m[link][2]
@@ -1047,11 +1034,14 @@ class MotionStage:
             },
             stance,
         )
-        current_toes = {
-            side: toes_in_world(state.link_orientations_in_world_xyzw[link])
-            for side, link in self._ankle_links.items()
-        }
-        toes = held_while_planted(self._planted_toes, current_toes, stance)
+        toes = held_while_planted(
+            self._planted_toes,
+            {
+                side: toes_in_world(state.link_orientations_in_world_xyzw[link])
+                for side, link in self._ankle_links.items()
+            },
+            stance,
+        )
         self._planted_ankles = {
             side: ankles[side] if stance.in_contact(side) else None for side in Side
         }
@@ -1080,19 +1070,6 @@ class MotionStage:
             single_stance_pelvis_xy_in_world_m=(
                 state.root_position_in_world_m[:2]
                 if self.config.single_stance_pelvis == "character"
-                else None
-            ),
-            planted_leg_plane_normals_in_world=(
-                {
-                    side: leg_plane_normal_through_toes(
-                        state.link_frame_positions_in_world_m[self._hip_links[side]],
-                        state.link_frame_positions_in_world_m[self._ankle_links[side]],
-                        current_toes[side],
-                    )
-                    for side in Side
-                    if stance.in_contact(side)
-                }
-                if self.config.planted_legs_over_toes
                 else None
             ),
         )

@@ -71,17 +71,17 @@ def run_sync(
     for name, config in runs.items():
         run_one(result, out_dir, name, config, recording, video=not quick, progress=progress)
         notes: list[str] = []
-        figure = draw_stance_timelines(read_run_folder(out_dir / name), notes)
+        run_data = read_run_folder(out_dir / name)
+        figure = draw_stance_timelines(run_data, notes)
         figure.suptitle(f"stance timelines, {name.replace('_', ' ')}")
         result.figures.append((f"Figure 11 style: {name.replace('_', ' ')}", figure_png(figure)))
         plt.close(figure)
         result.notes.extend(f"{name}: {note}" for note in notes)
+    # The operator's rhythm, from the last run's folder (both runs see the same operator).
     walker = run_config(base).motion
     result.notes.append(
         operator_rhythm_note(
-            whole_stance_durations_s(
-                *read_run_folder(out_dir / "without_compensation").labels("operator_stance")
-            ),
+            whole_stance_durations_s(*run_data.labels("operator_stance")),
             (walker.walker_legs.single_stance_s, walker.walker_legs.double_stance_s)
             if walker.leg_targets == "walker"
             else None,

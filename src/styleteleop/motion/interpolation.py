@@ -1,5 +1,5 @@
-"""Interpolation: a smoothstep weight, a first-order low-pass step, and the spherical interpolation of two rotations on
-float quaternions, bit-identical to scipy.
+"""Interpolation: a smoothstep weight, a first-order low-pass step, and the spherical
+interpolation of two rotations on float quaternions, bit-identical to scipy.
 
 `scipy.spatial.transform.Slerp` costs ~150 us to build and call for one pair of rotations
 (`slerp` ~3 us); the motion stage slerps up to ten pairs a tick (the engage blend, eq 11).

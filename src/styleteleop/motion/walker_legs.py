@@ -600,6 +600,11 @@ OPERATOR_SINGLE_STANCE_RANGE_S = (0.25, 0.8)
 OPERATOR_DOUBLE_STANCE_RANGE_S = (0.04, 0.4)
 
 
+def lasted_within(range_s: tuple[float, float], lasted_s: float) -> bool:
+    """Whether a stance's ``lasted_s`` [s] lies in ``range_s`` (bounds included)."""
+    return range_s[0] <= lasted_s <= range_s[1]
+
+
 class OperatorStanceClock:
     """How long the operator's stance states last, per control tick: on each change of state,
     the state that ended and how long it lasted [s]. The first state is seen from its middle
@@ -655,12 +660,10 @@ class SteadyOperatorSteps:
             return self.count
         state, lasted, _ = ended
         if state is StanceState.DOUBLE_STANCE:
-            if not OPERATOR_DOUBLE_STANCE_RANGE_S[0] <= lasted <= OPERATOR_DOUBLE_STANCE_RANGE_S[1]:
+            if not lasted_within(OPERATOR_DOUBLE_STANCE_RANGE_S, lasted):
                 self.count = 0
         else:
-            steady = (
-                OPERATOR_SINGLE_STANCE_RANGE_S[0] <= lasted <= OPERATOR_SINGLE_STANCE_RANGE_S[1]
-            )
+            steady = lasted_within(OPERATOR_SINGLE_STANCE_RANGE_S, lasted)
             alternating = self._last_single is not state
             self.count = self.count + 1 if steady and alternating else 0
             self._last_single = state
@@ -686,12 +689,10 @@ class OperatorStepTiming:
         if ended is not None and ended[2]:  # only whole stances are timed
             state, duration, _ = ended
             if state is StanceState.DOUBLE_STANCE:
-                low, high = OPERATOR_DOUBLE_STANCE_RANGE_S
-                if low <= duration <= high:
+                if lasted_within(OPERATOR_DOUBLE_STANCE_RANGE_S, duration):
                     self.double_stance_s += self.gain * (duration - self.double_stance_s)
             elif operator_state is StanceState.DOUBLE_STANCE:
-                low, high = OPERATOR_SINGLE_STANCE_RANGE_S
-                if low <= duration <= high:
+                if lasted_within(OPERATOR_SINGLE_STANCE_RANGE_S, duration):
                     self.single_stance_s += self.gain * (duration - self.single_stance_s)
         return self.single_stance_s, self.double_stance_s
 

@@ -78,12 +78,12 @@ def run_sync(
         plt.close(figure)
         result.notes.extend(f"{name}: {note}" for note in notes)
     # The operator's rhythm, from the last run's folder (both runs see the same operator).
-    walker = run_config(base).motion
+    motion = run_config(base).motion
     result.notes.append(
         operator_rhythm_note(
             whole_stance_durations_s(*run_data.labels("operator_stance")),
-            (walker.walker_legs.single_stance_s, walker.walker_legs.double_stance_s)
-            if walker.leg_targets == "walker"
+            (motion.walker_legs.single_stance_s, motion.walker_legs.double_stance_s)
+            if motion.leg_targets == "walker"
             else None,
         )
     )

@@ -87,7 +87,15 @@ class ReactiveOperatorConfig:
         transfer_s: the pelvis comes over the new support during this time after the lift [s].
         close_s: duration of the step bringing the other foot alongside [s].
         wave_s: duration of the arm windmill [s].
-        wave_cycles: whole arm circles in ``wave_s``.
+        wave_cycles: whole arm circles in ``wave_s``. One quick circle (0.8 s, as fast at its
+            peak as each of the two circles in 1.6 s that this operator made before session
+            21): its arms speed up while the hit's backward drift is still being taken out
+            and have slowed again before the COM is back over the feet. The second of two
+            circles spun the arms down and up again over a COM already back, unloading a
+            foot: of push-wave's 15 noise seeds (0-14) the two circles kept 3 up, their feet
+            sliding 8-25 cm, and the one circle 12, the feet of 10 of them within 3.5 cm
+            (docs/walk-investigation.md, "Session 21"). The operator circles again if it
+            still sees a fall after ``settle_s``.
         settle_s: standing still after a reaction before watching again [s].
         noise: the sensor model the frames go through.
         seed: the sensor model's seed.
@@ -107,8 +115,8 @@ class ReactiveOperatorConfig:
     step_s: float = 0.35
     transfer_s: float = 0.6
     close_s: float = 0.5
-    wave_s: float = 1.6
-    wave_cycles: int = 2
+    wave_s: float = 0.8
+    wave_cycles: int = 1
     settle_s: float = 1.0
     noise: SensorNoiseConfig = field(default_factory=SensorNoiseConfig)
     seed: int = 0

@@ -81,7 +81,7 @@ from styleteleop.teleop import TeleopConfig
 
 KICK_CLIP = "clip:kick"
 FALLBACK_WALK = "clip:walk"  # when no walks are given and the shared ones are absent
-# The practice's walk before its kick [s]: about ten steps, so that it kicks, as the approach
+# The practice's walk before its kick [s]: about eight steps, so that it kicks, as the approach
 # does, from the steady walk the walker settles into after the operator's first 3 steady
 # steps (the operator's timing, the walking release, the speed scale ramped in over 1 s:
 # `WalkerLegsConfig.timing_from_operator_after_steps`, `steady_walk_speed_scale`). Session
